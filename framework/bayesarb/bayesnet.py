@@ -1,0 +1,468 @@
+"""Discrete Bayesian networks: the model, its YAML loader and validation, evidence,
+and the paper's bias β computed from effect-node posteriors (its equation 4).
+
+File format (see ``docs/formats.md``)::
+
+    name: example
+    nodes:
+      - name: d0
+        states: [near, far]
+        cpt: [0.5, 0.5]
+      - name: left_object
+        states: [front2left, left, rear2left, none]
+        parents: [d0, d1]
+        cpt: [[[...], [...]], [[...], [...]]]   # one level per parent, innermost = own states
+    effects:                                     # optional: the β mapping
+      - node: left_turn
+        gate: {distance_of_obstacles: approach}  # each must be its node's most probable state
+        behaviors: {turn_left: turn_left, no_turn: null}   # state -> module (null = none)
+"""
+
+from __future__ import annotations
+
+import itertools
+import math
+import os
+from collections.abc import Iterator, Mapping, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import networkx as nx
+import numpy as np
+
+from .errors import EvidenceError, ModelError, UnknownNameError
+from .fileio import load_yaml
+
+__all__ = [
+    "Node",
+    "Effect",
+    "BayesianNetwork",
+    "Evidence",
+    "EvidenceBatch",
+    "load_bayesnet",
+    "bayesnet_from_dict",
+    "compute_bias",
+    "ROW_TOLERANCE",
+]
+
+ROW_TOLERANCE = 1e-6
+
+
+@dataclass(frozen=True)
+class Node:
+    """A discrete variable: its states, its parents and its CPT.
+
+    ``cpt`` has shape ``(*[len(states of p) for p in parents], len(states))``.
+    """
+
+    name: str
+    states: tuple[str, ...]
+    parents: tuple[str, ...]
+    cpt: np.ndarray
+
+    @property
+    def cardinality(self) -> int:
+        return len(self.states)
+
+
+@dataclass(frozen=True)
+class Effect:
+    """An effect node's mapping from its states to behavior-network modules."""
+
+    node: str
+    gate: tuple[tuple[str, str], ...]
+    behaviors: Mapping[str, str | None]
+
+
+@dataclass(frozen=True)
+class Evidence:
+    """Hard evidence (``node -> state name``) and soft evidence (``node -> likelihoods``).
+
+    A soft-evidence vector is a likelihood ``P(observation | state)`` per state; it need
+    not sum to 1, but must be non-negative and not all zero.
+    """
+
+    hard: Mapping[str, str] = field(default_factory=dict)
+    soft: Mapping[str, Sequence[float]] = field(default_factory=dict)
+
+    def __bool__(self) -> bool:
+        return bool(self.hard) or bool(self.soft)
+
+
+@dataclass
+class EvidenceBatch:
+    """Many evidence rows with the same pattern, for vectorized queries.
+
+    ``hard[node]`` is an int array ``(n,)`` of state indices; ``soft[node]`` a float
+    array ``(n, n_states)``.
+    """
+
+    hard: dict[str, np.ndarray]
+    soft: dict[str, np.ndarray]
+    size: int
+
+    def __post_init__(self) -> None:
+        for name, arr in self.hard.items():
+            if np.shape(arr) != (self.size,):
+                raise EvidenceError(f"hard evidence on '{name}' has shape {np.shape(arr)}, expected ({self.size},)")
+        for name, arr in self.soft.items():
+            if np.ndim(arr) != 2 or np.shape(arr)[0] != self.size:
+                raise EvidenceError(f"soft evidence on '{name}' has shape {np.shape(arr)}, expected ({self.size}, k)")
+
+    def rows(self, model: "BayesianNetwork | None" = None) -> Iterator[Evidence]:
+        """Yield each row as an :class:`Evidence` (hard states given by index)."""
+        for i in range(self.size):
+            hard: dict[str, Any] = {n: int(a[i]) for n, a in self.hard.items()}
+            if model is not None:
+                hard = {n: model.node(n).states[s] for n, s in hard.items()}
+            yield Evidence(hard=hard, soft={n: a[i] for n, a in self.soft.items()})
+
+
+class BayesianNetwork:
+    """A validated discrete Bayesian network."""
+
+    def __init__(
+        self,
+        nodes: Sequence[Node],
+        name: str = "network",
+        effects: Sequence[Effect] = (),
+        source: str | None = None,
+    ) -> None:
+        self.name = name
+        self.source = source
+        self.nodes: tuple[Node, ...] = tuple(nodes)
+        self._by_name = {n.name: n for n in self.nodes}
+        self.index = {n.name: i for i, n in enumerate(self.nodes)}
+        self.effects: tuple[Effect, ...] = tuple(effects)
+        self.graph = nx.DiGraph()
+        self.graph.add_nodes_from(self._by_name)
+        for n in self.nodes:
+            self.graph.add_edges_from((p, n.name) for p in n.parents)
+        self.topological_order = tuple(nx.topological_sort(self.graph))
+
+    @property
+    def node_names(self) -> list[str]:
+        return [n.name for n in self.nodes]
+
+    def node(self, name: str) -> Node:
+        try:
+            return self._by_name[name]
+        except KeyError:
+            raise UnknownNameError("node", name, self._by_name, file=self.source) from None
+
+    def __contains__(self, name: object) -> bool:
+        return name in self._by_name
+
+    def __len__(self) -> int:
+        return len(self.nodes)
+
+    # -- evidence ------------------------------------------------------------------
+    def state_index(self, node: str, state: str | int, key_path: str = "") -> int:
+        n = self.node(node)
+        if isinstance(state, (int, np.integer)) and not isinstance(state, bool):
+            if 0 <= int(state) < n.cardinality:
+                return int(state)
+            raise EvidenceError(
+                f"state index {state} out of range for node '{node}' ({n.cardinality} states)",
+                key_path=key_path or node,
+            )
+        if state in n.states:
+            return n.states.index(state)  # type: ignore[arg-type]
+        raise UnknownNameError(f"state of node '{node}'", str(state), n.states, key_path=key_path or node)
+
+    def encode_evidence(self, evidence: Evidence | None) -> tuple[dict[str, int], dict[str, np.ndarray]]:
+        """Check evidence against the model; return state indices and likelihood arrays."""
+        if evidence is None:
+            return {}, {}
+        hard: dict[str, int] = {}
+        for node, state in evidence.hard.items():
+            if node not in self._by_name:
+                raise UnknownNameError("evidence node", node, self._by_name)
+            hard[node] = self.state_index(node, state)
+        soft: dict[str, np.ndarray] = {}
+        for node, vec in evidence.soft.items():
+            if node not in self._by_name:
+                raise UnknownNameError("evidence node", node, self._by_name)
+            soft[node] = self.check_likelihood(node, vec)
+        return hard, soft
+
+    def check_likelihood(self, node: str, vec: Any) -> np.ndarray:
+        n = self.node(node)
+        try:
+            arr = np.asarray(vec, dtype=float)
+        except (TypeError, ValueError):
+            raise EvidenceError(f"soft evidence on '{node}' is not a list of numbers: {vec!r}") from None
+        if arr.shape[-1:] != (n.cardinality,):
+            raise EvidenceError(
+                f"soft evidence on '{node}' has {arr.shape[-1] if arr.ndim else 0} values, "
+                f"the node has {n.cardinality} states {list(n.states)}"
+            )
+        if not np.all(np.isfinite(arr)) or np.any(arr < 0):
+            raise EvidenceError(f"soft evidence on '{node}' must be finite and non-negative: {arr.tolist()}")
+        if np.any(arr.sum(axis=-1) <= 0):
+            raise EvidenceError(f"soft evidence on '{node}' is all zero: no state is possible")
+        return arr
+
+    def batch(self, rows: Sequence[Evidence]) -> EvidenceBatch:
+        """Stack evidence rows that share one pattern (the same hard and soft nodes)."""
+        if not rows:
+            return EvidenceBatch({}, {}, 0)
+        encoded = [self.encode_evidence(r) for r in rows]
+        hard_keys, soft_keys = set(encoded[0][0]), set(encoded[0][1])
+        for h, s in encoded:
+            if set(h) != hard_keys or set(s) != soft_keys:
+                raise EvidenceError("batched evidence rows must name the same nodes")
+        return EvidenceBatch(
+            {k: np.array([h[k] for h, _ in encoded], dtype=np.int64) for k in sorted(hard_keys)},
+            {k: np.stack([s[k] for _, s in encoded]) for k in sorted(soft_keys)},
+            len(rows),
+        )
+
+    def joint_probability(self, assignment: Mapping[str, int]) -> float:
+        """P(full assignment) from the chain rule (used by brute-force checks)."""
+        p = 1.0
+        for n in self.nodes:
+            idx = tuple(assignment[q] for q in n.parents) + (assignment[n.name],)
+            p *= float(n.cpt[idx])
+        return p
+
+    def to_dict(self) -> dict[str, Any]:
+        out: dict[str, Any] = {"name": self.name, "nodes": []}
+        for n in self.nodes:
+            entry: dict[str, Any] = {"name": n.name, "states": list(n.states)}
+            if n.parents:
+                entry["parents"] = list(n.parents)
+            entry["cpt"] = n.cpt.tolist()
+            out["nodes"].append(entry)
+        if self.effects:
+            out["effects"] = [
+                {"node": e.node, "gate": dict(e.gate), "behaviors": dict(e.behaviors)} for e in self.effects
+            ]
+        return out
+
+
+# -- loading ------------------------------------------------------------------------
+
+
+def load_bayesnet(path: str | os.PathLike[str]) -> BayesianNetwork:
+    """Load and validate a Bayesian network YAML file."""
+    doc = load_yaml(path, ModelError)
+    return bayesnet_from_dict(doc, file=str(path))
+
+
+def _err(msg: str, file: str | None, *key_path: object) -> ModelError:
+    return ModelError(msg, file=file, key_path=list(key_path))
+
+
+def _name(value: Any, file: str | None, *key: object) -> str:
+    if not isinstance(value, str) or not value.strip():
+        raise _err(f"must be a non-empty string, got {value!r}", file, *key)
+    return value
+
+
+def bayesnet_from_dict(doc: Any, file: str | None = None) -> BayesianNetwork:
+    """Validate a parsed network document and build the model.
+
+    Every error names the file, the key path (``nodes[3].cpt``), and for a bad CPT row
+    the parent states of that row.
+    """
+    if not isinstance(doc, Mapping):
+        raise _err(f"a network file must be a mapping with 'nodes', got {type(doc).__name__}", file)
+    unknown_top = set(doc) - {"name", "nodes", "effects", "description"}
+    if unknown_top:
+        raise _err(f"unknown key(s) {sorted(map(str, unknown_top))}", file)
+    name = doc.get("name", Path(file).stem if file else "network")
+    if not isinstance(name, str):
+        raise _err(f"must be a string, got {name!r}", file, "name")
+    raw_nodes = doc.get("nodes")
+    if not isinstance(raw_nodes, list) or not raw_nodes:
+        raise _err("must be a non-empty list of nodes", file, "nodes")
+
+    specs: list[dict[str, Any]] = []
+    seen: dict[str, int] = {}
+    for i, raw in enumerate(raw_nodes):
+        if not isinstance(raw, Mapping):
+            raise _err(f"a node must be a mapping, got {type(raw).__name__}", file, "nodes", i)
+        extra = set(raw) - {"name", "states", "parents", "cpt", "description"}
+        if extra:
+            raise _err(f"unknown key(s) {sorted(map(str, extra))}", file, "nodes", i)
+        nname = _name(raw.get("name"), file, "nodes", i, "name")
+        if nname in seen:
+            raise _err(f"duplicate node '{nname}' (first at nodes[{seen[nname]}])", file, "nodes", i, "name")
+        seen[nname] = i
+        states = raw.get("states")
+        if not isinstance(states, list) or len(states) < 1:
+            raise _err("must be a non-empty list of state names", file, "nodes", i, "states")
+        states = [_name(s, file, "nodes", i, "states", j) for j, s in enumerate(states)]
+        dup = [s for s in states if states.count(s) > 1]
+        if dup:
+            raise _err(f"duplicate state '{dup[0]}' in node '{nname}'", file, "nodes", i, "states")
+        parents = raw.get("parents", []) or []
+        if not isinstance(parents, list):
+            raise _err("must be a list of node names", file, "nodes", i, "parents")
+        parents = [_name(p, file, "nodes", i, "parents", j) for j, p in enumerate(parents)]
+        if len(set(parents)) != len(parents):
+            raise _err(f"a parent is listed twice in node '{nname}'", file, "nodes", i, "parents")
+        if "cpt" not in raw:
+            raise _err(f"node '{nname}' has no cpt", file, "nodes", i)
+        specs.append({"i": i, "name": nname, "states": tuple(states), "parents": tuple(parents), "cpt": raw["cpt"]})
+
+    for spec in specs:
+        for j, p in enumerate(spec["parents"]):
+            if p not in seen:
+                raise UnknownNameError(
+                    f"parent of node '{spec['name']}'", p, seen, file=file,
+                    key_path=["nodes", spec["i"], "parents", j],
+                )
+            if p == spec["name"]:
+                raise _err(f"node '{p}' is its own parent", file, "nodes", spec["i"], "parents", j)
+
+    graph = nx.DiGraph()
+    graph.add_nodes_from(seen)
+    for spec in specs:
+        graph.add_edges_from((p, spec["name"]) for p in spec["parents"])
+    try:
+        cycle = nx.find_cycle(graph)
+    except nx.NetworkXNoCycle:
+        cycle = None
+    if cycle:
+        names = [u for u, _ in cycle] + [cycle[0][0]]
+        raise _err("the network has a cycle: " + " -> ".join(names), file, "nodes")
+
+    states_of = {s["name"]: s["states"] for s in specs}
+    nodes = [
+        Node(s["name"], s["states"], s["parents"], _check_cpt(s, states_of, file)) for s in specs
+    ]
+    model_effects = _parse_effects(doc.get("effects", []), states_of, file)
+    return BayesianNetwork(nodes, name=name, effects=model_effects, source=file)
+
+
+def _check_cpt(spec: dict[str, Any], states_of: Mapping[str, tuple[str, ...]], file: str | None) -> np.ndarray:
+    key = ("nodes", spec["i"], "cpt")
+    nname = spec["name"]
+    expected = tuple(len(states_of[p]) for p in spec["parents"]) + (len(spec["states"]),)
+    raw = spec["cpt"]
+    try:
+        arr = np.array(raw, dtype=float)
+    except (TypeError, ValueError):
+        raise _err(
+            f"CPT of node '{nname}' must be nested lists of numbers with shape {list(expected)} "
+            f"({_shape_hint(spec, states_of)})",
+            file, *key,
+        ) from None
+    if arr.shape != expected:
+        raise _err(
+            f"CPT of node '{nname}' has shape {list(arr.shape)}, expected {list(expected)} "
+            f"({_shape_hint(spec, states_of)})",
+            file, *key,
+        )
+    for idx in itertools.product(*(range(k) for k in expected[:-1])):
+        row = arr[idx]
+        label = ", ".join(f"{p}={states_of[p][k]}" for p, k in zip(spec["parents"], idx)) or "(no parents)"
+        path = key + tuple(idx)
+        if not np.all(np.isfinite(row)):
+            raise _err(f"CPT row {label} of node '{nname}' has a non-finite value: {row.tolist()}", file, *path)
+        if np.any(row < 0) or np.any(row > 1):
+            raise _err(f"CPT row {label} of node '{nname}' has a value outside [0, 1]: {row.tolist()}", file, *path)
+        total = float(row.sum())
+        if not math.isclose(total, 1.0, abs_tol=ROW_TOLERANCE):
+            raise _err(
+                f"CPT row {label} of node '{nname}' sums to {total:.9g}, not 1 (tolerance {ROW_TOLERANCE:g})",
+                file, *path,
+            )
+    arr.setflags(write=False)
+    return arr
+
+
+def _shape_hint(spec: dict[str, Any], states_of: Mapping[str, tuple[str, ...]]) -> str:
+    parts = [f"{p}: {len(states_of[p])} states" for p in spec["parents"]]
+    parts.append(f"{spec['name']}: {len(spec['states'])} states")
+    return "; ".join(parts)
+
+
+def _parse_effects(raw: Any, states_of: Mapping[str, tuple[str, ...]], file: str | None) -> list[Effect]:
+    if raw is None:
+        return []
+    if not isinstance(raw, list):
+        raise _err("must be a list of effect nodes", file, "effects")
+    out: list[Effect] = []
+    for i, item in enumerate(raw):
+        if not isinstance(item, Mapping):
+            raise _err("an effect must be a mapping with node, gate and behaviors", file, "effects", i)
+        extra = set(item) - {"node", "gate", "behaviors", "description"}
+        if extra:
+            raise _err(f"unknown key(s) {sorted(map(str, extra))}", file, "effects", i)
+        node = _name(item.get("node"), file, "effects", i, "node")
+        if node not in states_of:
+            raise UnknownNameError("effect node", node, states_of, file=file, key_path=["effects", i, "node"])
+        gate_raw = item.get("gate", {}) or {}
+        if not isinstance(gate_raw, Mapping):
+            raise _err("must be a mapping node: state", file, "effects", i, "gate")
+        gate = []
+        for gnode, gstate in gate_raw.items():
+            if gnode not in states_of:
+                raise UnknownNameError("gate node", str(gnode), states_of, file=file, key_path=["effects", i, "gate"])
+            if gstate not in states_of[gnode]:
+                raise UnknownNameError(
+                    f"state of gate node '{gnode}'", str(gstate), states_of[gnode], file=file,
+                    key_path=["effects", i, "gate", gnode],
+                )
+            gate.append((str(gnode), str(gstate)))
+        behaviors = item.get("behaviors")
+        if not isinstance(behaviors, Mapping) or not behaviors:
+            raise _err("must map some states of the effect node to modules", file, "effects", i, "behaviors")
+        mapping: dict[str, str | None] = {}
+        for state, module in behaviors.items():
+            if state not in states_of[node]:
+                raise UnknownNameError(
+                    f"state of effect node '{node}'", str(state), states_of[node], file=file,
+                    key_path=["effects", i, "behaviors"],
+                )
+            if module is not None and not isinstance(module, str):
+                raise _err(f"must be a module name or null, got {module!r}", file, "effects", i, "behaviors", state)
+            mapping[str(state)] = module
+        out.append(Effect(node, tuple(gate), mapping))
+    return out
+
+
+# -- β ---------------------------------------------------------------------------------
+
+
+def gate_holds(effect: Effect, posteriors: Mapping[str, np.ndarray], model: BayesianNetwork) -> bool:
+    """Each gate state must be strictly the most probable state of its node."""
+    for gnode, gstate in effect.gate:
+        p = np.asarray(posteriors[gnode])
+        k = model.node(gnode).states.index(gstate)
+        others = np.delete(p, k)
+        if others.size and not p[k] > others.max():
+            return False
+    return True
+
+
+def compute_bias(
+    model: BayesianNetwork,
+    posteriors: Mapping[str, np.ndarray],
+    xi: float,
+    modules: Sequence[str] | None = None,
+) -> tuple[dict[str, float], list[dict[str, Any]]]:
+    """The paper's β (equation 4) from effect-node posteriors.
+
+    For every effect node whose gate holds, the module mapped to its most probable state
+    gets ξ (once, however many effect nodes point at it); every other module gets 0.
+    Ties between states go to the first state in the node's order. Returns the bias per
+    module and, per effect node, what happened (for explanations).
+    """
+    bias: dict[str, float] = {m: 0.0 for m in (modules or [])}
+    report: list[dict[str, Any]] = []
+    for effect in model.effects:
+        p = np.asarray(posteriors[effect.node])
+        states = model.node(effect.node).states
+        top = states[int(np.argmax(p))]
+        gate = gate_holds(effect, posteriors, model)
+        target = effect.behaviors.get(top) if gate else None
+        if target is not None:
+            bias[target] = float(xi)
+        report.append({"node": effect.node, "gate": gate, "most_probable": top, "module": target,
+                       "posterior": {s: float(v) for s, v in zip(states, p)}})
+    return bias, report

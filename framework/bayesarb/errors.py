@@ -1,0 +1,127 @@
+"""One error hierarchy for the whole framework.
+
+Every error a user can cause is a :class:`BayesarbError`.  The command line turns
+:class:`InputError` (and its subclasses) into exit code 2 with a one-screen message
+that names the file, the key path inside it and what is wrong.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterable, Sequence
+import difflib
+
+__all__ = [
+    "BayesarbError",
+    "InputError",
+    "ModelError",
+    "ScenarioError",
+    "EvidenceError",
+    "ImpossibleEvidenceError",
+    "PluginError",
+    "UnknownNameError",
+    "ExpectationFailed",
+    "format_key_path",
+    "did_you_mean",
+]
+
+
+def format_key_path(path: Iterable[object]) -> str:
+    """Render a key path such as ``("nodes", 3, "cpt")`` as ``nodes[3].cpt``."""
+    out = ""
+    for part in path:
+        if isinstance(part, int):
+            out += f"[{part}]"
+        else:
+            out += f".{part}" if out else str(part)
+    return out
+
+
+def did_you_mean(name: str, choices: Iterable[str]) -> str:
+    """Return ``" (did you mean 'x'?)"`` for a close match, or ``""``."""
+    matches = difflib.get_close_matches(str(name), list(choices), n=3, cutoff=0.6)
+    if not matches:
+        return ""
+    return " (did you mean " + " or ".join(f"'{m}'" for m in matches) + "?)"
+
+
+class BayesarbError(Exception):
+    """Base of every error raised by bayesarb."""
+
+    exit_code = 1
+
+
+class InputError(BayesarbError, ValueError):
+    """Bad input from a user: a file, a command-line value, an evidence item.
+
+    ``file`` and ``key_path`` locate the problem; ``str(err)`` gives the whole message.
+    """
+
+    exit_code = 2
+
+    def __init__(
+        self,
+        message: str,
+        *,
+        file: object | None = None,
+        key_path: Sequence[object] | str | None = None,
+    ) -> None:
+        self.problem = message
+        self.file = None if file is None else str(file)
+        if key_path is None or isinstance(key_path, str):
+            self.key_path = key_path or ""
+        else:
+            self.key_path = format_key_path(key_path)
+        super().__init__(self._render())
+
+    def _render(self) -> str:
+        where = []
+        if self.file:
+            where.append(self.file)
+        if self.key_path:
+            where.append(self.key_path)
+        prefix = ": ".join(where)
+        return f"{prefix}: {self.problem}" if prefix else self.problem
+
+
+class ModelError(InputError):
+    """A Bayesian network or behavior network file is invalid."""
+
+
+class ScenarioError(InputError):
+    """A scenario file is invalid (schema or geometry)."""
+
+
+class EvidenceError(InputError):
+    """Evidence names an unknown node or state, or has a wrong shape."""
+
+
+class ImpossibleEvidenceError(EvidenceError):
+    """The evidence has probability zero under the model: no posterior exists."""
+
+
+class PluginError(BayesarbError):
+    """A plugin failed to load or registered an invalid or clashing item."""
+
+    exit_code = 2
+
+
+class UnknownNameError(InputError, KeyError):
+    """A name (plugin item, node, module, ...) that is not known, with suggestions."""
+
+    def __init__(self, kind: str, name: str, choices: Iterable[str], **where: object) -> None:
+        choices = sorted(choices)
+        self.kind = kind
+        self.name = name
+        self.choices = choices
+        hint = did_you_mean(name, choices)
+        known = ", ".join(choices) if choices else "none"
+        super().__init__(f"unknown {kind} '{name}'{hint}; known: {known}", **where)  # type: ignore[arg-type]
+
+    def __str__(self) -> str:  # KeyError would quote the message
+        return self._render()
+
+
+class ExpectationFailed(BayesarbError):
+    """A run completed but did not meet its scenario's ``expect:`` block (exit 1)."""
+
+    exit_code = 1

@@ -1,0 +1,427 @@
+"""Scenario files: schema (pydantic), geometric checks, and the seeded layout.
+
+A scenario names the world plugin and fixes the arena, the obstacles, the goal, the
+robot's start, sensor noise, timing and the controller. ``docs/formats.md`` documents
+every key. Paths inside a scenario resolve relative to the scenario file.
+
+The seeded layout (random obstacle positions and start poses) is drawn here, not in a
+world plugin, so every world shows the same layout for the same seed.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+from collections.abc import Mapping
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any, Literal, Union
+
+import numpy as np
+from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
+
+from .errors import ScenarioError, format_key_path
+from .fileio import load_yaml
+
+__all__ = [
+    "Scenario",
+    "load_scenario",
+    "scenario_from_dict",
+    "Layout",
+    "sample_layout",
+    "Cylinder",
+    "MovingObstacleStart",
+]
+
+
+class _Strict(BaseModel):
+    model_config = ConfigDict(extra="forbid", frozen=True)
+
+
+class PoseSpec(_Strict):
+    x: float
+    y: float
+    heading: float = Field(0.0, description="radians, 0 = +x, counter-clockwise")
+
+
+class RegionSpec(_Strict):
+    """A rectangular start region; heading drawn from ``heading`` (radians) when given
+    as [lo, hi], uniformly over the circle when omitted."""
+
+    x: tuple[float, float]
+    y: tuple[float, float]
+    heading: tuple[float, float] | None = None
+
+    @model_validator(mode="after")
+    def _ordered(self) -> "RegionSpec":
+        for key in ("x", "y"):
+            lo, hi = getattr(self, key)
+            if lo > hi:
+                raise ValueError(f"{key}: lower bound {lo} is above upper bound {hi}")
+        return self
+
+
+class ArenaSpec(_Strict):
+    """A walled pen from (0, 0) to (width, height), plus optional inner wall segments."""
+
+    width: float = Field(1.0, gt=0)
+    height: float = Field(1.0, gt=0)
+    walls: list[tuple[tuple[float, float], tuple[float, float]]] = Field(default_factory=list)
+
+
+class CylinderSpec(_Strict):
+    x: float
+    y: float
+    radius: float | None = Field(None, gt=0)
+
+
+class StaticObstaclesSpec(_Strict):
+    """Either explicit ``positions`` or a ``count`` placed at random without overlap."""
+
+    radius: float = Field(0.03, gt=0)
+    positions: list[Union[CylinderSpec, tuple[float, float]]] = Field(default_factory=list)
+    count: int = Field(0, ge=0, le=200)
+    region: RegionSpec | None = None
+    min_gap: float = Field(0.1, ge=0, description="free space kept between random cylinders and other bodies")
+
+
+class MovingObstacleSpec(_Strict):
+    name: str | None = None
+    motion: str = "wander"
+    speed: float = Field(0.08, ge=0)
+    count: int = Field(1, ge=1, le=50)
+    start: PoseSpec | RegionSpec | None = None
+    params: dict[str, Any] = Field(default_factory=dict)
+    diameter: float = Field(0.07, gt=0)
+
+
+class GoalSpec(_Strict):
+    x: float
+    y: float
+    radius: float = Field(0.15, gt=0, description="radius of the lit goal area")
+    light_height: float = Field(0.1, ge=0)
+    intensity: float = Field(1.0, gt=0)
+
+
+class RobotSpec(_Strict):
+    start: PoseSpec | RegionSpec
+    diameter: float = Field(0.07, gt=0)
+    wheel_distance: float = Field(0.053, gt=0)
+    max_speed: float = Field(0.12, gt=0)
+
+
+class SensorSpec(_Strict):
+    noise: float | None = Field(None, ge=0, le=1, description="fraction of full scale")
+    params: dict[str, Any] = Field(default_factory=dict)
+
+
+class ControllerSpec(_Strict):
+    behavior_network: Path
+    bayesian_network: Path | None = None
+    engine: str = "exact"
+    engine_options: dict[str, Any] = Field(default_factory=dict)
+    dynamics: str = "maes"
+    perception: str = "khepera"
+    perception_params: dict[str, Any] = Field(default_factory=dict)
+    parameters: dict[str, float] = Field(default_factory=dict, description="overrides of the behavior network's")
+
+
+class ExpectSpec(_Strict):
+    """Regression expectations (``expect:``); the pytest plugin checks them."""
+
+    seeds: list[int] | None = None
+    trials: int | None = Field(None, ge=1)
+    seed: int | None = None
+    arm: Literal["proposed", "baseline"] = "proposed"
+    outcome: Literal["success", "collision", "timeout"] | None = None
+    min_success_rate: float | None = Field(None, ge=0, le=1)
+    min_margin: float | None = Field(None, ge=-1, le=1, description="proposed minus baseline success rate")
+    max_collisions: int | None = Field(None, ge=0)
+    max_time_to_goal_s: float | None = Field(None, gt=0)
+    behaviors_present: list[str] = Field(default_factory=list)
+    behaviors_absent: list[str] = Field(default_factory=list)
+
+
+class Scenario(_Strict):
+    name: str = "scenario"
+    description: str = ""
+    world: str = "kinematic"
+    seed: int = 0
+    arena: ArenaSpec = Field(default_factory=ArenaSpec)
+    static_obstacles: StaticObstaclesSpec = Field(default_factory=StaticObstaclesSpec)
+    moving_obstacles: list[MovingObstacleSpec] = Field(default_factory=list)
+    goal: GoalSpec
+    robot: RobotSpec
+    noise: float = Field(0.05, ge=0, le=1, description="default sensor noise, fraction of full scale")
+    sensors: dict[str, SensorSpec] = Field(default_factory=dict)
+    time_limit: float = Field(60.0, gt=0)
+    control_step: float = Field(0.1, gt=0, le=1)
+    physics_step: float | None = Field(None, gt=0, description="pybullet only; default control_step / 10")
+    controller: ControllerSpec
+    expect: ExpectSpec | None = None
+    source: Path | None = Field(None, exclude=True)
+
+    @field_validator("world")
+    @classmethod
+    def _world_name(cls, v: str) -> str:
+        if not v:
+            raise ValueError("must name a world plugin")
+        return v
+
+    def sensor_noise(self, sensor: str) -> float:
+        spec = self.sensors.get(sensor)
+        return self.noise if spec is None or spec.noise is None else spec.noise
+
+    def with_overrides(self, **changes: Any) -> "Scenario":
+        """A copy with top-level or ``controller.*`` fields replaced (``None`` = keep)."""
+        top = {k: v for k, v in changes.items() if v is not None and not k.startswith("controller.")}
+        ctrl = {k.split(".", 1)[1]: v for k, v in changes.items() if v is not None and k.startswith("controller.")}
+        out = self
+        if ctrl:
+            top["controller"] = self.controller.model_copy(update=ctrl)
+        if top:
+            out = out.model_copy(update=top)
+        return out
+
+    def moving_obstacle_names(self) -> list[str]:
+        names: list[str] = []
+        for spec in self.moving_obstacles:
+            base = spec.name or "obstacle"
+            for k in range(spec.count):
+                names.append(base if spec.count == 1 and spec.name else f"{base}{len(names) + 1}")
+        return names
+
+
+def load_scenario(path: str | os.PathLike[str]) -> Scenario:
+    doc = load_yaml(path, ScenarioError)
+    return scenario_from_dict(doc, file=Path(path))
+
+
+def scenario_from_dict(doc: Any, file: str | os.PathLike[str] | None = None) -> Scenario:
+    """Validate a scenario document; resolve paths relative to ``file``; check geometry."""
+    path = Path(file) if file is not None else None
+    if not isinstance(doc, Mapping):
+        raise ScenarioError(f"a scenario must be a mapping, got {type(doc).__name__}", file=path)
+    try:
+        scenario = Scenario.model_validate(dict(doc))
+    except ValidationError as exc:
+        err = exc.errors()[0]
+        loc = format_key_path(p for p in err["loc"] if not _is_union_tag(p))
+        more = f" (and {len(exc.errors()) - 1} more problem(s))" if len(exc.errors()) > 1 else ""
+        raise ScenarioError(_pydantic_message(err) + more, file=path, key_path=loc) from None
+    base = path.parent if path is not None else Path.cwd()
+    ctrl = scenario.controller
+    updates: dict[str, Any] = {"behavior_network": _resolve(base, ctrl.behavior_network, path, "behavior_network")}
+    if ctrl.bayesian_network is not None:
+        updates["bayesian_network"] = _resolve(base, ctrl.bayesian_network, path, "bayesian_network")
+    scenario = scenario.model_copy(update={"controller": ctrl.model_copy(update=updates), "source": path})
+    check_geometry(scenario)
+    return scenario
+
+
+def _is_union_tag(part: Any) -> bool:
+    # pydantic puts the union member's name into loc (e.g. 'PoseSpec', 'tuple[float, float]')
+    return isinstance(part, str) and (part[:1].isupper() or "[" in part)
+
+
+def _pydantic_message(err: Mapping[str, Any]) -> str:
+    msg = str(err.get("msg", "invalid value"))
+    if err.get("type") == "extra_forbidden":
+        return "unknown key"
+    if err.get("type") == "missing":
+        return "required key is missing"
+    value = err.get("input")
+    if isinstance(value, (int, float, str, bool)) or value is None:
+        return f"{msg} (got {value!r})"
+    return msg
+
+
+def _resolve(base: Path, p: Path, file: Path | None, key: str) -> Path:
+    full = p if p.is_absolute() else (base / p)
+    if not full.is_file():
+        raise ScenarioError(f"referenced file not found: {full}", file=file, key_path=f"controller.{key}")
+    return full.resolve()
+
+
+# -- geometry -------------------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class Cylinder:
+    name: str
+    x: float
+    y: float
+    radius: float
+
+
+@dataclass(frozen=True)
+class MovingObstacleStart:
+    name: str
+    motion: str
+    speed: float
+    x: float
+    y: float
+    heading: float
+    diameter: float
+    params: Mapping[str, Any]
+
+
+@dataclass(frozen=True)
+class Layout:
+    """Where everything is at the start of an episode drawn from ``seed``."""
+
+    seed: int
+    cylinders: tuple[Cylinder, ...]
+    robot: tuple[float, float, float]
+    moving: tuple[MovingObstacleStart, ...]
+
+
+def _cylinders_fixed(s: Scenario) -> list[Cylinder]:
+    out = []
+    for i, pos in enumerate(s.static_obstacles.positions):
+        if isinstance(pos, CylinderSpec):
+            out.append(Cylinder(f"cylinder{i}", pos.x, pos.y, pos.radius or s.static_obstacles.radius))
+        else:
+            out.append(Cylinder(f"cylinder{i}", float(pos[0]), float(pos[1]), s.static_obstacles.radius))
+    return out
+
+
+def _seg_dist(px: float, py: float, a: tuple[float, float], b: tuple[float, float]) -> float:
+    ax, ay = a
+    bx, by = b
+    dx, dy = bx - ax, by - ay
+    L2 = dx * dx + dy * dy
+    t = 0.0 if L2 == 0 else max(0.0, min(1.0, ((px - ax) * dx + (py - ay) * dy) / L2))
+    return math.hypot(px - (ax + t * dx), py - (ay + t * dy))
+
+
+def _inside_arena(s: Scenario, x: float, y: float, r: float) -> bool:
+    return r <= x <= s.arena.width - r and r <= y <= s.arena.height - r
+
+
+def _clear_of_walls(s: Scenario, x: float, y: float, r: float) -> bool:
+    return all(_seg_dist(x, y, a, b) >= r for a, b in s.arena.walls)
+
+
+def check_geometry(s: Scenario) -> None:
+    """Catch geometric nonsense before a run (raises :class:`ScenarioError`)."""
+    f = s.source
+    for i, (a, b) in enumerate(s.arena.walls):
+        for j, (x, y) in enumerate((a, b)):
+            if not (0 <= x <= s.arena.width and 0 <= y <= s.arena.height):
+                raise ScenarioError(f"wall end ({x}, {y}) lies outside the arena", file=f,
+                                    key_path=["arena", "walls", i, j])
+    fixed = _cylinders_fixed(s)
+    for i, c in enumerate(fixed):
+        if not _inside_arena(s, c.x, c.y, c.radius):
+            raise ScenarioError(
+                f"cylinder at ({c.x}, {c.y}) with radius {c.radius} lies outside the "
+                f"{s.arena.width} x {s.arena.height} m arena", file=f, key_path=["static_obstacles", "positions", i])
+        for j, d in enumerate(fixed[:i]):
+            if math.hypot(c.x - d.x, c.y - d.y) < c.radius + d.radius:
+                raise ScenarioError(f"cylinder overlaps cylinder {j}", file=f,
+                                    key_path=["static_obstacles", "positions", i])
+    g = s.goal
+    if not (0 <= g.x <= s.arena.width and 0 <= g.y <= s.arena.height):
+        raise ScenarioError(f"goal ({g.x}, {g.y}) lies outside the arena", file=f, key_path="goal")
+    r = s.robot.diameter / 2
+    _check_start(s, s.robot.start, r, fixed, ["robot", "start"])
+    for i, m in enumerate(s.moving_obstacles):
+        if m.start is not None:
+            if isinstance(m.start, PoseSpec) and m.count > 1:
+                raise ScenarioError("a fixed start pose needs count: 1", file=f,
+                                    key_path=["moving_obstacles", i, "start"])
+            _check_start(s, m.start, m.diameter / 2, fixed, ["moving_obstacles", i, "start"])
+    if s.static_obstacles.count:
+        free = s.arena.width * s.arena.height
+        need = s.static_obstacles.count * math.pi * (s.static_obstacles.radius + s.static_obstacles.min_gap / 2) ** 2
+        if need > 0.5 * free:
+            raise ScenarioError(
+                f"{s.static_obstacles.count} cylinders of radius {s.static_obstacles.radius} m with a "
+                f"{s.static_obstacles.min_gap} m gap do not fit in the arena", file=f,
+                key_path="static_obstacles.count")
+    # a layout must exist for the scenario's own seed; this catches crowded scenarios
+    sample_layout(s, s.seed)
+
+
+def _check_start(s: Scenario, start: PoseSpec | RegionSpec, r: float, fixed: list[Cylinder], key: list[Any]) -> None:
+    f = s.source
+    if isinstance(start, PoseSpec):
+        if not _inside_arena(s, start.x, start.y, r):
+            raise ScenarioError(f"start ({start.x}, {start.y}) puts the body (radius {r} m) outside the arena",
+                                file=f, key_path=key)
+        for c in fixed:
+            if math.hypot(start.x - c.x, start.y - c.y) < r + c.radius:
+                raise ScenarioError(f"start ({start.x}, {start.y}) is inside static obstacle {c.name}",
+                                    file=f, key_path=key)
+        if not _clear_of_walls(s, start.x, start.y, r):
+            raise ScenarioError(f"start ({start.x}, {start.y}) overlaps an inner wall", file=f, key_path=key)
+    else:
+        if start.x[0] < 0 or start.y[0] < 0 or start.x[1] > s.arena.width or start.y[1] > s.arena.height:
+            raise ScenarioError(f"start region x={list(start.x)}, y={list(start.y)} reaches outside the arena",
+                                file=f, key_path=key)
+
+
+class _Placer:
+    """Rejection sampling of non-overlapping discs, seeded."""
+
+    def __init__(self, s: Scenario, rng: np.random.Generator) -> None:
+        self.s = s
+        self.rng = rng
+        self.discs: list[tuple[float, float, float]] = []
+
+    def fits(self, x: float, y: float, r: float, gap: float) -> bool:
+        s = self.s
+        if not _inside_arena(s, x, y, r + gap / 2) or not _clear_of_walls(s, x, y, r + gap / 2):
+            return False
+        return all(math.hypot(x - a, y - b) >= r + c + gap for a, b, c in self.discs)
+
+    def place(self, region: RegionSpec | None, r: float, gap: float, what: str) -> tuple[float, float, float]:
+        s = self.s
+        xlo, xhi = region.x if region else (0.0, s.arena.width)
+        ylo, yhi = region.y if region else (0.0, s.arena.height)
+        for _ in range(2000):
+            x = float(self.rng.uniform(xlo, xhi))
+            y = float(self.rng.uniform(ylo, yhi))
+            if self.fits(x, y, r, gap):
+                if region is not None and region.heading is not None:
+                    h = float(self.rng.uniform(*region.heading))
+                else:
+                    h = float(self.rng.uniform(-math.pi, math.pi))
+                self.discs.append((x, y, r))
+                return x, y, h
+        raise ScenarioError(f"could not place {what} without overlap after 2000 tries; the arena is too crowded",
+                            file=s.source)
+
+
+def sample_layout(s: Scenario, seed: int) -> Layout:
+    """Draw the episode's layout from ``seed``: the same for every world plugin."""
+    rng = np.random.default_rng(np.random.SeedSequence([int(seed), 0xA11]))
+    placer = _Placer(s, rng)
+    cylinders = _cylinders_fixed(s)
+    placer.discs.extend((c.x, c.y, c.radius) for c in cylinders)
+    # the goal area is kept free of random cylinders so that success stays possible
+    placer.discs.append((s.goal.x, s.goal.y, min(s.goal.radius, 0.1)))
+    r_robot = s.robot.diameter / 2
+    if isinstance(s.robot.start, PoseSpec):
+        robot = (s.robot.start.x, s.robot.start.y, s.robot.start.heading)
+        placer.discs.append((robot[0], robot[1], r_robot))
+    else:
+        robot = placer.place(s.robot.start, r_robot, 0.05, "the robot's start")
+    moving: list[MovingObstacleStart] = []
+    names = iter(s.moving_obstacle_names())
+    for spec in s.moving_obstacles:
+        for _ in range(spec.count):
+            name = next(names)
+            if isinstance(spec.start, PoseSpec):
+                pose = (spec.start.x, spec.start.y, spec.start.heading)
+                placer.discs.append((pose[0], pose[1], spec.diameter / 2))
+            else:
+                region = spec.start if isinstance(spec.start, RegionSpec) else None
+                pose = placer.place(region, spec.diameter / 2, 0.1, f"moving obstacle {name}")
+            moving.append(MovingObstacleStart(name, spec.motion, spec.speed, *pose, spec.diameter, dict(spec.params)))
+    for k in range(s.static_obstacles.count):
+        x, y, _ = placer.place(s.static_obstacles.region, s.static_obstacles.radius, s.static_obstacles.min_gap,
+                               f"random cylinder {k}")
+        cylinders.append(Cylinder(f"cylinder{len(cylinders)}", x, y, s.static_obstacles.radius))
+    return Layout(int(seed), tuple(cylinders), robot, tuple(moving))
