@@ -1,0 +1,39 @@
+"""``bayesarb run``: one episode of a scenario."""
+
+from __future__ import annotations
+
+import argparse
+import json
+from pathlib import Path
+
+from ..control import run_episode
+from ..fileio import atomic_write_json, atomic_write_jsonl
+from ..scenario import load_scenario
+
+
+def run(args: argparse.Namespace) -> int:
+    scenario = load_scenario(args.scenario).with_overrides(world=args.world, **{"controller.engine": args.engine})
+    seed = scenario.seed if args.seed is None else args.seed
+    result = run_episode(scenario, seed=seed, arm=args.arm, trace=args.out is not None)
+    summary = result.summary
+    if args.out:
+        out = Path(args.out)
+        # the trace first, the summary last: a summary on disk means the run finished
+        atomic_write_jsonl(out / "trace.jsonl", result.trace)
+        atomic_write_json(out / "summary.json", summary)
+    if args.json:
+        print(json.dumps(summary, indent=2))
+    else:
+        extra = f" (hit {summary['collided_with']})" if summary["collided_with"] else ""
+        print(f"{summary['scenario']}: seed {seed}, {args.arm} arm, world {scenario.world}: "
+              f"{summary['outcome']}{extra} after {summary['time_s']:.1f} s ({summary['ticks']} ticks), "
+              f"path {summary['path_length_m']:.2f} m")
+        print("behaviors: " + ", ".join(f"{k} {v}" for k, v in summary["behaviors"].items()))
+        if args.out:
+            print(f"wrote {Path(args.out) / 'summary.json'} and trace.jsonl")
+    from ..expect import single_run_failures  # light module
+
+    failures = single_run_failures(scenario, summary)
+    for f in failures:
+        print(f"expectation failed: {f}")
+    return 1 if failures else 0

@@ -1,0 +1,247 @@
+"""The control loop of DESIGN §3, world-agnostic.
+
+One tick::
+
+    readings = {sensor: sensor.read(world, rng)}
+    percept  = perception.perceive(readings, previous behavior)      -> propositions P, evidence E
+    beta     = compute_bias(model, engine.posteriors(E), ξ)          (proposed arm only; β ≡ 0 for the baseline)
+    record   = behavior_network.step(P, beta)                        -> the selected module, or none
+    command  = the running behavior's motor command on the current readings
+    world.step(command)                                              -> observation, events
+
+When no module is selected (θ is being lowered), the behavior that ran last keeps
+running; before any selection the robot stands still.
+"""
+
+from __future__ import annotations
+
+import math
+from collections import Counter
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from .bayesnet import BayesianNetwork, Evidence, compute_bias, load_bayesnet
+from .errors import ScenarioError, UnknownNameError
+from .interfaces import Event, MotorCommand, Observation
+from .plugins import PluginHost, get_host
+from .scenario import Scenario
+
+__all__ = ["ARMS", "Controller", "EpisodeResult", "run_episode"]
+
+ARMS = ("baseline", "proposed")
+TURNS = ("turn_left", "turn_right")
+
+
+@dataclass
+class EpisodeResult:
+    """The outcome of one episode: a JSON-ready summary and, on request, the per-tick trace."""
+
+    summary: dict[str, Any]
+    trace: list[dict[str, Any]] = field(default_factory=list)
+    events: list[Event] = field(default_factory=list)
+
+
+def _vec(a: Any) -> Any:
+    return np.round(np.asarray(a, dtype=float), 6).tolist()
+
+
+class Controller:
+    """Everything one scenario needs, built once and reused across episodes.
+
+    ``arm`` is ``"proposed"`` (with the Bayesian bias) or ``"baseline"`` (β ≡ 0: the
+    same network, parameters and perception, without the engine's bias).
+    """
+
+    def __init__(self, scenario: Scenario, arm: str = "proposed", host: PluginHost | None = None) -> None:
+        from .behaviornet import load_behavior_network  # the module is light; imported here for start-up speed
+
+        if arm not in ARMS:
+            raise ScenarioError(f"unknown arm '{arm}'; known: {', '.join(ARMS)}")
+        self.scenario = scenario
+        self.arm = arm
+        host = host or get_host()
+        self.host = host
+        ctrl = scenario.controller
+        src = scenario.source
+        where = {"file": src}
+        self.world_item = host.get("world", scenario.world, key_path="world", **where)
+        self.perception = host.get("perception", ctrl.perception, key_path="controller.perception", **where).factory(
+            **ctrl.perception_params
+        )
+        self.sensors = {}
+        for name in self.perception.sensors:
+            spec = scenario.sensors.get(name)
+            params = dict(spec.params) if spec is not None else {}
+            self.sensors[name] = host.get("sensor", name, key_path=f"sensors.{name}", **where).factory(
+                noise=scenario.sensor_noise(name), **params
+            )
+        spec = load_behavior_network(ctrl.behavior_network, behaviors=host.names("behavior") or None)
+        if ctrl.parameters:
+            spec = spec.with_parameters(**ctrl.parameters)
+        self.spec = spec
+        self.network = host.get("dynamics", ctrl.dynamics, key_path="controller.dynamics", **where).factory(spec)
+        self.behaviors = {}
+        for m in spec.modules:
+            self.behaviors[m.name] = host.get("behavior", m.behavior, file=spec.source,
+                                              key_path=f"modules.{m.name}.behavior").factory()
+        self.model: BayesianNetwork | None = None
+        self.engine = None
+        if ctrl.bayesian_network is not None:
+            self.model = load_bayesnet(ctrl.bayesian_network)
+            for effect in self.model.effects:
+                for module in effect.behaviors.values():
+                    if module is not None and module not in self.behaviors:
+                        raise UnknownNameError(
+                            f"module (effect node '{effect.node}' of {self.model.source})", module,
+                            self.behaviors, file=src, key_path="controller.bayesian_network")
+            if arm == "proposed":
+                self.engine = host.get("engine", ctrl.engine, key_path="controller.engine", **where).factory(
+                    self.model, **ctrl.engine_options)
+        elif arm == "proposed":
+            raise ScenarioError("the proposed arm needs controller.bayesian_network", file=src,
+                                key_path="controller.bayesian_network")
+        self._evidence_nodes = set(self.model.node_names) if self.model is not None else set()
+        self.xi = float(spec.parameters.xi)
+        self.module_names = [m.name for m in spec.modules]
+        self._world = None
+
+    # -- helpers -------------------------------------------------------------------
+    def make_world(self) -> Any:
+        if self._world is None:
+            self._world = self.world_item.factory(self.scenario)
+        return self._world
+
+    def close(self) -> None:
+        if self._world is not None:
+            self._world.close()
+            self._world = None
+
+    def _filter_evidence(self, ev: Evidence) -> Evidence:
+        # the perception may observe more than a given network models; evidence on nodes the
+        # network lacks is dropped (documented in docs/format-scenario.md)
+        keep = self._evidence_nodes
+        return Evidence(
+            hard={k: v for k, v in ev.hard.items() if k in keep},
+            soft={k: v for k, v in ev.soft.items() if k in keep},
+        )
+
+    # -- one episode -----------------------------------------------------------------
+    def run(self, seed: int, trace: bool = False, on_tick: Callable[[dict[str, Any]], None] | None = None) -> EpisodeResult:
+        s = self.scenario
+        world = self.make_world()
+        obs: Observation = world.reset(int(seed))
+        self.network.reset()
+        self.perception.reset()
+        rng = np.random.default_rng(np.random.SeedSequence([int(seed), 1]))
+        layout = getattr(world, "layout", None)
+        radii = {m.name: m.diameter / 2 for m in layout.moving} if layout is not None else {}
+        r_robot = s.robot.diameter / 2
+        running: str | None = None  # module whose behavior is running
+        previous_behavior: str | None = None
+        command = MotorCommand(0.0, 0.0)
+        counts: Counter[str] = Counter()
+        selections: list[str | None] = []
+        rows: list[dict[str, Any]] = []
+        events_all: list[Event] = []
+        path = 0.0
+        min_clear = math.inf
+        avoidances = 0
+        outcome = "timeout"
+        collided_with = None
+        tick = 0
+        max_ticks = int(math.ceil(s.time_limit / s.control_step)) + 1
+        while True:
+            readings = {name: sensor.read(world, rng) for name, sensor in self.sensors.items()}
+            percept = self.perception.perceive(readings, previous_behavior)
+            posteriors = None
+            bias: dict[str, float] = {}
+            bias_report: list[dict[str, Any]] = []
+            if self.engine is not None and self.model is not None:
+                posteriors = self.engine.posteriors(self._filter_evidence(percept.evidence))
+                bias, bias_report = compute_bias(self.model, posteriors, self.xi, self.module_names)
+            record = self.network.step(percept.propositions, bias)
+            if record.selected is not None:
+                if record.selected in TURNS and record.selected != running and "near_obstacle" in percept.propositions:
+                    avoidances += 1
+                running = record.selected
+            if running is not None:
+                behavior = self.behaviors[running]
+                command = behavior.command(readings, s.robot.max_speed)
+                previous_behavior = self.spec.module(running).behavior
+                counts[running] += 1
+            selections.append(record.selected)
+            before = obs.robot
+            obs, events = world.step(command)
+            tick += 1
+            path += math.hypot(obs.robot.x - before.x, obs.robot.y - before.y)
+            for name, pose in obs.obstacles.items():
+                d = math.hypot(obs.robot.x - pose.x, obs.robot.y - pose.y) - r_robot - radii.get(name, 0.035)
+                min_clear = min(min_clear, d)
+            robot_events = [e for e in events if e.body == "robot"]
+            events_all.extend(events)
+            if trace or on_tick is not None:
+                row = {
+                    "tick": tick - 1,
+                    "time": obs.time,
+                    "pose": [obs.robot.x, obs.robot.y, obs.robot.heading],
+                    "obstacles": {n: [p.x, p.y, p.heading] for n, p in obs.obstacles.items()},
+                    "readings": {n: _vec(r) for n, r in readings.items()},
+                    "propositions": sorted(percept.propositions),
+                    "evidence": {
+                        "hard": dict(percept.evidence.hard),
+                        "soft": {k: _vec(v) for k, v in percept.evidence.soft.items()},
+                    },
+                    "posteriors": None if posteriors is None else {k: _vec(v) for k, v in posteriors.items()},
+                    "bias": bias,
+                    "effects": bias_report,
+                    "record": record.to_json(),
+                    "selected": record.selected,
+                    "running": running,
+                    "command": [command.left, command.right],
+                    "events": [{"kind": e.kind, "body": e.body, "other": e.other} for e in events],
+                }
+                if trace:
+                    rows.append(row)
+                if on_tick is not None:
+                    on_tick(row)
+            done = False
+            for e in robot_events:
+                if e.kind == "collision":
+                    outcome, collided_with, done = "collision", e.other, True
+                    break
+            if not done and any(e.kind == "goal" for e in robot_events):
+                outcome, done = "success", True
+            if not done and (any(e.kind == "timeout" for e in robot_events) or obs.time >= s.time_limit - 1e-9
+                             or tick >= max_ticks):
+                outcome, done = "timeout", True
+            if done:
+                break
+        summary = {
+            "scenario": s.name,
+            "seed": int(seed),
+            "arm": self.arm,
+            "world": s.world,
+            "engine": s.controller.engine if self.engine is not None else None,
+            "outcome": outcome,
+            "collided_with": collided_with,
+            "ticks": tick,
+            "time_s": round(float(obs.time), 6),
+            "path_length_m": round(path, 6),
+            "min_clearance_m": None if math.isinf(min_clear) else round(min_clear, 6),
+            "avoidances": avoidances,
+            "behaviors": dict(sorted(counts.items())),
+        }
+        return EpisodeResult(summary, rows, events_all)
+
+
+def run_episode(scenario: Scenario, seed: int | None = None, arm: str = "proposed", trace: bool = False,
+                host: PluginHost | None = None) -> EpisodeResult:
+    """Build a controller for ``scenario`` and run one episode (seed defaults to the scenario's)."""
+    controller = Controller(scenario, arm=arm, host=host)
+    try:
+        return controller.run(scenario.seed if seed is None else int(seed), trace=trace)
+    finally:
+        controller.close()
