@@ -15,10 +15,19 @@ import os
 from collections.abc import Mapping
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Literal, Union
+from typing import Annotated, Any, Literal, Union
 
 import numpy as np
-from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
+from pydantic import (
+    BaseModel,
+    ConfigDict,
+    Discriminator,
+    Field,
+    Tag,
+    ValidationError,
+    field_validator,
+    model_validator,
+)
 
 from .errors import ScenarioError, format_key_path
 from .fileio import load_yaml
@@ -61,6 +70,22 @@ class RegionSpec(_Strict):
         return self
 
 
+def _start_kind(value: Any) -> str:
+    # a start with list-valued x is a region, otherwise a fixed pose: choosing the branch
+    # up front gives errors about the branch the user meant
+    if isinstance(value, RegionSpec):
+        return "RegionSpec"
+    if isinstance(value, Mapping) and isinstance(value.get("x"), (list, tuple)):
+        return "RegionSpec"
+    return "PoseSpec"
+
+
+StartSpec = Annotated[
+    Union[Annotated[PoseSpec, Tag("PoseSpec")], Annotated[RegionSpec, Tag("RegionSpec")]],
+    Discriminator(_start_kind),
+]
+
+
 class ArenaSpec(_Strict):
     """A walled pen from (0, 0) to (width, height), plus optional inner wall segments."""
 
@@ -90,7 +115,7 @@ class MovingObstacleSpec(_Strict):
     motion: str = "wander"
     speed: float = Field(0.08, ge=0)
     count: int = Field(1, ge=1, le=50)
-    start: PoseSpec | RegionSpec | None = None
+    start: StartSpec | None = None
     params: dict[str, Any] = Field(default_factory=dict)
     diameter: float = Field(0.07, gt=0)
 
@@ -104,7 +129,7 @@ class GoalSpec(_Strict):
 
 
 class RobotSpec(_Strict):
-    start: PoseSpec | RegionSpec
+    start: StartSpec
     diameter: float = Field(0.07, gt=0)
     wheel_distance: float = Field(0.053, gt=0)
     max_speed: float = Field(0.12, gt=0)

@@ -1,0 +1,108 @@
+"""Scenario files: schema errors name file and key path; geometry is checked before a run;
+the seeded layout is reproducible and free of overlaps."""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import pytest
+import yaml
+from hypothesis import given, strategies as st
+
+from bayesarb.errors import ScenarioError
+from bayesarb.scenario import load_scenario, sample_layout, scenario_from_dict
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def base_doc(tmp_path: Path) -> dict:
+    (tmp_path / "bn.yaml").write_text("modules: []\n")
+    return {
+        "name": "t",
+        "arena": {"width": 1.0, "height": 1.0},
+        "static_obstacles": {"count": 3, "radius": 0.03},
+        "moving_obstacles": [{"motion": "wander", "count": 2, "speed": 0.05}],
+        "goal": {"x": 0.9, "y": 0.9, "radius": 0.1},
+        "robot": {"start": {"x": [0.1, 0.4], "y": [0.1, 0.4]}},
+        "controller": {"behavior_network": "bn.yaml"},
+    }
+
+
+def write(tmp_path: Path, doc: dict) -> Path:
+    p = tmp_path / "scenario.yaml"
+    p.write_text(yaml.safe_dump(doc))
+    return p
+
+
+def test_paths_resolve_relative_to_the_file(tmp_path: Path) -> None:
+    s = load_scenario(write(tmp_path, base_doc(tmp_path)))
+    assert s.controller.behavior_network == (tmp_path / "bn.yaml").resolve()
+    assert s.source == tmp_path / "scenario.yaml"
+
+
+@pytest.mark.parametrize(
+    "mutate, key, words",
+    [
+        (lambda d: d["moving_obstacles"][0].update(speed=-0.1), "moving_obstacles[0].speed", "greater than or equal"),
+        (lambda d: d.pop("goal"), "goal", "required"),
+        (lambda d: d["robot"].update(start={"x": 0.5, "y": 1.2}), "robot.start", "outside the arena"),
+        (lambda d: d.update(static_obstacles={"positions": [[1.5, 0.5]]}), "static_obstacles.positions[0]", "outside"),
+        (lambda d: d.update(static_obstacles={"positions": [[0.5, 0.5]]}) or d["robot"].update(start={"x": 0.51, "y": 0.5}),
+         "robot.start", "inside static obstacle"),
+        (lambda d: d["controller"].update(behavior_network="missing.yaml"), "controller.behavior_network", "not found"),
+        (lambda d: d.update(colour="red"), "colour", "unknown key"),
+        (lambda d: d.update(time_limit="long"), "time_limit", "number"),
+        (lambda d: d.update(static_obstacles={"count": 150, "radius": 0.05}), "static_obstacles.count", "do not fit"),
+        (lambda d: d["robot"].update(start={"x": [0.6, 0.2], "y": [0.1, 0.2]}), "robot.start", "above upper bound"),
+        (lambda d: d["goal"].update(x=3), "goal", "outside the arena"),
+    ],
+)
+def test_bad_scenarios_name_file_and_key_path(tmp_path: Path, mutate, key: str, words: str) -> None:
+    doc = base_doc(tmp_path)
+    mutate(doc)
+    path = write(tmp_path, doc)
+    with pytest.raises(ScenarioError) as info:
+        load_scenario(path)
+    msg = str(info.value)
+    assert str(path) in msg
+    assert key in msg, msg
+    assert words in msg, msg
+    assert info.value.exit_code == 2
+
+
+def test_not_a_mapping(tmp_path: Path) -> None:
+    p = tmp_path / "s.yaml"
+    p.write_text("- just\n- a list\n")
+    with pytest.raises(ScenarioError, match="must be a mapping"):
+        load_scenario(p)
+
+
+def test_layout_is_seeded_and_same_for_every_call(tmp_path: Path) -> None:
+    s = load_scenario(write(tmp_path, base_doc(tmp_path)))
+    assert sample_layout(s, 5) == sample_layout(s, 5)
+    assert sample_layout(s, 5) != sample_layout(s, 6)
+
+
+@given(seed=st.integers(0, 2**32 - 1))
+def test_layout_has_no_overlaps_and_stays_inside(seed: int) -> None:
+    s = load_scenario(ROOT / "scenarios" / "paper.yaml")
+    lay = sample_layout(s, seed)
+    discs = [(c.x, c.y, c.radius) for c in lay.cylinders]
+    discs.append((lay.robot[0], lay.robot[1], s.robot.diameter / 2))
+    discs += [(m.x, m.y, m.diameter / 2) for m in lay.moving]
+    for i, (x, y, r) in enumerate(discs):
+        assert r <= x <= 1 - r and r <= y <= 1 - r
+        for a, b, c in discs[:i]:
+            assert math.hypot(x - a, y - b) >= r + c
+    lo, hi = s.robot.start.x
+    assert lo <= lay.robot[0] <= hi
+    assert len(lay.moving) == 2 and len(lay.cylinders) == 4
+
+
+def test_overrides_replace_only_what_is_given(tmp_path: Path) -> None:
+    s = scenario_from_dict(base_doc(tmp_path), file=tmp_path / "x.yaml")
+    t = s.with_overrides(world="pybullet", **{"controller.engine": "pomegranate"})
+    assert (t.world, t.controller.engine) == ("pybullet", "pomegranate")
+    assert t.controller.behavior_network == s.controller.behavior_network
+    assert s.with_overrides(world=None) is s
