@@ -1,0 +1,171 @@
+"""``bayesarb compare``: the behavior network alone (β ≡ 0) against the proposed
+architecture, on the same seeds (DESIGN §7–§8).
+
+``--out DIR`` writes::
+
+    summary.json              what --json prints, plus the run's context (seeds, jobs, wall
+                              time, scenario file, layouts of the traced trials)
+    trials.jsonl              one line per trial: {"arm", "seed", "index", "summary"}
+    traces/<arm>-<seed>.jsonl per-tick traces of the first few trials of each arm (same starts)
+
+Every file is written atomically at the end. While the trials run, each finished one
+is appended to ``trials.partial.jsonl``, so a crash keeps what was done; the partial
+file is removed once ``trials.jsonl`` is in place.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import sys
+import time
+from dataclasses import asdict
+from pathlib import Path
+from typing import Any, TextIO
+
+from ..errors import BayesarbError, InputError
+from ..experiment import ARMS, TrialResult, compare_statistics, run_trials, trial_seeds
+from ..fileio import atomic_write_json, atomic_write_jsonl
+from ..scenario import Scenario, load_scenario, sample_layout
+
+__all__ = ["run", "TRACE_TRIALS", "comparison_document"]
+
+#: how many trials per arm keep their per-tick trace for ``bayesarb plot``
+TRACE_TRIALS = 3
+
+
+def comparison_document(scenario: Scenario, trials: int, seed: int, results: list[TrialResult]) -> dict[str, Any]:
+    """What ``compare --json`` prints: ``{"scenario", "trials", "seed", "arms", "fisher_p"}``."""
+    stats = compare_statistics(results, ARMS)
+    return {"scenario": scenario.name, "trials": int(trials), "seed": int(seed), "arms": stats["arms"],
+            "fisher_p": stats["fisher_p"]}
+
+
+def _layout_json(scenario: Scenario, seed: int) -> dict[str, Any]:
+    layout = sample_layout(scenario, seed)
+    return {
+        "cylinders": [asdict(c) for c in layout.cylinders],
+        "robot": list(layout.robot),
+        "moving": [{k: v for k, v in asdict(m).items() if k != "params"} for m in layout.moving],
+    }
+
+
+def _open_partial(out: Path) -> TextIO:
+    try:
+        if out.exists() and not out.is_dir():
+            raise InputError("--out must be a directory; a file of that name exists", file=out)
+        out.mkdir(parents=True, exist_ok=True)
+        return open(out / "trials.partial.jsonl", "w", encoding="utf-8")
+    except OSError as exc:
+        raise InputError(f"cannot write results: {exc.strerror or exc}", file=out) from None
+
+
+def run(args: argparse.Namespace) -> int:
+    scenario = load_scenario(args.scenario).with_overrides(world=args.world, **{"controller.engine": args.engine})
+    seed = scenario.seed if args.seed is None else int(args.seed)
+    if seed < 0:
+        raise InputError(f"--seed must be a non-negative integer, got {seed}")
+    if args.trials < 1:
+        raise InputError(f"--trials must be at least 1, got {args.trials}")
+    if args.jobs is not None and args.jobs < 1:
+        raise InputError(f"--jobs must be at least 1, got {args.jobs}")
+    jobs = args.jobs or os.cpu_count() or 1
+    out = Path(args.out) if args.out else None
+    n_traced = min(TRACE_TRIALS, args.trials) if out is not None else 0
+
+    partial = _open_partial(out) if out is not None else None
+    traces: dict[tuple[str, int], list[dict[str, Any]]] = {}
+
+    def on_result(r: TrialResult) -> None:
+        if partial is not None:
+            partial.write(json.dumps(r.to_json(), separators=(",", ":")) + "\n")
+            partial.flush()
+        if r.trace is not None:
+            traces[(r.arm, r.seed)] = r.trace
+
+    started = time.perf_counter()
+    try:
+        results = run_trials(scenario, ARMS, trials=args.trials, seed=seed, jobs=jobs,
+                             progress=not args.no_progress, trace_trials=n_traced, on_result=on_result)
+    except BayesarbError:
+        if partial is not None:
+            partial.close()
+            print(f"bayesarb compare: the finished trials are kept in {out / 'trials.partial.jsonl'}",
+                  file=sys.stderr)
+        raise
+    wall = time.perf_counter() - started
+    doc = comparison_document(scenario, args.trials, seed, results)
+
+    if out is not None and partial is not None:
+        partial.close()
+        traced_seeds = trial_seeds(seed, n_traced)
+        trace_files = []
+        for arm in ARMS:
+            for s in traced_seeds:
+                name = f"traces/{arm}-{s}.jsonl"
+                atomic_write_jsonl(out / name, traces[(arm, s)])
+                trace_files.append(name)
+        atomic_write_jsonl(out / "trials.jsonl", (r.to_json() for r in results))
+        summary = dict(doc)
+        summary.update({
+            "scenario_file": str(Path(args.scenario).resolve()),
+            "world": scenario.world,
+            "engine": scenario.controller.engine,
+            "jobs": jobs,
+            "wall_time_s": round(wall, 3),
+            "trial_seeds": trial_seeds(seed, args.trials),
+            "trace_seeds": traced_seeds,
+            "traces": trace_files,
+            "arena": scenario.arena.model_dump(mode="json"),
+            "goal": scenario.goal.model_dump(mode="json"),
+            "layouts": {str(s): _layout_json(scenario, s) for s in traced_seeds},
+        })
+        # the summary last: a summary.json on disk means the whole comparison finished
+        atomic_write_json(out / "summary.json", summary)
+        (out / "trials.partial.jsonl").unlink(missing_ok=True)
+
+    if args.json:
+        print(json.dumps(doc, indent=2))
+    else:
+        print(format_table(doc, scenario, jobs=jobs, wall_s=wall))
+        if out is not None:
+            print(f"wrote {out / 'summary.json'}, trials.jsonl and {2 * n_traced} traces "
+                  f"(plot them with: bayesarb plot {out})")
+    return 0
+
+
+def _pct(x: float) -> str:
+    return f"{100 * x:5.1f}%"
+
+
+def format_table(doc: dict[str, Any], scenario: Scenario, jobs: int, wall_s: float) -> str:
+    """The human-readable comparison: rates with Wilson intervals, Fisher's p, times."""
+    lines = [
+        f"scenario {doc['scenario']}  (world {scenario.world}, engine {scenario.controller.engine})",
+        f"{doc['trials']} trials per arm on the same seeds, seed {doc['seed']}, "
+        f"{jobs} job(s), wall time {wall_s:.1f} s",
+        "",
+        f"{'arm':<10} {'success':>8} {'rate':>7}  {'95% CI':<16} {'collision':>9} {'timeout':>8} "
+        f"{'time to goal':>13} {'path':>7}",
+    ]
+    for arm in ARMS:
+        a = doc["arms"][arm]
+        lo, hi = a["ci95"]
+        ttg = "-" if a["mean_time_to_goal_s"] is None else f"{a['mean_time_to_goal_s']:.1f} s"
+        path = "-" if a["mean_path_length_m"] is None else f"{a['mean_path_length_m']:.2f} m"
+        label = arm + (" (β≡0)" if arm == "baseline" else "")
+        lines.append(
+            f"{label:<10} {a['successes']:>4}/{a['trials']:<3} {_pct(a['success_rate'])}  "
+            f"[{_pct(lo)}, {_pct(hi)}] {_pct(a['collision_rate']):>9} {_pct(a['timeout_rate']):>8} "
+            f"{ttg:>13} {path:>7}")
+    p = doc["fisher_p"]
+    lines.append("")
+    lines.append(f"Fisher's exact test on successes (two-sided): p = {p:.3g}" if p is not None else "")
+    parts = []
+    for arm in ARMS:
+        by = doc["arms"][arm]["collisions_by"]
+        what = ", ".join(f"{k.replace('_', ' ')} {v}" for k, v in by.items() if v or k != "other")
+        parts.append(f"{arm}: {what}")
+    lines.append("collisions by what was hit -- " + "; ".join(parts))
+    return "\n".join(lines)
