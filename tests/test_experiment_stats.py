@@ -92,6 +92,11 @@ def test_collision_categories() -> None:
     assert collision_category("cylinder:2") == "cylinders"
     assert collision_category("robot:obstacle1") == "moving_robots"
     assert collision_category("mystery") == "other"
+    # the kinematic world's names: cylinders by layout name, obstacles by scenario name
+    assert collision_category("cylinder0") == "cylinders"
+    assert collision_category("wall:inner1") == "walls"
+    assert collision_category("obstacle2", moving=["obstacle1", "obstacle2"]) == "moving_robots"
+    assert collision_category("obstacle2") == "other"
     assert collision_category(None) == "other"
 
 

@@ -350,24 +350,37 @@ def fisher_exact_p(k1: int, n1: int, k2: int, n2: int) -> float:
     return float(min(1.0, p))
 
 
-def collision_category(collided_with: str | None) -> str:
+def collision_category(collided_with: str | None, moving: Iterable[str] = ()) -> str:
     """What a collision hit, as the paper counts it: ``walls``, ``cylinders``,
-    ``moving_robots`` or ``other`` (from the event's ``"wall:north"``-style name)."""
-    kind = (collided_with or "").split(":", 1)[0]
-    return {"wall": "walls", "cylinder": "cylinders", "robot": "moving_robots"}.get(kind, "other")
+    ``moving_robots`` or ``other``.
+
+    Worlds name what was hit ``"wall:north"``, ``"cylinder2"`` / ``"cylinder:2"``, and a
+    moving obstacle by its scenario name (``moving``, e.g. ``"obstacle1"``) or as
+    ``"robot:obstacle1"``.
+    """
+    other = collided_with or ""
+    kind = other.split(":", 1)[0]
+    if other in set(moving) or kind == "robot":
+        return "moving_robots"
+    if kind.startswith("wall"):
+        return "walls"
+    if kind.startswith("cylinder"):
+        return "cylinders"
+    return "other"
 
 
 def _mean(values: Sequence[float]) -> float | None:
     return round(float(np.mean(values)), 6) if values else None
 
 
-def arm_statistics(summaries: Sequence[Mapping[str, Any]]) -> dict[str, Any]:
+def arm_statistics(summaries: Sequence[Mapping[str, Any]], moving: Iterable[str] = ()) -> dict[str, Any]:
     """The ARM block of ``compare`` for one arm's episode summaries.
 
     Rates are fractions of all trials; ``mean_time_to_goal_s`` is over the successes
     only (``None`` when there are none); ``collisions_by`` counts collisions by what was
-    hit (:func:`collision_category`).
+    hit (:func:`collision_category`; ``moving`` = the moving obstacles' names).
     """
+    moving = set(moving)
     n = len(summaries)
     outcomes = [s["outcome"] for s in summaries]
     k_success = outcomes.count("success")
@@ -376,7 +389,7 @@ def arm_statistics(summaries: Sequence[Mapping[str, Any]]) -> dict[str, Any]:
     by = {"walls": 0, "cylinders": 0, "moving_robots": 0, "other": 0}
     for s in summaries:
         if s["outcome"] == "collision":
-            by[collision_category(s.get("collided_with"))] += 1
+            by[collision_category(s.get("collided_with"), moving)] += 1
     behaviors: dict[str, int] = {}
     for s in summaries:
         for name, count in (s.get("behaviors") or {}).items():
@@ -409,9 +422,11 @@ def arm_statistics(summaries: Sequence[Mapping[str, Any]]) -> dict[str, Any]:
     }
 
 
-def compare_statistics(results: Sequence[TrialResult], arms: Sequence[str] = ARMS) -> dict[str, Any]:
+def compare_statistics(results: Sequence[TrialResult], arms: Sequence[str] = ARMS,
+                       moving: Iterable[str] = ()) -> dict[str, Any]:
     """Per-arm statistics and Fisher's p between the first two arms (``None`` with one arm)."""
-    per_arm = {arm: arm_statistics([r.summary for r in results if r.arm == arm]) for arm in arms}
+    moving = list(moving)
+    per_arm = {arm: arm_statistics([r.summary for r in results if r.arm == arm], moving) for arm in arms}
     p = None
     if len(arms) >= 2:
         a, b = per_arm[arms[0]], per_arm[arms[1]]

@@ -37,7 +37,7 @@ TRACE_TRIALS = 3
 
 def comparison_document(scenario: Scenario, trials: int, seed: int, results: list[TrialResult]) -> dict[str, Any]:
     """What ``compare --json`` prints: ``{"scenario", "trials", "seed", "arms", "fisher_p"}``."""
-    stats = compare_statistics(results, ARMS)
+    stats = compare_statistics(results, ARMS, moving=scenario.moving_obstacle_names())
     return {"scenario": scenario.name, "trials": int(trials), "seed": int(seed), "arms": stats["arms"],
             "fisher_p": stats["fisher_p"]}
 
@@ -136,7 +136,7 @@ def run(args: argparse.Namespace) -> int:
 
 
 def _pct(x: float) -> str:
-    return f"{100 * x:5.1f}%"
+    return f"{100 * x:.1f}%"
 
 
 def format_table(doc: dict[str, Any], scenario: Scenario, jobs: int, wall_s: float) -> str:
@@ -146,22 +146,24 @@ def format_table(doc: dict[str, Any], scenario: Scenario, jobs: int, wall_s: flo
         f"{doc['trials']} trials per arm on the same seeds, seed {doc['seed']}, "
         f"{jobs} job(s), wall time {wall_s:.1f} s",
         "",
-        f"{'arm':<10} {'success':>8} {'rate':>7}  {'95% CI':<16} {'collision':>9} {'timeout':>8} "
-        f"{'time to goal':>13} {'path':>7}",
+        f"{'arm':<16} {'success':>7} {'rate':>6}  {'95% CI':<16}  {'collision':>9} {'timeout':>8} "
+        f"{'time to goal':>12} {'path':>7}",
     ]
     for arm in ARMS:
         a = doc["arms"][arm]
         lo, hi = a["ci95"]
         ttg = "-" if a["mean_time_to_goal_s"] is None else f"{a['mean_time_to_goal_s']:.1f} s"
         path = "-" if a["mean_path_length_m"] is None else f"{a['mean_path_length_m']:.2f} m"
-        label = arm + (" (β≡0)" if arm == "baseline" else "")
+        label = arm + (" (β ≡ 0)" if arm == "baseline" else "")
+        count = f"{a['successes']}/{a['trials']}"
+        ci = f"[{_pct(lo)}, {_pct(hi)}]"
         lines.append(
-            f"{label:<10} {a['successes']:>4}/{a['trials']:<3} {_pct(a['success_rate'])}  "
-            f"[{_pct(lo)}, {_pct(hi)}] {_pct(a['collision_rate']):>9} {_pct(a['timeout_rate']):>8} "
-            f"{ttg:>13} {path:>7}")
+            f"{label:<16} {count:>7} {_pct(a['success_rate']):>6}  {ci:<16}  "
+            f"{_pct(a['collision_rate']):>9} {_pct(a['timeout_rate']):>8} {ttg:>12} {path:>7}")
     p = doc["fisher_p"]
     lines.append("")
-    lines.append(f"Fisher's exact test on successes (two-sided): p = {p:.3g}" if p is not None else "")
+    if p is not None:
+        lines.append(f"Fisher's exact test on successes, baseline vs proposed (two-sided): p = {p:.3g}")
     parts = []
     for arm in ARMS:
         by = doc["arms"][arm]["collisions_by"]
