@@ -29,7 +29,7 @@ from pydantic import (
     model_validator,
 )
 
-from .errors import ScenarioError, format_key_path
+from .errors import ScenarioError, did_you_mean, format_key_path
 from .fileio import load_yaml
 
 __all__ = [
@@ -225,6 +225,8 @@ def load_scenario(path: str | os.PathLike[str]) -> Scenario:
 def scenario_from_dict(doc: Any, file: str | os.PathLike[str] | None = None) -> Scenario:
     """Validate a scenario document; resolve paths relative to ``file``; check geometry."""
     path = Path(file) if file is not None else None
+    if doc is None:
+        raise ScenarioError("the file is empty; a scenario is a mapping with goal, robot and controller", file=path)
     if not isinstance(doc, Mapping):
         raise ScenarioError(f"a scenario must be a mapping, got {type(doc).__name__}", file=path)
     try:
@@ -252,13 +254,25 @@ def _is_union_tag(part: Any) -> bool:
 def _pydantic_message(err: Mapping[str, Any]) -> str:
     msg = str(err.get("msg", "invalid value"))
     if err.get("type") == "extra_forbidden":
-        return "unknown key"
+        loc = err.get("loc") or ()
+        return "unknown key" + (did_you_mean(str(loc[-1]), _known_keys()) if loc else "")
+    if msg.startswith("Value error, "):  # our own validators' messages need no pydantic prefix
+        msg = msg[len("Value error, "):]
     if err.get("type") == "missing":
         return "required key is missing"
     value = err.get("input")
     if isinstance(value, (int, float, str, bool)) or value is None:
         return f"{msg} (got {value!r})"
     return msg
+
+
+def _known_keys() -> set[str]:
+    """Every key some part of a scenario file accepts (for "did you mean" on a typo)."""
+    keys: set[str] = set()
+    for model in (Scenario, PoseSpec, RegionSpec, ArenaSpec, CylinderSpec, StaticObstaclesSpec,
+                  MovingObstacleSpec, GoalSpec, RobotSpec, SensorSpec, ControllerSpec, ExpectSpec):
+        keys.update(model.model_fields)
+    return keys
 
 
 def _resolve(base: Path, p: Path, file: Path | None, key: str) -> Path:

@@ -1,0 +1,4 @@
+# a CPT of words
+name: words
+nodes:
+  - {name: a, states: [t, f], cpt: [half, half]}

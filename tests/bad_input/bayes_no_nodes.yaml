@@ -1,0 +1,3 @@
+# no nodes at all
+name: empty
+nodes: []

@@ -1,0 +1,6 @@
+# theta must be positive
+name: theta
+parameters: {theta: -45}
+goals: {reach_goal: 1.0}
+modules:
+  - {name: go_straight, preconditions: [nothing], add: [reach_goal]}
