@@ -75,9 +75,19 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     _add_json(p)
 
-    p = sub.add_parser("plot", help="PNG figures from a results folder")
+    p = sub.add_parser(
+        "plot", help="PNG figures from a results folder",
+        description="PNG counterparts of the paper's figures from a 'bayesarb compare --out' folder: "
+        "fig2_success.png (success rates with 95% Wilson intervals), fig3_behaviors_angles.png "
+        "(behaviors and heading of both arms from the same start), fig4_trajectory.png (trajectories "
+        "with the avoidances circled, beside the behavior over time) and, with --same-direction, "
+        "fig5_same_direction.png.")
     p.add_argument("results", metavar="RESULTS_DIR")
     p.add_argument("--out", default=None, metavar="DIR", help="where to write (default: RESULTS_DIR)")
+    p.add_argument("--same-direction", nargs="+", default=[], metavar="DIR",
+                   help="compare --out folders of the same-direction scenarios (for example "
+                   "same_direction_left.yaml and same_direction_right.yaml): one column each in "
+                   "fig5_same_direction.png")
 
     p = sub.add_parser("explain", help="why a behavior won at a tick")
     p.add_argument("scenario", metavar="SCENARIO")

@@ -1,0 +1,488 @@
+"""PNG counterparts of the paper's Figures 2–5, from a ``bayesarb compare --out`` folder.
+
+``fig2_success.png``          success-rate bars with 95% Wilson intervals (dark bar: proposed)
+``fig3_behaviors_angles.png`` behavior sequence and heading over time, both arms, same start
+                              (solid: baseline, dashed: proposed)
+``fig4_trajectory.png``       trajectories of the robot and the moving obstacles, with walls,
+                              cylinders and the goal, avoidance events circled; beside it the
+                              behavior over time with the same events
+``fig5_same_direction.png``   trajectory and behavior sequence of each same-direction case
+                              (results folders of ``compare`` on the analysis scenarios)
+
+matplotlib is imported inside the functions that draw (``bayesarb --help`` stays fast), and
+only its object API is used (``Figure`` with the Agg canvas): no pyplot state, no display.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from .errors import InputError
+
+__all__ = [
+    "BEHAVIOR_CODES",
+    "PAPER_REFERENCE",
+    "ResultsFolder",
+    "Scene",
+    "load_results",
+    "avoidance_events",
+    "behavior_series",
+    "plot_success",
+    "plot_behaviors_angles",
+    "plot_trajectory",
+    "plot_same_direction",
+    "plot_results",
+]
+
+#: the y-axis codes of the paper's behavior plots (its Figures 3 and 5), plus follow_light
+BEHAVIOR_CODES: dict[str, int] = {"go_straight": 1, "turn_left": 2, "turn_right": 3, "follow_light": 4}
+
+#: the paper's result (60 trials per arm), drawn as markers on Figure 2 for the paper scenario
+PAPER_REFERENCE: dict[str, float] = {"baseline": 0.52, "proposed": 0.90}
+
+TURNS = ("turn_left", "turn_right")
+_OBSTACLE_COLORS = ["black", "red", "tab:green", "tab:purple", "tab:orange", "tab:brown"]
+_AVOID_COLORS = {"moving": "red", "cylinder": "tab:green", "wall": "darkorange"}
+_AVOID_LABELS = {"moving": "avoiding a moving obstacle", "cylinder": "avoiding a cylinder", "wall": "avoiding a wall"}
+
+
+class PlotInputError(InputError):
+    """A results folder that cannot be plotted (missing or malformed files)."""
+
+
+@dataclass
+class Scene:
+    """What is drawn under a trajectory: the pen, its inner walls, cylinders, the goal."""
+
+    width: float
+    height: float
+    walls: list[tuple[tuple[float, float], tuple[float, float]]]
+    cylinders: list[tuple[float, float, float]]
+    goal: tuple[float, float, float]
+    obstacle_radius: float = 0.035
+
+
+@dataclass
+class ResultsFolder:
+    """A loaded ``compare --out`` folder."""
+
+    path: Path
+    summary: dict[str, Any]
+    traces: dict[tuple[str, int], list[dict[str, Any]]] = field(default_factory=dict)
+
+    @property
+    def name(self) -> str:
+        return str(self.summary.get("scenario", self.path.name))
+
+    def scene(self, seed: int) -> Scene:
+        """The layout of trial ``seed``: from summary.json, else rebuilt from the scenario file."""
+        s = self.summary
+        layout = (s.get("layouts") or {}).get(str(seed))
+        arena, goal = s.get("arena"), s.get("goal")
+        if layout is None or arena is None or goal is None:
+            return _scene_from_scenario(self, seed)
+        cyl = [(float(c["x"]), float(c["y"]), float(c["radius"])) for c in layout.get("cylinders", [])]
+        moving = layout.get("moving") or []
+        r_obst = float(moving[0]["diameter"]) / 2 if moving and "diameter" in moving[0] else 0.035
+        walls = [((float(a[0]), float(a[1])), (float(b[0]), float(b[1]))) for a, b in arena.get("walls", [])]
+        return Scene(float(arena["width"]), float(arena["height"]), walls, cyl,
+                     (float(goal["x"]), float(goal["y"]), float(goal["radius"])), r_obst)
+
+    def trace_seeds(self, arm: str) -> list[int]:
+        order = [int(x) for x in self.summary.get("trace_seeds") or []]
+        have = [seed for (a, seed) in self.traces if a == arm]
+        return [x for x in order if x in have] + sorted(x for x in have if x not in order)
+
+
+def _scene_from_scenario(res: ResultsFolder, seed: int) -> Scene:
+    from .scenario import load_scenario, sample_layout
+
+    file = res.summary.get("scenario_file")
+    if not file:
+        raise PlotInputError("summary.json has no layouts and no scenario_file to rebuild them from",
+                             file=res.path / "summary.json")
+    sc = load_scenario(file)
+    lay = sample_layout(sc, int(seed))
+    r_obst = lay.moving[0].diameter / 2 if lay.moving else 0.035
+    walls = [((float(a[0]), float(a[1])), (float(b[0]), float(b[1]))) for a, b in sc.arena.walls]
+    return Scene(sc.arena.width, sc.arena.height, walls, [(c.x, c.y, c.radius) for c in lay.cylinders],
+                 (sc.goal.x, sc.goal.y, sc.goal.radius), r_obst)
+
+
+def _read_json(path: Path) -> Any:
+    try:
+        return json.loads(path.read_text(encoding="utf-8"))
+    except FileNotFoundError:
+        raise PlotInputError("not found: is this a results folder written by 'bayesarb compare --out'?",
+                             file=path) from None
+    except (OSError, UnicodeDecodeError) as exc:
+        raise PlotInputError(f"cannot read: {exc}", file=path) from None
+    except json.JSONDecodeError as exc:
+        raise PlotInputError(f"invalid JSON: line {exc.lineno}, column {exc.colno}: {exc.msg}", file=path) from None
+
+
+def _read_jsonl(path: Path) -> list[dict[str, Any]]:
+    rows = []
+    try:
+        text = path.read_text(encoding="utf-8")
+    except (OSError, UnicodeDecodeError) as exc:
+        raise PlotInputError(f"cannot read: {exc}", file=path) from None
+    for k, line in enumerate(text.splitlines(), 1):
+        if not line.strip():
+            continue
+        try:
+            row = json.loads(line)
+        except json.JSONDecodeError as exc:
+            raise PlotInputError(f"invalid JSON: {exc.msg}", file=path, key_path=f"line {k}") from None
+        if not isinstance(row, dict) or "pose" not in row or "time" not in row:
+            raise PlotInputError("not a trace row (needs 'time' and 'pose')", file=path, key_path=f"line {k}")
+        rows.append(row)
+    return rows
+
+
+def load_results(folder: str | Path) -> ResultsFolder:
+    """Read ``summary.json`` and every ``traces/<arm>-<seed>.jsonl`` of a compare folder."""
+    path = Path(folder)
+    if not path.exists():
+        raise PlotInputError("results folder not found", file=path)
+    if not path.is_dir():
+        raise PlotInputError("not a folder (give the folder 'bayesarb compare --out' wrote)", file=path)
+    summary = _read_json(path / "summary.json")
+    if not isinstance(summary, dict):
+        raise PlotInputError("must be a JSON object", file=path / "summary.json")
+    arms = summary.get("arms")
+    if not isinstance(arms, dict) or not arms:
+        raise PlotInputError("no 'arms': not a comparison summary", file=path / "summary.json", key_path="arms")
+    for arm, a in arms.items():
+        for key in ("success_rate", "ci95"):
+            if not isinstance(a, dict) or key not in a:
+                raise PlotInputError("missing", file=path / "summary.json", key_path=f"arms.{arm}.{key}")
+    res = ResultsFolder(path, summary)
+    tdir = path / "traces"
+    if tdir.is_dir():
+        for f in sorted(tdir.glob("*.jsonl")):
+            arm, _, seed = f.stem.rpartition("-")
+            if not arm or not seed.isdigit():
+                continue  # not ours
+            res.traces[(arm, int(seed))] = _read_jsonl(f)
+    return res
+
+
+# -- reading traces -----------------------------------------------------------------------
+
+
+def behavior_series(rows: Sequence[Mapping[str, Any]], codes: dict[str, int] | None = None) -> tuple[
+        np.ndarray, np.ndarray, dict[str, int]]:
+    """Time and the code of the running behavior per tick (NaN before the first selection).
+
+    Modules outside :data:`BEHAVIOR_CODES` get the next free codes, in order of appearance.
+    Returns (times, codes, the code table used).
+    """
+    table = dict(BEHAVIOR_CODES if codes is None else codes)
+    t = np.array([float(r["time"]) for r in rows])
+    y = np.full(len(rows), np.nan)
+    for k, r in enumerate(rows):
+        name = r.get("running")
+        if name is None:
+            continue
+        if name not in table:
+            table[name] = max(table.values(), default=0) + 1
+        y[k] = table[name]
+    return t, y, table
+
+
+def headings_deg(rows: Sequence[Mapping[str, Any]]) -> np.ndarray:
+    """The robot's heading per tick in degrees, unwrapped (no jumps at ±180°)."""
+    return np.degrees(np.unwrap(np.array([float(r["pose"][2]) for r in rows]))) if rows else np.array([])
+
+
+def _seg_dist(px: float, py: float, a: Sequence[float], b: Sequence[float]) -> float:
+    ax, ay = a
+    bx, by = b
+    dx, dy = bx - ax, by - ay
+    L2 = dx * dx + dy * dy
+    t = 0.0 if L2 == 0 else max(0.0, min(1.0, ((px - ax) * dx + (py - ay) * dy) / L2))
+    return math.hypot(px - (ax + t * dx), py - (ay + t * dy))
+
+
+def avoidance_events(rows: Sequence[Mapping[str, Any]], scene: Scene | None = None) -> list[dict[str, Any]]:
+    """The ticks where an avoidance starts, as the control loop counts them: a turn is
+    selected that was not already running while ``near_obstacle`` holds.
+
+    With a ``scene``, each event says what was nearest the robot then: ``moving`` (an
+    obstacle robot), ``cylinder`` or ``wall`` (the paper's Figure 4 marks all three).
+    """
+    out = []
+    running = None
+    for r in rows:
+        sel = r.get("selected")
+        if sel in TURNS and sel != running and "near_obstacle" in (r.get("propositions") or []):
+            x, y = float(r["pose"][0]), float(r["pose"][1])
+            what = None
+            if scene is not None:
+                cands = [(math.hypot(x - o[0], y - o[1]) - scene.obstacle_radius, "moving")
+                         for o in (r.get("obstacles") or {}).values()]
+                cands += [(math.hypot(x - cx, y - cy) - cr, "cylinder") for cx, cy, cr in scene.cylinders]
+                w, h = scene.width, scene.height
+                pen = [((0, 0), (w, 0)), ((w, 0), (w, h)), ((w, h), (0, h)), ((0, h), (0, 0))]
+                cands += [(_seg_dist(x, y, a, b), "wall") for a, b in pen + list(scene.walls)]
+                what = min(cands)[1]
+            out.append({"tick": r.get("tick"), "time": float(r["time"]), "x": x, "y": y, "behavior": sel,
+                        "nearest": what})
+        if r.get("running") is not None:
+            running = r.get("running")
+    return out
+
+
+# -- drawing ------------------------------------------------------------------------------
+
+
+def _figure(width: float, height: float) -> Any:
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
+
+    fig = Figure(figsize=(width, height), dpi=110, layout="constrained")
+    FigureCanvasAgg(fig)  # the Agg canvas: PNG output without a display or pyplot
+    return fig
+
+
+def _save(fig: Any, path: Path) -> Path:
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_name(f".{path.name}.tmp.png")
+    fig.savefig(tmp, format="png")
+    tmp.replace(path)  # never a half-written PNG under the final name
+    return path
+
+
+def plot_success(summary: Mapping[str, Any], path: str | Path, reference: Mapping[str, float] | None = None) -> Path:
+    """Figure 2: success rate per arm with its 95% Wilson interval; dark bar = proposed."""
+    arms = [a for a in ("baseline", "proposed") if a in summary["arms"]] + \
+        [a for a in summary["arms"] if a not in ("baseline", "proposed")]
+    fig = _figure(4.2, 4.0)
+    ax = fig.add_subplot()
+    rates = [float(summary["arms"][a]["success_rate"]) for a in arms]
+    lo = [r - float(summary["arms"][a]["ci95"][0]) for a, r in zip(arms, rates)]
+    hi = [float(summary["arms"][a]["ci95"][1]) - r for a, r in zip(arms, rates)]
+    colors = ["0.25" if a == "proposed" else "0.78" for a in arms]
+    x = np.arange(len(arms))
+    ax.bar(x, rates, width=0.6, color=colors, edgecolor="black", yerr=[lo, hi], capsize=6,
+           error_kw={"elinewidth": 1.2})
+    labels = {"baseline": "behavior network\n(β ≡ 0)", "proposed": "proposed\n(Bayesian bias)"}
+    ax.set_xticks(x, [labels.get(a, a) for a in arms])
+    for xi, a, r in zip(x, arms, rates):
+        n = summary["arms"][a].get("trials", summary.get("trials"))
+        k = summary["arms"][a].get("successes")
+        text = f"{100 * r:.0f}%" + (f"\n({k}/{n})" if k is not None and n else "")
+        ax.text(xi, 0.03, text, ha="center", va="bottom", color="white" if a == "proposed" else "black", fontsize=9)
+    if reference:
+        pts = [(xi, reference[a]) for xi, a in zip(x, arms) if a in reference]
+        ax.plot([p[0] for p in pts], [p[1] for p in pts], "D", mfc="none", mec="tab:blue", ms=8,
+                label="paper (60 trials)")
+        ax.legend(loc="upper left", fontsize=8, frameon=False)
+    ax.set_ylim(0, 1.05)
+    ax.set_ylabel("success rate")
+    p = summary.get("fisher_p")
+    ptext = f", Fisher p = {p:.2g}" if isinstance(p, (int, float)) else ""
+    ax.set_title(f"{summary.get('scenario', '')}: {summary.get('trials', '?')} trials per arm, "
+                 f"seed {summary.get('seed', '?')}{ptext}", fontsize=9)
+    return _save(fig, Path(path))
+
+
+def _behavior_axis(ax: Any, table: Mapping[str, int]) -> None:
+    ticks = sorted(table.items(), key=lambda kv: kv[1])
+    ax.set_yticks([v for _, v in ticks], [f"{v} {k.replace('_', ' ')}" for k, v in ticks], fontsize=8)
+    ax.set_ylim(0.5, max(table.values()) + 0.5)
+    ax.set_ylabel("behavior")
+
+
+def plot_behaviors_angles(baseline: Sequence[Mapping[str, Any]], proposed: Sequence[Mapping[str, Any]],
+                          path: str | Path, title: str = "") -> Path:
+    """Figure 3: (a) behavior sequence, (b) heading angle over time; solid = baseline,
+    dashed = proposed, both from the same start."""
+    fig = _figure(7.0, 5.2)
+    ax1, ax2 = fig.subplots(2, 1, sharex=True)
+    _, _, table = behavior_series(list(baseline) + list(proposed))
+    for rows, style, label in ((baseline, "-", "behavior network (β ≡ 0)"), (proposed, "--", "proposed")):
+        t, y, _ = behavior_series(rows, table)
+        ax1.step(t, y, style, where="post", color="black" if style == "-" else "tab:blue", label=label, lw=1.3)
+        ax2.plot(t, headings_deg(rows), style, color="black" if style == "-" else "tab:blue", label=label, lw=1.3)
+    _behavior_axis(ax1, table)
+    ax1.set_title("(a) behaviors", fontsize=9, loc="left")
+    ax1.legend(fontsize=8, loc="upper right", frameon=False)
+    ax2.set_title("(b) heading angle", fontsize=9, loc="left")
+    ax2.set_ylabel("heading (degrees, unwrapped)")
+    ax2.set_xlabel("time (s)")
+    if title:
+        fig.suptitle(title, fontsize=10)
+    return _save(fig, Path(path))
+
+
+def _draw_trajectory(ax: Any, rows: Sequence[Mapping[str, Any]], scene: Scene, events: Sequence[Mapping[str, Any]],
+                     legend: bool = True) -> None:
+    from matplotlib.patches import Circle, Rectangle
+
+    ax.add_patch(Rectangle((0, 0), scene.width, scene.height, fill=False, lw=2.5, ec="saddlebrown"))
+    for a, b in scene.walls:
+        ax.plot([a[0], b[0]], [a[1], b[1]], color="saddlebrown", lw=2.5)
+    gx, gy, gr = scene.goal
+    ax.add_patch(Circle((gx, gy), gr, color="gold", alpha=0.35, lw=0))
+    ax.plot([gx], [gy], "*", color="orange", ms=12, label="goal light")
+    for k, (cx, cy, cr) in enumerate(scene.cylinders):
+        ax.add_patch(Circle((cx, cy), cr, fc="white", ec="0.3", lw=1.2, label="cylinder" if k == 0 else None))
+    names = sorted({n for r in rows for n in (r.get("obstacles") or {})})
+    for k, name in enumerate(names):
+        pts = np.array([r["obstacles"][name][:2] for r in rows if name in (r.get("obstacles") or {})])
+        color = _OBSTACLE_COLORS[k % len(_OBSTACLE_COLORS)]
+        ax.plot(pts[:, 0], pts[:, 1], color=color, lw=1.0, label=name)
+        ax.plot(pts[:1, 0], pts[:1, 1], "o", color=color, ms=3)
+    xy = np.array([r["pose"][:2] for r in rows])
+    if len(xy):
+        ax.plot(xy[:, 0], xy[:, 1], color="tab:blue", lw=1.6, label="robot")
+        ax.plot(xy[:1, 0], xy[:1, 1], "s", color="tab:blue", ms=5)
+        last = rows[-1]
+        if any(e.get("kind") == "collision" and e.get("body", "robot") == "robot" for e in last.get("events") or []):
+            ax.plot(xy[-1:, 0], xy[-1:, 1], "x", color="red", ms=10, mew=2, label="collision")
+    for e in events:
+        color = _AVOID_COLORS.get(e.get("nearest") or "", "tab:cyan")
+        ax.add_patch(Circle((e["x"], e["y"]), 0.05, fill=False, ec=color, lw=1.6, ls="--"))
+    ax.set_xlim(-0.03, scene.width + 0.03)
+    ax.set_ylim(-0.03, scene.height + 0.03)
+    ax.set_aspect("equal")
+    ax.set_xlabel("x (m)")
+    ax.set_ylabel("y (m)")
+    if legend:
+        ax.legend(fontsize=7, loc="best", frameon=True, framealpha=0.8)
+
+
+def _draw_behaviors(ax: Any, rows: Sequence[Mapping[str, Any]], events: Sequence[Mapping[str, Any]]) -> None:
+    t, y, table = behavior_series(rows)
+    ax.step(t, y, where="post", color="tab:blue", lw=1.3)
+    shown: set[str] = set()
+    for e in events:
+        kind = e.get("nearest") or ""
+        label = None
+        if kind not in shown:
+            shown.add(kind)
+            n = sum(1 for x in events if (x.get("nearest") or "") == kind)
+            label = f"{_AVOID_LABELS.get(kind, 'avoidance')} ({n})"
+        ax.plot([e["time"]], [table.get(e["behavior"], np.nan)], "o", ms=11, mfc="none",
+                mec=_AVOID_COLORS.get(kind, "tab:cyan"), mew=1.6, label=label)
+    if shown:
+        ax.legend(fontsize=7, loc="upper right", frameon=False)
+    _behavior_axis(ax, table)
+    ax.set_xlabel("time (s)")
+
+
+def _outcome_text(rows: Sequence[Mapping[str, Any]]) -> str:
+    if not rows:
+        return "empty trace"
+    for e in rows[-1].get("events") or []:
+        if e.get("body", "robot") == "robot" and e.get("kind") == "collision":
+            return f"collision with {e.get('other')}"
+        if e.get("body", "robot") == "robot" and e.get("kind") == "goal":
+            return f"goal reached at {float(rows[-1]['time']):.1f} s"
+    return f"stopped at {float(rows[-1]['time']):.1f} s"
+
+
+def plot_trajectory(rows: Sequence[Mapping[str, Any]], scene: Scene, path: str | Path, title: str = "") -> Path:
+    """Figure 4: (a) trajectories with the avoidance events circled, (b) behavior over time."""
+    events = avoidance_events(rows, scene)
+    fig = _figure(10.0, 4.6)
+    ax1, ax2 = fig.subplots(1, 2, width_ratios=[1, 1.25])
+    _draw_trajectory(ax1, rows, scene, events)
+    ax1.set_title("(a) trajectories", fontsize=9, loc="left")
+    _draw_behaviors(ax2, rows, events)
+    ax2.set_title("(b) behavior over time, avoidances circled", fontsize=9, loc="left")
+    fig.suptitle((title + ": " if title else "") + _outcome_text(rows), fontsize=10)
+    return _save(fig, Path(path))
+
+
+def plot_same_direction(cases: Sequence[tuple[str, Sequence[Mapping[str, Any]], Scene]], path: str | Path) -> Path:
+    """Figure 5: per case (column) the trajectory (top) and the behavior sequence (bottom)."""
+    if not cases:
+        raise PlotInputError("no same-direction case to plot")
+    fig = _figure(4.8 * len(cases), 8.0)
+    axes = fig.subplots(2, len(cases), squeeze=False, height_ratios=[1.4, 1])
+    letters = "abcdefghijklmnopqrstuvwxyz"
+    for k, (label, rows, scene) in enumerate(cases):
+        events = avoidance_events(rows, scene)
+        _draw_trajectory(axes[0][k], rows, scene, events, legend=(k == 0))
+        axes[0][k].set_title(f"({letters[k]}) {label}: {_outcome_text(rows)}", fontsize=9, loc="left")
+        _draw_behaviors(axes[1][k], rows, events)
+        axes[1][k].set_title(f"({letters[len(cases) + k]}) behaviors in ({letters[k]})", fontsize=9, loc="left")
+    return _save(fig, Path(path))
+
+
+# -- the whole folder -----------------------------------------------------------------------
+
+
+def _has_avoidance(rows: Sequence[Mapping[str, Any]]) -> bool:
+    return bool(avoidance_events(rows))
+
+
+def _succeeded(rows: Sequence[Mapping[str, Any]]) -> bool:
+    return bool(rows) and any(e.get("kind") == "goal" for e in rows[-1].get("events") or [])
+
+
+def pick_pair_seed(res: ResultsFolder) -> int | None:
+    """Figure 3's start: the first traced seed where both arms turn to avoid something,
+    else the first seed traced in both arms."""
+    both = [s for s in res.trace_seeds("baseline") if ("proposed", s) in res.traces]
+    for s in both:
+        if _has_avoidance(res.traces[("baseline", s)]) and _has_avoidance(res.traces[("proposed", s)]):
+            return s
+    return both[0] if both else None
+
+
+def pick_trajectory_seed(res: ResultsFolder, arm: str = "proposed") -> int | None:
+    """Figure 4's trial: the first traced seed of ``arm`` that reaches the goal after at
+    least one avoidance, else the first that reaches the goal, else the first traced."""
+    seeds = res.trace_seeds(arm)
+    for test in (lambda r: _succeeded(r) and _has_avoidance(r), _succeeded):
+        for s in seeds:
+            if test(res.traces[(arm, s)]):
+                return s
+    return seeds[0] if seeds else None
+
+
+def plot_results(folder: str | Path, out: str | Path | None = None,
+                 same_direction: Sequence[str | Path] = ()) -> tuple[list[Path], list[str]]:
+    """Write every figure the folder supports; return (files written, notes on what was skipped)."""
+    res = load_results(folder)
+    out_dir = Path(out) if out is not None else res.path
+    written: list[Path] = []
+    notes: list[str] = []
+    reference = PAPER_REFERENCE if res.summary.get("scenario") == "paper" else None
+    written.append(plot_success(res.summary, out_dir / "fig2_success.png", reference))
+    seed = pick_pair_seed(res)
+    if seed is None:
+        notes.append(f"fig3 skipped: {res.path / 'traces'} holds no trial traced in both arms")
+    else:
+        written.append(plot_behaviors_angles(res.traces[("baseline", seed)], res.traces[("proposed", seed)],
+                                             out_dir / "fig3_behaviors_angles.png",
+                                             f"{res.name}, seed {seed}: solid baseline (β ≡ 0), dashed proposed"))
+    seed4 = pick_trajectory_seed(res)
+    if seed4 is None:
+        notes.append(f"fig4 skipped: {res.path / 'traces'} holds no trace of the proposed arm")
+    else:
+        written.append(plot_trajectory(res.traces[("proposed", seed4)], res.scene(seed4),
+                                       out_dir / "fig4_trajectory.png", f"{res.name}, proposed, seed {seed4}"))
+    cases = []
+    for d in same_direction:
+        other = load_results(d)
+        s = pick_trajectory_seed(other)
+        if s is None:
+            raise PlotInputError("holds no trace of the proposed arm (run compare with --out)", file=other.path)
+        cases.append((f"{other.name}, seed {s}", other.traces[("proposed", s)], other.scene(s)))
+    if cases:
+        written.append(plot_same_direction(cases, out_dir / "fig5_same_direction.png"))
+    else:
+        notes.append("fig5 skipped: give the same-direction results folders with --same-direction DIR...")
+    return written, notes

@@ -1,0 +1,115 @@
+"""``bayesarb plot`` on synthetic compare results."""
+
+from __future__ import annotations
+
+import json
+import shutil
+from pathlib import Path
+
+import pytest
+from test_experiment_fakes import fake_factory, write_fake_scenario
+
+from bayesarb import experiment
+from bayesarb.cli import main
+from bayesarb.plotting import avoidance_events, behavior_series, load_results
+
+PNG = b"\x89PNG\r\n\x1a\n"
+
+
+@pytest.fixture(scope="module")
+def results(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    root = tmp_path_factory.mktemp("plot")
+    path = write_fake_scenario(root / "sc")
+    mp = pytest.MonkeyPatch()
+    mp.setattr(experiment, "_default_factory", fake_factory)
+    try:
+        assert main(["compare", str(path), "--trials", "8", "--jobs", "1", "--no-progress", "--json",
+                     "--out", str(root / "res")]) == 0
+    finally:
+        mp.undo()
+    return root / "res"
+
+
+def _pngs(folder: Path) -> dict[str, bytes]:
+    return {p.name: p.read_bytes() for p in folder.glob("*.png")}
+
+
+def test_writes_the_figures(results: Path, tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    out = tmp_path / "figs"
+    assert main(["plot", str(results), "--out", str(out), "--same-direction", str(results), str(results)]) == 0
+    pngs = _pngs(out)
+    assert set(pngs) == {"fig2_success.png", "fig3_behaviors_angles.png", "fig4_trajectory.png",
+                         "fig5_same_direction.png"}
+    assert all(b.startswith(PNG) and len(b) > 5000 for b in pngs.values())
+    text = capsys.readouterr().out
+    assert text.count("wrote ") == 4
+
+
+def test_without_same_direction_fig5_is_skipped_with_a_note(results: Path, tmp_path: Path,
+                                                            capsys: pytest.CaptureFixture[str]) -> None:
+    assert main(["plot", str(results), "--out", str(tmp_path)]) == 0
+    assert "fig5_same_direction.png" not in _pngs(tmp_path)
+    assert "--same-direction" in capsys.readouterr().err
+
+
+def test_layout_rebuilt_from_the_scenario_file(results: Path, tmp_path: Path) -> None:
+    # an older summary without layouts: the scene comes from the scenario file and the seed
+    copy = tmp_path / "res"
+    shutil.copytree(results, copy)
+    summary = json.loads((copy / "summary.json").read_text())
+    seed = summary["trace_seeds"][0]
+    recorded = load_results(copy).scene(seed)
+    del summary["layouts"]
+    (copy / "summary.json").write_text(json.dumps(summary))
+    rebuilt = load_results(copy).scene(seed)
+    assert [v for c in rebuilt.cylinders for v in c] == pytest.approx([v for c in recorded.cylinders for v in c])
+    assert rebuilt.walls == recorded.walls and rebuilt.goal == recorded.goal
+    assert main(["plot", str(copy)]) == 0
+    assert "fig4_trajectory.png" in _pngs(copy)
+
+
+def test_series_and_avoidances_from_rows(results: Path) -> None:
+    res = load_results(results)
+    seed = res.summary["trace_seeds"][0]
+    rows = res.traces[("proposed", seed)]
+    t, y, table = behavior_series(rows)
+    assert len(t) == len(rows) and table["turn_left"] == 2 and table["go_straight"] == 1
+    # the fake turns left at tick 15 with near_obstacle: one avoidance there, as the summary counts it
+    ev = avoidance_events(rows, res.scene(seed))
+    assert [e["tick"] for e in ev] == [15] and ev[0]["behavior"] == "turn_left"
+    lines = [json.loads(x) for x in (results / "trials.jsonl").read_text().splitlines()]
+    (line,) = [x for x in lines if x["arm"] == "proposed" and x["seed"] == seed]
+    assert len(ev) == line["summary"]["avoidances"]
+    assert ev[0]["nearest"] in {"moving", "cylinder", "wall"}
+
+
+def test_an_unknown_module_gets_its_own_code() -> None:
+    rows = [{"time": 0.1, "pose": [0, 0, 0], "running": None}, {"time": 0.2, "pose": [0, 0, 0], "running": "dance"},
+            {"time": 0.3, "pose": [0, 0, 0], "running": "go_straight"}]
+    _, y, table = behavior_series(rows)
+    assert table["dance"] == 5 and y[1] == 5 and y[2] == 1 and y[0] != y[0]  # NaN before any selection
+
+
+@pytest.mark.parametrize("setup, needle", [
+    (lambda d: None, "results folder not found"),
+    (lambda d: d.mkdir(), "summary.json: not found"),
+    (lambda d: (d.mkdir(), (d / "summary.json").write_text("{oops")), "invalid JSON"),
+    (lambda d: (d.mkdir(), (d / "summary.json").write_text('{"scenario": "x"}')), "arms"),
+    (lambda d: (d.mkdir(), (d / "summary.json").write_text('{"arms": {"baseline": {"ci95": [0, 1]}}}')),
+     "arms.baseline.success_rate: missing"),
+])
+def test_bad_folder_exit_2(tmp_path: Path, capsys: pytest.CaptureFixture[str], setup, needle: str) -> None:
+    folder = tmp_path / "bad"
+    setup(folder)
+    assert main(["plot", str(folder)]) == 2
+    err = capsys.readouterr().err
+    assert needle in err and "Traceback" not in err
+
+
+def test_bad_trace_line_exit_2(results: Path, tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    copy = tmp_path / "res"
+    shutil.copytree(results, copy)
+    victim = sorted((copy / "traces").glob("*.jsonl"))[0]
+    victim.write_text(victim.read_text() + '{"tick": 1}\n')
+    assert main(["plot", str(copy)]) == 2
+    assert "not a trace row" in capsys.readouterr().err
