@@ -154,9 +154,9 @@ class ControllerSpec(_Strict):
 class ExpectSpec(_Strict):
     """Regression expectations (``expect:``); the pytest plugin checks them."""
 
-    seeds: list[int] | None = None
+    seeds: list[Annotated[int, Field(ge=0)]] | None = Field(None, min_length=1)
     trials: int | None = Field(None, ge=1)
-    seed: int | None = None
+    seed: int | None = Field(None, ge=0)
     arm: Literal["proposed", "baseline"] = "proposed"
     outcome: Literal["success", "collision", "timeout"] | None = None
     min_success_rate: float | None = Field(None, ge=0, le=1)
@@ -171,7 +171,7 @@ class Scenario(_Strict):
     name: str = "scenario"
     description: str = ""
     world: str = "kinematic"
-    seed: int = 0
+    seed: int = Field(0, ge=0, description="seeds are non-negative integers")
     arena: ArenaSpec = Field(default_factory=ArenaSpec)
     static_obstacles: StaticObstaclesSpec = Field(default_factory=StaticObstaclesSpec)
     moving_obstacles: list[MovingObstacleSpec] = Field(default_factory=list)
