@@ -27,7 +27,7 @@ from bayesarb.interfaces import BehaviorNetwork, TickRecord
 __all__ = ["MaesNetwork", "MinChoNetwork", "TIE_TOLERANCE", "THETA_DECAY", "select"]
 
 #: Activations closer than this (relative to the best) count as tied; ties go to the
-#: module whose name sorts first. Float sums in a different module order may differ in
+#: module whose (behavior, name) sorts first. Float sums in a different module order may differ in
 #: the last bits, so an exact comparison would make the winner depend on file order.
 TIE_TOLERANCE = 1e-9
 #: θ ← THETA_DECAY · θ at a tick where nothing qualifies (the paper's equation 5).
@@ -101,7 +101,9 @@ class _SparseDynamics(BehaviorNetwork):
         self.n = len(self.names)
         self.props = sorted(spec.propositions)
         self.prop_index = {p: j for j, p in enumerate(self.props)}
-        order = sorted(range(self.n), key=lambda i: self.names[i])
+        # ties go to the first (behavior, module name): renaming a module never changes
+        # which behavior wins, and reordering the file changes nothing at all
+        order = sorted(range(self.n), key=lambda i: (spec.modules[i].behavior, self.names[i]))
         self.name_rank = np.empty(self.n, dtype=np.int64)
         self.name_rank[order] = np.arange(self.n)
         m = len(self.props)

@@ -17,13 +17,14 @@ __all__ = ["ReferenceMaes", "ReferenceMinCho"]
 _TIE = 1e-9
 
 
-def _select(names: list[str], alpha: dict[str, float], executable: dict[str, bool], theta: float) -> str | None:
+def _select(names: list[str], alpha: dict[str, float], executable: dict[str, bool], theta: float,
+            behavior: dict[str, str]) -> str | None:
     qualifying = [m for m in names if executable[m] and alpha[m] >= theta]
     if not qualifying:
         return None
     best = max(alpha[m] for m in qualifying)
     tied = [m for m in qualifying if alpha[m] >= best - _TIE * max(1.0, abs(best))]
-    return min(tied)
+    return min(tied, key=lambda m: (behavior[m], m))
 
 
 class _Reference:
@@ -43,7 +44,7 @@ class _Reference:
 
     def _select_and_update(self, alpha: dict[str, float], executable: dict[str, bool]) -> dict:
         theta = self.theta
-        winner = _select(self.names, alpha, executable, theta)
+        winner = _select(self.names, alpha, executable, theta, {m: self.mods[m].behavior for m in self.names})
         carried = dict(alpha)
         if winner is None:
             self.theta = 0.9 * theta
