@@ -1,0 +1,70 @@
+"""The Khepera II robot kit: sensors, behaviors, obstacle motions and a perception.
+
+Registered items (``docs/robot-kit.md`` describes each):
+
+* sensors ``ir`` (eight IR proximity sensors, 0..1023, range 50 mm) and ``light``
+  (eight ambient light sensors, 0..1023, larger = brighter);
+* behaviors ``go_straight``, ``turn_left``, ``turn_right``, ``follow_light``;
+* motions ``wander``, ``waypoints``, ``straight``, ``still`` for moving obstacles;
+* perception ``khepera`` (propositions and evidence; its node contract is
+  :data:`bayesarb_khepera.perception.EVIDENCE_NODES`).
+
+Everything here needs numpy only.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+from bayesarb.hookspecs import hookimpl
+
+from .behaviors import FollowLight, GoStraight, TurnLeft, TurnRight
+from .motions import Still, Straight, Waypoints, Wander, make_motion
+from .perception import EVIDENCE_NODES, PROPOSITIONS, KheperaPerception, make_perception
+from .sensors import SENSOR_ANGLES_DEG, IRSensor, LightSensor, ir_response, make_ir, make_light
+
+__all__ = [
+    "EVIDENCE_NODES",
+    "PROPOSITIONS",
+    "SENSOR_ANGLES_DEG",
+    "IRSensor",
+    "LightSensor",
+    "ir_response",
+    "GoStraight",
+    "TurnLeft",
+    "TurnRight",
+    "FollowLight",
+    "Wander",
+    "Waypoints",
+    "Straight",
+    "Still",
+    "KheperaPerception",
+    "bayesarb_register_sensors",
+    "bayesarb_register_behaviors",
+    "bayesarb_register_motions",
+    "bayesarb_register_perceptions",
+]
+
+
+@hookimpl
+def bayesarb_register_sensors(register: Any) -> None:
+    register("ir", make_ir, size=8, full_scale=1023.0, description="Khepera II IR proximity, 0..1023, 50 mm")
+    register("light", make_light, size=8, full_scale=1023.0, description="ambient light, 0..1023, larger = brighter")
+
+
+@hookimpl
+def bayesarb_register_behaviors(register: Any) -> None:
+    for cls in (GoStraight, TurnLeft, TurnRight, FollowLight):
+        register(cls.name, cls, description=(cls.__doc__ or "").strip().splitlines()[0])
+
+
+@hookimpl
+def bayesarb_register_motions(register: Any) -> None:
+    for cls in (Wander, Waypoints, Straight, Still):
+        register(cls.name, make_motion(cls, cls.name), description=(cls.__doc__ or "").strip().splitlines()[0])
+
+
+@hookimpl
+def bayesarb_register_perceptions(register: Any) -> None:
+    register("khepera", make_perception, sensors="ir,light",
+             description="IR/light to propositions and Bayesian evidence (EVIDENCE_NODES)")

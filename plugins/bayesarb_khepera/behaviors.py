@@ -1,0 +1,112 @@
+"""The paper's four primitive behaviors: Go Straight, Turn Left, Turn Right, Follow Light.
+
+Each is a :class:`~bayesarb.interfaces.Behavior`: ``command(readings, max_speed)`` gives
+the two wheel speeds. The class attributes ``preconditions``, ``add`` and ``delete`` are
+defaults after the paper's Figure 1(b); a behavior network file may override them.
+
+Turns rotate in place by default (``forward=0``): the robot swings its sensors off the
+obstacle without driving into it, and Go Straight then carries it past — the pair gets
+it around a static obstacle. ``forward > 0`` makes a turn an arc instead.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+
+import numpy as np
+
+from bayesarb.interfaces import Behavior, MotorCommand
+
+from .sensors import SENSOR_ANGLES_DEG
+
+__all__ = ["GoStraight", "TurnLeft", "TurnRight", "FollowLight"]
+
+_SENSOR_ANGLES = np.radians(SENSOR_ANGLES_DEG)
+
+
+def _clip(v: float, limit: float) -> float:
+    return float(min(limit, max(-limit, v)))
+
+
+class GoStraight(Behavior):
+    """Both wheels at ``speed * max_speed`` (default full speed)."""
+
+    name = "go_straight"
+    preconditions = ("nothing",)
+    add = ("avoid_obstacle", "near_light", "reach_goal")
+    delete = ()
+
+    def __init__(self, speed: float = 1.0) -> None:
+        self.speed = float(speed)
+
+    def command(self, readings: Mapping[str, np.ndarray], max_speed: float) -> MotorCommand:
+        v = _clip(self.speed * max_speed, max_speed)
+        return MotorCommand(v, v)
+
+
+class _Turn(Behavior):
+    direction = 1.0  # +1 counter-clockwise (left)
+    preconditions = ("near_obstacle", "shade_area")
+    add = ("avoid_obstacle", "nothing")
+    delete = ("near_obstacle",)
+
+    def __init__(self, spin: float = 0.5, forward: float = 0.0) -> None:
+        self.spin = float(spin)
+        self.forward = float(forward)
+
+    def command(self, readings: Mapping[str, np.ndarray], max_speed: float) -> MotorCommand:
+        f, s = self.forward * max_speed, self.direction * self.spin * max_speed
+        return MotorCommand(_clip(f - s, max_speed), _clip(f + s, max_speed))
+
+
+class TurnLeft(_Turn):
+    """Rotate counter-clockwise: wheels ``(forward - spin, forward + spin) * max_speed``."""
+
+    name = "turn_left"
+    direction = 1.0
+
+
+class TurnRight(_Turn):
+    """Rotate clockwise: wheels ``(forward + spin, forward - spin) * max_speed``."""
+
+    name = "turn_right"
+    direction = -1.0
+
+
+class FollowLight(Behavior):
+    """Steer toward the light.
+
+    The bearing of the light is the circular mean of the eight sensor directions
+    weighted by how much each reading exceeds the dimmest one (so uniform noise and
+    ambient level cancel); if every reading is equal it drives straight. Turn rate grows
+    with the bearing (``gain``), forward speed with its cosine, so a light behind the
+    robot makes it rotate in place first.
+    """
+
+    name = "follow_light"
+    preconditions = ("near_light",)
+    add = ("reach_goal",)
+    delete = ()
+
+    def __init__(self, gain: float = 1.0, speed: float = 1.0) -> None:
+        self.gain = float(gain)
+        self.speed = float(speed)
+
+    def bearing(self, light: np.ndarray) -> float:
+        """Bearing of the light in radians from the heading (0 = straight ahead)."""
+        w = np.asarray(light, dtype=float) - float(np.min(light))
+        if float(w.sum()) <= 0.0:
+            return 0.0
+        return float(np.arctan2(np.dot(w, np.sin(_SENSOR_ANGLES)), np.dot(w, np.cos(_SENSOR_ANGLES))))
+
+    def command(self, readings: Mapping[str, np.ndarray], max_speed: float) -> MotorCommand:
+        light = readings.get("light")
+        if light is None:
+            v = self.speed * max_speed
+            return MotorCommand(_clip(v, max_speed), _clip(v, max_speed))
+        a = self.bearing(light)
+        forward = self.speed * max_speed * max(0.0, float(np.cos(a)))
+        turn = max_speed * max(-1.0, min(1.0, self.gain * a / (np.pi / 2)))
+        left, right = forward - turn, forward + turn
+        scale = max(1.0, abs(left) / max_speed, abs(right) / max_speed)
+        return MotorCommand(left / scale, right / scale)

@@ -1,0 +1,207 @@
+"""The ``khepera`` perception: IR and light readings (with a short history) to the
+behavior network's propositions and the Bayesian network's evidence.
+
+:data:`EVIDENCE_NODES` is the contract with Bayesian networks built for this kit: the node
+names and the order of their states. Every soft-evidence vector is a likelihood over
+those states with a floor (``floor``, default 0.05), so a reading raises or lowers a
+state's probability but never makes it certain or impossible.
+
+Sectors of the eight sensors (:data:`SECTORS`): left = 0, 1; front = 2, 3;
+right = 4, 5; rear = 6, 7.
+"""
+
+from __future__ import annotations
+
+import math
+from collections import deque
+from collections.abc import Mapping
+from typing import Any
+
+import numpy as np
+
+from bayesarb.bayesnet import Evidence
+from bayesarb.interfaces import Percept, Perception
+
+from ._params import build
+
+__all__ = [
+    "EVIDENCE_NODES",
+    "PROPOSITIONS",
+    "BEHAVIOR_STATES",
+    "SECTORS",
+    "KheperaPerception",
+    "make_perception",
+]
+
+BEHAVIOR_STATES = ("go_straight", "turn_left", "turn_right", "follow_light", "none")
+
+EVIDENCE_NODES: dict[str, tuple[str, ...]] = {
+    **{f"distance{i}": ("near", "far") for i in range(8)},
+    "distance_of_obstacles": ("approach", "go_away"),
+    "previous_behavior": BEHAVIOR_STATES,
+    "left_object": ("front2left", "left", "rear2left", "none"),
+    "right_object": ("front2right", "right", "rear2right", "none"),
+    "front_object": ("left2front", "front", "right2front", "none"),
+    "rear_object": ("left2rear", "rear", "right2rear", "none"),
+}
+"""Evidence node name -> its states in order. ``previous_behavior`` is hard evidence;
+every other node gets soft evidence (a likelihood per state)."""
+
+PROPOSITIONS = (
+    "nothing",
+    "near_obstacle",
+    "obstacle_left",
+    "obstacle_right",
+    "obstacle_front",
+    "obstacle_rear",
+    "near_light",
+    "shade_area",
+    "at_goal_light",
+)
+
+SECTORS: dict[str, tuple[int, int]] = {"left": (0, 1), "front": (2, 3), "right": (4, 5), "rear": (6, 7)}
+_L, _F, _R, _B = 0, 1, 2, 3  # sector order in the arrays below
+
+
+def _logistic(z: np.ndarray) -> np.ndarray:
+    return 0.5 * (1.0 + np.tanh(0.5 * z))
+
+
+class KheperaPerception(Perception):
+    """Propositions and evidence from the ``ir`` and ``light`` sensors.
+
+    Args:
+        near_threshold: IR value above which a sensor sees an obstacle *near*
+            (default 200, about 28 mm): drives ``near_obstacle``/``nothing``, the
+            ``obstacle_*`` propositions and the centre of the ``distance<i>`` likelihood.
+        presence_threshold: IR value above which an obstacle counts as present in a
+            sector for the trend and direction nodes (default 100, about 37 mm; above
+            the 5 % noise bound of 51).
+        softness: IR units over which a likelihood goes from low to high (default 50).
+        near_light_level: brightest light reading above which ``near_light`` holds (150).
+        shade_level: brightest light reading below which ``shade_area`` holds (800).
+        goal_level: brightest light reading from which ``at_goal_light`` holds (900).
+        window: how many ticks back the trend and the direction change look (default 3).
+        trend_scale: IR units per tick for a clearly rising or falling trend (30).
+        floor: smallest likelihood of any state (0.05).
+    """
+
+    name = "khepera"
+    sensors = ("ir", "light")
+
+    def __init__(self, near_threshold: float = 200.0, presence_threshold: float = 100.0, softness: float = 50.0,
+                 near_light_level: float = 150.0, shade_level: float = 800.0, goal_level: float = 900.0,
+                 window: int = 3, trend_scale: float = 30.0, floor: float = 0.05) -> None:
+        if int(window) < 1:
+            raise ValueError(f"window must be at least 1 tick, got {window!r}")
+        if not 0.0 <= float(floor) < 0.5:
+            raise ValueError(f"floor must lie in [0, 0.5), got {floor!r}")
+        if float(softness) <= 0 or float(trend_scale) <= 0:
+            raise ValueError("softness and trend_scale must be positive")
+        self.near_threshold = float(near_threshold)
+        self.presence_threshold = float(presence_threshold)
+        self.softness = float(softness)
+        self.near_light_level = float(near_light_level)
+        self.shade_level = float(shade_level)
+        self.goal_level = float(goal_level)
+        self.window = int(window)
+        self.trend_scale = float(trend_scale)
+        self.floor = float(floor)
+        self._history: deque[np.ndarray] = deque(maxlen=self.window + 1)
+
+    def reset(self) -> None:
+        self._history.clear()
+
+    # -- pieces (public so tests and tools can look at them) --------------------------
+    def _soft(self, p: np.ndarray | float) -> np.ndarray:
+        return self.floor + (1.0 - 2.0 * self.floor) * np.asarray(p, dtype=float)
+
+    def distance_likelihoods(self, ir: np.ndarray) -> np.ndarray:
+        """``(8, 2)`` likelihoods [near, far]: a logistic in the IR value centred on
+        ``near_threshold`` with scale ``softness``, floored."""
+        p = _logistic((ir - self.near_threshold) / self.softness)
+        return np.stack([self._soft(p), self._soft(1.0 - p)], axis=1)
+
+    def sector_presence(self, ir: np.ndarray) -> np.ndarray:
+        """Per sector (left, front, right, rear), how surely an obstacle is there, in [0, 1]."""
+        p = _logistic((ir - self.presence_threshold) / self.softness)
+        return np.maximum(p[0::2], p[1::2])  # sectors are sensor pairs (0,1), (2,3), (4,5), (6,7)
+
+    def sector_distribution(self, ir: np.ndarray) -> np.ndarray:
+        """Where the obstacle is, as weights over (left, front, right, rear, none) summing to 1:
+        sectors share the surest presence in proportion to their own; ``none`` gets the rest."""
+        s = self.sector_presence(ir)
+        total, top = float(s.sum()), float(s.max())
+        out = np.zeros(5)
+        if total > 0.0:
+            out[:4] = s / total * top
+        out[4] = 1.0 - top
+        return out
+
+    def trend(self) -> float:
+        """Least-squares slope of the largest IR value over the history (IR units per tick)."""
+        if len(self._history) < 2:
+            return 0.0
+        peaks = np.array([float(h.max()) for h in self._history])
+        t = np.arange(len(peaks)) - (len(peaks) - 1) / 2.0
+        return float(np.dot(t, peaks) / np.dot(t, t))
+
+    # -- the interface ---------------------------------------------------------------
+    def perceive(self, readings: Mapping[str, np.ndarray], previous_behavior: str | None) -> Percept:
+        ir = np.asarray(readings["ir"], dtype=float)
+        light = readings.get("light")
+        self._history.append(ir.copy())
+        props: set[str] = set()
+        near = ir > self.near_threshold
+        if near.any():
+            props.add("near_obstacle")
+            for sector, (i, j) in SECTORS.items():
+                if near[i] or near[j]:
+                    props.add(f"obstacle_{sector}")
+        else:
+            props.add("nothing")
+        if light is not None:
+            bright = float(np.max(light))
+            if bright > self.near_light_level:
+                props.add("near_light")
+            if bright < self.shade_level:
+                props.add("shade_area")
+            if bright >= self.goal_level:
+                props.add("at_goal_light")
+        else:
+            props.add("shade_area")
+
+        soft: dict[str, Any] = {}
+        dist = self.distance_likelihoods(ir)
+        for i in range(8):
+            soft[f"distance{i}"] = dist[i].tolist()
+
+        # approach / go away: the trend of the peak reading, uninformative with no obstacle
+        peak_seen = max(float(h.max()) for h in self._history)
+        if len(self._history) >= 2 and peak_seen > self.presence_threshold:
+            a = 1.0 / (1.0 + math.exp(-self.trend() / self.trend_scale))
+            soft["distance_of_obstacles"] = [float(self._soft(a)), float(self._soft(1.0 - a))]
+        else:
+            soft["distance_of_obstacles"] = [1.0, 1.0]
+
+        # direction change: where the obstacle is now versus ``window`` ticks ago
+        now = self.sector_presence(ir)
+        before = self.sector_distribution(self._history[0])
+        bl, bf, br, bb, bn = before
+        f = self.floor
+        n = now[_L]
+        soft["left_object"] = [f + n * bf, f + n * (bl + bn + br), f + n * bb, f + 1.0 - n]
+        n = now[_R]
+        soft["right_object"] = [f + n * bf, f + n * (br + bn + bl), f + n * bb, f + 1.0 - n]
+        n = now[_F]
+        soft["front_object"] = [f + n * bl, f + n * (bf + bn + bb), f + n * br, f + 1.0 - n]
+        n = now[_B]
+        soft["rear_object"] = [f + n * bl, f + n * (bb + bn + bf), f + n * br, f + 1.0 - n]
+
+        prev = previous_behavior if previous_behavior in BEHAVIOR_STATES else "none"
+        return Percept(frozenset(props), Evidence(hard={"previous_behavior": prev}, soft=soft))
+
+
+def make_perception(**params: Any) -> KheperaPerception:
+    """The registered ``khepera`` factory: checks parameter names and values."""
+    return build(KheperaPerception, "perception", "khepera", params)

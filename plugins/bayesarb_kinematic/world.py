@@ -1,0 +1,387 @@
+"""The kinematic world: a 2D walled pen with discs, differential drive and a goal light.
+
+Bodies
+    The pen's four walls (segments from ``(0, 0)`` to ``(width, height)``, named
+    ``wall:south``, ``wall:east``, ``wall:north``, ``wall:west``), the scenario's inner
+    walls (``wall:inner<i>``), static cylinders (the layout's names, ``cylinder<i>``), the
+    controlled robot (``robot``) and the moving obstacle robots (their scenario names).
+    Every robot is a disc with a differential drive.
+
+Motion
+    Wheel speeds are clipped to ``robot.max_speed`` (obstacles: to the larger of their
+    speed and the robot's top speed) and integrated on the exact arc. A control step is
+    cut into a few sub-steps so that the arc never leaves its chord by more than
+    :data:`SAGITTA_TOLERANCE`; on each sub-step the discs move along the chord, inflated
+    by that sagitta, and the exact time of first contact against every segment and disc
+    is solved in closed form. So no contact is missed at any speed, and a body that hits
+    something is stopped at the contact, never inside it.
+
+Collisions
+    The controlled robot hitting anything, or being hit by a moving obstacle, gives an
+    event ``Event("collision", body="robot", other=...)`` and ends the episode
+    (``Observation.done``). A moving obstacle hitting a wall, a cylinder or another
+    obstacle is not a failure: it is reported with ``body=<obstacle name>``, the obstacle
+    stops at the contact and its motion is told (``notify_collision(other)`` when the
+    motion has it) so that it turns away.
+
+Light
+    :meth:`KinematicWorld.light_intensity` models the goal light without occlusion:
+    1.0 inside the lit area (``goal.radius``), outside it an inverse-square falloff of the
+    3D distance to a light ``goal.light_height`` above the floor, continuous at the edge,
+    times a cardioid ``(1 + cos phi) / 2`` for the sensor's facing, blended in over one
+    lit-area radius outside the edge so the field stays continuous.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import numpy as np
+
+from bayesarb.errors import UnknownNameError
+from bayesarb.interfaces import Event, MotorCommand, Observation, Pose, World
+from bayesarb.scenario import Layout, Scenario, sample_layout
+
+from . import geometry as geo
+
+__all__ = ["KinematicWorld", "SAGITTA_TOLERANCE", "WALL_NAMES"]
+
+SAGITTA_TOLERANCE = 5e-5
+"""Largest distance (m) between an arc and the chord a sub-step moves a body along."""
+
+WALL_NAMES = ("wall:south", "wall:east", "wall:north", "wall:west")
+_BACKOFF = 1e-8  # m: a stopped body is left this far outside what it touched
+_MAX_SUBSTEPS = 64
+
+
+def _wrap(a: np.ndarray) -> np.ndarray:
+    return np.arctan2(np.sin(a), np.cos(a))
+
+
+class KinematicWorld(World):
+    """A numpy world for the scenario's arena; see the module docstring for the model.
+
+    Besides the :class:`~bayesarb.interfaces.World` interface it exposes ``layout`` (the
+    episode's :class:`~bayesarb.scenario.Layout`), ``obstacle_poses``, ``time``,
+    ``robot_radius``, ``body_names``, ``segment_names`` and ``cylinder_names``.
+    """
+
+    name = "kinematic"
+
+    def __init__(self, scenario: Scenario) -> None:
+        from bayesarb.plugins import get_host
+
+        self.scenario = scenario
+        self.dt = float(scenario.control_step)
+        self.robot_radius = scenario.robot.diameter / 2.0
+        self.wheel_distance = float(scenario.robot.wheel_distance)
+        self.max_speed = float(scenario.robot.max_speed)
+        w, h = scenario.arena.width, scenario.arena.height
+        segments = [((0.0, 0.0), (w, 0.0)), ((w, 0.0), (w, h)), ((w, h), (0.0, h)), ((0.0, h), (0.0, 0.0))]
+        segments += [tuple(map(tuple, s)) for s in scenario.arena.walls]  # type: ignore[misc]
+        self.segment_names: list[str] = list(WALL_NAMES) + [f"wall:inner{i}" for i in range(len(scenario.arena.walls))]
+        self._seg_a = np.array([s[0] for s in segments], dtype=float)
+        self._seg_b = np.array([s[1] for s in segments], dtype=float)
+        e = self._seg_b - self._seg_a
+        self._ax, self._ay = self._seg_a[:, 0].copy(), self._seg_a[:, 1].copy()
+        self._ex, self._ey = e[:, 0].copy(), e[:, 1].copy()
+        self._size = np.array([w, h], dtype=float)
+        self._inner = len(scenario.arena.walls) > 0
+        host = get_host()
+        # resolve motion names now, so a typo fails when the world is built, not mid-run
+        self._motion_items = [
+            host.get("motion", spec.motion, key_path=f"moving_obstacles[{i}].motion", file=scenario.source)
+            for i, spec in enumerate(scenario.moving_obstacles)
+        ]
+        g = scenario.goal
+        self._goal = np.array([g.x, g.y], dtype=float)
+        self.layout: Layout | None = None
+        self.time = 0.0
+        self._steps = 0
+        self.reset(scenario.seed)
+
+    # -- episode ---------------------------------------------------------------------
+    def reset(self, seed: int) -> Observation:
+        s = self.scenario
+        layout = sample_layout(s, int(seed))
+        self.layout = layout
+        self.cylinder_names = [c.name for c in layout.cylinders]
+        self._cyl_c = np.array([[c.x, c.y] for c in layout.cylinders], dtype=float).reshape(-1, 2)
+        self._cyl_r = np.array([c.radius for c in layout.cylinders], dtype=float)
+        names = [m.name for m in layout.moving]
+        self.body_names = ["robot", *names]
+        self._pos = np.array([layout.robot[:2], *[(m.x, m.y) for m in layout.moving]], dtype=float)
+        self._heading = np.array([layout.robot[2], *[m.heading for m in layout.moving]], dtype=float)
+        self._radius = np.array([self.robot_radius, *[m.diameter / 2.0 for m in layout.moving]], dtype=float)
+        self._cap = np.array([self.max_speed, *[max(m.speed, self.max_speed) for m in layout.moving]], dtype=float)
+        spec_of = [k for k, spec in enumerate(s.moving_obstacles) for _ in range(spec.count)]
+        self._motions: list[Any] = []
+        for k, start in enumerate(layout.moving):
+            motion = self._motion_items[spec_of[k]].factory(speed=start.speed, **dict(start.params))
+            bind = getattr(motion, "bind", None)
+            if callable(bind):
+                bind(name=start.name, radius=start.diameter / 2.0, wheel_distance=self.wheel_distance, dt=self.dt)
+            motion.reset(np.random.default_rng(np.random.SeedSequence([int(seed), 2, k])))
+            self._motions.append(motion)
+        self._masks: dict[str, np.ndarray] = {}
+        self._steps = 0
+        self.time = 0.0
+        self._done = False
+        return self._observation()
+
+    def step(self, command: MotorCommand) -> tuple[Observation, list[Event]]:
+        poses = self._poses()
+        wheels = np.empty((len(self.body_names), 2))
+        wheels[0] = (command.left, command.right)
+        for k, motion in enumerate(self._motions):
+            c = motion.command(poses[k + 1], self, self.time)
+            wheels[k + 1] = (c.left, c.right)
+        wheels = np.clip(np.nan_to_num(wheels), -self._cap[:, None], self._cap[:, None])
+        near = self._may_touch(wheels)
+        contacts = self._drive_free(wheels) if near is None else self._advance(wheels, *near)
+        self._steps += 1
+        self.time = self._steps * self.dt
+        events: list[Event] = []
+        for body, other in contacts:
+            i = self.body_names.index(body)
+            detail = {"x": float(self._pos[i, 0]), "y": float(self._pos[i, 1])}
+            events.append(Event("collision", self.time, body=body, other=other, detail=detail))
+            # tell each obstacle involved (also one that ran into the controlled robot)
+            for name, what in ((body, other), (other[6:], "robot:" + body) if other.startswith("robot:") else ("", "")):
+                if name and name != "robot":
+                    notify = getattr(self._motions[self.body_names.index(name) - 1], "notify_collision", None)
+                    if callable(notify):
+                        notify(what)
+        robot_hit = any(e.body == "robot" for e in events)
+        d_goal = math.hypot(self._pos[0, 0] - self._goal[0], self._pos[0, 1] - self._goal[1])
+        if d_goal <= self.scenario.goal.radius:
+            events.append(Event("goal", self.time, detail={"distance": d_goal}))
+        timeout = self.time >= self.scenario.time_limit - 1e-9
+        if timeout:
+            events.append(Event("timeout", self.time))
+        self._done = self._done or robot_hit or timeout or d_goal <= self.scenario.goal.radius
+        return self._observation(), events
+
+    # -- integration -----------------------------------------------------------------
+    def _may_touch(self, wheels: np.ndarray) -> tuple[bool, bool, bool] | None:
+        """Broad phase: which kinds of contact (segments, cylinders, pairs of robots) are
+        possible within this step; ``None`` when none is.
+
+        A body on an arc stays within its arc length ``|v| dt`` of where it starts, so if
+        a clearance exceeds the reach of the bodies involved that contact is impossible.
+        """
+        reach = np.abs(wheels.sum(axis=1)) * (self.dt / 2.0) + 1e-9
+        pos, r = self._pos, self._radius
+        seg = bool(np.any(np.minimum(pos, self._size - pos).min(axis=1) - r <= reach))
+        if self._inner and not seg:
+            d = geo.point_segment_distance(pos, self._seg_a[4:], self._seg_b[4:])
+            seg = bool(np.any(d.min(axis=1) - r <= reach))
+        cyl = False
+        if len(self._cyl_r):
+            d = np.hypot(pos[:, 0, None] - self._cyl_c[:, 0], pos[:, 1, None] - self._cyl_c[:, 1]) - self._cyl_r
+            cyl = bool(np.any(d.min(axis=1) - r <= reach))
+        pair = False
+        if len(r) > 1:
+            gap = np.hypot(pos[:, 0, None] - pos[:, 0], pos[:, 1, None] - pos[:, 1]) - (r[:, None] + r)
+            np.fill_diagonal(gap, np.inf)
+            pair = bool(np.any(gap <= reach[:, None] + reach))
+        return (seg, cyl, pair) if (seg or cyl or pair) else None
+
+    def _drive_free(self, wheels: np.ndarray) -> list[tuple[str, str]]:
+        """Every body on its exact arc: nothing is within reach (see :meth:`_may_touch`)."""
+        v = wheels.sum(axis=1) / 2.0
+        omega = (wheels[:, 1] - wheels[:, 0]) / self.wheel_distance
+        x, y, th = geo.arc_pose(self._pos[:, 0], self._pos[:, 1], self._heading, v, omega, self.dt)
+        self._pos = np.stack([x, y], axis=1)
+        self._heading = _wrap(th)
+        return []
+
+    def _advance(self, wheels: np.ndarray, seg: bool = True, cyl: bool = True,
+                 pair: bool = True) -> list[tuple[str, str]]:
+        """Move every body one control step; return the contacts as (body, other).
+
+        ``seg``, ``cyl``, ``pair`` say which kinds of contact the broad phase allows.
+        """
+        dt = self.dt
+        v = wheels.sum(axis=1) / 2.0
+        omega = (wheels[:, 1] - wheels[:, 0]) / self.wheel_distance
+        # sagitta of one sub-step's arc: R (1 - cos(dtheta / 2)) <= |v omega| (dt / n)^2 / 8
+        bend = float(np.max(np.abs(v * omega))) * dt * dt / 8.0
+        n = 1 if bend <= SAGITTA_TOLERANCE else min(_MAX_SUBSTEPS, math.ceil(math.sqrt(bend / SAGITTA_TOLERANCE)))
+        x0, y0, th0 = self._pos[:, 0].copy(), self._pos[:, 1].copy(), self._heading.copy()
+        nb = len(v)
+        progress = np.zeros(nb)           # fraction of the control step each body has driven
+        stopped = np.zeros(nb, dtype=bool)
+        contacts: list[tuple[str, str]] = []
+        seen: set[tuple[str, str]] = set()
+        for j in range(n):
+            s1 = (j + 1) / n
+            xe, ye, _ = geo.arc_pose(x0, y0, th0, v, omega, s1 * dt)
+            disp = np.stack([xe, ye], axis=1) - self._pos
+            disp[stopped] = 0.0
+            half = np.abs(omega) * dt / n / 2.0
+            with np.errstate(divide="ignore", invalid="ignore"):
+                sag = np.where(np.abs(omega) > 1e-12, np.abs(v / omega) * (1.0 - np.cos(half)), 0.0)
+            sag[stopped] = 0.0
+            radius = self._radius + sag
+            for _ in range(nb + 1):
+                moving = ~stopped & ((disp * disp).sum(axis=1) > 0.0)
+                if not moving.any():
+                    break
+                t_seg = (geo.toi_segments(self._pos, disp, radius, self._seg_a, self._seg_b) if seg
+                         else np.full((nb, 0), np.inf))
+                t_cyl = geo.toi_discs(self._pos, disp, radius, self._cyl_c, self._cyl_r) if cyl else np.full((nb, 0), np.inf)
+                t_pair = geo.toi_pairs(self._pos, disp, radius) if pair and nb > 1 else np.full((nb, nb), np.inf)
+                t_seg[~moving] = np.inf
+                t_cyl[~moving] = np.inf
+                both_still = ~moving[:, None] & ~moving[None, :]
+                t_pair[both_still] = np.inf
+                t_min = min(t_seg.min(initial=np.inf), t_cyl.min(initial=np.inf), t_pair.min(initial=np.inf))
+                if not t_min <= 1.0:
+                    self._pos += disp
+                    progress[moving] = s1
+                    break
+                # back off a hair so the stopped body stays strictly outside
+                speed = np.sqrt((disp * disp).sum(axis=1))
+                frac = np.where(speed > 0, np.maximum(0.0, t_min - _BACKOFF / np.maximum(speed, 1e-300)), 0.0)
+                self._pos += disp * frac[:, None]
+                progress[moving] += (s1 - progress[moving]) * frac[moving]
+                hit_now = np.zeros(nb, dtype=bool)
+                tol = t_min + 1e-12
+                for b in np.nonzero(moving)[0]:
+                    for i in np.nonzero(t_seg[b] <= tol)[0]:
+                        self._add(contacts, seen, self.body_names[b], self.segment_names[i])
+                        hit_now[b] = True
+                    for i in np.nonzero(t_cyl[b] <= tol)[0]:
+                        self._add(contacts, seen, self.body_names[b], self.cylinder_names[i])
+                        hit_now[b] = True
+                for b, c in zip(*np.nonzero(np.triu(t_pair <= tol, 1))):
+                    hit_now[b] = hit_now[c] = True
+                    nb_, nc_ = self.body_names[b], self.body_names[c]
+                    if nb_ == "robot":
+                        self._add(contacts, seen, "robot", f"robot:{nc_}")
+                    elif nc_ == "robot":
+                        self._add(contacts, seen, "robot", f"robot:{nb_}")
+                    else:
+                        self._add(contacts, seen, nb_, f"robot:{nc_}")
+                        self._add(contacts, seen, nc_, f"robot:{nb_}")
+                stopped |= hit_now
+                disp = disp * (1.0 - frac[:, None])
+                disp[stopped] = 0.0
+        # headings follow each body's progress along its own arc
+        self._heading = _wrap(th0 + omega * dt * np.where(stopped, progress, 1.0))
+        return contacts
+
+    @staticmethod
+    def _add(contacts: list[tuple[str, str]], seen: set[tuple[str, str]], body: str, other: str) -> None:
+        if (body, other) not in seen:
+            seen.add((body, other))
+            contacts.append((body, other))
+
+    # -- sensing -----------------------------------------------------------------------
+    def ray_distances(self, origins: np.ndarray, angles: np.ndarray, max_range: float, exclude: str = "robot",
+                      include_robots: bool = True) -> np.ndarray:
+        """Distance along each ray to the first wall, cylinder or robot; ``inf`` past ``max_range``.
+
+        ``exclude`` names the body carrying the sensor (``"robot"`` or an obstacle's name);
+        ``include_robots=False`` makes the rays ignore every robot (the controlled one and
+        the moving obstacles), as for a wanderer that senses only walls and cylinders.
+        An origin inside a disc gives distance 0.
+        """
+        o = np.asarray(origins, dtype=float).reshape(-1, 2)
+        ang = np.asarray(angles, dtype=float).reshape(-1, 1)
+        if len(o) != len(ang):
+            if len(o) != 1:
+                raise ValueError(f"ray_distances: {len(o)} origins for {len(ang)} angles")
+            o = np.broadcast_to(o, (len(ang), 2))
+        c, sn = np.cos(ang), np.sin(ang)
+        ox, oy = o[:, 0:1], o[:, 1:2]
+        # segments: solve o + s u = a + t e (written out: this is the hot path of every sensor)
+        wx, wy = self._ax - ox, self._ay - oy
+        denom = c * self._ey - sn * self._ex
+        with np.errstate(divide="ignore", invalid="ignore"):
+            dist = (wx * self._ey - wy * self._ex) / denom
+            t = (wx * sn - wy * c) / denom
+        dist[~((dist >= 0.0) & (t >= 0.0) & (t <= 1.0))] = np.inf
+        best = dist.min(axis=1)
+        centers, radii = self._cyl_c, self._cyl_r
+        if include_robots:
+            if exclude not in self.body_names and exclude:
+                raise UnknownNameError("body", exclude, self.body_names)
+            keep = self._keep_mask(exclude)
+            centers = np.concatenate([centers, self._pos[keep]], axis=0)
+            radii = np.concatenate([radii, self._radius[keep]])
+        if len(radii):
+            qx, qy = ox - centers[:, 0], oy - centers[:, 1]
+            b = qx * c + qy * sn
+            cc = qx * qx + qy * qy - radii * radii
+            disc = b * b - cc
+            hit = -b - np.sqrt(np.maximum(disc, 0.0))
+            hit[(disc < 0.0) | (hit < 0.0)] = np.inf
+            hit[cc <= 0.0] = 0.0
+            best = np.minimum(best, hit.min(axis=1))
+        return np.where(best <= max_range, best, np.inf)
+
+    def _keep_mask(self, exclude: str) -> np.ndarray:
+        mask = self._masks.get(exclude)
+        if mask is None:
+            mask = np.array([n != exclude for n in self.body_names])
+            self._masks[exclude] = mask
+        return mask
+
+    def light_intensity(self, points: np.ndarray, angles: np.ndarray) -> np.ndarray:
+        """Light in ``[0, 1]`` from the goal light at ``points (n, 2)`` for sensors facing ``angles``.
+
+        No occlusion: bodies do not cast shadows (see the module docstring for the model).
+        """
+        g = self.scenario.goal
+        pts = np.asarray(points, dtype=float).reshape(-1, 2)
+        ang = np.asarray(angles, dtype=float).reshape(-1)
+        dx, dy = g.x - pts[:, 0], g.y - pts[:, 1]
+        d = np.hypot(dx, dy)
+        R, hgt = g.radius, g.light_height
+        falloff = np.where(d <= R, 1.0, (R * R + hgt * hgt) / (d * d + hgt * hgt))
+        with np.errstate(invalid="ignore", divide="ignore"):
+            cos_phi = np.where(d > 1e-12, (np.cos(ang) * dx + np.sin(ang) * dy) / d, 1.0)
+        facing = 0.5 * (1.0 + cos_phi)
+        blend = np.clip((d - R) / R, 0.0, 1.0)  # 0 at the lit area's edge, 1 one radius out
+        return np.clip(g.intensity * falloff * (1.0 - blend * (1.0 - facing)), 0.0, 1.0)
+
+    # -- state -------------------------------------------------------------------------
+    def _poses(self) -> list[Pose]:
+        return [Pose(float(p[0]), float(p[1]), float(h)) for p, h in zip(self._pos, self._heading)]
+
+    def _observation(self) -> Observation:
+        poses = self._poses()
+        return Observation(self.time, poses[0], dict(zip(self.body_names[1:], poses[1:])), done=self._done)
+
+    @property
+    def robot_pose(self) -> Pose:
+        return Pose(float(self._pos[0, 0]), float(self._pos[0, 1]), float(self._heading[0]))
+
+    @property
+    def obstacle_poses(self) -> dict[str, Pose]:
+        """The moving obstacles' current poses by name."""
+        return dict(zip(self.body_names[1:], self._poses()[1:]))
+
+    def body_pose(self, name: str) -> Pose:
+        """The pose of ``"robot"`` or a moving obstacle by name."""
+        if name not in self.body_names:
+            raise UnknownNameError("body", name, self.body_names)
+        i = self.body_names.index(name)
+        return Pose(float(self._pos[i, 0]), float(self._pos[i, 1]), float(self._heading[i]))
+
+    def body_radius(self, name: str) -> float:
+        if name not in self.body_names:
+            raise UnknownNameError("body", name, self.body_names)
+        return float(self._radius[self.body_names.index(name)])
+
+    def set_robot_pose(self, x: float, y: float, heading: float) -> None:
+        """Place the controlled robot (tests and analysis scripts); no overlap check."""
+        self._pos[0] = (x, y)
+        self._heading[0] = heading
+
+    def close(self) -> None:
+        """Nothing to release."""
+
