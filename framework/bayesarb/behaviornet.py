@@ -44,6 +44,7 @@ __all__ = [
     "load_behavior_network",
     "behavior_network_from_dict",
     "UnachievableGoalWarning",
+    "UnknownNameInNetworkError",
 ]
 
 #: The internal link kinds of the paper's Table 1.
@@ -53,6 +54,12 @@ _TOP_KEYS = ("name", "description", "parameters", "goals", "protected_goals", "m
 _MODULE_KEYS = ("name", "behavior", "preconditions", "add", "delete", "description")
 # Names appear on the command line as ``--state P,Q`` and ``--bias MODULE=x``.
 _FORBIDDEN_CHARS = (",", "=")
+
+
+class UnknownNameInNetworkError(UnknownNameError, ModelError):
+    """An unknown name (behavior, parameter) in a behavior network file: both an
+    :class:`~bayesarb.errors.UnknownNameError` (with "did you mean") and a
+    :class:`~bayesarb.errors.ModelError`."""
 
 
 class UnachievableGoalWarning(UserWarning):
@@ -258,7 +265,7 @@ class BehaviorNetworkSpec:
         """A copy with some parameters replaced (validated; a misspelled name is an error)."""
         for key in overrides:
             if key not in _PARAM_NAMES:
-                raise UnknownNameError("parameter", key, _PARAM_NAMES, file=self.source,
+                raise UnknownNameInNetworkError("parameter", key, _PARAM_NAMES, file=self.source,
                                        key_path=["parameters", key])
         values = {**self.parameters.to_dict(), **overrides}
         params = _build_parameters(values, self.source)
@@ -368,7 +375,8 @@ def behavior_network_from_dict(
         raise _err(f"must be a mapping of parameter: value, got {type(raw_params).__name__}", file, "parameters")
     for key in raw_params:
         if key not in _PARAM_NAMES:
-            raise UnknownNameError("parameter", str(key), _PARAM_NAMES, file=file, key_path=["parameters", str(key)])
+            raise UnknownNameInNetworkError("parameter", str(key), _PARAM_NAMES, file=file,
+                                            key_path=["parameters", str(key)])
     params = _build_parameters({**Parameters().to_dict(), **raw_params}, file)
 
     raw_goals = doc.get("goals", {}) or {}
@@ -407,7 +415,7 @@ def behavior_network_from_dict(
         behavior = raw.get("behavior", mname)
         behavior = _name(behavior, "behavior", file, "modules", i, "behavior")
         if behaviors is not None and behavior not in behaviors:
-            raise UnknownNameError("behavior", behavior, behaviors, file=file,
+            raise UnknownNameInNetworkError("behavior", behavior, behaviors, file=file,
                                    key_path=["modules", i, "behavior"])
         pre = _name_list(raw.get("preconditions"), "proposition", file, "modules", i, "preconditions")
         add = _name_list(raw.get("add"), "proposition", file, "modules", i, "add")
