@@ -110,7 +110,8 @@ class Straight(_Driving):
         self._bumped = False
 
     def notify_collision(self, other: str) -> None:
-        if self._target is None and not other.startswith("robot:"):
+        # a bump into anything (also a robot it cannot see) makes it turn back
+        if self._target is None:
             self._bumped = True
 
     def command(self, pose: Pose, world: World, time: float) -> MotorCommand:
