@@ -68,7 +68,6 @@ def test_the_shipped_example_runs(capsys):
 
 
 @pytest.mark.parametrize("argv,message", [
-    (["--state", "pp"], "unknown proposition 'pp' (did you mean 'p'?)"),
     (["--bias", "aa=1"], "unknown module 'aa' (did you mean 'a'?)"),
     (["--bias", "a"], "expected MODULE=x"),
     (["--bias", "a=lots"], "must be a number"),
@@ -81,6 +80,14 @@ def test_bad_input_exits_2_with_a_message(three, capsys, argv, message):
     assert main(["spread", three, *argv]) == 2
     err = capsys.readouterr().err
     assert message in err and "Traceback" not in err
+
+
+def test_a_typo_in_the_state_is_an_error_an_unused_proposition_a_warning(capsys):
+    assert main(["spread", str(EXAMPLE), "--state", "near_obstacle,shade_ara"]) == 2
+    assert "unknown proposition 'shade_ara' (did you mean 'shade_area'?)" in capsys.readouterr().err
+    # a real perception proposition the network does not use is not a typo of near_obstacle
+    assert main(["spread", str(EXAMPLE), "--state", "near_obstacle,obstacle_left", "--ticks", "1"]) == 0
+    assert "proposition 'obstacle_left' is not used" in capsys.readouterr().err
 
 
 def test_unused_proposition_is_a_warning(three, capsys):

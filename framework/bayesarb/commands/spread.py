@@ -6,13 +6,14 @@
 
 ``--bias MODULE=x`` gives the final β of a module (x ≥ 0, not multiplied by ξ); modules
 without one get 0. A proposition in ``--state`` that the network does not name is an
-error (exit 2) when it looks like a typo of one it names ("did you mean"), otherwise a
-warning on stderr: it cannot change anything and is ignored.
+error (exit 2) when it looks like a typo of one it names (similarity ≥ 0.8: "did you
+mean"), otherwise a warning on stderr: it cannot change anything and is ignored.
 """
 
 from __future__ import annotations
 
 import argparse
+import difflib
 import json
 import math
 import sys
@@ -20,11 +21,14 @@ import warnings
 from collections.abc import Iterable
 
 from ..behaviornet import BehaviorNetworkSpec, UnachievableGoalWarning, load_behavior_network
-from ..errors import InputError, UnknownNameError, did_you_mean
+from ..errors import InputError, UnknownNameError
 from ..interfaces import TickRecord
 from ..plugins import get_host
 
 __all__ = ["run", "parse_state", "parse_bias", "spread", "load_quietly"]
+
+#: similarity (difflib ratio) above which an unknown proposition counts as a typo
+TYPO_CUTOFF = 0.8
 
 _TABLE_COMPONENTS = ("state", "goals", "protected", "backward", "forward", "conflictor", "decay_factor", "bias")
 
@@ -37,8 +41,9 @@ def parse_state(text: str, spec: BehaviorNetworkSpec) -> tuple[frozenset[str], l
     for p in names:
         if p in spec.propositions:
             continue
-        hint = did_you_mean(p, known)
-        if hint:
+        # only a near-certain typo is an error: a perception's real propositions that the
+        # network does not use (obstacle_left next to near_obstacle) must stay a warning
+        if difflib.get_close_matches(p, known, n=1, cutoff=TYPO_CUTOFF):
             raise UnknownNameError("proposition", p, known, key_path="--state")
         notes.append(f"proposition '{p}' is not used by any module of '{spec.name}'; ignored")
     return frozenset(names), notes
