@@ -1,16 +1,45 @@
 """The pybullet world: the same scenario as the kinematic world, simulated by Bullet.
 
-Bodies: a plane (visual only), the pen's four walls and the inner walls as boxes, the
-static cylinders, the controlled robot and the moving obstacles as cylinder bodies.
-The robot and the obstacles are *driven kinematically*: before every physics step
-their base velocity is set from the wheel speeds (linear ``(vl + vr) / 2`` along the
-heading, yaw rate ``(vr - vl) / wheel_distance``), Bullet integrates and its contact
-solver keeps bodies from passing through each other. Roll, pitch and height are locked
-(reset whenever a contact disturbed them), gravity is off and friction is zero, so a
-body stays a disc sliding on the plane, as in the kinematic world.
+Bodies
+    A plane (visual only: bodies float a millimetre above it), the pen's four walls as
+    boxes just outside ``[0, width] x [0, height]`` (``wall:south``, ``wall:east``,
+    ``wall:north``, ``wall:west``), inner walls as thin boxes centred on their segments
+    (``wall:inner<i>``), the layout's static cylinders (``cylinder<i>``), the controlled
+    robot (``robot``) and the moving obstacle robots (their scenario names) as cylinder
+    bodies.
 
-Sensors are shared code (the Khepera kit): they ask :meth:`PybulletWorld.ray_distances`
-and :meth:`PybulletWorld.light_intensity`, both answered with ``rayTestBatch``.
+Driving
+    Each robot is a differential drive *driven kinematically*: before every physics step
+    its base velocity is set from its wheel speeds — linear ``(vl + vr) / 2`` along the
+    heading, yaw rate ``(vr - vl) / wheel_distance`` — and Bullet integrates it while its
+    contact solver keeps bodies from passing through each other. The linear velocity is
+    aimed along the chord of the step's arc, so without contacts a body ends every
+    physics step on the exact differential-drive arc, as in the kinematic world. Gravity
+    is off and friction zero; roll, pitch and height are locked (reset whenever a contact
+    disturbed them), so a body stays an upright disc sliding on the plane. Wheel speeds
+    are clipped as in the kinematic world (the robot to ``robot.max_speed``, an obstacle
+    to the larger of its speed and that).
+
+Steps
+    ``physics_step`` (default ``control_step / 10``) is rounded so that a whole number of
+    physics steps makes one control step. Obstacles choose their command once per control
+    step (``motion.command(pose, world, time)``), the robot's command is held for the step.
+
+Collisions
+    After every physics step, a contact point whose normal force is positive (the solver
+    had to push: the bodies were driven into each other) or whose distance is negative
+    (the shapes overlap) is a collision. The bodies involved stop for the rest of the
+    control step — so the robot is stopped *at* the contact, not inside — and the events
+    are the kinematic world's: the controlled robot's contacts give
+    ``Event("collision", body="robot", other=...)`` (``other`` a wall, a cylinder or
+    ``robot:<name>``) and end the episode; an obstacle's contacts with walls, cylinders and
+    other obstacles are its own events (and its motion's ``notify_collision``).
+
+Sensors
+    Sensors are shared code: they call :meth:`PybulletWorld.ray_distances` (one
+    ``rayTestBatch``, the sensor's own body masked out through its collision group) and
+    :meth:`PybulletWorld.light_intensity` (the kinematic world's light model; with
+    ``shadows=True`` a ``rayTestBatch`` towards the lamp also lets bodies cast shadows).
 
 pybullet is imported by this module; the plugin's ``__init__`` imports this module
 only when a world is built.
@@ -27,7 +56,7 @@ from typing import Any
 
 import numpy as np
 
-from bayesarb.errors import ScenarioError
+from bayesarb.errors import ScenarioError, UnknownNameError
 from bayesarb.interfaces import Event, MotorCommand, Observation, Pose, World
 from bayesarb.plugins import get_host
 from bayesarb.scenario import Layout, Scenario, sample_layout
@@ -35,33 +64,41 @@ from bayesarb.scenario import Layout, Scenario, sample_layout
 from . import GUI_ENV
 from ._quiet import quiet_c_output
 
-with quiet_c_output():  # the banner is printed at import
+with quiet_c_output():  # the C library prints its banner at import
     import pybullet as _pb
 
-__all__ = ["PybulletWorld", "WALL_THICKNESS", "INNER_WALL_THICKNESS", "RAY_HEIGHT"]
+__all__ = [
+    "PybulletWorld",
+    "light_model",
+    "WALL_THICKNESS",
+    "INNER_WALL_THICKNESS",
+    "RAY_HEIGHT",
+    "SOLVER_ITERATIONS",
+]
 
-#: thickness of the pen's outer walls (outside the arena, so it changes nothing inside)
+#: thickness (m) of the pen's outer walls; they lie outside the arena, so it changes nothing inside
 WALL_THICKNESS = 0.02
-#: inner walls are segments in the scenario; here they are boxes this thick, centred
-#: on the segment (rays and bodies meet them half of it earlier than a segment)
+#: inner walls are segments in a scenario; here they are boxes this thick (m) centred on
+#: the segment, so rays and bodies meet them half of it earlier than the kinematic world's
 INNER_WALL_THICKNESS = 0.002
 WALL_HEIGHT = 0.06
 CYLINDER_HEIGHT = 0.06
 ROBOT_HEIGHT = 0.03
-#: moving bodies float this far above the plane: no contact with it, nothing to drag
+ROBOT_MASS = 0.08
+#: moving bodies float this far (m) above the plane: no contact with it, nothing to drag
 LIFT = 0.001
-#: every ray is cast horizontally at this height, through the middle of every body
+#: every ray is cast horizontally at this height (m), through the middle of every body
 RAY_HEIGHT = LIFT + ROBOT_HEIGHT / 2
-#: rays start this far behind their origin so that an origin on or just inside a
-#: surface (a sensor touching a wall) still sees that surface, at distance 0; it is
-#: below half the thinnest body, so a ray cannot enter and leave a body in it
+#: rays start this far (m) behind their origin, so that an origin on or just inside a
+#: surface (a sensor touching a wall) still sees that surface, at distance 0. It is below
+#: half the thinnest body, so a ray cannot enter and leave a body within it.
 RAY_BACKSTEP = 0.0009
+#: fixed constraint-solver iterations per physics step (part of determinism)
 SOLVER_ITERATIONS = 10
 
 _STATIC_GROUP = 1
 _ALL = 0x7FFFFFFF
 _MAX_GROUP_BIT = 30
-_WALL_NAMES = ("south", "east", "north", "west")
 
 
 @dataclass
@@ -69,11 +106,11 @@ class _Mover:
     """A driven body: the controlled robot or a moving obstacle."""
 
     name: str          # "robot" or the obstacle's name
-    label: str         # what another body's event calls it ("robot:<name>")
+    label: str         # what another body's event calls it: "robot" / "robot:<name>"
     body: int
-    group: int
+    group: int         # its collision-group bit (its own rays mask it out)
     radius: float
-    wheel_distance: float
+    cap: float         # wheel-speed limit
     x: float
     y: float
     heading: float
@@ -90,48 +127,83 @@ def _want_gui(gui: bool | None) -> bool:
         return False
     if os.name == "posix" and not os.environ.get("DISPLAY") and not os.environ.get("WAYLAND_DISPLAY"):
         warnings.warn("pybullet GUI requested but no display is available; running headless (DIRECT)",
-                      RuntimeWarning, stacklevel=3)
+                      RuntimeWarning, stacklevel=4)
         return False
     return True
 
 
+def light_model(goal: Any, points: np.ndarray, angles: np.ndarray) -> np.ndarray:
+    """The kinematic world's goal light, unoccluded: values in ``[0, 1]``.
+
+    1.0 inside the lit area (``goal.radius``); outside it an inverse-square falloff of the
+    3D distance to a lamp ``goal.light_height`` above the goal, continuous at the edge,
+    times a cardioid ``(1 + cos phi) / 2`` for the sensor's facing, blended in over one
+    lit-area radius outside the edge. (Kept identical to
+    ``bayesarb_kinematic.world.KinematicWorld.light_intensity``; the agreement test
+    compares the two.)
+    """
+    dx, dy = goal.x - points[:, 0], goal.y - points[:, 1]
+    d = np.hypot(dx, dy)
+    R, hgt = goal.radius, goal.light_height
+    falloff = np.where(d <= R, 1.0, (R * R + hgt * hgt) / (d * d + hgt * hgt))
+    with np.errstate(invalid="ignore", divide="ignore"):
+        cos_phi = np.where(d > 1e-12, (np.cos(angles) * dx + np.sin(angles) * dy) / d, 1.0)
+    facing = 0.5 * (1.0 + cos_phi)
+    blend = np.clip((d - R) / R, 0.0, 1.0)
+    return np.clip(goal.intensity * falloff * (1.0 - blend * (1.0 - facing)), 0.0, 1.0)
+
+
 class PybulletWorld(World):
-    """A :class:`~bayesarb.interfaces.World` simulated by pybullet.
+    """A :class:`~bayesarb.interfaces.World` simulated by pybullet (see the module docstring).
 
     Args:
         scenario: a validated scenario; every scenario file runs unchanged.
         gui: open the pybullet GUI. ``None`` (default) follows the environment variable
             ``BAYESARB_PYBULLET_GUI=1``; without a display it falls back to headless
-            with a warning.
+            (``DIRECT``) with a warning.
+        shadows: let bodies shade the light sensors (a ray towards the lamp); off by
+            default, because the kinematic world's light has no shadows.
 
-    Attributes beyond :class:`World`: ``layout`` (the episode's
-    :class:`~bayesarb.scenario.Layout` from :func:`~bayesarb.scenario.sample_layout`,
-    so both worlds show the same layout for a seed), ``obstacle_poses``, ``time``,
-    ``physics_dt`` and ``substeps`` (physics steps per control step).
+    Besides the :class:`~bayesarb.interfaces.World` interface it exposes, like the
+    kinematic world, ``layout`` (the episode's :class:`~bayesarb.scenario.Layout` from
+    :func:`~bayesarb.scenario.sample_layout`, so both worlds show the same layout for a
+    seed), ``obstacle_poses``, ``time``, ``robot_radius``, ``body_names``,
+    ``segment_names``, ``cylinder_names``, ``body_pose``, ``body_radius`` and
+    ``set_robot_pose``; and ``physics_dt``, ``substeps`` and ``client_id``.
     """
 
     name = "pybullet"
 
-    def __init__(self, scenario: Scenario, gui: bool | None = None) -> None:
+    def __init__(self, scenario: Scenario, gui: bool | None = None, shadows: bool = False) -> None:
         self.scenario = scenario
         self.dt = float(scenario.control_step)
         physics = scenario.physics_step if scenario.physics_step is not None else self.dt / 10
-        if physics > self.dt + 1e-12:
+        if physics > self.dt * (1 + 1e-9):
             raise ScenarioError(f"physics_step {physics} is longer than control_step {self.dt}",
                                 file=scenario.source, key_path="physics_step")
         # a whole number of physics steps per control step, so control ticks stay exact
         self.substeps = max(1, int(round(self.dt / physics)))
         self.physics_dt = self.dt / self.substeps
+        self.shadows = bool(shadows)
+        self.robot_radius = scenario.robot.diameter / 2.0
+        self.wheel_distance = float(scenario.robot.wheel_distance)
+        self.max_speed = float(scenario.robot.max_speed)
+        self.segment_names = ["wall:south", "wall:east", "wall:north", "wall:west"] + [
+            f"wall:inner{i}" for i in range(len(scenario.arena.walls))]
         self._client = -1
         self._closed = False
         self.gui = False
         host = get_host()
-        # motions are built once (unknown names fail here, before any episode)
-        self._motion_items = []
-        for i, spec in enumerate(scenario.moving_obstacles):
-            item = host.get("motion", spec.motion, file=scenario.source, key_path=f"moving_obstacles[{i}].motion")
-            self._motion_items.extend([item] * spec.count)
+        # resolve motion names now, so a typo fails when the world is built, not mid-run
+        self._motion_items = [
+            host.get("motion", spec.motion, file=scenario.source, key_path=f"moving_obstacles[{i}].motion")
+            for i, spec in enumerate(scenario.moving_obstacles)
+        ]
+        self._fastest = max([self.max_speed, *(m.speed for m in scenario.moving_obstacles)])
+        self._spec_of = [i for i, spec in enumerate(scenario.moving_obstacles) for _ in range(spec.count)]
         self._connect(_want_gui(gui))
+        self.layout: Layout | None = None
+        self.time = 0.0
         self.reset(scenario.seed)
 
     # -- client ----------------------------------------------------------------------
@@ -141,23 +213,23 @@ class PybulletWorld(World):
             if gui:
                 cid = _pb.connect(_pb.GUI)
                 if cid < 0:
-                    warnings.warn("pybullet GUI could not be opened; running headless (DIRECT)",
-                                  RuntimeWarning, stacklevel=3)
+                    warnings.warn("pybullet GUI could not be opened (one per process); running headless (DIRECT)",
+                                  RuntimeWarning, stacklevel=4)
             if cid < 0:
                 cid = _pb.connect(_pb.DIRECT)
         if cid < 0:
             raise RuntimeError("pybullet: could not connect a physics client")
         self._client = cid
-        self.gui = bool(gui and _pb.getConnectionInfo(cid)["connectionMethod"] == _pb.GUI)
+        self.gui = gui and _pb.getConnectionInfo(cid)["connectionMethod"] == _pb.GUI
 
     @property
     def client_id(self) -> int:
-        """The pybullet physics client id of this world (``-1`` once closed)."""
+        """This world's pybullet physics client id (``-1`` once closed)."""
         return self._client
 
     def close(self) -> None:
         """Disconnect the physics client. Safe to call more than once."""
-        if self._closed:
+        if getattr(self, "_closed", True):
             return
         self._closed = True
         cid, self._client = self._client, -1
@@ -184,67 +256,67 @@ class PybulletWorld(World):
         if self._closed:
             raise RuntimeError("this pybullet world is closed")
 
-    # -- building --------------------------------------------------------------------
+    # -- episode ---------------------------------------------------------------------
     def reset(self, seed: int) -> Observation:
         """New episode: reset the simulation in the same client and rebuild every body."""
         self._check_open()
         s = self.scenario
         c = self._client
-        self.seed = int(seed)
-        self.layout: Layout = sample_layout(s, self.seed)
+        self.layout = sample_layout(s, int(seed))
         _pb.resetSimulation(physicsClientId=c)
         _pb.setGravity(0, 0, 0, physicsClientId=c)
-        _pb.setTimeStep(self.physics_dt, physicsClientId=c)
         _pb.setPhysicsEngineParameter(
             fixedTimeStep=self.physics_dt,
             numSubSteps=0,
             numSolverIterations=SOLVER_ITERATIONS,
             deterministicOverlappingPairs=1,
-            enableFileCaching=0,
+            # a contact must be in the manifold before the step that closes it
+            contactBreakingThreshold=max(0.02, 3.0 * self._fastest * self.physics_dt),
             physicsClientId=c,
         )
         if self.gui:
             _pb.configureDebugVisualizer(_pb.COV_ENABLE_RENDERING, 0, physicsClientId=c)
         self._names: dict[int, str] = {}
         self._build_static()
-        self._build_movers()
+        self._build_movers(int(seed))
         if self.gui:
             _pb.configureDebugVisualizer(_pb.COV_ENABLE_RENDERING, 1, physicsClientId=c)
             _pb.resetDebugVisualizerCamera(1.2 * max(s.arena.width, s.arena.height), 0, -89.9,
                                            [s.arena.width / 2, s.arena.height / 2, 0], physicsClientId=c)
-        self._ticks = 0
+        self._steps = 0
         self.time = 0.0
         self._done = False
         return self._observation()
 
+    def _static_body(self, body: int, name: str) -> None:
+        c = self._client
+        _pb.setCollisionFilterGroupMask(body, -1, _STATIC_GROUP, _ALL, physicsClientId=c)
+        _pb.changeDynamics(body, -1, lateralFriction=0, spinningFriction=0, rollingFriction=0, restitution=0,
+                           physicsClientId=c)
+        self._names[body] = name
+
     def _box(self, name: str, cx: float, cy: float, half_x: float, half_y: float, yaw: float) -> None:
         c = self._client
-        shape = _pb.createCollisionShape(_pb.GEOM_BOX, halfExtents=[half_x, half_y, WALL_HEIGHT / 2],
-                                         physicsClientId=c)
+        half = [half_x, half_y, WALL_HEIGHT / 2]
+        shape = _pb.createCollisionShape(_pb.GEOM_BOX, halfExtents=half, physicsClientId=c)
         visual = -1
         if self.gui:
-            visual = _pb.createVisualShape(_pb.GEOM_BOX, halfExtents=[half_x, half_y, WALL_HEIGHT / 2],
-                                           rgbaColor=[0.55, 0.5, 0.45, 1], physicsClientId=c)
-        body = _pb.createMultiBody(0, shape, visual, [cx, cy, WALL_HEIGHT / 2],
-                                   _pb.getQuaternionFromEuler([0, 0, yaw]), useMaximalCoordinates=True,
-                                   physicsClientId=c)
+            visual = _pb.createVisualShape(_pb.GEOM_BOX, halfExtents=half, rgbaColor=[0.55, 0.5, 0.45, 1],
+                                           physicsClientId=c)
+        body = _pb.createMultiBody(0, shape, visual, [cx, cy, WALL_HEIGHT / 2], _yaw_quat(yaw),
+                                   useMaximalCoordinates=True, physicsClientId=c)
         self._static_body(body, name)
-
-    def _static_body(self, body: int, name: str) -> None:
-        _pb.setCollisionFilterGroupMask(body, -1, _STATIC_GROUP, _ALL, physicsClientId=self._client)
-        _pb.changeDynamics(body, -1, lateralFriction=0, spinningFriction=0, rollingFriction=0, restitution=0,
-                           physicsClientId=self._client)
-        self._names[body] = name
 
     def _build_static(self) -> None:
         s = self.scenario
         c = self._client
+        assert self.layout is not None
         w, h, t = s.arena.width, s.arena.height, WALL_THICKNESS
         plane = _pb.createCollisionShape(_pb.GEOM_PLANE, physicsClientId=c)
         plane_body = _pb.createMultiBody(0, plane, -1, [0, 0, 0], useMaximalCoordinates=True, physicsClientId=c)
-        # the plane collides with nothing (bodies float above it); it is there for the GUI
+        # the plane is in no collision group: it never enters the broadphase pairs
         _pb.setCollisionFilterGroupMask(plane_body, -1, 0, 0, physicsClientId=c)
-        # outer walls lie outside [0, w] x [0, h]; they overlap at the corners
+        # outer walls: inner faces on the arena's edges, overlapping at the corners
         self._box("wall:south", w / 2, -t / 2, w / 2 + t, t / 2, 0.0)
         self._box("wall:east", w + t / 2, h / 2, t / 2, h / 2 + t, 0.0)
         self._box("wall:north", w / 2, h + t / 2, w / 2 + t, t / 2, 0.0)
@@ -263,14 +335,17 @@ class PybulletWorld(World):
             body = _pb.createMultiBody(0, shape, visual, [cyl.x, cyl.y, CYLINDER_HEIGHT / 2],
                                        useMaximalCoordinates=True, physicsClientId=c)
             self._static_body(body, cyl.name)
+        self.cylinder_names = [cyl.name for cyl in self.layout.cylinders]
+        self._cyl_c = np.array([[cyl.x, cyl.y] for cyl in self.layout.cylinders], dtype=float).reshape(-1, 2)
+        self._cyl_r = np.array([cyl.radius for cyl in self.layout.cylinders], dtype=float)
         if self.gui:
             g = s.goal
             lit = _pb.createVisualShape(_pb.GEOM_CYLINDER, radius=g.radius, length=0.002,
                                         rgbaColor=[1, 0.9, 0.2, 0.5], physicsClientId=c)
             _pb.createMultiBody(0, -1, lit, [g.x, g.y, 0.001], physicsClientId=c)
 
-    def _mover(self, name: str, label: str, bit: int, diameter: float, wheel_distance: float,
-               pose: Sequence[float], rgba: Sequence[float]) -> _Mover:
+    def _mover(self, name: str, label: str, bit: int, diameter: float, cap: float, pose: Sequence[float],
+               rgba: Sequence[float]) -> _Mover:
         c = self._client
         r = diameter / 2
         shape = _pb.createCollisionShape(_pb.GEOM_CYLINDER, radius=r, height=ROBOT_HEIGHT, physicsClientId=c)
@@ -279,7 +354,7 @@ class PybulletWorld(World):
             visual = _pb.createVisualShape(_pb.GEOM_CYLINDER, radius=r, length=ROBOT_HEIGHT, rgbaColor=list(rgba),
                                            physicsClientId=c)
         x, y, heading = (float(v) for v in pose)
-        body = _pb.createMultiBody(0.08, shape, visual, [x, y, RAY_HEIGHT], _yaw_quat(heading),
+        body = _pb.createMultiBody(ROBOT_MASS, shape, visual, [x, y, RAY_HEIGHT], _yaw_quat(heading),
                                    useMaximalCoordinates=True, physicsClientId=c)
         group = 1 << bit
         _pb.setCollisionFilterGroupMask(body, -1, group, _ALL, physicsClientId=c)
@@ -287,26 +362,41 @@ class PybulletWorld(World):
                            linearDamping=0, angularDamping=0, activationState=_pb.ACTIVATION_STATE_DISABLE_SLEEPING,
                            physicsClientId=c)
         self._names[body] = label
-        return _Mover(name, label, body, group, r, wheel_distance, x, y, heading)
+        return _Mover(name, label, body, group, r, cap, x, y, heading)
 
-    def _build_movers(self) -> None:
-        s = self.scenario
-        self._robot = self._mover("robot", "robot", 1, s.robot.diameter, s.robot.wheel_distance, self.layout.robot,
-                                  (0.2, 0.4, 0.9, 1))
+    def _build_movers(self, seed: int) -> None:
+        assert self.layout is not None
+        self._robot = self._mover("robot", "robot", 1, self.scenario.robot.diameter, self.max_speed,
+                                  self.layout.robot, (0.2, 0.4, 0.9, 1))
         self._obstacles: list[_Mover] = []
-        for k, (start, item) in enumerate(zip(self.layout.moving, self._motion_items)):
-            # one collision group bit per moving body so its own rays can skip it; beyond
-            # 29 obstacles the last bit is shared (those obstacles do not see each other)
+        for k, start in enumerate(self.layout.moving):
+            # one collision-group bit per moving body so that its own rays can skip it;
+            # past 29 obstacles the last bit is shared (those obstacles' rays skip each other)
             bit = min(2 + k, _MAX_GROUP_BIT)
-            wheel = s.robot.wheel_distance * start.diameter / s.robot.diameter
-            mover = self._mover(start.name, f"robot:{start.name}", bit, start.diameter, wheel,
-                                (start.x, start.y, start.heading), (0.85, 0.25, 0.2, 1))
-            mover.motion = item.factory(speed=start.speed, **dict(start.params))
-            mover.motion.reset(np.random.default_rng(np.random.SeedSequence([self.seed, 2, k])))
+            mover = self._mover(start.name, f"robot:{start.name}", bit, start.diameter,
+                                max(start.speed, self.max_speed), (start.x, start.y, start.heading),
+                                (0.85, 0.25, 0.2, 1))
+            motion = self._motion_items[self._spec_of[k]].factory(speed=start.speed, **dict(start.params))
+            bind = getattr(motion, "bind", None)
+            if callable(bind):
+                bind(name=start.name, radius=start.diameter / 2.0, wheel_distance=self.wheel_distance, dt=self.dt)
+            motion.reset(np.random.default_rng(np.random.SeedSequence([seed, 2, k])))
+            mover.motion = motion
             self._obstacles.append(mover)
         self._movers = [self._robot, *self._obstacles]
+        self._by_body = {m.body: m for m in self._movers}
         self._by_name = {m.name: m for m in self._movers}
-        self._static_mask = _STATIC_GROUP
+        self.body_names = [m.name for m in self._movers]
+        size = 1 + max(self._names)
+        self._disc_radii = np.zeros(size)
+        self._disc_centres = np.zeros((size, 2))
+        for body, name in self._names.items():
+            if name in self.cylinder_names:
+                cyl = self.layout.cylinders[self.cylinder_names.index(name)]
+                self._disc_radii[body] = cyl.radius
+                self._disc_centres[body] = (cyl.x, cyl.y)
+        for m in self._movers:
+            self._disc_radii[m.body] = m.radius
 
     # -- state -----------------------------------------------------------------------
     @property
@@ -316,64 +406,102 @@ class PybulletWorld(World):
 
     @property
     def obstacle_poses(self) -> dict[str, Pose]:
+        """The moving obstacles' current poses by name."""
         return {m.name: Pose(m.x, m.y, m.heading) for m in self._obstacles}
 
+    def body_pose(self, name: str) -> Pose:
+        """The pose of ``"robot"`` or a moving obstacle by name."""
+        m = self._body(name)
+        return Pose(m.x, m.y, m.heading)
+
+    def body_radius(self, name: str) -> float:
+        return self._body(name).radius
+
+    def _body(self, name: str) -> _Mover:
+        try:
+            return self._by_name[name]
+        except KeyError:
+            raise UnknownNameError("body", name, self.body_names) from None
+
+    def set_robot_pose(self, x: float, y: float, heading: float) -> None:
+        """Place the controlled robot (tests and analysis scripts); no overlap check."""
+        self._check_open()
+        r = self._robot
+        r.x, r.y, r.heading = float(x), float(y), math.atan2(math.sin(heading), math.cos(heading))
+        _pb.resetBasePositionAndOrientation(r.body, (r.x, r.y, RAY_HEIGHT), _yaw_quat(r.heading),
+                                            physicsClientId=self._client)
+        _pb.resetBaseVelocity(r.body, (0, 0, 0), (0, 0, 0), physicsClientId=self._client)
+
     def _observation(self) -> Observation:
-        return Observation(time=self.time, robot=self.robot_pose, obstacles=self.obstacle_poses, done=self._done)
+        return Observation(self.time, self.robot_pose, self.obstacle_poses, done=self._done)
 
     # -- stepping --------------------------------------------------------------------
     def step(self, command: MotorCommand) -> tuple[Observation, list[Event]]:
         """One control step: obstacles choose their commands, then ``substeps`` physics steps."""
         self._check_open()
         c = self._client
-        time_now = self.time
         robot = self._robot
-        robot.left, robot.right = float(command.left), float(command.right)
+        wheels = [(command.left, command.right)]
         for m in self._obstacles:
-            cmd = m.motion.command(Pose(m.x, m.y, m.heading), self, time_now)
-            m.left, m.right = float(cmd.left), float(cmd.right)
-        for m in self._movers:
+            cmd = m.motion.command(Pose(m.x, m.y, m.heading), self, self.time)
+            wheels.append((cmd.left, cmd.right))
+        for m, (left, right) in zip(self._movers, wheels):
+            m.left = _clip(left, m.cap)
+            m.right = _clip(right, m.cap)
             m.stopped = False
-        events: list[Event] = []
+        contacts: list[tuple[str, str]] = []
         seen: set[tuple[str, str]] = set()
         pdt = self.physics_dt
-        for sub in range(self.substeps):
-            t_sub = (self._ticks * self.substeps + sub + 1) * pdt
+        wd = self.wheel_distance
+        for _ in range(self.substeps):
             for m in self._movers:
                 if m.stopped:
-                    _pb.resetBaseVelocity(m.body, (0, 0, 0), (0, 0, 0), physicsClientId=c)
+                    _pb.resetBaseVelocity(m.body, (0.0, 0.0, 0.0), (0.0, 0.0, 0.0), physicsClientId=c)
                     continue
                 v = 0.5 * (m.left + m.right)
-                w = (m.right - m.left) / m.wheel_distance
-                # Bullet moves the body in a straight line per step; aiming that line along
-                # the chord of the wheel-speed arc makes each step end on the exact arc
+                w = (m.right - m.left) / wd
+                # Bullet moves a body on a straight line per step; aiming that line along the
+                # chord of the wheel-speed arc makes each step end on the exact arc
                 half = 0.5 * w * pdt
-                chord = v * (math.sin(half) / half if abs(half) > 1e-9 else 1.0)
+                chord = v * (math.sin(half) / half) if abs(half) > 1e-12 else v
                 a = m.heading + half
                 _pb.resetBaseVelocity(m.body, (chord * math.cos(a), chord * math.sin(a), 0.0), (0.0, 0.0, w),
                                       physicsClientId=c)
             _pb.stepSimulation(physicsClientId=c)
-            touched = self._contacts()
+            touched = self._touching()
             for m in self._movers:
-                self._read_pose(m, locked=m.body in touched)
-            for a, b in sorted(touched_pairs(touched)):
-                self._collision(a, b, t_sub, events, seen)
-        self._ticks += 1
-        self.time = self._ticks * self.dt
+                self._read_pose(m, disturbed=m.body in touched)
+            if touched:
+                self._depenetrate(touched)
+            for a, b in sorted({(min(a, b), max(a, b)) for a, others in touched.items() for b in others}):
+                self._contact(a, b, contacts, seen)
+        self._steps += 1
+        self.time = self._steps * self.dt
+        events: list[Event] = []
+        for body, other in contacts:
+            m = self._by_name[body]
+            events.append(Event("collision", self.time, body=body, other=other, detail={"x": m.x, "y": m.y}))
+            if m is not robot:
+                notify = getattr(m.motion, "notify_collision", None)
+                if callable(notify):
+                    notify(other)
+        robot_hit = any(e.body == "robot" for e in events)
         g = self.scenario.goal
-        if math.hypot(robot.x - g.x, robot.y - g.y) <= g.radius:
-            events.append(Event("goal", self.time, "robot", "goal"))
-            self._done = True
-        if self.time >= self.scenario.time_limit - 1e-9:
-            events.append(Event("timeout", self.time, "robot"))
-            self._done = True
+        d_goal = math.hypot(robot.x - g.x, robot.y - g.y)
+        if d_goal <= g.radius:
+            events.append(Event("goal", self.time, detail={"distance": d_goal}))
+        timeout = self.time >= self.scenario.time_limit - 1e-9
+        if timeout:
+            events.append(Event("timeout", self.time))
+        self._done = self._done or robot_hit or timeout or d_goal <= g.radius
         return self._observation(), events
 
-    def _contacts(self) -> dict[int, set[int]]:
-        """Bodies in contact after this physics step: body -> the bodies it touched.
+    def _touching(self) -> dict[int, set[int]]:
+        """Bodies in contact after this physics step: body id -> the ids it touched.
 
         A contact counts when the solver had to push (normal force > 0: the bodies were
-        driven into each other) or the shapes overlap (negative distance).
+        driven into each other) or the shapes overlap (negative distance); a point merely
+        within Bullet's contact margin does not.
         """
         touched: dict[int, set[int]] = {}
         for point in _pb.getContactPoints(physicsClientId=self._client):
@@ -383,105 +511,192 @@ class PybulletWorld(World):
                 touched.setdefault(b, set()).add(a)
         return touched
 
-    def _read_pose(self, m: _Mover, locked: bool) -> None:
+    def _read_pose(self, m: _Mover, disturbed: bool) -> None:
         c = self._client
         (x, y, z), (qx, qy, qz, qw) = _pb.getBasePositionAndOrientation(m.body, physicsClientId=c)
-        heading = math.atan2(2.0 * (qw * qz + qx * qy), 1.0 - 2.0 * (qy * qy + qz * qz))
-        m.x, m.y, m.heading = x, y, heading
-        if locked or abs(z - RAY_HEIGHT) > 1e-7 or abs(qx) + abs(qy) > 1e-9:
-            # a contact tipped or lifted the disc: put it back upright on its plane
-            _pb.resetBasePositionAndOrientation(m.body, (x, y, RAY_HEIGHT), _yaw_quat(heading), physicsClientId=c)
+        m.x, m.y = x, y
+        m.heading = math.atan2(2.0 * (qw * qz + qx * qy), 1.0 - 2.0 * (qy * qy + qz * qz))
+        if disturbed or abs(z - RAY_HEIGHT) > 1e-9 or abs(qx) + abs(qy) > 1e-12:
+            # a contact tipped, lifted or spun the disc: put it back upright on its plane
+            _pb.resetBasePositionAndOrientation(m.body, (x, y, RAY_HEIGHT), _yaw_quat(m.heading), physicsClientId=c)
+            _pb.resetBaseVelocity(m.body, (0.0, 0.0, 0.0), (0.0, 0.0, 0.0), physicsClientId=c)
 
-    def _collision(self, a: int, b: int, time: float, events: list[Event], seen: set[tuple[str, str]]) -> None:
-        names = self._names
-        for body, other in ((a, b), (b, a)):
-            label = names.get(body, "")
-            mover = self._mover_of(body)
-            if mover is None:
-                continue
-            # the controlled robot's contact with an obstacle is the robot's event only
-            if mover is not self._robot and other == self._robot.body:
-                mover.stopped = True
-                continue
-            mover.stopped = True
-            key = (mover.name, names.get(other, f"body{other}"))
-            if key in seen:
-                continue
-            seen.add(key)
-            del label
-            events.append(Event("collision", time, mover.name, key[1]))
-            if mover is self._robot:
-                self._done = True
+    def _depenetrate(self, touched: dict[int, set[int]]) -> None:
+        """Push the movers of this step's contacts back out to the surfaces they touch.
 
-    def _mover_of(self, body: int) -> _Mover | None:
-        for m in self._movers:
-            if m.body == body:
-                return m
-        return None
+        The solver leaves a body up to about 0.1 mm inside what it hit (more when it turns
+        into it). Contacts are recomputed at the new poses; a mover is moved out along the
+        contact normal by the depth (half each when two movers meet). Between two discs
+        (a robot and a cylinder or another robot) the overlap is solved exactly on their
+        circles, since Bullet's cylinder-cylinder distance is only good to about 0.1 mm.
+        So a body ends stopped at the contact, as in the kinematic world.
+        """
+        c = self._client
+        _pb.performCollisionDetection(physicsClientId=c)
+        pairs = {(min(a, b), max(a, b)) for a, others in touched.items() for b in others}
+        deepest: dict[tuple[int, int], tuple[float, tuple[float, float, float]]] = {}
+        for point in _pb.getContactPoints(physicsClientId=c):
+            a, b, depth = point[1], point[2], point[8]
+            if a in self._by_body or b in self._by_body:
+                if depth < 0.0:
+                    pairs.add((min(a, b), max(a, b)))
+                if depth < deepest.get((a, b), (0.0,))[0]:
+                    deepest[(a, b)] = (depth, point[7])
+        radii = self._disc_radii
+        shift: dict[int, list[float]] = {}
+
+        def push(m: _Mover | None, dx: float, dy: float) -> None:
+            if m is not None:
+                d = shift.setdefault(m.body, [0.0, 0.0])
+                d[0] += dx
+                d[1] += dy
+
+        for a, b in sorted(pairs):
+            ma, mb = self._by_body.get(a), self._by_body.get(b)
+            share = 0.5 if (ma is not None and mb is not None) else 1.0
+            if a < len(radii) and b < len(radii) and radii[a] > 0 and radii[b] > 0:
+                (ax, ay), (bx, by) = self._disc_centre(np.array([a, b]))
+                dist = math.hypot(ax - bx, ay - by)
+                overlap = radii[a] + radii[b] - dist
+                if overlap > 0.0 and dist > 0.0:
+                    ux, uy = (ax - bx) / dist, (ay - by) / dist
+                    push(ma, share * overlap * ux, share * overlap * uy)
+                    push(mb, -share * overlap * ux, -share * overlap * uy)
+                continue
+            for key in ((a, b), (b, a)):
+                if key in deepest:
+                    depth, n = deepest[key]  # the normal points from key[1] towards key[0]
+                    push(self._by_body.get(key[0]), -share * depth * n[0], -share * depth * n[1])
+                    push(self._by_body.get(key[1]), share * depth * n[0], share * depth * n[1])
+                    break
+        for body, (dx, dy) in shift.items():
+            m = self._by_body[body]
+            m.x += dx
+            m.y += dy
+            _pb.resetBasePositionAndOrientation(body, (m.x, m.y, RAY_HEIGHT), _yaw_quat(m.heading), physicsClientId=c)
+
+    def _contact(self, a: int, b: int, contacts: list[tuple[str, str]], seen: set[tuple[str, str]]) -> None:
+        """Stop the movers of a contact pair and record its events (kinematic naming)."""
+        ma, mb = self._by_body.get(a), self._by_body.get(b)
+        pairs: list[tuple[str, str]] = []
+        if ma is not None and mb is not None:
+            if ma is self._robot or mb is self._robot:
+                other = mb if ma is self._robot else ma
+                pairs.append(("robot", other.label))  # the robot's event only
+            else:
+                pairs += [(ma.name, mb.label), (mb.name, ma.label)]
+        elif ma is not None or mb is not None:
+            mover, static = (ma, b) if ma is not None else (mb, a)
+            assert mover is not None
+            pairs.append((mover.name, self._names.get(static, f"body{static}")))
+        for m in (ma, mb):
+            if m is not None:
+                m.stopped = True
+        for pair in pairs:
+            if pair not in seen:
+                seen.add(pair)
+                contacts.append(pair)
 
     # -- sensing ---------------------------------------------------------------------
-    def _ray_mask(self, exclude: str | None, include_robots: bool) -> int:
-        if not include_robots:
-            return self._static_mask
-        mask = _ALL
-        if exclude:
-            m = self._by_name.get(exclude)
-            if m is not None:
-                mask &= ~m.group
-        return mask
-
     def ray_distances(self, origins: np.ndarray, angles: np.ndarray, max_range: float, exclude: str = "robot",
                       include_robots: bool = True) -> np.ndarray:
-        """Distance along each ray to the first body hit (``inf`` beyond ``max_range``).
+        """Distance along each ray to the first wall, cylinder or robot; ``inf`` past ``max_range``.
 
-        One ``rayTestBatch`` at :data:`RAY_HEIGHT`; ``exclude`` names a moving body the
-        rays skip (its collision group is masked out); ``include_robots=False`` sees
-        walls and cylinders only (wanderers do not sense robots).
+        One ``rayTestBatch`` at :data:`RAY_HEIGHT`. ``exclude`` names the body carrying the
+        sensor (``"robot"`` or an obstacle's name; its collision group is masked out);
+        ``include_robots=False`` makes the rays ignore every robot, as for a wanderer that
+        senses only walls and cylinders. An origin inside a disc gives distance 0.
         """
         self._check_open()
         origins = np.asarray(origins, dtype=float).reshape(-1, 2)
         angles = np.asarray(angles, dtype=float).reshape(-1)
         n = len(origins)
+        mask = _STATIC_GROUP
+        if include_robots:
+            mask = _ALL
+            if exclude:
+                mask &= ~self._body(exclude).group
         if n == 0:
             return np.zeros(0)
-        direction = np.stack([np.cos(angles), np.sin(angles)], axis=1)
+        cos, sin = np.cos(angles), np.sin(angles)
         length = float(max_range) + RAY_BACKSTEP
         start = np.empty((n, 3))
-        start[:, :2] = origins - RAY_BACKSTEP * direction
+        start[:, 0] = origins[:, 0] - RAY_BACKSTEP * cos
+        start[:, 1] = origins[:, 1] - RAY_BACKSTEP * sin
         start[:, 2] = RAY_HEIGHT
         end = start.copy()
-        end[:, :2] += length * direction
-        hits = _pb.rayTestBatch(start.tolist(), end.tolist(), collisionFilterMask=self._ray_mask(exclude, include_robots),
-                                physicsClientId=self._client)
-        out = np.full(n, np.inf)
-        for i, hit in enumerate(hits):
-            if hit[0] >= 0:
-                out[i] = max(0.0, hit[2] * length - RAY_BACKSTEP)
-        return out
+        end[:, 0] += length * cos
+        end[:, 1] += length * sin
+        hits = _pb.rayTestBatch(start.tolist(), end.tolist(), collisionFilterMask=mask, physicsClientId=self._client)
+        ids = np.fromiter((h[0] for h in hits), dtype=np.int64, count=n)
+        frac = np.fromiter((h[2] for h in hits), dtype=float, count=n)
+        out = np.where(ids >= 0, frac * length - RAY_BACKSTEP, np.inf)
+        # Bullet's convex ray cast is accurate to about a millimetre on a cylinder (its GJK
+        # tolerance): rayTestBatch decides *what* a ray hits; for a disc body the distance
+        # is then solved exactly on its circle at ray height
+        radius = self._disc_radius(ids)
+        on_disc = radius > 0
+        if on_disc.any():
+            centre = self._disc_centre(ids[on_disc])
+            qx = origins[on_disc, 0] - centre[:, 0]
+            qy = origins[on_disc, 1] - centre[:, 1]
+            b = qx * cos[on_disc] + qy * sin[on_disc]
+            disc = b * b - (qx * qx + qy * qy - radius[on_disc] ** 2)
+            exact = -b - np.sqrt(np.maximum(disc, 0.0))
+            # a grazing ray Bullet counts as a hit and the circle misses keeps Bullet's distance
+            out[on_disc] = np.where(disc >= 0.0, exact, out[on_disc])
+        out = np.maximum(out, 0.0)
+        # Bullet's ray misses a convex shape it starts inside; the kinematic world says 0
+        out[self._inside_disc(origins, exclude if include_robots else None, include_robots)] = 0.0
+        return np.where(out <= max_range, out, np.inf)
+
+    def _disc_radius(self, ids: np.ndarray) -> np.ndarray:
+        table = self._disc_radii
+        ok = (ids >= 0) & (ids < len(table))
+        return np.where(ok, table[np.where(ok, ids, 0)], 0.0)
+
+    def _disc_centre(self, ids: np.ndarray) -> np.ndarray:
+        table = self._disc_centres
+        for m in self._movers:  # movers' rows follow their current poses
+            table[m.body] = (m.x, m.y)
+        return table[ids]
+
+    def _inside_disc(self, points: np.ndarray, exclude: str | None, include_robots: bool) -> np.ndarray:
+        centers, radii = self._cyl_c, self._cyl_r
+        if include_robots:
+            keep = [m for m in self._movers if m.name != exclude]
+            centers = np.concatenate([centers, np.array([[m.x, m.y] for m in keep]).reshape(-1, 2)])
+            radii = np.concatenate([radii, np.array([m.radius for m in keep])])
+        if len(centers) == 0:
+            return np.zeros(len(points), dtype=bool)
+        q = points[:, None, :] - centers[None, :, :]
+        return ((q * q).sum(-1) <= radii[None, :] ** 2).any(axis=1)
 
     def light_intensity(self, points: np.ndarray, angles: np.ndarray) -> np.ndarray:
-        """Light (0..1) reaching each point from the goal light, for a sensor facing ``angles``.
+        """Light in ``[0, 1]`` from the goal light at ``points (n, 2)`` for sensors facing ``angles``.
 
-        The unoccluded response is the kinematic world's model; whether a body shades
-        the point is one ``rayTestBatch`` from each point towards the light.
+        The kinematic world's model (:func:`light_model`); with ``shadows=True`` a point
+        whose ray towards the lamp (``goal.light_height`` above the goal) hits a body is dark.
         """
         self._check_open()
-        points = np.asarray(points, dtype=float).reshape(-1, 2)
-        angles = np.asarray(angles, dtype=float).reshape(-1)
-        g = self.scenario.goal
-        dx = g.x - points[:, 0]
-        dy = g.y - points[:, 1]
-        d = np.hypot(dx, dy)
-        toward = np.arctan2(dy, dx)
-        facing = np.cos(toward - angles)
-        intensity = np.clip(np.where(d <= g.radius, 1.0, (g.radius / np.maximum(d, 1e-12)) ** 2) * g.intensity, 0, 1)
-        intensity *= np.clip(0.5 + 0.5 * facing, 0.0, 1.0)
-        return intensity
+        pts = np.asarray(points, dtype=float).reshape(-1, 2)
+        ang = np.asarray(angles, dtype=float).reshape(-1)
+        out = light_model(self.scenario.goal, pts, ang)
+        if self.shadows and len(pts):
+            g = self.scenario.goal
+            start = np.column_stack([pts, np.full(len(pts), RAY_HEIGHT)])
+            lamp = [[g.x, g.y, RAY_HEIGHT + g.light_height]] * len(pts)
+            mask = _ALL & ~self._robot.group  # the sensors sit on the robot's rim
+            hits = _pb.rayTestBatch(start.tolist(), lamp, collisionFilterMask=mask, physicsClientId=self._client)
+            out = np.where([h[0] >= 0 for h in hits], 0.0, out)
+        return out
 
 
-def touched_pairs(touched: dict[int, set[int]]) -> set[tuple[int, int]]:
-    """Each unordered contact pair once, as ``(smaller id, larger id)``."""
-    return {(min(a, b), max(a, b)) for a, others in touched.items() for b in others}
+def _clip(value: float, cap: float) -> float:
+    value = float(value)
+    if value != value:  # NaN, as the kinematic world's nan_to_num
+        return 0.0
+    return max(-cap, min(cap, value))
 
 
 def _yaw_quat(heading: float) -> tuple[float, float, float, float]:
