@@ -1,0 +1,375 @@
+"""The exact inference engine: junction-tree message passing compiled per evidence
+pattern (see :mod:`bayesarb_exact._junction`), on numpy.
+
+Evidence enters as likelihood vectors λ: hard evidence is the one-hot vector of the
+observed state, soft evidence the given vector scaled to a maximum of 1 (a positive
+factor never changes a posterior, and it keeps every intermediate value at most 1).
+Each node's posterior is its row of the stacked unnormalised marginals divided by the
+row's own sum, so a hard-evidence node comes out exactly one-hot.
+
+Probability zero is told apart from floating-point underflow: when a row's P(evidence)
+comes out below :data:`TINY`, that row is recomputed with every message rescaled to a
+maximum of 1, and only a message or marginal that is exactly zero there means the
+evidence is impossible.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+from typing import Any
+
+import numpy as np
+
+from bayesarb.bayesnet import BayesianNetwork, Evidence, EvidenceBatch
+from bayesarb.errors import EvidenceError, ImpossibleEvidenceError, InputError, UnknownNameError
+from bayesarb.interfaces import InferenceEngine
+
+from ._junction import Program, Structure, build_structure, compile_program
+
+__all__ = ["ExactEngine", "Plan", "TINY"]
+
+#: Batches run in chunks of this many rows.
+CHUNK = 1024
+
+#: Below this P(evidence) a row is recomputed in the rescaled (underflow-safe) mode.
+TINY = 1e-250
+
+_PRODUCT, _MATMUL, _EINSUM, _MUL = 0, 1, 2, 3
+_KINDS = {"product": _PRODUCT, "matmul": _MATMUL, "einsum": _EINSUM, "mul": _MUL}
+
+
+def _execute(program: Program, compiled: list[tuple[Any, ...]], lams: list[np.ndarray],
+             n: int, scaled: bool) -> tuple[list[Any], np.ndarray | None]:
+    """Run the dynamic steps; return the slot values and (scaled mode) the rows whose
+    evidence is impossible."""
+    vals: list[Any] = lams + [None] * (program.n_slots - len(lams))
+    zero = None
+    for code, refs, shapes, const, subs, d_size, outs, plain in compiled:
+        if not refs:
+            d = None
+        elif plain:
+            d = vals[refs[0]]
+        else:
+            d = vals[refs[0]].reshape(shapes[0])
+            for r, sh in zip(refs[1:], shapes[1:]):
+                d = d * vals[r].reshape(sh)
+        if code == _MATMUL:
+            res = const @ d.reshape(d_size, n)
+        elif code == _EINSUM:
+            res = np.einsum(subs, const, d, order="C")
+        elif code == _MUL:
+            res = const if d is None else (d if const is None else d * const)
+        else:
+            res = d
+        single = len(outs) == 1
+        for slot, lo, hi, shape, message, post_refs, post_shapes, after in outs:
+            part = (res if single else res[lo:hi]).reshape(shape)
+            for r, sh in zip(post_refs, post_shapes):
+                part = part * vals[r].reshape(sh)
+            if after is not None:
+                part = after @ part.reshape(-1, n)
+            if scaled and message:
+                peak = part.reshape(-1, n).max(axis=0)
+                hit = peak <= 0
+                zero = hit if zero is None else (zero | hit)
+                part = part / np.where(hit, 1.0, peak)
+            vals[slot] = part
+    return vals, zero
+
+
+class Plan:
+    """Everything fixed for one evidence pattern: which nodes have hard and which soft
+    evidence. Built once per engine and pattern, then reused by every query."""
+
+    def __init__(self, engine: "ExactEngine", hard: Sequence[str], soft: Sequence[str]) -> None:
+        model = engine.model
+        st = engine.structure
+        self.model = model
+        self.structure = st
+        self.hard_names = tuple(hard)
+        self.soft_names = tuple(soft)
+        idx = model.index
+        self.hard_vars = tuple(idx[n] for n in self.hard_names)
+        self.soft_vars = tuple(idx[n] for n in self.soft_names)
+        self.program = compile_program(st, self.hard_vars + self.soft_vars)
+        self.compiled = []
+        for s in self.program.steps:
+            plain = len(s.refs) == 1 and s.shapes[0][:-1] == tuple(k for k in s.shapes[0][:-1] if k != 1) \
+                and s.kind != "product"
+            self.compiled.append((_KINDS[s.kind], s.refs, s.shapes, s.const, s.subs, s.d_size,
+                                  s.outs, plain))
+        # output rows of each marginal place, and each node's rows
+        self.place_rows = []
+        row = 0
+        for (kind, where, vs) in st.places:
+            k = sum(st.cards[v] for v in vs)
+            self.place_rows.append((row, row + k))
+            row += k
+        self.n_rows = row
+        self.node_rows = [(n.name, st.offsets[i], st.offsets[i] + n.cardinality) for i, n in enumerate(model.nodes)]
+        starts = sorted(st.offsets)
+        self._starts = np.array(starts, dtype=np.intp)
+        self._repeat = np.diff(np.append(self._starts, row))
+        self._state_maps = []
+        self._hard_cols = []
+        for name in self.hard_names:
+            node = model.node(name)
+            smap: dict[Any, int] = {s: i for i, s in enumerate(node.states)}
+            smap.update({i: i for i in range(node.cardinality)})
+            self._state_maps.append(smap)
+            eye = np.eye(node.cardinality)
+            cols = [np.ascontiguousarray(eye[:, i:i + 1]) for i in range(node.cardinality)]
+            for c in cols:
+                c.setflags(write=False)
+            self._hard_cols.append(cols)
+        self._eyes = [np.eye(model.node(n).cardinality) for n in self.hard_names]
+        ks = [model.node(n).cardinality for n in self.soft_names]
+        self._soft_cards = tuple(ks)
+        self._uniform = bool(ks) and len(set(ks)) == 1
+        self._soft_shape = (len(ks), ks[0]) if ks else (0, 0)
+
+    @property
+    def info(self) -> dict[str, Any]:
+        """What the plan does, for benchmarks and curious users."""
+        return {
+            "hard": list(self.hard_names),
+            "soft": list(self.soft_names),
+            "flops_per_row": self.program.flops_per_row,
+            **self.program.info,
+        }
+
+    # -- single query --------------------------------------------------------------
+    def single(self, hard: Mapping[str, Any], soft: Mapping[str, Any]) -> dict[str, np.ndarray]:
+        lams: list[np.ndarray] = []
+        for name, smap, cols in zip(self.hard_names, self._state_maps, self._hard_cols):
+            state = hard[name]
+            try:
+                if state.__class__ is bool:
+                    raise KeyError(state)
+                lams.append(cols[smap[state]])
+            except (KeyError, TypeError):
+                lams.append(cols[self.model.state_index(name, state)])
+        if self.soft_names:
+            vecs = [soft[n] for n in self.soft_names]
+            if self._uniform:
+                try:
+                    arr = np.array(vecs, dtype=float)
+                except (TypeError, ValueError):
+                    arr = None
+                if arr is None or arr.shape != self._soft_shape:
+                    self._soft_error(vecs)
+                peak = arr.max(axis=1, keepdims=True)
+                if not (arr.min() >= 0.0 and peak.min() > 0.0 and peak.max() < np.inf):
+                    self._soft_error(vecs)
+                lams.extend((arr / peak)[:, :, None])
+            else:
+                for name, vec in zip(self.soft_names, vecs):
+                    a = self.model.check_likelihood(name, vec)
+                    if a.ndim != 1:
+                        raise EvidenceError(f"soft evidence on '{name}' must be one vector, got shape {a.shape}")
+                    lams.append((a / a.max())[:, None])
+        p = self._run(lams, 1)
+        if p is None:
+            raise self._impossible_single(hard, soft)
+        return {name: p[a:b, 0] for name, a, b in self.node_rows}
+
+    def _soft_error(self, vecs: Sequence[Any]) -> None:
+        for name, vec in zip(self.soft_names, vecs):
+            a = self.model.check_likelihood(name, vec)
+            if a.ndim != 1:
+                raise EvidenceError(f"soft evidence on '{name}' must be one vector, got shape {a.shape}")
+        raise EvidenceError("invalid soft evidence")  # pragma: no cover - check_likelihood raised
+
+    def _run(self, lams: list[np.ndarray], n: int, first_row: int = 0, total: int = 1) -> np.ndarray | None:
+        """Posteriors stacked ``(rows, n)``; ``None`` (n == 1) when impossible."""
+        u = self._unnormalised(lams, n, scaled=False)[0]
+        sums = np.add.reduceat(u, self._starts, axis=0)
+        low = sums.min(axis=0)
+        if n == 1:
+            if not low[0] > TINY:
+                u, zero = self._unnormalised(lams, 1, scaled=True)
+                sums = np.add.reduceat(u, self._starts, axis=0)
+                if (zero is not None and zero[0]) or not sums.min() > 0:
+                    return None
+            return u / np.repeat(sums, self._repeat, axis=0)
+        bad = np.flatnonzero(~(low > TINY))
+        if bad.size:
+            sub = [lam[:, bad] if lam.shape[-1] == n else lam for lam in lams]
+            us, zero = self._unnormalised([np.ascontiguousarray(s) for s in sub], bad.size, scaled=True)
+            ss = np.add.reduceat(us, self._starts, axis=0)
+            dead = ~(ss.min(axis=0) > 0)
+            if zero is not None:
+                dead |= zero
+            if dead.any():
+                raise ImpossibleEvidenceError(self._impossible_rows(bad[dead] + first_row, total))
+            u[:, bad] = us
+            sums[:, bad] = ss
+        return u / np.repeat(sums, self._repeat, axis=0)
+
+    def _unnormalised(self, lams: list[np.ndarray], n: int, scaled: bool) -> tuple[np.ndarray, np.ndarray | None]:
+        vals, zero = _execute(self.program, self.compiled, lams, n, scaled)
+        u = np.empty((self.n_rows, n))
+        for (a, b), out in zip(self.place_rows, self.program.outputs):
+            if out[0] == "const":
+                u[a:b] = out[1][:, None]
+            else:
+                t = vals[out[1]].reshape(-1, n)
+                u[a:b] = t if out[2] is None else out[2] @ t
+        return u, zero
+
+    def _describe(self, hard: Mapping[str, Any], soft: Mapping[str, Any]) -> str:
+        parts = [f"{k}={v}" for k, v in hard.items()]
+        parts += [f"{k}~{np.round(np.asarray(v, dtype=float), 6).tolist()}" for k, v in soft.items()]
+        return ", ".join(parts)
+
+    def _impossible_single(self, hard: Mapping[str, Any], soft: Mapping[str, Any]) -> ImpossibleEvidenceError:
+        return ImpossibleEvidenceError(
+            f"the evidence {self._describe(hard, soft)} has probability zero under network "
+            f"'{self.model.name}': no posterior exists",
+            file=self.model.source,
+        )
+
+    def _impossible_rows(self, rows: np.ndarray, n: int) -> str:
+        shown = ", ".join(str(int(r)) for r in rows[:20]) + (", ..." if rows.size > 20 else "")
+        return (f"the evidence has probability zero under network '{self.model.name}' in "
+                f"{rows.size} of {n} row(s): {shown}; no posterior exists for them")
+
+    # -- batch ---------------------------------------------------------------------
+    def batch(self, batch: EvidenceBatch) -> dict[str, np.ndarray]:
+        n = int(batch.size)
+        if n == 0:
+            return {node.name: np.empty((0, node.cardinality)) for node in self.model.nodes}
+        lams: list[np.ndarray] = []
+        for name, eye in zip(self.hard_names, self._eyes):
+            raw = np.asarray(batch.hard[name])
+            if raw.shape != (n,) or not (np.issubdtype(raw.dtype, np.integer)):
+                raise EvidenceError(
+                    f"hard evidence on '{name}' must be an integer array of shape ({n},), "
+                    f"got {raw.dtype} {raw.shape}")
+            bad = np.flatnonzero((raw < 0) | (raw >= eye.shape[0]))
+            if bad.size:
+                raise EvidenceError(
+                    f"hard evidence on '{name}': state index out of range 0..{eye.shape[0] - 1} "
+                    f"in row(s) {', '.join(map(str, bad[:20].tolist()))}")
+            lams.append(np.ascontiguousarray(eye[:, raw]))
+        for name, k in zip(self.soft_names, self._soft_cards):
+            try:
+                arr = np.asarray(batch.soft[name], dtype=float)
+            except (TypeError, ValueError):
+                raise EvidenceError(f"soft evidence on '{name}' is not an array of numbers") from None
+            if arr.shape != (n, k):
+                raise EvidenceError(
+                    f"soft evidence on '{name}' has shape {arr.shape}, expected ({n}, {k}) "
+                    f"(the node has {k} states)")
+            peak = arr.max(axis=1)
+            bad = np.flatnonzero(~np.isfinite(peak) | (arr.min(axis=1) < 0) | np.isnan(arr.min(axis=1)))
+            if bad.size:
+                raise EvidenceError(
+                    f"soft evidence on '{name}' must be finite and non-negative: row(s) "
+                    f"{', '.join(map(str, bad[:20].tolist()))}")
+            bad = np.flatnonzero(~(peak > 0))
+            if bad.size:
+                raise EvidenceError(
+                    f"soft evidence on '{name}' is all zero (no state possible) in row(s) "
+                    f"{', '.join(map(str, bad[:20].tolist()))}")
+            lams.append(np.ascontiguousarray((arr / peak[:, None]).T))
+        if n <= CHUNK:
+            p = self._run(lams, n, 0, n)
+        else:
+            # chunks keep the intermediate tables in cache
+            p = np.empty((self.n_rows, n))
+            for lo in range(0, n, CHUNK):
+                hi = min(n, lo + CHUNK)
+                part = [np.ascontiguousarray(lam[:, lo:hi]) for lam in lams]
+                p[:, lo:hi] = self._run(part, hi - lo, lo, n)
+        assert p is not None
+        return {name: p[a:b].T for name, a, b in self.node_rows}
+
+
+class ExactEngine(InferenceEngine):
+    """Exact posterior marginals by a junction tree compiled per evidence pattern.
+
+    Options:
+        merge_limit: neighbouring cliques whose union table has at most this many
+            entries are merged (fewer, larger steps; default 64).
+        max_clique: refuse networks whose largest clique table exceeds this
+            (default 2**24 entries).
+        cache: reuse the compiled plan of an evidence pattern (default ``True``;
+            ``False`` recompiles on every query, which only benchmarks want).
+    """
+
+    name = "exact"
+    exact = True
+
+    _OPTIONS = ("merge_limit", "max_clique", "cache")
+
+    def __init__(self, model: BayesianNetwork, **options: Any) -> None:
+        unknown = sorted(set(options) - set(self._OPTIONS))
+        if unknown:
+            raise UnknownNameError("option of engine 'exact'", unknown[0], self._OPTIONS)
+        super().__init__(model, **options)
+        self.merge_limit = int(options.get("merge_limit", 64))
+        self.max_clique = int(options.get("max_clique", 2**24))
+        self.cache = bool(options.get("cache", True))
+        self.structure: Structure = build_structure(model, self.merge_limit, self.max_clique)
+        self._plans: dict[tuple[frozenset[str], frozenset[str]], Plan] = {}
+        self._alias: dict[tuple[tuple[str, ...], tuple[str, ...]], Plan] = {}
+
+    # -- plans ---------------------------------------------------------------------
+    def plan(self, hard: Sequence[str] = (), soft: Sequence[str] = ()) -> Plan:
+        """The (cached) plan for hard evidence on ``hard`` and soft evidence on ``soft``."""
+        known = self.model.index
+        for name in list(hard) + list(soft):
+            if name not in known:
+                raise UnknownNameError("evidence node", str(name), known, file=self.model.source)
+        both = set(hard) & set(soft)
+        if both:
+            raise EvidenceError(
+                f"node '{sorted(both)[0]}' has both hard and soft evidence; give one of them")
+        key = (frozenset(hard), frozenset(soft))
+        plan = self._plans.get(key) if self.cache else None
+        if plan is None:
+            plan = Plan(self, sorted(hard, key=known.__getitem__), sorted(soft, key=known.__getitem__))
+            if self.cache:
+                self._plans[key] = plan
+        return plan
+
+    def plan_for(self, evidence: Evidence | EvidenceBatch | None) -> Plan:
+        """The plan an evidence object (single or batch) would use."""
+        if evidence is None:
+            return self.plan()
+        return self.plan(list(evidence.hard), list(evidence.soft))
+
+    def clear_cache(self) -> None:
+        self._plans.clear()
+        self._alias.clear()
+
+    @property
+    def cached_plans(self) -> int:
+        return len(self._plans)
+
+    # -- queries -------------------------------------------------------------------
+    def posteriors(self, evidence: Evidence | None = None) -> dict[str, np.ndarray]:
+        """Posterior marginal of every node; hard-evidence nodes come out one-hot."""
+        if evidence is None:
+            hard: Mapping[str, Any] = {}
+            soft: Mapping[str, Any] = {}
+        else:
+            hard, soft = evidence.hard, evidence.soft
+        key = (tuple(hard), tuple(soft))
+        plan = self._alias.get(key)
+        if plan is None:
+            plan = self.plan(key[0], key[1])
+            if self.cache:
+                self._alias[key] = plan
+        return plan.single(hard, soft)
+
+    def posteriors_batch(self, batch: EvidenceBatch) -> dict[str, np.ndarray]:
+        """Posteriors for many rows, ``node -> (n, k)``, vectorized over the rows.
+
+        Raises :class:`ImpossibleEvidenceError` naming every row whose evidence has
+        probability zero.
+        """
+        if not isinstance(batch, EvidenceBatch):
+            raise InputError(f"posteriors_batch needs an EvidenceBatch, got {type(batch).__name__}")
+        return self.plan_for(batch).batch(batch)
