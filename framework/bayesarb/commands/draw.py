@@ -18,7 +18,6 @@ matplotlib is imported only when a PNG is written.
 from __future__ import annotations
 
 import argparse
-import math
 from collections.abc import Collection
 from pathlib import Path
 
