@@ -219,6 +219,7 @@ def _check_collision(world_factory: Callable[[Scenario], World], scenario: Scena
         hit: Event | None = None
         for k in range(budget):
             obs, events = world.step(MotorCommand(top, top))
+            _check_events(world, events, float(obs.time), f"seed {seed}: collision drive, step {k}")
             hits = [e for e in events if e.kind == "collision" and e.body == "robot"]
             if hits:
                 hit = hits[0]
