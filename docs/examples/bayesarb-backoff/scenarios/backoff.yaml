@@ -2,7 +2,7 @@
 # Run it:   bayesarb run docs/examples/bayesarb-backoff/scenarios/backoff.yaml
 # Test it:  pytest --bayesarb-scenarios docs/examples/bayesarb-backoff/scenarios
 name: backoff-wall
-description: Facing a wall at start; back_off (this plugin) frees the robot.
+description: Facing a wall at start; the bumper closes and back_off (this plugin) reverses the robot out.
 world: kinematic
 seed: 5
 arena: {width: 1.0, height: 1.0}

@@ -66,20 +66,26 @@ def test_the_entry_point_is_installed() -> None:
 @pytest.mark.parametrize("side, bumper, ir", [
     ("left", [1.0, 0.0], None),
     ("right", [0.0, 1.0], None),
-    ("left", [0.0, 0.0], [900, 800, 100, 0, 0, 0, 0, 0]),
+    ("left", [1.0, 1.0], [900, 800, 100, 0, 0, 0, 0, 0]),
     ("right", [1.0, 1.0], [0, 0, 100, 300, 900, 900, 0, 0]),
 ])
-def test_back_off_reverses_and_turns_away_from_the_contact(side: str, bumper: list[float],
-                                                            ir: list[float] | None) -> None:
-    readings: dict[str, Any] = {"bumper": np.array(bumper)}
+def test_back_off_reverses_then_turns_away_from_the_contact(side: str, bumper: list[float],
+                                                             ir: list[float] | None) -> None:
+    contact: dict[str, Any] = {"bumper": np.array(bumper)}
     if ir is not None:
-        readings["ir"] = np.array(ir, dtype=float)
-    cmd = BackOff().command(readings, max_speed=0.1)
-    assert BackOff.contact_side(readings) == side
-    assert cmd.left + cmd.right < 0, "it must drive backwards"
-    # contact on the left: the front swings right (clockwise, negative heading rate)
-    assert (heading_rate(cmd) < 0) == (side == "left")
-    assert max(abs(cmd.left), abs(cmd.right)) <= 0.1 + 1e-12
+        contact["ir"] = np.array(ir, dtype=float)
+    free = {"bumper": np.zeros(2)}
+    assert BackOff.contact_side(contact) == side
+    b = BackOff(reverse=0.6, turn=0.2, reverse_ticks=3)
+    cmds = [b.command(contact, 0.1)] + [b.command(free, 0.1) for _ in range(5)]
+    for cmd in cmds[:3]:  # straight back
+        assert cmd.left == cmd.right == pytest.approx(-0.06)
+    for cmd in cmds[3:]:  # back along an arc, front away from the contact (clockwise for the left)
+        assert (cmd.left + cmd.right) / 2 == pytest.approx(-0.06)
+        assert (heading_rate(cmd) < 0) == (side == "left")
+        assert abs(cmd.right - cmd.left) == pytest.approx(0.04)
+    # a new contact starts the manoeuvre again
+    assert b.command(contact, 0.1).left < 0 and b.command(free, 0.1).left < 0
 
 
 def test_bumper_closes_only_within_its_reach() -> None:
