@@ -84,8 +84,10 @@ CASES = [
     Case("bayes_effect_unknown_state.yaml", "validate", ("effects[0].behaviors", "'turn_lft'", "did you mean")),
     Case("bayes_cycle.yaml", "infer", ("cycle",)),
     # evidence on the command line (the network itself is valid)
-    Case("ok/bayes.yaml", "infer", ("distanse", "did you mean 'distance_of_obstacles'"),
-         ("--evidence", "distanse=approach")),
+    Case("ok/bayes.yaml", "infer", ("distance_of_obstacle'", "did you mean 'distance_of_obstacles'"),
+         ("--evidence", "distance_of_obstacle=approach")),
+    Case("ok/bayes.yaml", "infer", ("--engine", "unknown engine 'exakt'", "did you mean 'exact'"),
+         ("--engine", "exakt")),
     Case("ok/bayes.yaml", "infer", ("distance_of_obstacles", "'near'", "approach")),
     Case("ok/bayes.yaml", "infer", ("side", "2 states"), ("--soft", "side=0.2,0.3,0.5")),
     Case("ok/bayes.yaml", "infer", ("--evidence", "NODE=STATE"), ("--evidence", "side")),
@@ -149,8 +151,9 @@ def test_the_real_command_exits_2_without_traceback(name: str) -> None:
     _needs_command(command)
     proc = subprocess.run([sys.executable, "-m", "bayesarb", command, str(CORPUS / name)],
                           capture_output=True, text=True, timeout=60)
-    assert proc.returncode == 2, proc.stderr
-    assert name in proc.stderr and "Traceback" not in proc.stderr
+    message = proc.stdout + proc.stderr
+    assert proc.returncode == 2, message
+    assert name in message and "Traceback" not in message
 
 
 def test_the_valid_files_validate() -> None:
