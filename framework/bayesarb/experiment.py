@@ -34,6 +34,7 @@ __all__ = [
     "TrialResult",
     "TrialFailed",
     "trial_seeds",
+    "make_controller",
     "run_trials",
     "wilson_interval",
     "fisher_exact_p",
@@ -124,10 +125,15 @@ Task = tuple[str, int, int, bool]  # (arm, index, seed, with trace)
 _WORKER: dict[str, Any] = {}
 
 
-def _default_factory(scenario: Scenario, arm: str) -> Any:
+def make_controller(scenario: Scenario, arm: str) -> Any:
+    """A :class:`~bayesarb.control.Controller` for one arm (what every trial runs on)."""
     from .control import Controller  # imported here: the control loop pulls in the plugin host
 
     return Controller(scenario, arm=arm)
+
+
+# the factory ``run_trials`` and ``bayesarb explain`` use by default; tests replace it
+_default_factory = make_controller
 
 
 def _worker_init(scenario: Scenario, factory: Callable[[Scenario, str], Any] | None) -> None:
