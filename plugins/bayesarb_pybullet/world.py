@@ -277,6 +277,7 @@ class PybulletWorld(World):
         if self.gui:
             _pb.configureDebugVisualizer(_pb.COV_ENABLE_RENDERING, 0, physicsClientId=c)
         self._names: dict[int, str] = {}
+        self._boxes: dict[int, tuple[float, float, float, float, float]] = {}
         self._build_static()
         self._build_movers(int(seed))
         if self.gui:
@@ -306,6 +307,7 @@ class PybulletWorld(World):
         body = _pb.createMultiBody(0, shape, visual, [cx, cy, WALL_HEIGHT / 2], _yaw_quat(yaw),
                                    useMaximalCoordinates=True, physicsClientId=c)
         self._static_body(body, name)
+        self._boxes[body] = (cx, cy, yaw, half_x, half_y)
 
     def _build_static(self) -> None:
         s = self.scenario
@@ -397,6 +399,10 @@ class PybulletWorld(World):
                 self._disc_centres[body] = (cyl.x, cyl.y)
         for m in self._movers:
             self._disc_radii[m.body] = m.radius
+        # rows: centre x, y, cos yaw, sin yaw, half extents; a zero-size row is no box
+        self._box_table = np.zeros((size, 6))
+        for body, (cx, cy, yaw, hx, hy) in self._boxes.items():
+            self._box_table[body] = (cx, cy, math.cos(yaw), math.sin(yaw), hx, hy)
 
     # -- state -----------------------------------------------------------------------
     @property
@@ -619,10 +625,20 @@ class PybulletWorld(World):
         if n == 0:
             return np.zeros(0)
         cos, sin = np.cos(angles), np.sin(angles)
-        length = float(max_range) + RAY_BACKSTEP
+        out = self._cast(origins, cos, sin, float(max_range), mask, RAY_BACKSTEP)
+        out = np.maximum(out, 0.0)
+        # Bullet's ray misses a convex shape it starts inside; the kinematic world says 0
+        out[self._inside_disc(origins, exclude if include_robots else None, include_robots)] = 0.0
+        return np.where(out <= max_range, out, np.inf)
+
+    def _cast(self, origins: np.ndarray, cos: np.ndarray, sin: np.ndarray, max_range: float, mask: int,
+              backstep: float, depth: int = 0) -> np.ndarray:
+        """One ``rayTestBatch`` from ``origins``: distances (``inf`` = no hit), disc hits exact."""
+        n = len(origins)
+        length = max_range + backstep
         start = np.empty((n, 3))
-        start[:, 0] = origins[:, 0] - RAY_BACKSTEP * cos
-        start[:, 1] = origins[:, 1] - RAY_BACKSTEP * sin
+        start[:, 0] = origins[:, 0] - backstep * cos
+        start[:, 1] = origins[:, 1] - backstep * sin
         start[:, 2] = RAY_HEIGHT
         end = start.copy()
         end[:, 0] += length * cos
@@ -630,25 +646,44 @@ class PybulletWorld(World):
         hits = _pb.rayTestBatch(start.tolist(), end.tolist(), collisionFilterMask=mask, physicsClientId=self._client)
         ids = np.fromiter((h[0] for h in hits), dtype=np.int64, count=n)
         frac = np.fromiter((h[2] for h in hits), dtype=float, count=n)
-        out = np.where(ids >= 0, frac * length - RAY_BACKSTEP, np.inf)
-        # Bullet's convex ray cast is accurate to about a millimetre on a cylinder (its GJK
-        # tolerance): rayTestBatch decides *what* a ray hits; for a disc body the distance
-        # is then solved exactly on its circle at ray height
+        out = np.where(ids >= 0, frac * length - backstep, np.inf)
+        # Bullet's convex ray cast is accurate to about a millimetre on a cylinder and to
+        # some 1e-5 m on a box (its GJK tolerance): rayTestBatch decides *what* a ray hits,
+        # the distance is then solved exactly on that body's circle or box at ray height
         radius = self._disc_radius(ids)
-        on_disc = radius > 0
-        if on_disc.any():
+        missed = np.zeros(n, dtype=bool)
+        on_disc = np.nonzero(radius > 0)[0]
+        if len(on_disc):
             centre = self._disc_centre(ids[on_disc])
             qx = origins[on_disc, 0] - centre[:, 0]
             qy = origins[on_disc, 1] - centre[:, 1]
             b = qx * cos[on_disc] + qy * sin[on_disc]
             disc = b * b - (qx * qx + qy * qy - radius[on_disc] ** 2)
-            exact = -b - np.sqrt(np.maximum(disc, 0.0))
-            # a grazing ray Bullet counts as a hit and the circle misses keeps Bullet's distance
-            out[on_disc] = np.where(disc >= 0.0, exact, out[on_disc])
-        out = np.maximum(out, 0.0)
-        # Bullet's ray misses a convex shape it starts inside; the kinematic world says 0
-        out[self._inside_disc(origins, exclude if include_robots else None, include_robots)] = 0.0
-        return np.where(out <= max_range, out, np.inf)
+            out[on_disc] = -b - np.sqrt(np.maximum(disc, 0.0))
+            missed[on_disc] = disc < 0.0
+        on_box = np.nonzero((ids >= 0) & (ids < len(self._box_table)) & (radius == 0))[0]
+        if len(on_box):
+            exact = _ray_box(origins[on_box], cos[on_box], sin[on_box], self._box_table[ids[on_box]])
+            out[on_box] = exact
+            missed[on_box] = ~np.isfinite(exact)
+        # a ray that grazes Bullet's slightly rounder shape but passes the exact one (or
+        # meets a box only behind its origin): cast it again with that body left out
+        for body in np.unique(ids[missed]):
+            rays = np.nonzero(missed & (ids == body))[0]
+            if depth >= 3:
+                out[rays] = np.inf
+                continue
+            group = self._group_of(int(body))
+            _pb.setCollisionFilterGroupMask(int(body), -1, 0, _ALL, physicsClientId=self._client)
+            try:
+                out[rays] = self._cast(origins[rays], cos[rays], sin[rays], max_range, mask, backstep, depth + 1)
+            finally:
+                _pb.setCollisionFilterGroupMask(int(body), -1, group, _ALL, physicsClientId=self._client)
+        return out
+
+    def _group_of(self, body: int) -> int:
+        mover = self._by_body.get(body)
+        return mover.group if mover is not None else _STATIC_GROUP
 
     def _disc_radius(self, ids: np.ndarray) -> np.ndarray:
         table = self._disc_radii
@@ -690,6 +725,24 @@ class PybulletWorld(World):
             hits = _pb.rayTestBatch(start.tolist(), lamp, collisionFilterMask=mask, physicsClientId=self._client)
             out = np.where([h[0] >= 0 for h in hits], 0.0, out)
         return out
+
+
+def _ray_box(origins: np.ndarray, cos: np.ndarray, sin: np.ndarray, boxes: np.ndarray) -> np.ndarray:
+    """Distance along unit rays to oriented rectangles (slab method): ``inf`` on a miss,
+    0 from inside. ``boxes`` rows: centre x, y, cos yaw, sin yaw, half x, half y."""
+    px, py = origins[:, 0] - boxes[:, 0], origins[:, 1] - boxes[:, 1]
+    c, s = boxes[:, 2], boxes[:, 3]
+    near = np.zeros(len(origins))
+    far = np.full(len(origins), np.inf)
+    for o, d, h in ((c * px + s * py, c * cos + s * sin, boxes[:, 4]),
+                    (-s * px + c * py, -s * cos + c * sin, boxes[:, 5])):
+        with np.errstate(divide="ignore", invalid="ignore"):
+            t1, t2 = (-h - o) / d, (h - o) / d
+        parallel = np.abs(d) < 1e-15
+        lo = np.where(parallel, np.where(np.abs(o) <= h, -np.inf, np.inf), np.minimum(t1, t2))
+        hi = np.where(parallel, np.where(np.abs(o) <= h, np.inf, -np.inf), np.maximum(t1, t2))
+        near, far = np.maximum(near, lo), np.minimum(far, hi)
+    return np.where(near <= far, near, np.inf)
 
 
 def _clip(value: float, cap: float) -> float:
