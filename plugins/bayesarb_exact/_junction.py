@@ -431,24 +431,31 @@ def compile_program(st: Structure, evidence_vars: Sequence[int]) -> Program:
 def _group(steps: list[Step]) -> list[Step]:
     """Stack ``W @ D`` steps that share the same ``D`` into one matmul.
 
-    A later step with the same dynamic inputs can run where the first one runs: its
-    inputs exist by then.
+    A later step with the same dynamic inputs can run where the first one runs when
+    its post-factors already exist there too.
     """
     out: list[Step] = []
-    first: dict[tuple[int, ...], Step] = {}
+    first: dict[tuple[int, ...], tuple[int, Step]] = {}
+    made_at: dict[int, int] = {}  # slot -> index in ``out`` of the step that writes it
     for s in steps:
         lead = first.get(s.refs) if s.kind == "matmul" else None
-        if lead is None:
-            out.append(s)
-            if s.kind == "matmul":
-                first[s.refs] = s
-            continue
-        assert lead.const is not None and s.const is not None
-        base = lead.const.shape[0]
-        lead.const = np.ascontiguousarray(np.vstack([lead.const, s.const]))
-        for slot, a, b, *rest in s.outs:
-            lead.outs.append((slot, a + base, b + base, *rest))
-        lead.flops += s.flops
+        if lead is not None:
+            pos, step = lead
+            needs = [r for o in s.outs for r in o[5]]
+            if all(made_at.get(r, -1) < pos for r in needs):
+                assert step.const is not None and s.const is not None
+                base = step.const.shape[0]
+                step.const = np.ascontiguousarray(np.vstack([step.const, s.const]))
+                for slot, a, b, *rest in s.outs:
+                    step.outs.append((slot, a + base, b + base, *rest))
+                    made_at[slot] = pos
+                step.flops += s.flops
+                continue
+        out.append(s)
+        for o in s.outs:
+            made_at[o[0]] = len(out) - 1
+        if s.kind == "matmul" and s.refs not in first:
+            first[s.refs] = (len(out) - 1, s)
     return out
 
 

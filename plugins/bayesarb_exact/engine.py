@@ -180,12 +180,13 @@ class Plan:
                 raise EvidenceError(f"soft evidence on '{name}' must be one vector, got shape {a.shape}")
         raise EvidenceError("invalid soft evidence")  # pragma: no cover - check_likelihood raised
 
-    def _run(self, lams: list[np.ndarray], n: int, first_row: int = 0, total: int = 1) -> np.ndarray | None:
-        """Posteriors stacked ``(rows, n)``; ``None`` (n == 1) when impossible."""
+    def _run(self, lams: list[np.ndarray], n: int, first_row: int = 0, total: int = 0) -> np.ndarray | None:
+        """Posteriors stacked ``(rows, n)``. A single query (``total == 0``) returns
+        ``None`` when the evidence is impossible; a batch raises, naming the rows."""
         u = self._unnormalised(lams, n, scaled=False)[0]
         sums = np.add.reduceat(u, self._starts, axis=0)
         low = sums.min(axis=0)
-        if n == 1:
+        if not total:
             if not low[0] > TINY:
                 u, zero = self._unnormalised(lams, 1, scaled=True)
                 sums = np.add.reduceat(u, self._starts, axis=0)
@@ -201,7 +202,10 @@ class Plan:
             if zero is not None:
                 dead |= zero
             if dead.any():
-                raise ImpossibleEvidenceError(self._impossible_rows(bad[dead] + first_row, total))
+                rows = bad[dead] + first_row
+                exc = ImpossibleEvidenceError(self._impossible_rows(rows, total))
+                exc.rows = rows.tolist()  # type: ignore[attr-defined]  # for callers that recover
+                raise exc
             u[:, bad] = us
             sums[:, bad] = ss
         return u / np.repeat(sums, self._repeat, axis=0)
