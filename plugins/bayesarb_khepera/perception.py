@@ -84,6 +84,9 @@ class KheperaPerception(Perception):
         window: how many ticks back the trend and the direction change look (default 3).
         trend_scale: IR units per tick for a clearly rising or falling trend (30).
         floor: smallest likelihood of any state (0.05).
+        near_sensors: the IR sensors whose *near* reading makes ``near_obstacle`` true
+            and ``nothing`` false (default all six front and side sensors, 0-5); the
+            ``obstacle_<sector>`` propositions and the evidence always use all eight.
     """
 
     name = "khepera"
@@ -91,7 +94,8 @@ class KheperaPerception(Perception):
 
     def __init__(self, near_threshold: float = 200.0, presence_threshold: float = 100.0, softness: float = 50.0,
                  near_light_level: float = 150.0, shade_level: float = 800.0, goal_level: float = 900.0,
-                 window: int = 3, trend_scale: float = 30.0, floor: float = 0.05) -> None:
+                 window: int = 3, trend_scale: float = 30.0, floor: float = 0.05,
+                 near_sensors: tuple[int, ...] | list[int] = (0, 1, 2, 3, 4, 5)) -> None:
         if int(window) < 1:
             raise ValueError(f"window must be at least 1 tick, got {window!r}")
         if not 0.0 <= float(floor) < 0.5:
@@ -107,6 +111,10 @@ class KheperaPerception(Perception):
         self.window = int(window)
         self.trend_scale = float(trend_scale)
         self.floor = float(floor)
+        sensors = [int(i) for i in near_sensors]
+        if not sensors or any(i < 0 or i > 7 for i in sensors):
+            raise ValueError(f"near_sensors must list IR sensor indices 0..7, got {near_sensors!r}")
+        self.near_sensors = np.array(sorted(set(sensors)))
         self._history: deque[np.ndarray] = deque(maxlen=self.window + 1)
 
     def reset(self) -> None:
@@ -153,13 +161,10 @@ class KheperaPerception(Perception):
         self._history.append(ir.copy())
         props: set[str] = set()
         near = ir > self.near_threshold
-        if near.any():
-            props.add("near_obstacle")
-            for sector, (i, j) in SECTORS.items():
-                if near[i] or near[j]:
-                    props.add(f"obstacle_{sector}")
-        else:
-            props.add("nothing")
+        for sector, (i, j) in SECTORS.items():
+            if near[i] or near[j]:
+                props.add(f"obstacle_{sector}")
+        props.add("near_obstacle" if near[self.near_sensors].any() else "nothing")
         if light is not None:
             bright = float(np.max(light))
             if bright > self.near_light_level:
