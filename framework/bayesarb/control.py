@@ -83,10 +83,19 @@ class Controller:
             spec = spec.with_parameters(**ctrl.parameters)
         self.spec = spec
         self.network = host.get("dynamics", ctrl.dynamics, key_path="controller.dynamics", **where).factory(spec)
+        used = {m.behavior for m in spec.modules}
+        for name in ctrl.behavior_params:
+            if name not in used:
+                raise UnknownNameError("behavior in controller.behavior_params", name, used, file=src,
+                                       key_path="controller.behavior_params")
         self.behaviors = {}
         for m in spec.modules:
-            self.behaviors[m.name] = host.get("behavior", m.behavior, file=spec.source,
-                                              key_path=f"modules.{m.name}.behavior").factory()
+            item = host.get("behavior", m.behavior, file=spec.source, key_path=f"modules.{m.name}.behavior")
+            try:
+                self.behaviors[m.name] = item.factory(**ctrl.behavior_params.get(m.behavior, {}))
+            except TypeError as exc:
+                raise ScenarioError(f"behavior '{m.behavior}': {exc}", file=src,
+                                    key_path=f"controller.behavior_params.{m.behavior}") from None
         self.model: BayesianNetwork | None = None
         self.engine = None
         if ctrl.bayesian_network is not None:

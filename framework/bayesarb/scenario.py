@@ -149,6 +149,9 @@ class ControllerSpec(_Strict):
     perception: str = "khepera"
     perception_params: dict[str, Any] = Field(default_factory=dict)
     parameters: dict[str, float] = Field(default_factory=dict, description="overrides of the behavior network's")
+    behavior_params: dict[str, dict[str, Any]] = Field(
+        default_factory=dict, description="constructor parameters per registered behavior name"
+    )
 
 
 class ExpectSpec(_Strict):
