@@ -426,3 +426,31 @@ def test_rate_expectation_without_trials_is_a_clear_failure(pytester: pytest.Pyt
     result = pytester.runpytest()
     result.assert_outcomes(failed=1)
     result.stdout.fnmatch_lines(["*r.yaml: expect: *need expect.trials*"])
+
+
+# -- end to end, on the real plugins ---------------------------------------------------
+
+ROOT = Path(__file__).resolve().parent.parent
+
+
+def test_end_to_end_on_a_real_regression_scenario(pytester: pytest.Pytester) -> None:
+    """The shipped empty-pen scenario passes; the same scenario expecting a turn fails
+    readably. Runs on the installed plugins (the kinematic world and the Khepera kit)."""
+    reset_host(None)
+    src = (ROOT / "scenarios" / "regression" / "empty_pen_network_alone.yaml").read_text()
+    src = src.replace("../models/", str(ROOT / "scenarios" / "models") + "/")
+    head, _ = src.split("expect:", 1)
+    pytester.makefile(".toml", pyproject='[tool.pytest.ini_options]\nbayesarb_scenarios = ["scen"]\n')
+    (pytester.path / "scen").mkdir()
+    (pytester.path / "scen" / "pen.yaml").write_text(src)
+    (pytester.path / "scen" / "turn.yaml").write_text(
+        head.replace("name: empty-pen-network-alone", "name: must-turn")
+        + "expect: {arm: baseline, seeds: [0], behaviors_present: [turn_left]}\n")
+    result = pytester.runpytest("-v")
+    result.assert_outcomes(passed=3, failed=1)
+    result.stdout.fnmatch_lines([
+        "*pen.yaml::empty-pen-network-alone?seed=0? PASSED*",
+        "*failed: behavior 'turn_left' never ran, expected it to*",
+        "*trace: *baseline-seed0*trace.jsonl*",
+    ])
+    assert "Traceback" not in result.stdout.str()

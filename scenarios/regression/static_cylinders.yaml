@@ -1,0 +1,25 @@
+# Regression: static cylinders only, proposed arm (with the Bayesian bias), random starts
+# in the lower-left quarter.
+name: static-cylinders
+description: Three white cylinders between the start area and the goal light; no moving robots.
+world: kinematic
+seed: 3
+arena: {width: 1.0, height: 1.0}
+static_obstacles:
+  radius: 0.03
+  positions: [[0.45, 0.55], [0.6, 0.35], [0.7, 0.7]]
+goal: {x: 0.9, y: 0.9, radius: 0.12}
+robot:
+  start: {x: [0.1, 0.3], y: [0.1, 0.3]}
+  max_speed: 0.12
+noise: 0.05
+time_limit: 20
+controller:
+  behavior_network: ../models/paper_bn.yaml
+  bayesian_network: ../models/paper_bayes.yaml
+# Whatever else happens, the robot never drives into a static cylinder or a wall.
+expect:
+  arm: proposed
+  trials: 3
+  seed: 3
+  max_collisions: 0
