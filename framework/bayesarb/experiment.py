@@ -136,7 +136,16 @@ def make_controller(scenario: Scenario, arm: str) -> Any:
 _default_factory = make_controller
 
 
-def _worker_init(scenario: Scenario, factory: Callable[[Scenario, str], Any] | None) -> None:
+def _worker_init(scenario: Scenario, factory: Callable[[Scenario, str], Any] | None,
+                 one_thread: bool = False) -> None:
+    if one_thread:
+        # n workers on n cores: a multi-threaded BLAS in every worker would only oversubscribe
+        try:
+            from threadpoolctl import threadpool_limits
+
+            threadpool_limits(1)
+        except ImportError:  # optional: without it the workers keep the BLAS default
+            pass
     _WORKER.clear()
     _WORKER.update(scenario=scenario, factory=factory or _default_factory, controllers={})
     try:
@@ -192,6 +201,15 @@ def _raise_trial_error(err: Mapping[str, Any]) -> None:
         # file and key path; it is the same for every trial, so say it plainly (exit 2)
         raise InputError(err["message"])
     raise TrialFailed(err["arm"], err["seed"], f"{err['type']}: {err['message']}", err["traceback"])
+
+
+def _prewarm(scenario: Scenario) -> None:
+    """Load the plugins and modules a controller needs once, in this process, before the
+    workers fork: they inherit them instead of importing everything again each. Building
+    the baseline controller does it (and reports bad input before any worker starts); the
+    proposed arm's engine is built in the workers, so no inference library's threads
+    exist in this process when it forks."""
+    _default_factory(scenario, "baseline").close()
 
 
 def _mp_context() -> Any:
@@ -270,8 +288,11 @@ def run_trials(
             # small chunks (about 8 per worker) keep the load even when episodes differ in length
             size = max(1, math.ceil(len(tasks) / (n_jobs * 8)))
             chunks = [tasks[k:k + size] for k in range(0, len(tasks), size)]
-            with ProcessPoolExecutor(max_workers=n_jobs, mp_context=_mp_context(), initializer=_worker_init,
-                                     initargs=(scenario, controller_factory)) as pool:
+            ctx = _mp_context()
+            if controller_factory is None and ctx.get_start_method() == "fork":
+                _prewarm(scenario)
+            with ProcessPoolExecutor(max_workers=n_jobs, mp_context=ctx, initializer=_worker_init,
+                                     initargs=(scenario, controller_factory, True)) as pool:
                 pending: set[Future] = {pool.submit(_run_chunk, c) for c in chunks}
                 first_error: dict[str, Any] | None = None
                 try:
