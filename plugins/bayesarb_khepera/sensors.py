@@ -55,6 +55,9 @@ def ir_response(distance: np.ndarray | float) -> np.ndarray:
     return np.interp(d_mm, IR_TABLE_MM, IR_TABLE_VALUES, left=IR_TABLE_VALUES[0], right=0.0)
 
 
+_SENSOR_RAD = np.radians(SENSOR_ANGLES_DEG)
+
+
 def _body_radius(world: World, given: float | None) -> float:
     if given is not None:
         return float(given)
@@ -71,8 +74,10 @@ def sensor_frames(world: World, radius: float | None = None) -> tuple[np.ndarray
     """World positions ``(8, 2)`` and facing angles ``(8,)`` of the eight sensors."""
     pose = world.robot_pose
     r = _body_radius(world, radius)
-    ang = pose.heading + np.radians(SENSOR_ANGLES_DEG)
-    pos = np.stack([pose.x + r * np.cos(ang), pose.y + r * np.sin(ang)], axis=1)
+    ang = pose.heading + _SENSOR_RAD
+    pos = np.empty((8, 2))
+    pos[:, 0] = pose.x + r * np.cos(ang)
+    pos[:, 1] = pose.y + r * np.sin(ang)
     return pos, ang
 
 
@@ -95,8 +100,9 @@ class _NoisySensor(Sensor):
             if self.noise_model == "uniform":
                 values = values + rng.uniform(-bound, bound, size=values.shape)
             else:
-                values = values + np.clip(rng.normal(0.0, bound / 2.0, size=values.shape), -bound, bound)
-        return np.clip(values, 0.0, self.full_scale)
+                values = values + np.minimum(np.maximum(rng.normal(0.0, bound / 2.0, size=values.shape), -bound), bound)
+        # np.minimum/np.maximum: np.clip costs several microseconds on 8 values
+        return np.minimum(np.maximum(values, 0.0), self.full_scale)
 
 
 class IRSensor(_NoisySensor):
@@ -125,13 +131,22 @@ class IRSensor(_NoisySensor):
         a = math.radians(float(aperture_deg))
         k = np.arange(self.rays)
         self._offsets = -a + (2 * k + 1) * a / self.rays  # centres of equal sub-sectors
-        self._sensor_of_ray = np.repeat(np.arange(8), self.rays)
+        self._ray_sensor_angle = np.repeat(_SENSOR_RAD, self.rays)       # (8 * rays,)
+        self._ray_offset = np.tile(self._offsets, 8)
+
+    def rays_of(self, world: World) -> tuple[np.ndarray, np.ndarray]:
+        """Origins ``(8 * rays, 2)`` and world angles of every ray, sensor by sensor."""
+        pose = world.robot_pose
+        r = _body_radius(world, self.body_radius)
+        sa = pose.heading + self._ray_sensor_angle
+        origins = np.empty((len(sa), 2))
+        origins[:, 0] = pose.x + r * np.cos(sa)
+        origins[:, 1] = pose.y + r * np.sin(sa)
+        return origins, sa + self._ray_offset
 
     def distances(self, world: World) -> np.ndarray:
         """Nearest hit per sensor (``inf`` = none within range), metres, shape ``(8,)``."""
-        pos, ang = sensor_frames(world, self.body_radius)
-        origins = np.repeat(pos, self.rays, axis=0)
-        angles = (ang[:, None] + self._offsets[None, :]).reshape(-1)
+        origins, angles = self.rays_of(world)
         d = np.asarray(world.ray_distances(origins, angles, IR_RANGE, exclude="robot"), dtype=float)
         return d.reshape(8, self.rays).min(axis=1)
 
@@ -160,7 +175,7 @@ class LightSensor(_NoisySensor):
     def noiseless(self, world: World) -> np.ndarray:
         pos, ang = sensor_frames(world, self.body_radius)
         light = np.asarray(world.light_intensity(pos, ang), dtype=float)
-        return self.full_scale * np.clip(self.gain * light, 0.0, 1.0)
+        return self.full_scale * np.minimum(np.maximum(self.gain * light, 0.0), 1.0)
 
     def read(self, world: World, rng: np.random.Generator) -> np.ndarray:
         return self._add_noise(self.noiseless(world), rng)

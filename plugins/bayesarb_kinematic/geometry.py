@@ -49,7 +49,7 @@ def point_segment_distance(p: np.ndarray, a: np.ndarray, b: np.ndarray) -> np.nd
     e = b - a
     L2 = np.maximum((e * e).sum(-1), _EPS)
     q = p[:, None, :] - a[None, :, :]
-    t = np.clip((q * e[None]).sum(-1) / L2, 0.0, 1.0)
+    t = np.minimum(np.maximum((q * e[None]).sum(-1) / L2, 0.0), 1.0)
     closest = a[None] + t[..., None] * e[None]
     return np.hypot(p[:, None, 0] - closest[..., 0], p[:, None, 1] - closest[..., 1])
 

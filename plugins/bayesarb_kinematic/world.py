@@ -87,6 +87,8 @@ class KinematicWorld(World):
         self._ax, self._ay = self._seg_a[:, 0].copy(), self._seg_a[:, 1].copy()
         self._ex, self._ey = e[:, 0].copy(), e[:, 1].copy()
         self._size = np.array([w, h], dtype=float)
+        lo, hi = np.minimum(self._seg_a, self._seg_b), np.maximum(self._seg_a, self._seg_b)
+        self._seg_boxes = [(a[0], b[0], a[1], b[1]) for a, b in zip(lo.tolist(), hi.tolist())]
         self._inner = len(scenario.arena.walls) > 0
         host = get_host()
         # resolve motion names now, so a typo fails when the world is built, not mid-run
@@ -109,6 +111,7 @@ class KinematicWorld(World):
         self.cylinder_names = [c.name for c in layout.cylinders]
         self._cyl_c = np.array([[c.x, c.y] for c in layout.cylinders], dtype=float).reshape(-1, 2)
         self._cyl_r = np.array([c.radius for c in layout.cylinders], dtype=float)
+        self._cyl_list = [(c.x, c.y, c.radius) for c in layout.cylinders]
         names = [m.name for m in layout.moving]
         self.body_names = ["robot", *names]
         self._pos = np.array([layout.robot[:2], *[(m.x, m.y) for m in layout.moving]], dtype=float)
@@ -124,7 +127,6 @@ class KinematicWorld(World):
                 bind(name=start.name, radius=start.diameter / 2.0, wheel_distance=self.wheel_distance, dt=self.dt)
             motion.reset(np.random.default_rng(np.random.SeedSequence([int(seed), 2, k])))
             self._motions.append(motion)
-        self._masks: dict[str, np.ndarray] = {}
         self._steps = 0
         self.time = 0.0
         self._done = False
@@ -137,7 +139,7 @@ class KinematicWorld(World):
         for k, motion in enumerate(self._motions):
             c = motion.command(poses[k + 1], self, self.time)
             wheels[k + 1] = (c.left, c.right)
-        wheels = np.clip(np.nan_to_num(wheels), -self._cap[:, None], self._cap[:, None])
+        wheels = np.minimum(np.maximum(np.nan_to_num(wheels), -self._cap[:, None]), self._cap[:, None])
         near = self._may_touch(wheels)
         contacts = self._drive_free(wheels) if near is None else self._advance(wheels, *near)
         self._steps += 1
@@ -295,40 +297,46 @@ class KinematicWorld(World):
             if len(o) != 1:
                 raise ValueError(f"ray_distances: {len(o)} origins for {len(ang)} angles")
             o = np.broadcast_to(o, (len(ang), 2))
+        if include_robots and exclude and exclude not in self.body_names:
+            raise UnknownNameError("body", exclude, self.body_names)
+        # broad phase in plain Python (a handful of bodies: cheaper than numpy calls): keep
+        # the bodies whose bounding box meets the rays' reach. With short sensor rays that
+        # leaves none, one or two, and only those go to the vectorized narrow phase.
+        (lx, ly), (hx, hy) = o.min(axis=0).tolist(), o.max(axis=0).tolist()
+        lx, ly, hx, hy = lx - max_range, ly - max_range, hx + max_range, hy + max_range
+        segs = [i for i, (x0, x1, y0, y1) in enumerate(self._seg_boxes) if x0 <= hx and x1 >= lx and y0 <= hy and y1 >= ly]
+        discs = [d for d in self._cyl_list if d[0] - d[2] <= hx and d[0] + d[2] >= lx and d[1] - d[2] <= hy
+                 and d[1] + d[2] >= ly]
+        if include_robots:
+            for name, (x, y), r in zip(self.body_names, self._pos.tolist(), self._radius.tolist()):
+                if name != exclude and x - r <= hx and x + r >= lx and y - r <= hy and y + r >= ly:
+                    discs.append((x, y, r))
+        best = np.full(len(o), np.inf)
+        if not segs and not discs:
+            return best
         c, sn = np.cos(ang), np.sin(ang)
         ox, oy = o[:, 0:1], o[:, 1:2]
-        # segments: solve o + s u = a + t e (written out: this is the hot path of every sensor)
-        wx, wy = self._ax - ox, self._ay - oy
-        denom = c * self._ey - sn * self._ex
-        with np.errstate(divide="ignore", invalid="ignore"):
-            dist = (wx * self._ey - wy * self._ex) / denom
-            t = (wx * sn - wy * c) / denom
-        dist[~((dist >= 0.0) & (t >= 0.0) & (t <= 1.0))] = np.inf
-        best = dist.min(axis=1)
-        centers, radii = self._cyl_c, self._cyl_r
-        if include_robots:
-            if exclude not in self.body_names and exclude:
-                raise UnknownNameError("body", exclude, self.body_names)
-            keep = self._keep_mask(exclude)
-            centers = np.concatenate([centers, self._pos[keep]], axis=0)
-            radii = np.concatenate([radii, self._radius[keep]])
-        if len(radii):
-            qx, qy = ox - centers[:, 0], oy - centers[:, 1]
+        if segs:
+            # solve o + s u = a + t e, written out: this is the hot path of every sensor
+            ax, ay, ex, ey = self._ax[segs], self._ay[segs], self._ex[segs], self._ey[segs]
+            wx, wy = ax - ox, ay - oy
+            denom = c * ey - sn * ex
+            with np.errstate(all="ignore"):  # parallel rays: inf or nan, rejected below
+                dist = (wx * ey - wy * ex) / denom
+                t = (wx * sn - wy * c) / denom
+            dist[~((dist >= 0.0) & (t >= 0.0) & (t <= 1.0))] = np.inf
+            best = dist.min(axis=1)
+        if discs:
+            d = np.array(discs)
+            qx, qy, rad = ox - d[:, 0], oy - d[:, 1], d[:, 2]
             b = qx * c + qy * sn
-            cc = qx * qx + qy * qy - radii * radii
+            cc = qx * qx + qy * qy - rad * rad
             disc = b * b - cc
             hit = -b - np.sqrt(np.maximum(disc, 0.0))
             hit[(disc < 0.0) | (hit < 0.0)] = np.inf
             hit[cc <= 0.0] = 0.0
             best = np.minimum(best, hit.min(axis=1))
         return np.where(best <= max_range, best, np.inf)
-
-    def _keep_mask(self, exclude: str) -> np.ndarray:
-        mask = self._masks.get(exclude)
-        if mask is None:
-            mask = np.array([n != exclude for n in self.body_names])
-            self._masks[exclude] = mask
-        return mask
 
     def light_intensity(self, points: np.ndarray, angles: np.ndarray) -> np.ndarray:
         """Light in ``[0, 1]`` from the goal light at ``points (n, 2)`` for sensors facing ``angles``.
@@ -339,14 +347,14 @@ class KinematicWorld(World):
         pts = np.asarray(points, dtype=float).reshape(-1, 2)
         ang = np.asarray(angles, dtype=float).reshape(-1)
         dx, dy = g.x - pts[:, 0], g.y - pts[:, 1]
-        d = np.hypot(dx, dy)
-        R, hgt = g.radius, g.light_height
-        falloff = np.where(d <= R, 1.0, (R * R + hgt * hgt) / (d * d + hgt * hgt))
-        with np.errstate(invalid="ignore", divide="ignore"):
-            cos_phi = np.where(d > 1e-12, (np.cos(ang) * dx + np.sin(ang) * dy) / d, 1.0)
-        facing = 0.5 * (1.0 + cos_phi)
-        blend = np.clip((d - R) / R, 0.0, 1.0)  # 0 at the lit area's edge, 1 one radius out
-        return np.clip(g.intensity * falloff * (1.0 - blend * (1.0 - facing)), 0.0, 1.0)
+        d2 = dx * dx + dy * dy
+        d = np.sqrt(d2)
+        R, h2 = g.radius, g.light_height * g.light_height
+        # (R^2 + h^2) / (d^2 + h^2) >= 1 exactly when d <= R, so the minimum is the lit area's 1
+        falloff = np.minimum(1.0, (R * R + h2) / (d2 + h2))
+        facing = 0.5 + 0.5 * (np.cos(ang) * dx + np.sin(ang) * dy) / np.maximum(d, 1e-12)
+        blend = np.minimum(np.maximum((d - R) / R, 0.0), 1.0)  # 0 at the lit area's edge, 1 one radius out
+        return np.minimum(np.maximum(g.intensity * falloff * (1.0 - blend * (1.0 - facing)), 0.0), 1.0)
 
     # -- state -------------------------------------------------------------------------
     def _poses(self) -> list[Pose]:
