@@ -1,0 +1,106 @@
+"""``bayesarb validate``: kinds, OK/error per file, exit codes, JSON, scenario checks."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import pytest
+import yaml
+
+from bayesarb.cli import main
+
+ROOT = Path(__file__).resolve().parents[1]
+EXAMPLES = ROOT / "scenarios" / "examples"
+SCENARIO = ROOT / "scenarios" / "static_only.yaml"
+
+
+def validate_json(capsys, *files: object) -> tuple[int, list[dict]]:
+    rc = main(["validate", *map(str, files), "--json"])
+    return rc, json.loads(capsys.readouterr().out)["files"]
+
+
+def test_shipped_example_networks_are_valid(capsys):
+    files = [EXAMPLES / n for n in ("sprinkler.yaml", "asia.yaml", "avoid_moving_obstacles.yaml")]
+    rc, results = validate_json(capsys, *files)
+    assert rc == 0
+    assert [r["kind"] for r in results] == ["bayesian_network"] * 3
+    assert all(r["ok"] and r["error"] is None for r in results)
+    assert main(["validate", *map(str, files)]) == 0
+    lines = capsys.readouterr().out.splitlines()
+    assert len(lines) == 3 and all(line.startswith("OK") for line in lines)
+
+
+def test_one_bad_file_gives_exit_2_and_a_message_per_file(capsys, tmp_path):
+    bad = tmp_path / "bad.yaml"
+    bad.write_text("nodes:\n  - name: a\n    states: [x, y]\n    cpt: [0.5, 0.6]\n")
+    missing = tmp_path / "missing.yaml"
+    rc, results = validate_json(capsys, EXAMPLES / "sprinkler.yaml", bad, missing)
+    assert rc == 2
+    assert [r["ok"] for r in results] == [True, False, False]
+    assert results[1]["kind"] == "bayesian_network"
+    assert "bad.yaml: nodes[0].cpt" in results[1]["error"] and "sums to 1.1" in results[1]["error"]
+    assert results[2]["kind"] is None and "file not found" in results[2]["error"]
+    assert main(["validate", str(bad), str(missing)]) == 2
+    out = capsys.readouterr().out.splitlines()
+    assert len(out) == 2 and all(line.startswith("FAIL") for line in out)
+    assert str(missing) in out[1]
+
+
+def test_behavior_network_kind(capsys, tmp_path):
+    pytest.importorskip("bayesarb.behaviornet")
+    doc = {"name": "tiny", "parameters": {"phi": 20, "gamma": 70, "delta": 50, "pi": 20, "theta": 45, "xi": 30},
+           "goals": {"done": 1.0}, "modules": [{"name": "work", "preconditions": [], "add": ["done"]}]}
+    good = tmp_path / "bn.yaml"
+    good.write_text(yaml.safe_dump(doc))
+    doc["modules"][0]["ad"] = ["done"]
+    bad = tmp_path / "bn_bad.yaml"
+    bad.write_text(yaml.safe_dump(doc))
+    rc, results = validate_json(capsys, good, bad)
+    assert [r["kind"] for r in results] == ["behavior_network"] * 2
+    assert results[1]["ok"] is False and "bn_bad.yaml" in results[1]["error"]
+    assert rc == 2
+
+
+def _scenario_copy(tmp_path: Path, **controller: object) -> Path:
+    if not SCENARIO.is_file():
+        pytest.skip("no shipped scenario to start from")
+    doc = yaml.safe_load(SCENARIO.read_text())
+    for key in ("behavior_network", "bayesian_network"):
+        if doc["controller"].get(key):
+            doc["controller"][key] = str((SCENARIO.parent / doc["controller"][key]).resolve())
+    doc["controller"].update(controller)
+    path = tmp_path / "scenario.yaml"
+    path.write_text(yaml.safe_dump(doc))
+    return path
+
+
+def test_scenario_kind_and_plugin_names(capsys, tmp_path):
+    pytest.importorskip("bayesarb.behaviornet")
+    good = _scenario_copy(tmp_path)
+    rc, results = validate_json(capsys, good)
+    assert results[0]["kind"] == "scenario"
+    assert rc == 0, results
+    typo = _scenario_copy(tmp_path, engine="exakt")
+    rc, results = validate_json(capsys, typo)
+    assert rc == 2
+    assert "controller.engine: unknown engine 'exakt' (did you mean 'exact'?)" in results[0]["error"]
+
+
+def test_scenario_with_a_broken_network(capsys, tmp_path):
+    pytest.importorskip("bayesarb.behaviornet")
+    net = tmp_path / "net.yaml"
+    net.write_text("nodes:\n  - name: a\n    states: [x, x]\n    cpt: [0.5, 0.5]\n")
+    path = _scenario_copy(tmp_path, bayesian_network=str(net))
+    rc, results = validate_json(capsys, path)
+    assert rc == 2
+    err = results[0]["error"]
+    assert "controller.bayesian_network" in err and "duplicate state 'x'" in err and "net.yaml" in err
+
+
+def test_scenario_schema_error(capsys, tmp_path):
+    path = tmp_path / "s.yaml"
+    path.write_text("name: x\ngoal: {x: 0.5, y: 0.5}\n")
+    rc, results = validate_json(capsys, path)
+    assert rc == 2 and results[0]["kind"] == "scenario"
+    assert results[0]["error"].startswith(str(path))
