@@ -139,7 +139,9 @@ class KinematicWorld(World):
         for k, motion in enumerate(self._motions):
             c = motion.command(poses[k + 1], self, self.time)
             wheels[k + 1] = (c.left, c.right)
-        wheels = np.minimum(np.maximum(np.nan_to_num(wheels), -self._cap[:, None]), self._cap[:, None])
+        if not np.isfinite(wheels).all():
+            wheels = np.nan_to_num(wheels)
+        wheels = np.minimum(np.maximum(wheels, -self._cap[:, None]), self._cap[:, None])
         near = self._may_touch(wheels)
         contacts = self._drive_free(wheels) if near is None else self._advance(wheels, *near)
         self._steps += 1
@@ -175,19 +177,19 @@ class KinematicWorld(World):
         """
         reach = np.abs(wheels.sum(axis=1)) * (self.dt / 2.0) + 1e-9
         pos, r = self._pos, self._radius
-        seg = bool(np.any(np.minimum(pos, self._size - pos).min(axis=1) - r <= reach))
+        seg = bool((np.minimum(pos, self._size - pos).min(axis=1) - r <= reach).any())
         if self._inner and not seg:
             d = geo.point_segment_distance(pos, self._seg_a[4:], self._seg_b[4:])
-            seg = bool(np.any(d.min(axis=1) - r <= reach))
+            seg = bool((d.min(axis=1) - r <= reach).any())
         cyl = False
         if len(self._cyl_r):
             d = np.hypot(pos[:, 0, None] - self._cyl_c[:, 0], pos[:, 1, None] - self._cyl_c[:, 1]) - self._cyl_r
-            cyl = bool(np.any(d.min(axis=1) - r <= reach))
+            cyl = bool((d.min(axis=1) - r <= reach).any())
         pair = False
         if len(r) > 1:
             gap = np.hypot(pos[:, 0, None] - pos[:, 0], pos[:, 1, None] - pos[:, 1]) - (r[:, None] + r)
             np.fill_diagonal(gap, np.inf)
-            pair = bool(np.any(gap <= reach[:, None] + reach))
+            pair = bool((gap <= reach[:, None] + reach).any())
         return (seg, cyl, pair) if (seg or cyl or pair) else None
 
     def _drive_free(self, wheels: np.ndarray) -> list[tuple[str, str]]:
