@@ -19,6 +19,11 @@ import numpy as np
 import pytest
 
 import bayesarb
+import bayesarb.behaviornet  # noqa: F401 - imported here, outside pytester's in-process runs:
+import bayesarb.control  # noqa: F401 - pytester drops modules first imported during a run,
+import bayesarb.expect  # noqa: F401 - and a second import would give other class objects
+import bayesarb.fileio  # noqa: F401
+import bayesarb.pytest_plugin  # noqa: F401
 from bayesarb.experiment import trial_seeds
 from bayesarb.interfaces import (
     Behavior,
@@ -435,8 +440,9 @@ ROOT = Path(__file__).resolve().parent.parent
 
 def test_end_to_end_on_a_real_regression_scenario(pytester: pytest.Pytester) -> None:
     """The shipped empty-pen scenario passes; the same scenario expecting a turn fails
-    readably. Runs on the installed plugins (the kinematic world and the Khepera kit)."""
-    reset_host(None)
+    readably. Runs on the installed plugins (the kinematic world and the Khepera kit), in
+    a subprocess: loading every plugin inside an in-process run would leave pytester to
+    unload compiled modules that cannot be imported twice."""
     src = (ROOT / "scenarios" / "regression" / "empty_pen_network_alone.yaml").read_text()
     src = src.replace("../models/", str(ROOT / "scenarios" / "models") + "/")
     head, _ = src.split("expect:", 1)
@@ -446,7 +452,7 @@ def test_end_to_end_on_a_real_regression_scenario(pytester: pytest.Pytester) -> 
     (pytester.path / "scen" / "turn.yaml").write_text(
         head.replace("name: empty-pen-network-alone", "name: must-turn")
         + "expect: {arm: baseline, seeds: [0], behaviors_present: [turn_left]}\n")
-    result = pytester.runpytest("-v")
+    result = pytester.runpytest_subprocess("-v", "-p", "no:randomly")
     result.assert_outcomes(passed=3, failed=1)
     result.stdout.fnmatch_lines([
         "*pen.yaml::empty-pen-network-alone?seed=0? PASSED*",
