@@ -414,7 +414,7 @@ def plot_same_direction(cases: Sequence[tuple[str, Sequence[Mapping[str, Any]], 
     for k, (label, rows, scene) in enumerate(cases):
         events = avoidance_events(rows, scene)
         _draw_trajectory(axes[0][k], rows, scene, events, legend=(k == 0))
-        axes[0][k].set_title(f"({letters[k]}) {label}: {_outcome_text(rows)}", fontsize=9, loc="left")
+        axes[0][k].set_title(f"({letters[k]}) {label}\n{_outcome_text(rows)}", fontsize=9, loc="left")
         _draw_behaviors(axes[1][k], rows, events)
         axes[1][k].set_title(f"({letters[len(cases) + k]}) behaviors in ({letters[k]})", fontsize=9, loc="left")
     return _save(fig, Path(path))

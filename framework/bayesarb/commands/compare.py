@@ -88,7 +88,7 @@ def run(args: argparse.Namespace) -> int:
     try:
         results = run_trials(scenario, ARMS, trials=args.trials, seed=seed, jobs=jobs,
                              progress=not args.no_progress, trace_trials=n_traced, on_result=on_result)
-    except BayesarbError:
+    except (BayesarbError, KeyboardInterrupt):
         if partial is not None:
             partial.close()
             print(f"bayesarb compare: the finished trials are kept in {out / 'trials.partial.jsonl'}",
