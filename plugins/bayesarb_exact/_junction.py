@@ -339,6 +339,14 @@ def compile_program(st: Structure, evidence_vars: Sequence[int]) -> Program:
         post_flops = out_size * len(post) + (0 if marg is None else marg.size)
         if not pre:
             const = _contract_const(consts, out_vars)
+            covered = set().union(*[set(v) for _, v in post]) == out_set
+            if marg is not None and covered:
+                # M @ (const * D) == (M * const) @ D: one matmul, groupable with others on D
+                w = np.ascontiguousarray(marg * const.reshape(1, -1))
+                steps.append(Step(post_refs, post_shapes, "matmul", w, "", out_size,
+                                  [(slot, 0, w.shape[0], (w.shape[0], -1), message, (), (), None)],
+                                  flops=out_size * (len(post) - 1) + w.size))
+                return ("slot", slot)
             steps.append(Step(post_refs, post_shapes, "mul", const.reshape(const.shape + (1,)), "", out_size,
                               [(slot, 0, 0, out_shape, message, (), (), marg)], flops=post_flops))
             return ("slot", slot)
