@@ -9,12 +9,20 @@ moving_obstacles:
     motion: straight
     speed: 0.08
     start: {x: 0.45, y: 0.85, heading: -1.5708}
-goal: {x: 0.92, y: 0.5, radius: 0.1}
+goal: {x: 0.92, y: 0.5, radius: 0.1, light_height: 0.5}
 robot:
   start: {x: [0.08, 0.14], y: [0.47, 0.53], heading: [-0.1, 0.1]}
-  max_speed: 0.12
+  max_speed: 0.1
 noise: 0.05
 time_limit: 40
 controller:
   behavior_network: models/paper_bn.yaml
   bayesian_network: models/paper_bayes.yaml
+  engine: exact
+  dynamics: maes
+  perception: khepera
+  perception_params:
+    near_threshold: 120        # IR value (about 36 mm) above which a sensor sees an obstacle near
+    near_sensors: [1, 2, 3, 4] # the sensors ahead decide near_obstacle / nothing
+    near_light_level: 100      # the goal light is sensed across the pen
+    shade_level: 990           # shade_area: everywhere but under the lamp

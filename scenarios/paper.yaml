@@ -16,11 +16,11 @@ moving_obstacles:
   - name: obstacle
     count: 2
     motion: wander
-    speed: 0.08
-goal: {x: 0.9, y: 0.9, radius: 0.12}
+    speed: 0.05
+goal: {x: 0.9, y: 0.9, radius: 0.12, light_height: 0.5}
 robot:
   start: {x: [0.08, 0.5], y: [0.08, 0.5]}
-  max_speed: 0.12
+  max_speed: 0.1
 noise: 0.05
 time_limit: 60
 control_step: 0.1
@@ -30,3 +30,8 @@ controller:
   engine: exact
   dynamics: maes
   perception: khepera
+  perception_params:
+    near_threshold: 120        # IR value (about 36 mm) above which a sensor sees an obstacle near
+    near_sensors: [1, 2, 3, 4] # the sensors ahead decide near_obstacle / nothing
+    near_light_level: 100      # the goal light is sensed across the pen
+    shade_level: 990           # shade_area: everywhere but under the lamp

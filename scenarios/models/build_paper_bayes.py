@@ -20,14 +20,11 @@ import yaml
 
 HERE = Path(__file__).resolve().parent
 
-SECTORS = ("left", "front", "right", "rear")
-# which IR sensors look into which sector (sensor 0 left, 2-3 front, 5 right, 6-7 rear)
-SECTOR_WEIGHTS = {
-    "left": {0: 1.0, 1: 0.6},
-    "front": {1: 0.4, 2: 1.0, 3: 1.0, 4: 0.4},
-    "right": {5: 1.0, 4: 0.6},
-    "rear": {6: 1.0, 7: 1.0},
-}
+# where the nearest obstacle is, by the IR sensor that sees it: 0 left, 1 front-left,
+# 2 and 3 front, 4 front-right, 5 right, 6 and 7 rear
+POSITIONS = ("left", "front_left", "front", "front_right", "right", "rear")
+POSITION_SENSORS = {"left": (0,), "front_left": (1,), "front": (2, 3), "front_right": (4,), "right": (5,),
+                    "rear": (6, 7)}
 BEHAVIORS = ("go_straight", "turn_left", "turn_right", "follow_light", "none")
 LEFT_OBJECT = ("front2left", "left", "rear2left", "none")
 RIGHT_OBJECT = ("front2right", "right", "rear2right", "none")
@@ -47,53 +44,70 @@ def normalise(v: list[float]) -> list[float]:
 
 
 def position_cpt() -> list:
-    """P(position_of_obstacles | distance0..7): the sector whose sensors read near."""
-    states = SECTORS + ("none",)
+    """P(position_of_obstacles | distance0..7): the direction whose sensors read near.
+
+    A direction's score is the share of its sensors that read near; the position is
+    spread over the directions in proportion to their scores, with a little left for
+    every other state (sensors are noisy). No sensor near: ``none`` with 0.9.
+    """
 
     def row(near: tuple[int, ...]) -> list[float]:
-        score = {s: sum(w for k, w in SECTOR_WEIGHTS[s].items() if near[k]) for s in SECTORS}
         if not any(near):
-            return normalise([0.025] * 4 + [0.9])
-        v = [score[s] + 0.05 for s in SECTORS] + [0.02]
-        return normalise(v)
+            return normalise([1.0 / 60] * len(POSITIONS) + [0.9])
+        score = [sum(near[k] for k in POSITION_SENSORS[p]) / len(POSITION_SENSORS[p]) for p in POSITIONS]
+        return normalise([x + 0.03 for x in score] + [0.01])
 
     def nest(prefix: tuple[int, ...]) -> list:
         if len(prefix) == 8:
             return row(prefix)
-        # state order of distanceK is [near, far]: index 0 = near
+        # the states of distanceK are [near, far]: index 0 = near
         return [nest(prefix + (1,)), nest(prefix + (0,))]
 
-    del states
     return nest(())
 
 
+def approach_cpt() -> list:
+    """P(distance_of_obstacles | position): an obstacle that is near is more likely
+    coming nearer than not (0.7), so that the sensor trend must clearly fall before the
+    posterior says go_away; with nothing near the prior stays 1/2."""
+    return [[0.7, 0.3] if p != "none" else [0.5, 0.5] for p in POSITIONS + ("none",)]
+
+
 def turn_probability(position: str, side_obj: str, front_obj: str, previous: str, toward: str) -> float:
-    """P(turn toward ``toward`` is the right avoidance) for left_turn / right_turn.
+    """P(turning toward ``toward`` avoids the obstacle), for left_turn and right_turn.
 
     ``toward`` is "left" or "right"; ``side_obj`` is the direction change seen on the
-    *other* side (an obstacle on the right is avoided by turning left).
+    *other* side, the one we turn away from.
     """
-    away = "right" if toward == "left" else "left"  # the side the obstacle is on when we should turn `toward`
-    base = {away: 0.85, "front": 0.5, toward: 0.05, "rear": 0.1, "none": 0.05}[position]
+    away = "right" if toward == "left" else "left"
+    base = {
+        f"front_{away}": 0.85,  # ahead on the far side: turn away from it
+        "front": 0.5,           # dead ahead: either way, decided by motion and hysteresis
+        f"front_{toward}": 0.05,
+        away: 0.15,             # beside us: driving on escapes it better than turning
+        toward: 0.05,
+        "rear": 0.05,
+        "none": 0.05,
+    }[position]
     p = base
-    # the obstacle on the far side, moving: coming from the front along that side passes us
-    # by (less need to turn), coming from the rear along it overtakes us (turn away)
-    p += {f"front2{away}": -0.2, away: 0.05, f"rear2{away}": 0.1, "none": 0.0}[side_obj]
-    # an obstacle crossing in front: moving from our `toward` side to the front means it
-    # heads for the `away` side, so we should pass behind it by turning `toward`
+    # on the far side, an obstacle moving from our front along that side passes us by;
+    # one coming from the rear along it is overtaking us: turn away
+    p += {f"front2{away}": -0.15, away: 0.0, f"rear2{away}": 0.1, "none": 0.0}[side_obj]
+    # crossing in front: from our `toward` side to the front means it heads for the far
+    # side, so we pass behind it by turning `toward`; the other way round, we turn away
     p += {f"{toward}2front": 0.3, "front": 0.0, f"{away}2front": -0.3, "none": 0.0}[front_obj]
     # hysteresis: keep turning the way we turned, so that the robot does not dither
     if previous == f"turn_{toward}":
-        p += 0.15
+        p += 0.2
     elif previous == f"turn_{away}":
-        p -= 0.15
+        p -= 0.2
     return min(0.97, max(0.03, p))
 
 
 def turn_cpt(toward: str) -> list:
     side = RIGHT_OBJECT if toward == "left" else LEFT_OBJECT
     out = []
-    for position in SECTORS + ("none",):
+    for position in POSITIONS + ("none",):
         a = []
         for s in side:
             b = []
@@ -109,12 +123,14 @@ def turn_cpt(toward: str) -> list:
 
 
 def ahead_cpt() -> list:
-    """P(go_ahead | position, rear_object): something approaching from behind -> drive on."""
+    """P(go_ahead | position, rear_object): an obstacle beside or behind us that comes
+    nearer is escaped by driving on; one ahead is not."""
     out = []
-    for position in SECTORS + ("none",):
+    for position in POSITIONS + ("none",):
         rows = []
         for r in REAR_OBJECT:
-            p = {"rear": 0.85, "left": 0.15, "right": 0.15, "front": 0.03, "none": 0.05}[position]
+            p = {"left": 0.8, "right": 0.8, "rear": 0.85, "front_left": 0.1, "front_right": 0.1,
+                 "front": 0.03, "none": 0.05}[position]
             p += {"left2rear": 0.1, "rear": 0.05, "right2rear": 0.1, "none": 0.0}[r]
             p = min(0.97, max(0.03, p))
             rows.append([round(1 - p, 9), round(p, 9)])
@@ -127,17 +143,18 @@ def build() -> dict:
     for k in range(8):
         nodes.append({"name": f"distance{k}", "states": ["near", "far"], "cpt": [0.5, 0.5],
                       "description": f"IR sensor {k} sees an obstacle within range (soft evidence)"})
-    nodes.append({"name": "distance_of_obstacles", "states": ["approach", "go_away"], "cpt": [0.5, 0.5],
-                  "description": "the obstacle is getting nearer or going away (soft evidence from the IR trend)"})
     nodes.append({"name": "previous_behavior", "states": list(BEHAVIORS), "cpt": uniform(len(BEHAVIORS)),
                   "description": "the behavior that ran at the previous tick (hard evidence)"})
     for name, states in (("left_object", LEFT_OBJECT), ("right_object", RIGHT_OBJECT),
                          ("front_object", FRONT_OBJECT), ("rear_object", REAR_OBJECT)):
         nodes.append({"name": name, "states": list(states), "cpt": uniform(len(states)),
                       "description": "direction change of the obstacle (soft evidence from the sensor history)"})
-    nodes.append({"name": "position_of_obstacles", "states": list(SECTORS) + ["none"],
+    nodes.append({"name": "position_of_obstacles", "states": list(POSITIONS) + ["none"],
                   "parents": [f"distance{k}" for k in range(8)], "cpt": position_cpt(),
-                  "description": "the sector the obstacle is in, from the eight distance nodes"})
+                  "description": "where the nearest obstacle is, from the eight distance nodes"})
+    nodes.append({"name": "distance_of_obstacles", "states": ["approach", "go_away"],
+                  "parents": ["position_of_obstacles"], "cpt": approach_cpt(),
+                  "description": "the obstacle is getting nearer or going away (soft evidence from the IR trend)"})
     nodes.append({"name": "left_turn", "states": ["no_turn", "turn_left"],
                   "parents": ["position_of_obstacles", "right_object", "front_object", "previous_behavior"],
                   "cpt": turn_cpt("left"), "description": "effect: turning left avoids the obstacle"})

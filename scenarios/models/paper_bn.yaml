@@ -9,7 +9,7 @@
 # turn (ties go to the module name first in alphabetical order). Choosing the direction
 # is what the Bayesian bias is for. Parameters: docs/models.md.
 name: khepera-paper
-parameters: {phi: 20, gamma: 70, delta: 50, pi: 20, theta: 45, xi: 30}
+parameters: {phi: 60, gamma: 70, delta: 50, pi: 20, theta: 15, xi: 30}
 goals: {reach_goal: 1.0, avoid_obstacle: 1.0}
 protected_goals: []
 modules:
