@@ -96,7 +96,13 @@ RAY_BACKSTEP = 0.0009
 #: fixed constraint-solver iterations per physics step (part of determinism)
 SOLVER_ITERATIONS = 10
 
-_STATIC_GROUP = 1
+# Collision groups. Bullet pairs two bodies when each one's group meets the other's mask,
+# and a ray (whose own group is bit 0) hits a body when the body's group meets the ray's
+# mask and the body's mask has bit 0. Static bodies share bit 1 and leave it out of their
+# mask, so walls and cylinders never pair with each other (the pen's corners overlap);
+# each moving body has its own bit, so its own rays can leave it out.
+_STATIC_GROUP = 2
+_STATIC_MASK = 0x7FFFFFFF & ~_STATIC_GROUP
 _ALL = 0x7FFFFFFF
 _MAX_GROUP_BIT = 30
 
@@ -278,6 +284,7 @@ class PybulletWorld(World):
             _pb.configureDebugVisualizer(_pb.COV_ENABLE_RENDERING, 0, physicsClientId=c)
         self._names: dict[int, str] = {}
         self._boxes: dict[int, tuple[float, float, float, float, float]] = {}
+        self._cylinder_bodies: list[int] = []
         self._build_static()
         self._build_movers(int(seed))
         if self.gui:
@@ -291,7 +298,7 @@ class PybulletWorld(World):
 
     def _static_body(self, body: int, name: str) -> None:
         c = self._client
-        _pb.setCollisionFilterGroupMask(body, -1, _STATIC_GROUP, _ALL, physicsClientId=c)
+        _pb.setCollisionFilterGroupMask(body, -1, _STATIC_GROUP, _STATIC_MASK, physicsClientId=c)
         _pb.changeDynamics(body, -1, lateralFriction=0, spinningFriction=0, rollingFriction=0, restitution=0,
                            physicsClientId=c)
         self._names[body] = name
@@ -337,9 +344,8 @@ class PybulletWorld(World):
             body = _pb.createMultiBody(0, shape, visual, [cyl.x, cyl.y, CYLINDER_HEIGHT / 2],
                                        useMaximalCoordinates=True, physicsClientId=c)
             self._static_body(body, cyl.name)
+            self._cylinder_bodies.append(body)
         self.cylinder_names = [cyl.name for cyl in self.layout.cylinders]
-        self._cyl_c = np.array([[cyl.x, cyl.y] for cyl in self.layout.cylinders], dtype=float).reshape(-1, 2)
-        self._cyl_r = np.array([cyl.radius for cyl in self.layout.cylinders], dtype=float)
         if self.gui:
             g = s.goal
             lit = _pb.createVisualShape(_pb.GEOM_CYLINDER, radius=g.radius, length=0.002,
@@ -368,13 +374,13 @@ class PybulletWorld(World):
 
     def _build_movers(self, seed: int) -> None:
         assert self.layout is not None
-        self._robot = self._mover("robot", "robot", 1, self.scenario.robot.diameter, self.max_speed,
+        self._robot = self._mover("robot", "robot", 2, self.scenario.robot.diameter, self.max_speed,
                                   self.layout.robot, (0.2, 0.4, 0.9, 1))
         self._obstacles: list[_Mover] = []
         for k, start in enumerate(self.layout.moving):
             # one collision-group bit per moving body so that its own rays can skip it;
-            # past 29 obstacles the last bit is shared (those obstacles' rays skip each other)
-            bit = min(2 + k, _MAX_GROUP_BIT)
+            # past 28 obstacles the last bit is shared (those obstacles' rays skip each other)
+            bit = min(3 + k, _MAX_GROUP_BIT)
             mover = self._mover(start.name, f"robot:{start.name}", bit, start.diameter,
                                 max(start.speed, self.max_speed), (start.x, start.y, start.heading),
                                 (0.85, 0.25, 0.2, 1))
@@ -389,20 +395,15 @@ class PybulletWorld(World):
         self._by_body = {m.body: m for m in self._movers}
         self._by_name = {m.name: m for m in self._movers}
         self.body_names = [m.name for m in self._movers]
-        size = 1 + max(self._names)
-        self._disc_radii = np.zeros(size)
-        self._disc_centres = np.zeros((size, 2))
-        for body, name in self._names.items():
-            if name in self.cylinder_names:
-                cyl = self.layout.cylinders[self.cylinder_names.index(name)]
-                self._disc_radii[body] = cyl.radius
-                self._disc_centres[body] = (cyl.x, cyl.y)
+        # exact shapes by body id, for the ray distances: a disc (x, y, r) or a mover whose
+        # centre follows its pose, a rectangle (x, y, cos yaw, sin yaw, half x, half y)
+        self._shapes: dict[int, tuple[Any, ...]] = {}
+        for cyl, body in zip(self.layout.cylinders, self._cylinder_bodies):
+            self._shapes[body] = (cyl.x, cyl.y, cyl.radius)
         for m in self._movers:
-            self._disc_radii[m.body] = m.radius
-        # rows: centre x, y, cos yaw, sin yaw, half extents; a zero-size row is no box
-        self._box_table = np.zeros((size, 6))
+            self._shapes[m.body] = (m, None, None)
         for body, (cx, cy, yaw, hx, hy) in self._boxes.items():
-            self._box_table[body] = (cx, cy, math.cos(yaw), math.sin(yaw), hx, hy)
+            self._shapes[body] = (cx, cy, math.cos(yaw), math.sin(yaw), hx, hy)
 
     # -- state -----------------------------------------------------------------------
     @property
@@ -548,7 +549,6 @@ class PybulletWorld(World):
                     pairs.add((min(a, b), max(a, b)))
                 if depth < deepest.get((a, b), (0.0,))[0]:
                     deepest[(a, b)] = (depth, point[7])
-        radii = self._disc_radii
         shift: dict[int, list[float]] = {}
 
         def push(m: _Mover | None, dx: float, dy: float) -> None:
@@ -560,10 +560,11 @@ class PybulletWorld(World):
         for a, b in sorted(pairs):
             ma, mb = self._by_body.get(a), self._by_body.get(b)
             share = 0.5 if (ma is not None and mb is not None) else 1.0
-            if a < len(radii) and b < len(radii) and radii[a] > 0 and radii[b] > 0:
-                (ax, ay), (bx, by) = self._disc_centre(np.array([a, b]))
+            da, db = self._disc(a), self._disc(b)
+            if da is not None and db is not None:
+                (ax, ay, ra), (bx, by, rb) = da, db
                 dist = math.hypot(ax - bx, ay - by)
-                overlap = radii[a] + radii[b] - dist
+                overlap = ra + rb - dist
                 if overlap > 0.0 and dist > 0.0:
                     ux, uy = (ax - bx) / dist, (ay - by) / dist
                     push(ma, share * overlap * ux, share * overlap * uy)
@@ -624,88 +625,105 @@ class PybulletWorld(World):
                 mask &= ~self._body(exclude).group
         if n == 0:
             return np.zeros(0)
-        cos, sin = np.cos(angles), np.sin(angles)
-        out = self._cast(origins, cos, sin, float(max_range), mask, RAY_BACKSTEP)
-        out = np.maximum(out, 0.0)
+        ox, oy = origins[:, 0].tolist(), origins[:, 1].tolist()
+        cos, sin = np.cos(angles).tolist(), np.sin(angles).tolist()
+        out = self._cast(ox, oy, cos, sin, float(max_range), mask, RAY_BACKSTEP)
         # Bullet's ray misses a convex shape it starts inside; the kinematic world says 0
-        out[self._inside_disc(origins, exclude if include_robots else None, include_robots)] = 0.0
-        return np.where(out <= max_range, out, np.inf)
+        discs = [(c.x, c.y, c.radius * c.radius) for c in self.layout.cylinders]  # type: ignore[union-attr]
+        if include_robots:
+            discs += [(m.x, m.y, m.radius * m.radius) for m in self._movers if m.name != exclude]
+        for i in range(n):
+            x, y = ox[i], oy[i]
+            for cx, cy, r2 in discs:
+                if (x - cx) ** 2 + (y - cy) ** 2 <= r2:
+                    out[i] = 0.0
+                    break
+        result = np.array(out)
+        return np.where(result <= max_range, result, np.inf)
 
-    def _cast(self, origins: np.ndarray, cos: np.ndarray, sin: np.ndarray, max_range: float, mask: int,
-              backstep: float, depth: int = 0) -> np.ndarray:
-        """One ``rayTestBatch`` from ``origins``: distances (``inf`` = no hit), disc hits exact."""
-        n = len(origins)
+    def _cast(self, ox: list[float], oy: list[float], cos: list[float], sin: list[float], max_range: float,
+              mask: int, backstep: float, depth: int = 0) -> list[float]:
+        """One ``rayTestBatch``: the distance from each origin to the body hit (``inf`` = none).
+
+        Bullet's convex ray cast is accurate to about a millimetre on a cylinder and to
+        some 1e-5 m on a box (its GJK tolerance): rayTestBatch decides *what* a ray hits,
+        the distance is then solved exactly on that body's circle or rectangle at ray
+        height. A ray that grazes Bullet's slightly rounder shape but passes the exact one
+        (or meets a box only behind its origin) is cast again with that body left out.
+        """
+        n = len(ox)
         length = max_range + backstep
-        start = np.empty((n, 3))
-        start[:, 0] = origins[:, 0] - backstep * cos
-        start[:, 1] = origins[:, 1] - backstep * sin
-        start[:, 2] = RAY_HEIGHT
-        end = start.copy()
-        end[:, 0] += length * cos
-        end[:, 1] += length * sin
-        hits = _pb.rayTestBatch(start.tolist(), end.tolist(), collisionFilterMask=mask, physicsClientId=self._client)
-        ids = np.fromiter((h[0] for h in hits), dtype=np.int64, count=n)
-        frac = np.fromiter((h[2] for h in hits), dtype=float, count=n)
-        out = np.where(ids >= 0, frac * length - backstep, np.inf)
-        # Bullet's convex ray cast is accurate to about a millimetre on a cylinder and to
-        # some 1e-5 m on a box (its GJK tolerance): rayTestBatch decides *what* a ray hits,
-        # the distance is then solved exactly on that body's circle or box at ray height
-        radius = self._disc_radius(ids)
-        missed = np.zeros(n, dtype=bool)
-        on_disc = np.nonzero(radius > 0)[0]
-        if len(on_disc):
-            centre = self._disc_centre(ids[on_disc])
-            qx = origins[on_disc, 0] - centre[:, 0]
-            qy = origins[on_disc, 1] - centre[:, 1]
-            b = qx * cos[on_disc] + qy * sin[on_disc]
-            disc = b * b - (qx * qx + qy * qy - radius[on_disc] ** 2)
-            out[on_disc] = -b - np.sqrt(np.maximum(disc, 0.0))
-            missed[on_disc] = disc < 0.0
-        on_box = np.nonzero((ids >= 0) & (ids < len(self._box_table)) & (radius == 0))[0]
-        if len(on_box):
-            exact = _ray_box(origins[on_box], cos[on_box], sin[on_box], self._box_table[ids[on_box]])
-            out[on_box] = exact
-            missed[on_box] = ~np.isfinite(exact)
-        # a ray that grazes Bullet's slightly rounder shape but passes the exact one (or
-        # meets a box only behind its origin): cast it again with that body left out
-        for body in np.unique(ids[missed]):
-            rays = np.nonzero(missed & (ids == body))[0]
-            if depth >= 3:
-                out[rays] = np.inf
+        starts = [[ox[i] - backstep * cos[i], oy[i] - backstep * sin[i], RAY_HEIGHT] for i in range(n)]
+        ends = [[x + length * cos[i], y + length * sin[i], z] for i, (x, y, z) in enumerate(starts)]
+        hits = _pb.rayTestBatch(starts, ends, collisionFilterMask=mask, physicsClientId=self._client)
+        shapes = self._shapes
+        inf = math.inf
+        out: list[float] = []
+        again: dict[int, list[int]] = {}
+        for i, hit in enumerate(hits):
+            body = hit[0]
+            if body < 0:
+                out.append(inf)
                 continue
-            group = self._group_of(int(body))
-            _pb.setCollisionFilterGroupMask(int(body), -1, 0, _ALL, physicsClientId=self._client)
+            shape = shapes.get(body)
+            d = max(0.0, hit[2] * length - backstep)
+            if shape is None:
+                out.append(d)
+                continue
+            x, y, c, s = ox[i], oy[i], cos[i], sin[i]
+            if len(shape) == 3:  # a disc: centre, radius (a mover's centre is its current pose)
+                cx, cy, r = self._disc(body)  # type: ignore[misc]
+                qx, qy = x - cx, y - cy
+                b = qx * c + qy * s
+                disc = b * b - (qx * qx + qy * qy - r * r)
+                if disc >= 0.0:
+                    out.append(max(0.0, -b - math.sqrt(disc)))
+                    continue
+            else:  # a rectangle: centre, cos and sin of its yaw, half extents (slab method)
+                cx, cy, cy_, sy_, hx, hy = shape
+                px, py = x - cx, y - cy
+                near, far = 0.0, inf
+                for o, u, h in ((cy_ * px + sy_ * py, cy_ * c + sy_ * s, hx), (-sy_ * px + cy_ * py, -sy_ * c + cy_ * s, hy)):
+                    if abs(u) < 1e-15:
+                        if abs(o) > h:
+                            near, far = inf, -inf
+                        continue
+                    t1, t2 = (-h - o) / u, (h - o) / u
+                    if t1 > t2:
+                        t1, t2 = t2, t1
+                    near, far = max(near, t1), min(far, t2)
+                if near <= far:
+                    out.append(near)
+                    continue
+            out.append(inf)
+            again.setdefault(body, []).append(i)
+        for body, rays in again.items():
+            if depth >= 3:
+                continue
+            group, body_mask = self._filter_of(body)
+            _pb.setCollisionFilterGroupMask(body, -1, 0, body_mask, physicsClientId=self._client)
             try:
-                out[rays] = self._cast(origins[rays], cos[rays], sin[rays], max_range, mask, backstep, depth + 1)
+                rest = self._cast([ox[i] for i in rays], [oy[i] for i in rays], [cos[i] for i in rays],
+                                  [sin[i] for i in rays], max_range, mask, backstep, depth + 1)
             finally:
-                _pb.setCollisionFilterGroupMask(int(body), -1, group, _ALL, physicsClientId=self._client)
+                _pb.setCollisionFilterGroupMask(body, -1, group, body_mask, physicsClientId=self._client)
+            for i, d in zip(rays, rest):
+                out[i] = d
         return out
 
-    def _group_of(self, body: int) -> int:
+    def _disc(self, body: int) -> tuple[float, float, float] | None:
+        """A disc body's current centre and radius (``None`` for a box or the plane)."""
+        shape = self._shapes.get(body)
+        if shape is None or len(shape) != 3:
+            return None
+        if isinstance(shape[0], _Mover):
+            return shape[0].x, shape[0].y, shape[0].radius
+        return shape  # type: ignore[return-value]
+
+    def _filter_of(self, body: int) -> tuple[int, int]:
+        """A body's collision group and mask."""
         mover = self._by_body.get(body)
-        return mover.group if mover is not None else _STATIC_GROUP
-
-    def _disc_radius(self, ids: np.ndarray) -> np.ndarray:
-        table = self._disc_radii
-        ok = (ids >= 0) & (ids < len(table))
-        return np.where(ok, table[np.where(ok, ids, 0)], 0.0)
-
-    def _disc_centre(self, ids: np.ndarray) -> np.ndarray:
-        table = self._disc_centres
-        for m in self._movers:  # movers' rows follow their current poses
-            table[m.body] = (m.x, m.y)
-        return table[ids]
-
-    def _inside_disc(self, points: np.ndarray, exclude: str | None, include_robots: bool) -> np.ndarray:
-        centers, radii = self._cyl_c, self._cyl_r
-        if include_robots:
-            keep = [m for m in self._movers if m.name != exclude]
-            centers = np.concatenate([centers, np.array([[m.x, m.y] for m in keep]).reshape(-1, 2)])
-            radii = np.concatenate([radii, np.array([m.radius for m in keep])])
-        if len(centers) == 0:
-            return np.zeros(len(points), dtype=bool)
-        q = points[:, None, :] - centers[None, :, :]
-        return ((q * q).sum(-1) <= radii[None, :] ** 2).any(axis=1)
+        return (mover.group, _ALL) if mover is not None else (_STATIC_GROUP, _STATIC_MASK)
 
     def light_intensity(self, points: np.ndarray, angles: np.ndarray) -> np.ndarray:
         """Light in ``[0, 1]`` from the goal light at ``points (n, 2)`` for sensors facing ``angles``.
@@ -725,24 +743,6 @@ class PybulletWorld(World):
             hits = _pb.rayTestBatch(start.tolist(), lamp, collisionFilterMask=mask, physicsClientId=self._client)
             out = np.where([h[0] >= 0 for h in hits], 0.0, out)
         return out
-
-
-def _ray_box(origins: np.ndarray, cos: np.ndarray, sin: np.ndarray, boxes: np.ndarray) -> np.ndarray:
-    """Distance along unit rays to oriented rectangles (slab method): ``inf`` on a miss,
-    0 from inside. ``boxes`` rows: centre x, y, cos yaw, sin yaw, half x, half y."""
-    px, py = origins[:, 0] - boxes[:, 0], origins[:, 1] - boxes[:, 1]
-    c, s = boxes[:, 2], boxes[:, 3]
-    near = np.zeros(len(origins))
-    far = np.full(len(origins), np.inf)
-    for o, d, h in ((c * px + s * py, c * cos + s * sin, boxes[:, 4]),
-                    (-s * px + c * py, -s * cos + c * sin, boxes[:, 5])):
-        with np.errstate(divide="ignore", invalid="ignore"):
-            t1, t2 = (-h - o) / d, (h - o) / d
-        parallel = np.abs(d) < 1e-15
-        lo = np.where(parallel, np.where(np.abs(o) <= h, -np.inf, np.inf), np.minimum(t1, t2))
-        hi = np.where(parallel, np.where(np.abs(o) <= h, np.inf, -np.inf), np.maximum(t1, t2))
-        near, far = np.maximum(near, lo), np.minimum(far, hi)
-    return np.where(near <= far, near, np.inf)
 
 
 def _clip(value: float, cap: float) -> float:
