@@ -115,7 +115,7 @@ def _min_fill_order(graph: nx.Graph, cards: Sequence[int]) -> list[set[int]]:
     return cliques
 
 
-def build_structure(model: BayesianNetwork, merge_limit: int = 64, max_clique: int = 2**24) -> Structure:
+def build_structure(model: BayesianNetwork, merge_limit: int = 1024, max_clique: int = 2**24) -> Structure:
     """Triangulate, build and calibrate-ready junction tree of ``model``."""
     index = model.index
     cards = tuple(n.cardinality for n in model.nodes)

@@ -295,7 +295,7 @@ class ExactEngine(InferenceEngine):
 
     Options:
         merge_limit: neighbouring cliques whose union table has at most this many
-            entries are merged (fewer, larger steps; default 64).
+            entries are merged (fewer, larger steps; default 1024).
         max_clique: refuse networks whose largest clique table exceeds this
             (default 2**24 entries).
         cache: reuse the compiled plan of an evidence pattern (default ``True``;
@@ -312,7 +312,7 @@ class ExactEngine(InferenceEngine):
         if unknown:
             raise UnknownNameError("option of engine 'exact'", unknown[0], self._OPTIONS)
         super().__init__(model, **options)
-        self.merge_limit = int(options.get("merge_limit", 64))
+        self.merge_limit = int(options.get("merge_limit", 1024))
         self.max_clique = int(options.get("max_clique", 2**24))
         self.cache = bool(options.get("cache", True))
         self.structure: Structure = build_structure(model, self.merge_limit, self.max_clique)
