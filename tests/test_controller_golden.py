@@ -1,0 +1,78 @@
+"""The controller's results on a frozen copy of the paper scenario match a golden file.
+
+``tests/data/golden_paper.json`` was generated (``tests/data/golden/make_golden.py``) from
+the implementation before its performance work; every later optimisation of the world,
+the robot kit, the behavior network or the control loop must leave the results alone.
+Summaries (outcome, ticks, path length, clearance, behaviors) must be identical; one
+short episode's trace is compared value by value, floats within 1e-9 (room for a
+reordered float sum, nothing more).
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from pathlib import Path
+from typing import Any
+
+import pytest
+
+from bayesarb.control import Controller
+from bayesarb.experiment import trial_seeds
+from bayesarb.scenario import load_scenario
+
+DATA = Path(__file__).resolve().parent / "data"
+GOLDEN = json.loads((DATA / "golden_paper.json").read_text())
+TOL = 1e-9
+
+
+@pytest.fixture(scope="module")
+def scenario():
+    return load_scenario(DATA / "golden" / "paper.yaml")
+
+
+def _assert_close(got: Any, want: Any, path: str = "") -> None:
+    if isinstance(want, dict):
+        assert isinstance(got, dict) and set(got) == set(want), f"{path}: keys {sorted(got)} != {sorted(want)}"
+        for k in want:
+            _assert_close(got[k], want[k], f"{path}.{k}")
+    elif isinstance(want, list):
+        assert isinstance(got, list) and len(got) == len(want), f"{path}: length {len(got)} != {len(want)}"
+        for i, (g, w) in enumerate(zip(got, want)):
+            _assert_close(g, w, f"{path}[{i}]")
+    elif isinstance(want, float) and not isinstance(got, bool) and isinstance(got, (int, float)):
+        assert math.isclose(got, want, rel_tol=0.0, abs_tol=TOL), f"{path}: {got!r} != {want!r}"
+    else:
+        assert got == want, f"{path}: {got!r} != {want!r}"
+
+
+def test_golden_seeds_are_the_experiment_seeds() -> None:
+    # the golden seeds are trials of `bayesarb compare` on the paper scenario
+    seeds = trial_seeds(2005, 20)
+    assert all(s in seeds for s in GOLDEN["seeds"]) and GOLDEN["trace_seed"] in seeds
+
+
+@pytest.mark.parametrize("arm", ["baseline", "proposed"])
+def test_summaries_match_golden(scenario, arm: str) -> None:
+    controller = Controller(scenario, arm)
+    try:
+        got = [json.loads(json.dumps(controller.run(s).summary)) for s in GOLDEN["seeds"]]
+    finally:
+        controller.close()
+    for g, w in zip(got, GOLDEN["summaries"][arm]):
+        assert g == w
+    # the golden set covers every outcome, so a change in any branch shows
+    outcomes = {w["outcome"] for a in GOLDEN["summaries"].values() for w in a}
+    assert outcomes == {"success", "timeout", "collision"}
+
+
+@pytest.mark.parametrize("arm", ["baseline", "proposed"])
+def test_trace_matches_golden(scenario, arm: str) -> None:
+    controller = Controller(scenario, arm)
+    try:
+        rows = controller.run(GOLDEN["trace_seed"], trace=True).trace
+    finally:
+        controller.close()
+    want = GOLDEN["traces"][arm]
+    got = json.loads(json.dumps([{k: row[k] for k in want[0]} for row in rows]))
+    _assert_close(got, want, "trace")
