@@ -34,4 +34,4 @@ controller:
     near_threshold: 120        # IR value (about 36 mm) above which a sensor sees an obstacle near
     near_sensors: [1, 2, 3, 4] # the sensors ahead decide near_obstacle / nothing
     near_light_level: 100      # the goal light is sensed across the pen
-    shade_level: 990           # shade_area: everywhere but under the lamp
+    shade_level: 1024          # shade_area holds until the goal (the lit area ends the episode)
