@@ -30,6 +30,7 @@ from bayesarb_pybullet.world import INNER_WALL_THICKNESS, PybulletWorld, light_m
 
 R = 0.035            # the default robot radius
 TOL = 1e-6           # m: the deepest a body may end inside another
+TOUCH = 5e-5         # m: how far short of a cylinder the solver may stop a disc (GJK tolerance)
 TOP = 0.12           # the default robot.max_speed
 
 
@@ -248,7 +249,7 @@ def test_robot_at_speed_stops_at_what_it_hits_never_inside(pen: PybulletWorld, x
     hits = [e for e in events if e.kind == "collision"]
     assert hits and all(e.body == "robot" for e in hits) and obs.done
     for e in hits:
-        assert abs(free[e.other]) <= TOL, "stopped at the contact"
+        assert -TOL <= free[e.other] <= TOUCH, "stopped at the contact"
     assert min(free, key=free.get) in {e.other for e in hits}
 
 
@@ -264,7 +265,7 @@ def test_robot_meets_an_obstacle_head_on(tmp_path: Path) -> None:
             if events:
                 break
         # closing at 0.18 m/s over a 0.43 m gap: contact during the 24th step (t = 2.39 s)
-        assert tick == 23 and abs(gap) <= TOL
+        assert tick == 23 and -TOL <= gap <= TOUCH
         assert [(e.kind, e.body, e.other) for e in events] == [("collision", "robot", "robot:bumper")]
         assert obs.done
 

@@ -475,13 +475,12 @@ class PybulletWorld(World):
                 _pb.resetBaseVelocity(m.body, (chord * math.cos(a), chord * math.sin(a), 0.0), (0.0, 0.0, w),
                                       physicsClientId=c)
             _pb.stepSimulation(physicsClientId=c)
-            touched = self._touching()
-            for m in self._movers:
-                self._read_pose(m, disturbed=m.body in touched)
-            if touched:
-                self._depenetrate(touched)
-            for a, b in sorted({(min(a, b), max(a, b)) for a, others in touched.items() for b in others}):
-                self._contact(a, b, contacts, seen)
+            self._after_physics_step(self._touching(), contacts, seen)
+        # Bullet's contacts describe the poses *before* its last integration: a body that
+        # turned into something in the last physics step would only be seen next time, so
+        # the control step's final poses are checked afresh
+        _pb.performCollisionDetection(physicsClientId=c)
+        self._after_physics_step(self._touching(fresh=True), contacts, seen)
         self._steps += 1
         self.time = self._steps * self.dt
         events: list[Event] = []
@@ -503,16 +502,26 @@ class PybulletWorld(World):
         self._done = self._done or robot_hit or timeout or d_goal <= g.radius
         return self._observation(), events
 
-    def _touching(self) -> dict[int, set[int]]:
+    def _after_physics_step(self, touched: dict[int, set[int]], contacts: list[tuple[str, str]],
+                            seen: set[tuple[str, str]]) -> None:
+        for m in self._movers:
+            self._read_pose(m, disturbed=m.body in touched)
+        if touched:
+            self._depenetrate(touched)
+        for a, b in sorted({(min(a, b), max(a, b)) for a, others in touched.items() for b in others}):
+            self._contact(a, b, contacts, seen)
+
+    def _touching(self, fresh: bool = False) -> dict[int, set[int]]:
         """Bodies in contact after this physics step: body id -> the ids it touched.
 
         A contact counts when the solver had to push (normal force > 0: the bodies were
         driven into each other) or the shapes overlap (negative distance); a point merely
-        within Bullet's contact margin does not.
+        within Bullet's contact margin does not. ``fresh`` (contacts just recomputed, no
+        solver since) counts overlaps only.
         """
         touched: dict[int, set[int]] = {}
         for point in _pb.getContactPoints(physicsClientId=self._client):
-            if point[9] > 0.0 or point[8] < 0.0:
+            if (point[9] > 0.0 and not fresh) or point[8] < 0.0:
                 a, b = point[1], point[2]
                 touched.setdefault(a, set()).add(b)
                 touched.setdefault(b, set()).add(a)
