@@ -127,6 +127,11 @@ class Plan:
         self._soft_cards = tuple(ks)
         self._uniform = bool(ks) and len(set(ks)) == 1
         self._soft_shape = (len(ks), ks[0]) if ks else (0, 0)
+        # soft-evidence nodes grouped by cardinality: one array check per group per query
+        groups: dict[int, list[int]] = {}
+        for i, k in enumerate(ks):
+            groups.setdefault(k, []).append(i)
+        self._soft_groups = tuple((len(pos), k, tuple(pos)) for k, pos in groups.items())
 
     @property
     def info(self) -> dict[str, Any]:
@@ -163,11 +168,20 @@ class Plan:
                     self._soft_error(vecs)
                 lams.extend((arr / peak)[:, :, None])
             else:
-                for name, vec in zip(self.soft_names, vecs):
-                    a = self.model.check_likelihood(name, vec)
-                    if a.ndim != 1:
-                        raise EvidenceError(f"soft evidence on '{name}' must be one vector, got shape {a.shape}")
-                    lams.append((a / a.max())[:, None])
+                scaled: list[Any] = [None] * len(vecs)
+                for g, k, pos in self._soft_groups:
+                    try:
+                        arr = np.array([vecs[i] for i in pos], dtype=float)
+                    except (TypeError, ValueError):
+                        arr = None
+                    if arr is None or arr.shape != (g, k):
+                        self._soft_error(vecs)
+                    peak = arr.max(axis=1, keepdims=True)
+                    if not (arr.min() >= 0.0 and peak.min() > 0.0 and peak.max() < np.inf):
+                        self._soft_error(vecs)
+                    for i, lam in zip(pos, (arr / peak)[:, :, None]):
+                        scaled[i] = lam
+                lams.extend(scaled)
         p = self._run(lams, 1)
         if p is None:
             raise self._impossible_single(hard, soft)
