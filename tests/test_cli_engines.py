@@ -9,8 +9,7 @@ import yaml
 
 from bayesarb.bayesnet import load_bayesnet
 from bayesarb.cli import main
-from bayesarb.commands.engines_compare import parse_evidence, random_evidence_rows
-from bayesarb.errors import EvidenceError, UnknownNameError
+from bayesarb.commands.engines_compare import random_evidence_rows
 from bayesarb.plugins import get_host
 
 NETWORK = {
@@ -66,8 +65,8 @@ def test_table_with_given_evidence(network, capsys):
     (["--evidence", "bb=x"], "did you mean 'b'"),
     (["--evidence", "b=w"], "unknown state of node 'b'"),
     (["--evidence", "b"], "expected NODE=STATE"),
-    (["--soft", "a=1,2,3"], "has 3 values"),
-    (["--soft", "a=1,x"], "numbers separated by commas"),
+    (["--soft", "a=1,2,3"], "got 3 likelihood(s)"),
+    (["--soft", "a=1,x"], "not a number"),
     (["--soft", "a=0,0"], "all zero"),
     (["--random-evidence", "-1"], "--random-evidence"),
 ])
@@ -97,15 +96,3 @@ def test_random_rows_are_seeded_possible_and_share_a_pattern(network):
     assert all(set(r.soft) == {"a", "r"} for r in rows)  # every root gets soft evidence
     assert all(set(r.hard) == set(rows[0].hard) and r.hard for r in rows)
     model.batch(rows)  # one pattern: batchable
-
-
-def test_parse_evidence_errors_name_the_option(network):
-    model = load_bayesnet(network)
-    ev = parse_evidence(model, ["a=far"], ["b=1,0.5,0"])
-    assert ev.hard == {"a": "far"} and ev.soft == {"b": [1.0, 0.5, 0.0]}
-    with pytest.raises(UnknownNameError) as info:
-        parse_evidence(model, ["a=far", "q=1"], [])
-    assert info.value.key_path == "--evidence[1]"
-    with pytest.raises(EvidenceError) as info:
-        parse_evidence(model, [], ["a=-1,1"])
-    assert info.value.key_path == "--soft[0]"

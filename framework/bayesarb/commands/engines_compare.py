@@ -28,50 +28,13 @@ from typing import Any
 import numpy as np
 
 from ..bayesnet import BayesianNetwork, Evidence, EvidenceBatch, load_bayesnet
-from ..errors import BayesarbError, EvidenceError, UnknownNameError
+from ..errors import BayesarbError, EvidenceError
+from ..evidence_cli import parse_evidence
 from ..plugins import get_host
 
-__all__ = ["run", "compare_engines", "random_evidence_rows", "parse_evidence"]
+__all__ = ["run", "compare_engines", "random_evidence_rows"]
 
 MIN_BATCH_ROWS = 64
-
-
-def parse_evidence(model: BayesianNetwork, hard_items: Sequence[str], soft_items: Sequence[str]) -> Evidence:
-    """``N=S`` and ``N=p,q,...`` items from the command line -> :class:`Evidence`.
-
-    A small private parser (``bayesarb infer`` has the same syntax); every problem is an
-    :class:`EvidenceError` naming the option and the item.
-    """
-    hard: dict[str, str] = {}
-    for i, item in enumerate(hard_items):
-        where = f"--evidence[{i}]"
-        node, sep, state = item.partition("=")
-        node, state = node.strip(), state.strip()
-        if not sep or not node or not state:
-            raise EvidenceError(f"expected NODE=STATE, got {item!r}", key_path=where)
-        if node not in model:
-            raise UnknownNameError("evidence node", node, model.node_names, key_path=where)
-        model.state_index(node, state, key_path=where)
-        hard[node] = state
-    soft: dict[str, list[float]] = {}
-    for i, item in enumerate(soft_items):
-        where = f"--soft[{i}]"
-        node, sep, values = item.partition("=")
-        node = node.strip()
-        if not sep or not node or not values.strip():
-            raise EvidenceError(f"expected NODE=p,q,..., got {item!r}", key_path=where)
-        if node not in model:
-            raise UnknownNameError("evidence node", node, model.node_names, key_path=where)
-        try:
-            vector = [float(v) for v in values.split(",")]
-        except ValueError:
-            raise EvidenceError(f"likelihoods must be numbers separated by commas, got {values!r}", key_path=where) from None
-        try:
-            model.check_likelihood(node, vector)
-        except EvidenceError as exc:
-            raise EvidenceError(exc.problem, key_path=where) from None
-        soft[node] = vector
-    return Evidence(hard=hard, soft=soft)
 
 
 def random_evidence_rows(model: BayesianNetwork, n_rows: int, seed: int) -> list[Evidence]:
