@@ -432,12 +432,34 @@ def _parse_effects(raw: Any, states_of: Mapping[str, tuple[str, ...]], file: str
 def gate_holds(effect: Effect, posteriors: Mapping[str, np.ndarray], model: BayesianNetwork) -> bool:
     """Each gate state must be strictly the most probable state of its node."""
     for gnode, gstate in effect.gate:
-        p = np.asarray(posteriors[gnode])
+        p = _as_list(posteriors[gnode])
         k = model.node(gnode).states.index(gstate)
-        others = np.delete(p, k)
-        if others.size and not p[k] > others.max():
-            return False
+        top = p[k]
+        # a NaN anywhere fails the gate, as a comparison with NaN is false
+        for i, v in enumerate(p):
+            if i != k and not top > v:
+                return False
     return True
+
+
+def _as_list(p: Any) -> list[float]:
+    """A posterior vector as Python floats (per-element work on a few states is cheaper
+    in plain Python than in numpy)."""
+    return p.tolist() if isinstance(p, np.ndarray) else np.asarray(p, dtype=float).tolist()
+
+
+def _argmax(p: list[float]) -> int:
+    """Index of the first largest value, as ``numpy.argmax`` (a NaN counts as largest)."""
+    best, k = p[0], 0
+    if best != best:
+        return 0
+    for i in range(1, len(p)):
+        v = p[i]
+        if v != v:
+            return i
+        if v > best:
+            best, k = v, i
+    return k
 
 
 def compute_bias(
@@ -456,13 +478,13 @@ def compute_bias(
     bias: dict[str, float] = {m: 0.0 for m in (modules or [])}
     report: list[dict[str, Any]] = []
     for effect in model.effects:
-        p = np.asarray(posteriors[effect.node])
+        p = _as_list(posteriors[effect.node])
         states = model.node(effect.node).states
-        top = states[int(np.argmax(p))]
+        top = states[_argmax(p)]
         gate = gate_holds(effect, posteriors, model)
         target = effect.behaviors.get(top) if gate else None
         if target is not None:
             bias[target] = float(xi)
         report.append({"node": effect.node, "gate": gate, "most_probable": top, "module": target,
-                       "posterior": {s: float(v) for s, v in zip(states, p)}})
+                       "posterior": dict(zip(states, p))})
     return bias, report
