@@ -132,6 +132,8 @@ class Controller:
         # the perception may observe more than a given network models; evidence on nodes the
         # network lacks is dropped (documented in docs/format-scenario.md)
         keep = self._evidence_nodes
+        if keep.issuperset(ev.hard) and keep.issuperset(ev.soft):
+            return ev  # nothing to drop: the same evidence, without copying it
         return Evidence(
             hard={k: v for k, v in ev.hard.items() if k in keep},
             soft={k: v for k, v in ev.soft.items() if k in keep},
@@ -162,35 +164,56 @@ class Controller:
         collided_with = None
         tick = 0
         max_ticks = int(math.ceil(s.time_limit / s.control_step)) + 1
+        # per-episode constants, bound once (the loop below runs thousands of times)
+        sensors = list(self.sensors.items())
+        perceive = self.perception.perceive
+        engine, model = self.engine, self.model
+        infer = engine.posteriors if engine is not None and model is not None else None
+        filter_evidence = self._filter_evidence
+        xi, module_names = self.xi, self.module_names
+        network_step = self.network.step
+        behaviors = self.behaviors
+        behavior_of = {m.name: m.behavior for m in self.spec.modules}
+        max_speed = s.robot.max_speed
+        world_step = world.step
+        time_limit = s.time_limit - 1e-9
+        hypot = math.hypot
+        no_bias: dict[str, float] = {}
         while True:
-            readings = {name: sensor.read(world, rng) for name, sensor in self.sensors.items()}
-            percept = self.perception.perceive(readings, previous_behavior)
+            readings = {name: sensor.read(world, rng) for name, sensor in sensors}
+            percept = perceive(readings, previous_behavior)
             posteriors = None
-            bias: dict[str, float] = {}
+            bias: dict[str, float] = no_bias
             bias_report: list[dict[str, Any]] = []
-            if self.engine is not None and self.model is not None:
-                posteriors = self.engine.posteriors(self._filter_evidence(percept.evidence))
-                bias, bias_report = compute_bias(self.model, posteriors, self.xi, self.module_names)
-            record = self.network.step(percept.propositions, bias)
-            if record.selected is not None:
-                if record.selected in TURNS and record.selected != running and "near_obstacle" in percept.propositions:
+            if infer is not None:
+                posteriors = infer(filter_evidence(percept.evidence))
+                bias, bias_report = compute_bias(model, posteriors, xi, module_names)  # type: ignore[arg-type]
+            record = network_step(percept.propositions, bias)
+            selected = record.selected
+            if selected is not None:
+                if selected in TURNS and selected != running and "near_obstacle" in percept.propositions:
                     avoidances += 1
-                running = record.selected
+                running = selected
             if running is not None:
-                behavior = self.behaviors[running]
-                command = behavior.command(readings, s.robot.max_speed)
-                previous_behavior = self.spec.module(running).behavior
+                command = behaviors[running].command(readings, max_speed)
+                previous_behavior = behavior_of[running]
                 counts[running] += 1
-            selections.append(record.selected)
+            selections.append(selected)
             before = obs.robot
-            obs, events = world.step(command)
+            obs, events = world_step(command)
             tick += 1
-            path += math.hypot(obs.robot.x - before.x, obs.robot.y - before.y)
+            robot = obs.robot
+            rx, ry = robot.x, robot.y
+            path += hypot(rx - before.x, ry - before.y)
             for name, pose in obs.obstacles.items():
-                d = math.hypot(obs.robot.x - pose.x, obs.robot.y - pose.y) - r_robot - radii.get(name, 0.035)
-                min_clear = min(min_clear, d)
-            robot_events = [e for e in events if e.body == "robot"]
-            events_all.extend(events)
+                d = hypot(rx - pose.x, ry - pose.y) - r_robot - radii.get(name, 0.035)
+                if d < min_clear:
+                    min_clear = d
+            if events:
+                robot_events = [e for e in events if e.body == "robot"]
+                events_all.extend(events)
+            else:
+                robot_events = events
             if trace or on_tick is not None:
                 row = {
                     "tick": tick - 1,
@@ -223,7 +246,7 @@ class Controller:
                     break
             if not done and any(e.kind == "goal" for e in robot_events):
                 outcome, done = "success", True
-            if not done and (any(e.kind == "timeout" for e in robot_events) or obs.time >= s.time_limit - 1e-9
+            if not done and (any(e.kind == "timeout" for e in robot_events) or obs.time >= time_limit
                              or tick >= max_ticks):
                 outcome, done = "timeout", True
             if done:
