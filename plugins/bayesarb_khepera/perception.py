@@ -115,10 +115,20 @@ class KheperaPerception(Perception):
         if not sensors or any(i < 0 or i > 7 for i in sensors):
             raise ValueError(f"near_sensors must list IR sensor indices 0..7, got {near_sensors!r}")
         self.near_sensors = np.array(sorted(set(sensors)))
+        self._near_list = self.near_sensors.tolist()
         self._history: deque[np.ndarray] = deque(maxlen=self.window + 1)
+        # per history entry, what perceive() computed from it: its peak and its sector presence
+        self._peaks: deque[float] = deque(maxlen=self.window + 1)
+        self._presence: deque[list[float]] = deque(maxlen=self.window + 1)
+        # the two logistics of perceive() in one numpy call: (ir - centre) / softness for
+        # the near likelihood (first 8) and the sector presence (last 8)
+        self._centres = np.array([self.near_threshold] * 8 + [self.presence_threshold] * 8)
+        self._t_cache: dict[int, tuple[np.ndarray, float]] = {}
 
     def reset(self) -> None:
         self._history.clear()
+        self._peaks.clear()
+        self._presence.clear()
 
     # -- pieces (public so tests and tools can look at them) --------------------------
     def _soft(self, p: np.ndarray | float) -> np.ndarray:
@@ -156,15 +166,23 @@ class KheperaPerception(Perception):
 
     # -- the interface ---------------------------------------------------------------
     def perceive(self, readings: Mapping[str, np.ndarray], previous_behavior: str | None) -> Percept:
+        # Eight values per sensor: numpy only for the one vector call (the logistic) and
+        # the trend's dot product, plain Python floats elsewhere. Every value is computed
+        # as the public pieces above compute it (distance_likelihoods, sector_presence,
+        # sector_distribution, trend), so both give the same floats.
         ir = np.asarray(readings["ir"], dtype=float)
         light = readings.get("light")
         self._history.append(ir.copy())
+        irs = ir.tolist()
+        peak = max(irs)
+        self._peaks.append(peak)
         props: set[str] = set()
-        near = ir > self.near_threshold
+        thr = self.near_threshold
+        near = [v > thr for v in irs]
         for sector, (i, j) in SECTORS.items():
             if near[i] or near[j]:
                 props.add(f"obstacle_{sector}")
-        props.add("near_obstacle" if near[self.near_sensors].any() else "nothing")
+        props.add("near_obstacle" if any(near[i] for i in self._near_list) else "nothing")
         if light is not None:
             bright = float(np.max(light))
             if bright > self.near_light_level:
@@ -176,24 +194,36 @@ class KheperaPerception(Perception):
         else:
             props.add("shade_area")
 
+        z = (np.concatenate((ir, ir)) - self._centres) / self.softness
+        p = (0.5 * (1.0 + np.tanh(0.5 * z))).tolist()
+        f = self.floor
+        g = 1.0 - 2.0 * f
         soft: dict[str, Any] = {}
-        dist = self.distance_likelihoods(ir)
         for i in range(8):
-            soft[f"distance{i}"] = dist[i].tolist()
+            pi = p[i]
+            soft[f"distance{i}"] = [f + g * pi, f + g * (1.0 - pi)]
+        now = [max(p[8], p[9]), max(p[10], p[11]), max(p[12], p[13]), max(p[14], p[15])]
+        self._presence.append(now)
 
         # approach / go away: the trend of the peak reading, uninformative with no obstacle
-        peak_seen = max(float(h.max()) for h in self._history)
-        if len(self._history) >= 2 and peak_seen > self.presence_threshold:
-            a = 1.0 / (1.0 + math.exp(-self.trend() / self.trend_scale))
-            soft["distance_of_obstacles"] = [float(self._soft(a)), float(self._soft(1.0 - a))]
+        peak_seen = max(self._peaks)
+        n_hist = len(self._peaks)
+        if n_hist >= 2 and peak_seen > self.presence_threshold:
+            t, tt = self._t_cache.get(n_hist) or self._t_vector(n_hist)
+            trend = float(np.dot(t, np.array(self._peaks)) / tt)
+            a = 1.0 / (1.0 + math.exp(-trend / self.trend_scale))
+            soft["distance_of_obstacles"] = [f + g * a, f + g * (1.0 - a)]
         else:
             soft["distance_of_obstacles"] = [1.0, 1.0]
 
         # direction change: where the obstacle is now versus ``window`` ticks ago
-        now = self.sector_presence(ir)
-        before = self.sector_distribution(self._history[0])
-        bl, bf, br, bb, bn = before
-        f = self.floor
+        s0 = self._presence[0]
+        total, top = ((s0[0] + s0[1]) + s0[2]) + s0[3], max(s0)
+        if total > 0.0:
+            bl, bf, br, bb = (v / total * top for v in s0)
+        else:
+            bl = bf = br = bb = 0.0
+        bn = 1.0 - top
         n = now[_L]
         soft["left_object"] = [f + n * bf, f + n * (bl + bn + br), f + n * bb, f + 1.0 - n]
         n = now[_R]
@@ -205,6 +235,12 @@ class KheperaPerception(Perception):
 
         prev = previous_behavior if previous_behavior in BEHAVIOR_STATES else "none"
         return Percept(frozenset(props), Evidence(hard={"previous_behavior": prev}, soft=soft))
+
+    def _t_vector(self, n: int) -> tuple[np.ndarray, float]:
+        """The centred tick numbers of :meth:`trend` for ``n`` history entries, and t·t."""
+        t = np.arange(n) - (n - 1) / 2.0
+        self._t_cache[n] = (t, np.dot(t, t))
+        return self._t_cache[n]
 
 
 def make_perception(**params: Any) -> KheperaPerception:
