@@ -127,3 +127,63 @@ def test_min_cho_by_hand():
         assert r.selected == "a" and r.theta == 25.0
     r = net.step({"p"}, {"c": 25.0})  # β is added to D: c = 35 beats a = 30
     assert r.selected == "c" and r.activation["c"] == pytest.approx(35.0)
+
+
+# Mutual conflict at equal activation (a regression: float noise, 1.4999999999999998 vs
+# 1.5, used to decide which of the two inhibits).
+#   m0: preconditions [p0, p1, p2], delete [p0];  m1: nothing;  m2: preconditions [p0], delete [p0]
+# No goals, no protected goals, no add lists, so no predecessor or successor links; the
+# conflictor links are m0→m2 and m2→m0 over p0 (mutual whenever p0 is true).
+# Counts: #M(p0)=2 (m0, m2), #M(p1)=#M(p2)=1; #U(p0)=2 (m0, m2); #c_m0=3, #c_m2=1; #d=1.
+MUTUAL = {
+    "name": "mutual",
+    "parameters": {"phi": 25, "gamma": 1, "delta": 1, "pi": 1, "theta": 2, "xi": 0},
+    "modules": [
+        {"name": "m0", "behavior": "b0", "preconditions": ["p0", "p1", "p2"], "delete": ["p0"]},
+        {"name": "m1", "behavior": "b1"},
+        {"name": "m2", "behavior": "b2", "preconditions": ["p0"], "delete": ["p0"]},
+    ],
+}
+
+
+@pytest.fixture(params=["vectorized", "reference"])
+def mutual_kind(request):
+    def build(**params):
+        doc = {**MUTUAL, "parameters": {**MUTUAL["parameters"], **params}}
+        spec = behavior_network_from_dict(doc, behaviors=["b0", "b1", "b2"])
+        return make_maes(spec) if request.param == "vectorized" else ReferenceMaes(spec)
+    return build
+
+
+def test_mutual_conflictors_with_equal_activation_both_take(mutual_kind):
+    maes = mutual_kind()
+    # tick 1, S = {p0, p1}, α(0) = 0: state m0 = 25·(½·⅓ + 1·⅓) = 12.5, m2 = 25·½ = 12.5,
+    # m1 = 0; the conflictors take min(0, ...) = 0. Mass 25, factor nπ/25 = 3/25 → 1.5, 0, 1.5.
+    # Executable: m1 (0) and m2 (1.5), both < θ = 2: nothing selected, θ → 1.8.
+    r1 = maes.step({"p0", "p1"})
+    assert _act(r1) == pytest.approx({"m0": 1.5, "m1": 0.0, "m2": 1.5})
+    assert _get(r1, "selected") is None and _get(r1, "theta") == pytest.approx(2.0)
+    # tick 2, S = {p0}: state m0 = 25·½·⅓ = 25/6, m2 = 12.5. α_m0 = α_m2 = 1.5: a mutual
+    # conflict at equal activation, so BOTH take (docs/behavior-network.md):
+    #   m0 takes from m2: min(1.5, 1.5·(δ/γ)·1/#U(p0)·1/#d_m2) = min(1.5, 0.75) = 0.75, and
+    #   m2 takes 0.75 from m0 likewise.
+    # sums m0 = 1.5 + 25/6 − 0.75 = 59/12, m2 = 1.5 + 12.5 − 0.75 = 13.25, m1 = 0; mass 109/6,
+    # factor 3·6/109 = 18/109 → m0 = 88.5/109 = 0.81193, m2 = 238.5/109 = 2.18807.
+    # (If only m2 took, m0 = 4.91667 and m2 = 14: 0.77974 and 2.22026.)
+    # m2 is executable and 2.18807 ≥ θ = 1.8: m2 is selected.
+    r2 = maes.step({"p0"})
+    assert _act(r2) == pytest.approx({"m0": 88.5 / 109, "m1": 0.0, "m2": 238.5 / 109}, rel=1e-12)
+    assert _get(r2, "selected") == "m2" and _get(r2, "theta") == pytest.approx(1.8)
+
+
+def test_mutual_conflict_tie_decides_the_selection(mutual_kind):
+    maes = mutual_kind(delta=2, pi=10, theta=26)
+    # tick 1: sums 12.5, 0, 12.5, factor 30/25 = 1.2 → 15, 0, 15; θ = 26 not reached → θ 23.4.
+    assert _act(maes.step({"p0", "p1"})) == pytest.approx({"m0": 15.0, "m1": 0.0, "m2": 15.0})
+    # tick 2: each takes min(15, 15·(δ/γ = 2)·½·1) = 15 from the other:
+    #   m0 = 15 + 25/6 − 15 = 25/6, m2 = 15 + 12.5 − 15 = 12.5; mass 50/3, factor 1.8
+    #   → m0 = 7.5, m2 = 22.5 < θ = 23.4: nothing selected. (Had m0 not taken: m2 = 27.5
+    #   → 26.05 ≥ 23.4, selected.)
+    r2 = maes.step({"p0"})
+    assert _act(r2) == pytest.approx({"m0": 7.5, "m1": 0.0, "m2": 22.5}, rel=1e-12)
+    assert _get(r2, "selected") is None and _get(r2, "theta") == pytest.approx(23.4)

@@ -272,8 +272,9 @@ class MaesNetwork(_SparseDynamics):
             mutual = np.zeros(len(w), dtype=bool)
             has_rev = self.cf_rev >= 0
             mutual[has_rev] = w[self.cf_rev[has_rev]] > 0
-            # of two modules inhibiting each other only the stronger one takes away
-            amount[mutual & (a_src < a_dst)] = 0.0
+            # of two modules inhibiting each other only the stronger one takes away; within
+            # TIE_TOLERANCE they are equal and both take (float noise must not break the tie)
+            amount[mutual & (a_src < a_dst - TIE_TOLERANCE * np.maximum(1.0, a_dst))] = 0.0
             taken = self.cf_scatter @ amount
         else:
             taken = np.zeros(self.n)

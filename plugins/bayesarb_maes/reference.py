@@ -101,7 +101,9 @@ class ReferenceMaes(_Reference):
                         w += 1.0 / self._count(j, "delete") / len(mi.delete)
                 if w > 0:
                     i_conflicts_x = any(j in mx.delete and j in S for j in mi.preconditions)
-                    if not (i_conflicts_x and prev[x] < prev[i]):
+                    # equal within _TIE (as in selection): both take
+                    weaker = prev[x] < prev[i] - _TIE * max(1.0, abs(prev[i]))
+                    if not (i_conflicts_x and weaker):
                         cf += min(prev[i], prev[x] * (p.delta / p.gamma) * w)
             total = prev[i] + st + go - pr + bw + fw - cf
             comp[i] = {"state": st, "goals": go, "protected": pr, "backward": bw, "forward": fw,
