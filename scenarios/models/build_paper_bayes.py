@@ -30,6 +30,7 @@ LEFT_OBJECT = ("front2left", "left", "rear2left", "none")
 RIGHT_OBJECT = ("front2right", "right", "rear2right", "none")
 FRONT_OBJECT = ("left2front", "front", "right2front", "none")
 REAR_OBJECT = ("left2rear", "rear", "right2rear", "none")
+HYSTERESIS = 0.3
 
 
 def uniform(n: int) -> list[float]:
@@ -96,11 +97,13 @@ def turn_probability(position: str, side_obj: str, front_obj: str, previous: str
     # crossing in front: from our `toward` side to the front means it heads for the far
     # side, so we pass behind it by turning `toward`; the other way round, we turn away
     p += {f"{toward}2front": 0.3, "front": 0.0, f"{away}2front": -0.3, "none": 0.0}[front_obj]
-    # hysteresis: keep turning the way we turned, so that the robot does not dither
-    if previous == f"turn_{toward}":
-        p += 0.2
-    elif previous == f"turn_{away}":
-        p -= 0.2
+    # hysteresis: with an obstacle still there, keep turning the way we turned, so that
+    # the robot does not dither
+    if position != "none":
+        if previous == f"turn_{toward}":
+            p += HYSTERESIS
+        elif previous == f"turn_{away}":
+            p -= HYSTERESIS
     return min(0.97, max(0.03, p))
 
 
