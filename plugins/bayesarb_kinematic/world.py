@@ -53,6 +53,9 @@ SAGITTA_TOLERANCE = 5e-5
 WALL_NAMES = ("wall:south", "wall:east", "wall:north", "wall:west")
 _BACKOFF = 1e-8  # m: a stopped body is left this far outside what it touched
 _MAX_SUBSTEPS = 64
+_EPS64 = float(np.finfo(float).eps)
+#: at most this many (ray, body) pairs: the ray narrow phase runs on Python floats
+_SCALAR_RAYS = 48
 
 
 def _wrap(a: np.ndarray) -> np.ndarray:
@@ -86,6 +89,8 @@ class KinematicWorld(World):
         e = self._seg_b - self._seg_a
         self._ax, self._ay = self._seg_a[:, 0].copy(), self._seg_a[:, 1].copy()
         self._ex, self._ey = e[:, 0].copy(), e[:, 1].copy()
+        self._ax_l, self._ay_l = self._ax.tolist(), self._ay.tolist()
+        self._ex_l, self._ey_l = self._ex.tolist(), self._ey.tolist()
         self._size = np.array([w, h], dtype=float)
         lo, hi = np.minimum(self._seg_a, self._seg_b), np.maximum(self._seg_a, self._seg_b)
         self._seg_boxes = [(a[0], b[0], a[1], b[1]) for a, b in zip(lo.tolist(), hi.tolist())]
@@ -98,6 +103,8 @@ class KinematicWorld(World):
         ]
         g = scenario.goal
         self._goal = np.array([g.x, g.y], dtype=float)
+        self._goal_xy = (float(g.x), float(g.y))
+        self._size_list = (float(w), float(h))
         self.layout: Layout | None = None
         self.time = 0.0
         self._steps = 0
@@ -118,6 +125,8 @@ class KinematicWorld(World):
         self._heading = np.array([layout.robot[2], *[m.heading for m in layout.moving]], dtype=float)
         self._radius = np.array([self.robot_radius, *[m.diameter / 2.0 for m in layout.moving]], dtype=float)
         self._cap = np.array([self.max_speed, *[max(m.speed, self.max_speed) for m in layout.moving]], dtype=float)
+        self._cap_list = self._cap.tolist()
+        self._radius_list = self._radius.tolist()
         spec_of = [k for k, spec in enumerate(s.moving_obstacles) for _ in range(spec.count)]
         self._motions: list[Any] = []
         for k, start in enumerate(layout.moving):
@@ -133,17 +142,28 @@ class KinematicWorld(World):
         return self._observation()
 
     def step(self, command: MotorCommand) -> tuple[Observation, list[Event]]:
-        poses = self._poses()
-        wheels = np.empty((len(self.body_names), 2))
-        wheels[0] = (command.left, command.right)
+        # A handful of bodies: the common step (nothing within reach) runs on Python
+        # floats, with the same operations as the numpy code, so both give the same
+        # floats; a step that may touch something goes to the vectorized sub-stepping.
+        xy = self._pos.tolist()
+        hd = self._heading.tolist()
+        poses = [Pose(p[0], p[1], h) for p, h in zip(xy, hd)]
+        rows = [(command.left, command.right)]
         for k, motion in enumerate(self._motions):
             c = motion.command(poses[k + 1], self, self.time)
-            wheels[k + 1] = (c.left, c.right)
-        if not np.isfinite(wheels).all():
-            wheels = np.nan_to_num(wheels)
-        wheels = np.minimum(np.maximum(wheels, -self._cap[:, None]), self._cap[:, None])
-        near = self._may_touch(wheels)
-        contacts = self._drive_free(wheels) if near is None else self._advance(wheels, *near)
+            rows.append((c.left, c.right))
+        caps = self._cap_list
+        wheels: list[tuple[float, float]] = []
+        finite = math.isfinite
+        for (left, right), cap in zip(rows, caps):
+            if not (finite(left) and finite(right)):
+                left, right = np.nan_to_num(np.array([left, right], dtype=float)).tolist()
+            wheels.append((min(max(left, -cap), cap), min(max(right, -cap), cap)))
+        near = self._may_touch_py(wheels, xy)
+        if near is None:
+            contacts = self._drive_free_py(wheels, xy, hd)
+        else:
+            contacts = self._advance(np.array(wheels, dtype=float), *near)
         self._steps += 1
         self.time = self._steps * self.dt
         events: list[Event] = []
@@ -158,14 +178,74 @@ class KinematicWorld(World):
                     if callable(notify):
                         notify(what)
         robot_hit = any(e.body == "robot" for e in events)
-        d_goal = math.hypot(self._pos[0, 0] - self._goal[0], self._pos[0, 1] - self._goal[1])
+        obs = self._observation()
+        d_goal = math.hypot(obs.robot.x - self._goal_xy[0], obs.robot.y - self._goal_xy[1])
         if d_goal <= self.scenario.goal.radius:
             events.append(Event("goal", self.time, detail={"distance": d_goal}))
         timeout = self.time >= self.scenario.time_limit - 1e-9
         if timeout:
             events.append(Event("timeout", self.time))
         self._done = self._done or robot_hit or timeout or d_goal <= self.scenario.goal.radius
-        return self._observation(), events
+        if self._done:
+            obs = Observation(obs.time, obs.robot, obs.obstacles, done=True)
+        return obs, events
+
+    def _may_touch_py(self, wheels: list[tuple[float, float]],
+                      xy: list[list[float]]) -> tuple[bool, bool, bool] | None:
+        """:meth:`_may_touch` on Python floats. ``math.hypot`` may differ from
+        ``numpy.hypot`` in the last bit, so a distance within 1e-12 of its threshold is
+        decided by the numpy code instead."""
+        half_dt = self.dt / 2.0
+        reach = [abs(left + right) * half_dt + 1e-9 for left, right in wheels]
+        radii = self._radius_list
+        w, h = self._size_list
+        seg = any(min(min(x, w - x), min(y, h - y)) - r <= q for (x, y), r, q in zip(xy, radii, reach))
+        if self._inner and not seg:
+            return self._may_touch(np.array(wheels, dtype=float))
+        hypot = math.hypot
+        cyl = False
+        if self._cyl_list:
+            for (x, y), r, q in zip(xy, radii, reach):
+                m = min(hypot(x - cx, y - cy) - cr for cx, cy, cr in self._cyl_list) - r
+                if abs(m - q) < 1e-12:
+                    return self._may_touch(np.array(wheels, dtype=float))
+                if m <= q:
+                    cyl = True
+        pair = False
+        nb = len(xy)
+        for i in range(nb):
+            xi, yi = xy[i]
+            for j in range(i + 1, nb):
+                gap = hypot(xi - xy[j][0], yi - xy[j][1]) - (radii[i] + radii[j])
+                limit = reach[i] + reach[j]
+                if abs(gap - limit) < 1e-12:
+                    return self._may_touch(np.array(wheels, dtype=float))
+                if gap <= limit:
+                    pair = True
+        return (seg, cyl, pair) if (seg or cyl or pair) else None
+
+    def _drive_free_py(self, wheels: list[tuple[float, float]], xy: list[list[float]],
+                       hd: list[float]) -> list[tuple[str, str]]:
+        """:meth:`_drive_free` on Python floats (the arc of :func:`geometry.arc_pose`)."""
+        t = self.dt
+        wd = self.wheel_distance
+        pi = np.pi
+        cos, sin = math.cos, math.sin
+        pos, head = [], []
+        for (left, right), (x, y), th in zip(wheels, xy, hd):
+            v = (left + right) / 2.0
+            omega = (right - left) / wd
+            half = omega * t / 2.0
+            z = pi * (half / pi)  # numpy.sinc(u) is sin(pi u) / (pi u), with eps for pi u == 0
+            if z == 0.0:
+                z = _EPS64
+            chord = v * t * (sin(z) / z)
+            mid = th + half
+            pos.append((x + chord * cos(mid), y + chord * sin(mid)))
+            head.append(th + 2.0 * half)
+        self._pos = np.array(pos, dtype=float)
+        self._heading = _wrap(np.array(head, dtype=float))
+        return []
 
     # -- integration -----------------------------------------------------------------
     def _may_touch(self, wheels: np.ndarray) -> tuple[bool, bool, bool] | None:
@@ -303,9 +383,9 @@ class KinematicWorld(World):
             raise UnknownNameError("body", exclude, self.body_names)
         # broad phase in plain Python (a handful of bodies: cheaper than numpy calls): keep
         # the bodies whose bounding box meets the rays' reach. With short sensor rays that
-        # leaves none, one or two, and only those go to the vectorized narrow phase.
-        (lx, ly), (hx, hy) = o.min(axis=0).tolist(), o.max(axis=0).tolist()
-        lx, ly, hx, hy = lx - max_range, ly - max_range, hx + max_range, hy + max_range
+        # leaves none, one or two, and only those go to the narrow phase.
+        ox_l, oy_l = o[:, 0].tolist(), o[:, 1].tolist()
+        lx, ly, hx, hy = min(ox_l) - max_range, min(oy_l) - max_range, max(ox_l) + max_range, max(oy_l) + max_range
         segs = [i for i, (x0, x1, y0, y1) in enumerate(self._seg_boxes) if x0 <= hx and x1 >= lx and y0 <= hy and y1 >= ly]
         discs = [d for d in self._cyl_list if d[0] - d[2] <= hx and d[0] + d[2] >= lx and d[1] - d[2] <= hy
                  and d[1] + d[2] >= ly]
@@ -313,9 +393,11 @@ class KinematicWorld(World):
             for name, (x, y), r in zip(self.body_names, self._pos.tolist(), self._radius.tolist()):
                 if name != exclude and x - r <= hx and x + r >= lx and y - r <= hy and y + r >= ly:
                     discs.append((x, y, r))
-        best = np.full(len(o), np.inf)
         if not segs and not discs:
-            return best
+            return np.full(len(o), np.inf)
+        if len(o) * (len(segs) + len(discs)) <= _SCALAR_RAYS:
+            return np.array(self._narrow_py(ox_l, oy_l, ang.ravel().tolist(), max_range, segs, discs))
+        best = np.full(len(o), np.inf)
         c, sn = np.cos(ang), np.sin(ang)
         ox, oy = o[:, 0:1], o[:, 1:2]
         if segs:
@@ -340,6 +422,42 @@ class KinematicWorld(World):
             best = np.minimum(best, hit.min(axis=1))
         return np.where(best <= max_range, best, np.inf)
 
+    def _narrow_py(self, ox_l: list[float], oy_l: list[float], angles: list[float], max_range: float,
+                   segs: list[int], discs: list[tuple[float, float, float]]) -> list[float]:
+        """The narrow phase of :meth:`ray_distances` on Python floats, term by term as the
+        numpy code (so the same floats): for a few rays and bodies it is the cheaper one."""
+        inf = math.inf
+        cos, sin, sqrt = math.cos, math.sin, math.sqrt
+        seg_terms = [(self._ax_l[i], self._ay_l[i], self._ex_l[i], self._ey_l[i]) for i in segs]
+        out = []
+        for ox, oy, a in zip(ox_l, oy_l, angles):
+            c, sn = cos(a), sin(a)
+            best = inf
+            for ax, ay, ex, ey in seg_terms:
+                denom = c * ey - sn * ex
+                if denom == 0.0:  # parallel: numpy gives inf or nan here, rejected
+                    continue
+                wx, wy = ax - ox, ay - oy
+                dist = (wx * ey - wy * ex) / denom
+                t = (wx * sn - wy * c) / denom
+                if dist >= 0.0 and t >= 0.0 and t <= 1.0 and dist < best:
+                    best = dist
+            for dx, dy, rad in discs:
+                qx, qy = ox - dx, oy - dy
+                b = qx * c + qy * sn
+                cc = qx * qx + qy * qy - rad * rad
+                disc = b * b - cc
+                if cc <= 0.0:
+                    hit = 0.0
+                else:
+                    hit = -b - sqrt(max(disc, 0.0))
+                    if disc < 0.0 or hit < 0.0:
+                        continue
+                if hit < best:
+                    best = hit
+            out.append(best if best <= max_range else inf)
+        return out
+
     def light_intensity(self, points: np.ndarray, angles: np.ndarray) -> np.ndarray:
         """Light in ``[0, 1]`` from the goal light at ``points (n, 2)`` for sensors facing ``angles``.
 
@@ -363,7 +481,7 @@ class KinematicWorld(World):
         return [Pose(float(p[0]), float(p[1]), float(h)) for p, h in zip(self._pos, self._heading)]
 
     def _observation(self) -> Observation:
-        poses = self._poses()
+        poses = [Pose(p[0], p[1], h) for p, h in zip(self._pos.tolist(), self._heading.tolist())]
         return Observation(self.time, poses[0], dict(zip(self.body_names[1:], poses[1:])), done=self._done)
 
     @property
