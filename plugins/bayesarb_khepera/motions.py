@@ -51,8 +51,11 @@ class _Driving(Motion):
         """The world reports a bump; by default nothing changes."""
 
     def _rays(self, world: World, pose: Pose, offsets: np.ndarray, max_range: float) -> np.ndarray:
-        ang = pose.heading + offsets
-        origins = np.stack([pose.x + self.radius * np.cos(ang), pose.y + self.radius * np.sin(ang)], axis=1)
+        # a few rays: the origins on Python floats (the same floats as numpy's)
+        h, x, y, r = pose.heading, pose.x, pose.y, self.radius
+        ang = [h + o for o in offsets.tolist()]
+        cos, sin = math.cos, math.sin
+        origins = np.array([(x + r * cos(a), y + r * sin(a)) for a in ang])
         try:
             return np.asarray(world.ray_distances(origins, ang, max_range, exclude=self.body or "robot",
                                                   include_robots=False), dtype=float)
@@ -188,6 +191,7 @@ class Wander(_Driving):
     name = "wander"
     _OFFSETS = np.radians([-90.0, -45.0, -20.0, 0.0, 20.0, 45.0, 90.0])
     _FRONT = np.array([1, 2, 3, 4, 5])
+    _FRONT_L = (1, 2, 3, 4, 5)
 
     def __init__(self, speed: float = 0.08, sense_range: float = 0.1, avoid_distance: float = 0.05,
                  turn_noise: float = 1.0) -> None:
@@ -214,9 +218,9 @@ class Wander(_Driving):
         if self._escape_pending is not None:
             self._escape = _wrap(pose.heading + self._escape_pending)
             self._escape_pending = None
-        d = self._rays(world, pose, self._OFFSETS, self.sense_range)
-        d = np.where(np.isfinite(d), d, self.sense_range)
-        blocked = bool(np.any(d[self._FRONT] < self.avoid_distance))
+        sense, avoid = self.sense_range, self.avoid_distance
+        d = [v if math.isfinite(v) else sense for v in self._rays(world, pose, self._OFFSETS, sense).tolist()]
+        blocked = any(d[i] < avoid for i in self._FRONT_L)
         if self._escape is not None:
             err = _wrap(self._escape - pose.heading)
             if abs(err) < 0.05 and not blocked:
@@ -227,7 +231,7 @@ class Wander(_Driving):
                 self._escape = None
         if blocked:
             if self._avoiding == 0.0:
-                left_room, right_room = float(d[4:].sum()), float(d[:3].sum())
+                left_room, right_room = sum(d[4:]), sum(d[:3])  # in order, as numpy sums a few values
                 self._avoiding = 1.0 if left_room >= right_room else -1.0
             return self._spin(self._avoiding * 2.0 * self.speed / self.wheel_distance)
         self._avoiding = 0.0

@@ -56,6 +56,7 @@ def ir_response(distance: np.ndarray | float) -> np.ndarray:
 
 
 _SENSOR_RAD = np.radians(SENSOR_ANGLES_DEG)
+_SENSOR_RAD_L = _SENSOR_RAD.tolist()
 
 
 def _body_radius(world: World, given: float | None) -> float:
@@ -74,11 +75,10 @@ def sensor_frames(world: World, radius: float | None = None) -> tuple[np.ndarray
     """World positions ``(8, 2)`` and facing angles ``(8,)`` of the eight sensors."""
     pose = world.robot_pose
     r = _body_radius(world, radius)
-    ang = pose.heading + _SENSOR_RAD
-    pos = np.empty((8, 2))
-    pos[:, 0] = pose.x + r * np.cos(ang)
-    pos[:, 1] = pose.y + r * np.sin(ang)
-    return pos, ang
+    h, x, y = pose.heading, pose.x, pose.y
+    ang = [h + a for a in _SENSOR_RAD_L]  # eight values: Python floats, the same as numpy's
+    cos, sin = math.cos, math.sin
+    return np.array([(x + r * cos(a), y + r * sin(a)) for a in ang]), np.array(ang)
 
 
 class _NoisySensor(Sensor):

@@ -466,6 +466,8 @@ class KinematicWorld(World):
         g = self.scenario.goal
         pts = np.asarray(points, dtype=float).reshape(-1, 2)
         ang = np.asarray(angles, dtype=float).reshape(-1)
+        if len(ang) <= 16 and len(pts) == len(ang):
+            return np.array(self._light_py(pts[:, 0].tolist(), pts[:, 1].tolist(), ang.tolist()))
         dx, dy = g.x - pts[:, 0], g.y - pts[:, 1]
         d2 = dx * dx + dy * dy
         d = np.sqrt(d2)
@@ -475,6 +477,23 @@ class KinematicWorld(World):
         facing = 0.5 + 0.5 * (np.cos(ang) * dx + np.sin(ang) * dy) / np.maximum(d, 1e-12)
         blend = np.minimum(np.maximum((d - R) / R, 0.0), 1.0)  # 0 at the lit area's edge, 1 one radius out
         return np.minimum(np.maximum(g.intensity * falloff * (1.0 - blend * (1.0 - facing)), 0.0), 1.0)
+
+    def _light_py(self, xs: list[float], ys: list[float], angles: list[float]) -> list[float]:
+        """:meth:`light_intensity` on Python floats for a few sensors (the same floats)."""
+        g = self.scenario.goal
+        R, h2 = g.radius, g.light_height * g.light_height
+        top = R * R + h2
+        cos, sin, sqrt = math.cos, math.sin, math.sqrt
+        out = []
+        for px, py, a in zip(xs, ys, angles):
+            dx, dy = g.x - px, g.y - py
+            d2 = dx * dx + dy * dy
+            d = sqrt(d2)
+            falloff = min(1.0, top / (d2 + h2))
+            facing = 0.5 + 0.5 * (cos(a) * dx + sin(a) * dy) / max(d, 1e-12)
+            blend = min(max((d - R) / R, 0.0), 1.0)
+            out.append(min(max(g.intensity * falloff * (1.0 - blend * (1.0 - facing)), 0.0), 1.0))
+        return out
 
     # -- state -------------------------------------------------------------------------
     def _poses(self) -> list[Pose]:
