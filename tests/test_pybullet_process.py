@@ -88,6 +88,7 @@ def _rss_bytes() -> int:
 @pytest.mark.skipif(not Path("/proc/self/statm").exists(), reason="RSS is read from /proc")
 def test_many_episodes_do_not_grow_memory_or_clients(tmp_path: Path) -> None:
     scenario = load_scenario(_scenario_file(tmp_path))
+    gc.collect()  # worlds other tests dropped must not disconnect during this one
     before = _connected()
     world = PybulletWorld(scenario)
     assert world.client_id not in before and _connected() == sorted([*before, world.client_id])
@@ -120,6 +121,7 @@ def test_many_episodes_do_not_grow_memory_or_clients(tmp_path: Path) -> None:
 
 def test_worlds_dropped_or_closed_leave_no_clients(tmp_path: Path) -> None:
     scenario = load_scenario(_scenario_file(tmp_path))
+    gc.collect()  # worlds other tests dropped must not disconnect during this one
     before = _connected()
     for _ in range(5):
         with PybulletWorld(scenario) as w:
