@@ -17,9 +17,13 @@ $(STAMP): pyproject.toml
 
 install: $(STAMP)
 
+# The paper's experiment: 60 trials per arm on scenarios/paper.yaml, its table and its
+# figures (Figure 5 from the two same-direction cases, 10 trials each).
 demo: $(STAMP)
 	$(BIN)/bayesarb compare scenarios/paper.yaml --trials 60 --out results/paper
-	$(BIN)/bayesarb plot results/paper
+	$(BIN)/bayesarb compare scenarios/same_direction_left.yaml --trials 10 --no-progress --out results/same_direction_left > /dev/null
+	$(BIN)/bayesarb compare scenarios/same_direction_right.yaml --trials 10 --no-progress --out results/same_direction_right > /dev/null
+	$(BIN)/bayesarb plot results/paper --same-direction results/same_direction_left results/same_direction_right
 
 test: $(STAMP)
 	$(BIN)/python -m pytest -q
