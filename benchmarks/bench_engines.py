@@ -25,6 +25,7 @@ from __future__ import annotations
 
 import argparse
 import logging
+import os
 import statistics
 import sys
 import time
@@ -307,7 +308,8 @@ def print_table(results: list[dict[str, Any]]) -> None:
         base = by_model[r["model"]].get("exact")
         ratio = f"{r['single_s'] / base['single_s']:.1f}x" if base else "-"
         bratio = f"{base['rows_per_s'] / r['rows_per_s']:.1f}x" if base else "-"
-        rate = f"{r['rows_per_s']:,.0f}" + ("" if r["batched"] else " (loop)")
+        spec = ",.0f" if r["rows_per_s"] >= 10 else ".2f"
+        rate = format(r["rows_per_s"], spec) + ("" if r["batched"] else " (loop)")
         diff = "-" if r["diff"] is None or r["engine"] == "exact" else f"{r['diff']:.1e}"
         lines.append((r["model"], str(r["nodes"]), r["engine"], f"{r['single_s'] * 1e6:,.0f} us", ratio,
                       rate, bratio, diff))
@@ -333,8 +335,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     if not PAPER.exists():
         notes.append(f"{PAPER.relative_to(ROOT)} not found: the paper-size network is built in this script")
     models += [(f"random{n}", random_network(rng, int(n))) for n in args.sizes.split(",") if n]
-    print(f"python {sys.version.split()[0]}, numpy {np.__version__}; repeats {args.repeats}, "
-          f"batch {args.batch}, seed {args.seed}")
+    load = ", ".join(f"{x:.1f}" for x in os.getloadavg()) if hasattr(os, "getloadavg") else "?"
+    print(f"python {sys.version.split()[0]}, numpy {np.__version__}, {os.cpu_count()} cores, load average {load}; "
+          f"repeats {args.repeats}, batch {args.batch}, seed {args.seed}")
     results = []
     for label, model in models:
         results += bench_model(label, model, rng, args, notes)

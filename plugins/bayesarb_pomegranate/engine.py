@@ -123,7 +123,7 @@ class PomegranateEngine(InferenceEngine):
         self.tol = float(tol)
         self.max_batch = int(max_batch)
         self._built: dict[frozenset[str], _Built] = {}
-        #: predict_proba calls made so far (tests and benchmarks read it)
+        #: predict_proba calls made so far by this engine
         self.calls = 0
 
     # -- public API -----------------------------------------------------------------
