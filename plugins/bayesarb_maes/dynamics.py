@@ -33,6 +33,10 @@ TIE_TOLERANCE = 1e-9
 #: θ ← THETA_DECAY · θ at a tick where nothing qualifies (the paper's equation 5).
 THETA_DECAY = 0.9
 
+#: Networks with fewer modules than this step on Python floats (``MaesNetwork``): numpy
+#: sums fewer than eight values in order, so the small path gives the same floats.
+_SMALL = 8
+
 _COMPONENT_KEYS = (
     "previous", "state", "goals", "protected", "backward", "forward", "conflictor",
     "sum", "clipped", "decay_factor", "decayed", "bias", "activation", "carried",
@@ -247,12 +251,124 @@ class MaesNetwork(_SparseDynamics):
         self.cf_rev = np.array([pair_key.get((int(b), int(a)), -1) for a, b in zip(self.cf_src, self.cf_dst)],
                                dtype=np.int64)
         self.cf_scatter = self._scatter(self.cf_dst, np.ones(len(self.cf_dst)))
+        self._small = self.n < _SMALL and len(self.props) < 64
+        if self._small:
+            self._build_small()
+
+    def _build_small(self) -> None:
+        """Python-float copies of the matrices, for :meth:`_step_small`."""
+
+        def rows(m: sp.csr_matrix) -> tuple[tuple[tuple[int, float], ...], ...]:
+            m = m.tocsr()
+            return tuple(tuple(zip(m.indices[m.indptr[i]:m.indptr[i + 1]].tolist(),
+                                   m.data[m.indptr[i]:m.indptr[i + 1]].tolist())) for i in range(m.shape[0]))
+
+        self._sm_state = rows(self.state_mat)
+        self._sm_C = rows(self.C)
+        self._sm_pre = (self.n_pre - 0.5).tolist()
+        self._sm_goal = self.goal_input.tolist()
+        self._sm_protected = self.protected_input.tolist()
+        self._sm_bw = (self.bw[0].tolist(), self.bw[1].tolist(), rows(self.bw[2]))
+        self._sm_fw = (self.fw[0].tolist(), self.fw[1].tolist(), rows(self.fw[2]))
+        self._sm_cf = (self.cf_src.tolist(), self.cf_dst.tolist(), rows(self.cf_mat), self.cf_rev.tolist(),
+                       rows(self.cf_scatter))
+        self._sm_rank = self.name_rank.tolist()
+
+    def _step_small(self, state: Collection[str], bias: Mapping[str, float] | None) -> TickRecord:
+        """:meth:`step` on Python floats for a network of a few modules: the same
+        operations in the same order as the sparse code (a CSR product sums each row in
+        its stored order from 0; numpy sums fewer than eight values in order), so the
+        same floats, without the fixed cost of a dozen numpy and scipy calls."""
+        s = self._state_vector(state).tolist()
+        beta = self._bias_vector(bias).tolist()
+        false = [1.0 - v for v in s]
+        n = self.n
+        p = self.spec.parameters
+
+        def matvec(mat: tuple[tuple[tuple[int, float], ...], ...], x: list[float]) -> list[float]:
+            out = []
+            for row in mat:
+                acc = 0.0
+                for j, a in row:
+                    acc += a * x[j]
+                out.append(acc)
+            return out
+
+        executable = [c >= q for c, q in zip(matvec(self._sm_C, s), self._sm_pre)]
+        prev = self.activation.tolist()
+        state_in = matvec(self._sm_state, s)
+        src, prop, scatter = self._sm_bw
+        backward = matvec(scatter, [prev[a] * (not executable[a]) * false[j] for a, j in zip(src, prop)])
+        src, prop, scatter = self._sm_fw
+        forward = matvec(scatter, [prev[a] * executable[a] * false[j] for a, j in zip(src, prop)])
+        cf_src, cf_dst, cf_mat, cf_rev, cf_scatter = self._sm_cf
+        if cf_src:
+            w = matvec(cf_mat, s)
+            amount = []
+            for k, (a, b) in enumerate(zip(cf_src, cf_dst)):
+                a_src, a_dst = prev[a], prev[b]
+                v = min(a_dst, a_src * w[k])
+                r = cf_rev[k]
+                # of two modules inhibiting each other only the stronger one takes away; within
+                # TIE_TOLERANCE they are equal and both take (float noise must not break the tie)
+                if r >= 0 and w[r] > 0 and a_src < a_dst - TIE_TOLERANCE * max(1.0, a_dst):
+                    v = 0.0
+                amount.append(v)
+            taken = matvec(cf_scatter, amount)
+        else:
+            taken = [0.0] * n
+        goal, protected = self._sm_goal, self._sm_protected
+        total = [prev[i] + state_in[i] + goal[i] - protected[i] + backward[i] + forward[i] - taken[i]
+                 for i in range(n)]
+        clipped = [max(v, 0.0) for v in total]
+        mass = 0.0
+        for v in clipped:
+            mass += v
+        if mass > 0:
+            target = n * p.pi
+            decayed = [v / mass * target for v in clipped]  # divide first: no overflow for a tiny mass
+            factor = min(target / mass, sys.float_info.max)
+        else:
+            decayed, factor = clipped, 1.0
+        alpha = [d + b for d, b in zip(decayed, beta)]
+        # selection (see select()): the highest qualifying activation, ties to the first name
+        theta = self.theta
+        winner = None
+        qualifying = [i for i in range(n) if executable[i] and alpha[i] >= theta]
+        if qualifying:
+            best = max(alpha[i] for i in qualifying)
+            floor = best - TIE_TOLERANCE * max(1.0, abs(best))
+            winner = min((i for i in qualifying if alpha[i] >= floor), key=self._sm_rank.__getitem__)
+        carried = list(alpha)
+        if winner is None:
+            self.theta = THETA_DECAY * theta
+        else:
+            carried[winner] = 0.0
+            self.theta = float(p.theta)
+        arrays = {
+            "previous": prev, "state": state_in, "goals": goal, "protected": protected,
+            "backward": backward, "forward": forward, "conflictor": taken, "sum": total,
+            "clipped": clipped, "decay_factor": [factor] * n, "decayed": decayed, "bias": beta,
+            "activation": alpha, "carried": carried,
+        }
+        self.activation = np.array(carried)
+        self.tick += 1
+        return TickRecord(
+            tick=self.tick,
+            activation=dict(zip(self.names, alpha)),
+            components=_LazyComponents(self.names, self.index, arrays),  # type: ignore[arg-type]
+            executable=dict(zip(self.names, executable)),
+            theta=theta,
+            selected=None if winner is None else self.names[winner],
+        )
 
     def _scatter(self, dst: np.ndarray, weight: np.ndarray) -> sp.csr_matrix:
         """``modules × links`` matrix summing weighted link flows into their targets."""
         return sp.csr_matrix((weight, (dst, np.arange(len(dst)))), shape=(self.n, len(dst)))
 
     def step(self, state: Collection[str], bias: Mapping[str, float] | None = None) -> TickRecord:
+        if self._small:
+            return self._step_small(state, bias)
         s = self._state_vector(state)
         beta = self._bias_vector(bias)
         false = 1.0 - s
