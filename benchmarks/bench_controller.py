@@ -1,0 +1,266 @@
+"""Controller ticks per second on the paper scenario (kinematic world, one core), with a
+per-piece breakdown, against the reference implementation, and the wall time of
+``bayesarb compare`` with one and two workers.
+
+    .venv/bin/python benchmarks/bench_controller.py [--scenario scenarios/paper.yaml] [--trials 20]
+        [--reference COMMIT] [--no-reference] [--compare-trials 60] [--no-compare]
+
+A tick is the whole of DESIGN §3: IR and light reads (16 IR rays, 8 light values),
+perception, exact inference and β (proposed arm), the behavior network step, the
+running behavior's command and the world step (moving obstacles casting their rays).
+Both arms run the first ``--trials`` seeds of ``trial_seeds(scenario.seed, n)``,
+untraced, in this process (one core).
+
+The breakdown runs the same episodes again with a timer around each piece; the timers
+cost a little, so the pieces add up to slightly more than a plain tick. "loop" is what
+is left: the control loop itself and the behaviors' commands.
+
+The reference is the implementation at ``--reference`` (default: the commit before the
+loop's performance work; see :data:`OPTIMISED`) for the files that work touched (the
+kinematic world, the Khepera kit, the ``maes`` dynamics, the control loop,
+``compute_bias``), on top of the current tree for everything else (so the exact engine
+is the same in both: its own speed-up is measured by ``benchmarks/bench_exact.py``). It runs in
+a subprocess with those files first on ``sys.path``, on the same scenario and seeds.
+Run on an otherwise idle machine: other processes on the cores show up in the figures.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import shutil
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+from typing import Any
+
+REPO = Path(__file__).resolve().parent.parent
+
+#: the commit whose versions of the optimised files are the reference
+REFERENCE_COMMIT = "6d3895d"
+#: the files the performance work touched (paths in the repository), each with the commit
+#: of its reference version when that is not REFERENCE_COMMIT (the maes dynamics: after the
+#: tie-tolerance change edad642, which changed results, before the performance work)
+OPTIMISED: dict[str, str | None] = {
+    "plugins/bayesarb_kinematic": None,
+    "plugins/bayesarb_khepera": None,
+    "plugins/bayesarb_maes/dynamics.py": "edad642",
+    "framework/bayesarb/control.py": None,
+    "framework/bayesarb/bayesnet.py": None,
+}
+PIECES = ("sensors", "perception", "inference+beta", "behavior network", "world step", "loop")
+
+
+def _timed(fn: Any, acc: dict[str, float], key: str) -> Any:
+    clock = time.perf_counter
+
+    def wrapper(*args: Any, **kwargs: Any) -> Any:
+        t0 = clock()
+        try:
+            return fn(*args, **kwargs)
+        finally:
+            acc[key] += clock() - t0
+
+    return wrapper
+
+
+def measure(scenario_path: str, trials: int, repeats: int) -> dict[str, Any]:
+    """Ticks/s of both arms (best of ``repeats``) and the per-piece µs per tick."""
+    import bayesarb.control as control
+    from bayesarb.control import Controller
+    from bayesarb.experiment import trial_seeds
+    from bayesarb.scenario import load_scenario
+
+    scenario = load_scenario(scenario_path)
+    seeds = trial_seeds(scenario.seed, trials)
+    out: dict[str, Any] = {"arms": {}}
+    for arm in ("baseline", "proposed"):
+        controller = Controller(scenario, arm)
+        controller.run(seeds[0])  # warm up: plans, caches, first-call costs
+        best = float("inf")
+        ticks = 0
+        outcomes: list[str] = []
+        for _ in range(repeats):
+            ticks, outcomes = 0, []
+            start = time.perf_counter()
+            for s in seeds:
+                summary = controller.run(s).summary
+                ticks += summary["ticks"]
+                outcomes.append(summary["outcome"])
+            best = min(best, time.perf_counter() - start)
+        # the same episodes with a timer around each piece
+        acc = dict.fromkeys(PIECES, 0.0)
+        world = controller.make_world()
+        saved = {"step": world.step, "network": controller.network.step, "perceive": controller.perception.perceive,
+                 "bias": control.compute_bias}
+        reads = {name: sensor.read for name, sensor in controller.sensors.items()}
+        world.step = _timed(world.step, acc, "world step")
+        controller.network.step = _timed(controller.network.step, acc, "behavior network")
+        controller.perception.perceive = _timed(controller.perception.perceive, acc, "perception")
+        for sensor in controller.sensors.values():
+            sensor.read = _timed(sensor.read, acc, "sensors")
+        control.compute_bias = _timed(control.compute_bias, acc, "inference+beta")
+        if controller.engine is not None:
+            saved["posteriors"] = controller.engine.posteriors
+            controller.engine.posteriors = _timed(controller.engine.posteriors, acc, "inference+beta")
+        start = time.perf_counter()
+        for s in seeds:
+            controller.run(s)
+        total = time.perf_counter() - start
+        # undo the timers
+        del world.step, controller.network.step, controller.perception.perceive
+        for sensor in controller.sensors.values():
+            del sensor.read
+        control.compute_bias = saved["bias"]
+        if controller.engine is not None:
+            del controller.engine.posteriors
+        acc["loop"] = total - sum(v for k, v in acc.items() if k != "loop")
+        controller.close()
+        out["arms"][arm] = {
+            "ticks": ticks,
+            "seconds": best,
+            "ticks_per_s": ticks / best,
+            "us_per_tick": {k: 1e6 * v / ticks for k, v in acc.items()},
+            "outcomes": outcomes,
+        }
+    both_ticks = sum(a["ticks"] for a in out["arms"].values())
+    both_s = sum(a["seconds"] for a in out["arms"].values())
+    out["both"] = {"ticks": both_ticks, "seconds": both_s, "ticks_per_s": both_ticks / both_s}
+    return out
+
+
+def reference_tree(commit: str, dest: Path) -> Path:
+    """The current ``framework`` and ``plugins`` with the optimised files as at ``commit``."""
+    for top in ("framework", "plugins"):
+        shutil.copytree(REPO / top, dest / top, ignore=shutil.ignore_patterns("__pycache__", "*.egg-info"))
+    for path, own in OPTIMISED.items():
+        target = dest / path
+        if target.is_dir():
+            shutil.rmtree(target)
+        else:
+            target.unlink(missing_ok=True)
+        at = own if own is not None and commit == REFERENCE_COMMIT else commit
+        archive = subprocess.run(["git", "archive", at, path], cwd=REPO, capture_output=True, check=True).stdout
+        subprocess.run(["tar", "-x", "-C", str(dest)], input=archive, check=True)
+    return dest
+
+
+def measure_reference(commit: str, scenario: str, trials: int, repeats: int) -> dict[str, Any] | None:
+    with tempfile.TemporaryDirectory(prefix="bayesarb-ref-") as tmp:
+        try:
+            root = reference_tree(commit, Path(tmp))
+        except (subprocess.CalledProcessError, FileNotFoundError) as exc:
+            print(f"(no reference: cannot read commit {commit}: {exc})")
+            return None
+        env = dict(os.environ, PYTHONPATH=os.pathsep.join([str(root / "framework"), str(root / "plugins")]))
+        cmd = [sys.executable, __file__, "--measure-only", "--scenario", scenario, "--trials", str(trials),
+               "--repeats", str(repeats), "--expect-root", str(root)]
+        proc = subprocess.run(cmd, cwd=REPO, env=env, capture_output=True, text=True)
+        if proc.returncode != 0:
+            print(f"(reference run failed: {proc.stderr.strip()[-400:]})")
+            return None
+        return json.loads(proc.stdout)
+
+
+def timed_compare(scenario: str, trials: int, jobs: int) -> tuple[float, str]:
+    exe = Path(sys.executable).with_name("bayesarb")
+    cmd = [str(exe), "compare", scenario, "--trials", str(trials), "--jobs", str(jobs), "--no-progress", "--json"]
+    start = time.perf_counter()
+    proc = subprocess.run(cmd, cwd=REPO, capture_output=True, text=True)
+    wall = time.perf_counter() - start
+    if proc.returncode != 0:
+        sys.exit(f"{' '.join(cmd)} failed ({proc.returncode}): {proc.stderr.strip()}")
+    return wall, proc.stdout
+
+
+def _row(name: str, m: dict[str, Any], ref: dict[str, Any] | None) -> str:
+    line = f"| {name:<9} | {m['ticks']:>6,} | {m['ticks_per_s']:>8,.0f} | {1e6 / m['ticks_per_s']:>7.0f} |"
+    if ref is not None:
+        line += f" {ref['ticks_per_s']:>8,.0f} | {m['ticks_per_s'] / ref['ticks_per_s']:>5.1f}x |"
+    return line
+
+
+def main() -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--scenario", default="scenarios/paper.yaml")
+    ap.add_argument("--trials", type=int, default=20, help="seeds per arm for the tick rate (default 20)")
+    ap.add_argument("--repeats", type=int, default=2, help="timed passes; the best counts (default 2)")
+    ap.add_argument("--reference", default=REFERENCE_COMMIT, help="commit of the reference implementation")
+    ap.add_argument("--no-reference", action="store_true", help="skip the reference run")
+    ap.add_argument("--compare-trials", type=int, default=60)
+    ap.add_argument("--no-compare", action="store_true", help="skip timing `bayesarb compare`")
+    ap.add_argument("--measure-only", action="store_true", help=argparse.SUPPRESS)
+    ap.add_argument("--expect-root", help=argparse.SUPPRESS)
+    args = ap.parse_args()
+
+    if args.measure_only:
+        import bayesarb.control
+
+        if args.expect_root and not Path(bayesarb.control.__file__).resolve().is_relative_to(Path(args.expect_root)):
+            sys.exit(f"reference tree not on the path: bayesarb.control is {bayesarb.control.__file__}")
+        print(json.dumps(measure(args.scenario, args.trials, args.repeats)))
+        return 0
+
+    os.chdir(REPO)
+    import numpy
+
+    print(f"scenario {args.scenario}, {args.trials} seeds per arm, untraced, one core; numpy {numpy.__version__}, "
+          f"python {sys.version.split()[0]}")
+    cur = measure(args.scenario, args.trials, args.repeats)
+    ref = None if args.no_reference else measure_reference(args.reference, args.scenario, args.trials, args.repeats)
+    if ref is not None:
+        for arm in cur["arms"]:
+            if cur["arms"][arm]["outcomes"] != ref["arms"][arm]["outcomes"] or \
+                    cur["arms"][arm]["ticks"] != ref["arms"][arm]["ticks"]:
+                print(f"WARNING: the {arm} arm's outcomes differ from the reference's")
+    print()
+    head = "| arm       |  ticks |  ticks/s | µs/tick |"
+    rule = "|-----------|-------:|---------:|--------:|"
+    if ref is not None:
+        head += f" ref {args.reference[:7]} | ratio |"
+        rule += "---------:|------:|"
+    print(head)
+    print(rule)
+    for arm in ("baseline", "proposed"):
+        print(_row(arm, cur["arms"][arm], None if ref is None else ref["arms"][arm]))
+    print(_row("both", cur["both"], None if ref is None else ref["both"]))
+    print()
+    print("µs per tick by piece (timers on; 'loop' = the rest of the tick):")
+    print()
+    head = "| piece            | baseline | proposed |"
+    rule = "|------------------|---------:|---------:|"
+    if ref is not None:
+        head += " ref baseline | ref proposed |"
+        rule += "-------------:|-------------:|"
+    print(head)
+    print(rule)
+    for piece in PIECES:
+        line = f"| {piece:<16} |"
+        for arm in ("baseline", "proposed"):
+            line += f" {cur['arms'][arm]['us_per_tick'][piece]:>8.1f} |"
+        if ref is not None:
+            for arm in ("baseline", "proposed"):
+                line += f" {ref['arms'][arm]['us_per_tick'][piece]:>12.1f} |"
+        print(line)
+
+    if not args.no_compare:
+        print()
+        print(f"bayesarb compare {args.scenario} --trials {args.compare_trials} --no-progress (both arms):")
+        print()
+        print("| --jobs | wall s |")
+        print("|-------:|-------:|")
+        outs = []
+        for jobs in (1, 2):
+            wall, stdout = timed_compare(args.scenario, args.compare_trials, jobs)
+            outs.append(stdout)
+            print(f"| {jobs:>6} | {wall:>6.1f} |")
+        if outs[0] != outs[1]:
+            print("WARNING: --jobs 1 and --jobs 2 printed different results")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
