@@ -102,12 +102,19 @@ def test_many_episodes_do_not_grow_memory_or_clients(tmp_path: Path) -> None:
     for seed in range(5):  # warm up allocator pools
         episode(seed)
     bodies = _pb.getNumBodies(physicsClientId=world.client_id)
-    gc.collect()
-    rss0, objects0 = _rss_bytes(), len(gc.get_objects())
-    for seed in range(30):
-        episode(seed)
-    gc.collect()
-    rss_growth, object_growth = _rss_bytes() - rss0, len(gc.get_objects()) - objects0
+
+    def window() -> tuple[int, int]:
+        gc.collect()
+        rss0, objects0 = _rss_bytes(), len(gc.get_objects())
+        for seed in range(30):
+            episode(seed)
+        gc.collect()
+        return _rss_bytes() - rss0, len(gc.get_objects()) - objects0
+
+    # the allocator may still take pages in the first window (seen: up to ~6 MB on a new
+    # venv); a leak grows in every window, so the second one is the measurement
+    window()
+    rss_growth, object_growth = window()
     # an episode rebuilds about a dozen bodies: keeping them would cost well over this
     assert _pb.getNumBodies(physicsClientId=world.client_id) == bodies, "reset() rebuilds, it does not add"
     assert rss_growth < 2_000_000, f"RSS grew {rss_growth} bytes over 30 episodes"
