@@ -55,7 +55,7 @@ _BACKOFF = 1e-8  # m: a stopped body is left this far outside what it touched
 _MAX_SUBSTEPS = 64
 _EPS64 = float(np.finfo(float).eps)
 #: at most this many (ray, body) pairs: the ray narrow phase runs on Python floats
-_SCALAR_RAYS = 48
+_SCALAR_RAYS = 96
 
 
 def _wrap(a: np.ndarray) -> np.ndarray:
