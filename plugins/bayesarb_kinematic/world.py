@@ -104,6 +104,9 @@ class KinematicWorld(World):
         g = scenario.goal
         self._goal = np.array([g.x, g.y], dtype=float)
         self._goal_xy = (float(g.x), float(g.y))
+        self._light_consts = (g.x, g.y, g.intensity)
+        self._light_geom = (g.radius, g.light_height * g.light_height,
+                            g.radius * g.radius + g.light_height * g.light_height)
         self._size_list = (float(w), float(h))
         self.layout: Layout | None = None
         self.time = 0.0
@@ -479,20 +482,28 @@ class KinematicWorld(World):
         return np.minimum(np.maximum(g.intensity * falloff * (1.0 - blend * (1.0 - facing)), 0.0), 1.0)
 
     def _light_py(self, xs: list[float], ys: list[float], angles: list[float]) -> list[float]:
-        """:meth:`light_intensity` on Python floats for a few sensors (the same floats)."""
-        g = self.scenario.goal
-        R, h2 = g.radius, g.light_height * g.light_height
-        top = R * R + h2
+        """:meth:`light_intensity` on Python floats for a few sensors (the same floats).
+
+        ``min``/``max`` are written as comparisons (cheaper); for numbers they pick the
+        same value as numpy's ``minimum``/``maximum``, signed zeros included."""
+        gx, gy, gi = self._light_consts
+        R, h2, top = self._light_geom
         cos, sin, sqrt = math.cos, math.sin, math.sqrt
         out = []
         for px, py, a in zip(xs, ys, angles):
-            dx, dy = g.x - px, g.y - py
+            dx, dy = gx - px, gy - py
             d2 = dx * dx + dy * dy
             d = sqrt(d2)
-            falloff = min(1.0, top / (d2 + h2))
-            facing = 0.5 + 0.5 * (cos(a) * dx + sin(a) * dy) / max(d, 1e-12)
-            blend = min(max((d - R) / R, 0.0), 1.0)
-            out.append(min(max(g.intensity * falloff * (1.0 - blend * (1.0 - facing)), 0.0), 1.0))
+            falloff = top / (d2 + h2)
+            if falloff > 1.0:
+                falloff = 1.0
+            facing = 0.5 + 0.5 * (cos(a) * dx + sin(a) * dy) / (d if d >= 1e-12 else 1e-12)
+            blend = (d - R) / R
+            blend = blend if blend >= 0.0 else 0.0
+            blend = blend if blend <= 1.0 else 1.0
+            v = gi * falloff * (1.0 - blend * (1.0 - facing))
+            v = v if v >= 0.0 else 0.0
+            out.append(v if v <= 1.0 else 1.0)
         return out
 
     # -- state -------------------------------------------------------------------------
