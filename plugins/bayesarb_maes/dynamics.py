@@ -93,6 +93,18 @@ def _inverse(counts: np.ndarray) -> np.ndarray:
     return out
 
 
+def _matvec(mat: tuple[tuple[tuple[int, float], ...], ...], x: list[float]) -> list[float]:
+    """A CSR matrix (rows of ``(column, value)`` in stored order) times ``x``, summed as
+    scipy sums: each row from 0, in stored order."""
+    out = []
+    for row in mat:
+        acc = 0.0
+        for j, a in row:
+            acc += a * x[j]
+        out.append(acc)
+    return out
+
+
 class _SparseDynamics(BehaviorNetwork):
     """Shared set-up (incidence matrices, link arrays), input checks and selection."""
 
@@ -279,20 +291,30 @@ class MaesNetwork(_SparseDynamics):
         operations in the same order as the sparse code (a CSR product sums each row in
         its stored order from 0; numpy sums fewer than eight values in order), so the
         same floats, without the fixed cost of a dozen numpy and scipy calls."""
-        s = self._state_vector(state).tolist()
-        beta = self._bias_vector(bias).tolist()
-        false = [1.0 - v for v in s]
+        if isinstance(state, str):
+            raise InputError(f"state must be a collection of propositions, not the string {state!r}")
+        s = [0.0] * len(self.props)
+        prop_index = self.prop_index
+        for name in state:
+            j = prop_index.get(name)
+            if j is not None:  # a proposition no module uses cannot change anything
+                s[j] = 1.0
         n = self.n
+        if bias and any(v.__class__ is not float or not v >= 0.0 or v == math.inf for v in bias.values()):
+            beta = self._bias_vector(bias).tolist()  # the checks and their errors
+        elif bias:
+            beta = [0.0] * n
+            index = self.index
+            for name, value in bias.items():
+                i = index.get(name)
+                if i is None:
+                    raise UnknownNameError("module", str(name), self.names, key_path="bias")
+                beta[i] = value
+        else:
+            beta = [0.0] * n
+        false = [1.0 - v for v in s]
         p = self.spec.parameters
-
-        def matvec(mat: tuple[tuple[tuple[int, float], ...], ...], x: list[float]) -> list[float]:
-            out = []
-            for row in mat:
-                acc = 0.0
-                for j, a in row:
-                    acc += a * x[j]
-                out.append(acc)
-            return out
+        matvec = _matvec
 
         executable = [c >= q for c, q in zip(matvec(self._sm_C, s), self._sm_pre)]
         prev = self.activation.tolist()
