@@ -50,6 +50,18 @@ class _Driving(Motion):
     def notify_collision(self, other: str) -> None:
         """The world reports a bump; by default nothing changes."""
 
+    def _rays_list(self, world: World, pose: Pose, offsets: list[float], max_range: float) -> list[float]:
+        """:meth:`_rays` as a list, through the world's ``ray_distances_list`` when it has
+        one (the kinematic world: no array conversions for a few rays)."""
+        fast = getattr(world, "ray_distances_list", None)
+        if fast is None:
+            return self._rays(world, pose, np.asarray(offsets, dtype=float), max_range).tolist()
+        h, x, y, r = pose.heading, pose.x, pose.y, self.radius
+        ang = [h + o for o in offsets]
+        cos, sin = math.cos, math.sin
+        return fast([x + r * cos(a) for a in ang], [y + r * sin(a) for a in ang], ang, max_range,
+                    exclude=self.body or "robot", include_robots=False)
+
     def _rays(self, world: World, pose: Pose, offsets: np.ndarray, max_range: float) -> np.ndarray:
         # a few rays: the origins on Python floats (the same floats as numpy's)
         h, x, y, r = pose.heading, pose.x, pose.y, self.radius
@@ -192,6 +204,7 @@ class Wander(_Driving):
     _OFFSETS = np.radians([-90.0, -45.0, -20.0, 0.0, 20.0, 45.0, 90.0])
     _FRONT = np.array([1, 2, 3, 4, 5])
     _FRONT_L = (1, 2, 3, 4, 5)
+    _OFFSETS_L = _OFFSETS.tolist()
 
     def __init__(self, speed: float = 0.08, sense_range: float = 0.1, avoid_distance: float = 0.05,
                  turn_noise: float = 1.0) -> None:
@@ -219,7 +232,7 @@ class Wander(_Driving):
             self._escape = _wrap(pose.heading + self._escape_pending)
             self._escape_pending = None
         sense, avoid = self.sense_range, self.avoid_distance
-        d = [v if math.isfinite(v) else sense for v in self._rays(world, pose, self._OFFSETS, sense).tolist()]
+        d = [v if math.isfinite(v) else sense for v in self._rays_list(world, pose, self._OFFSETS_L, sense)]
         blocked = any(d[i] < avoid for i in self._FRONT_L)
         if self._escape is not None:
             err = _wrap(self._escape - pose.heading)

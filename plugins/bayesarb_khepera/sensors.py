@@ -133,6 +133,8 @@ class IRSensor(_NoisySensor):
         self._offsets = -a + (2 * k + 1) * a / self.rays  # centres of equal sub-sectors
         self._ray_sensor_angle = np.repeat(_SENSOR_RAD, self.rays)       # (8 * rays,)
         self._ray_offset = np.tile(self._offsets, 8)
+        self._ray_sensor_angle_l = self._ray_sensor_angle.tolist()
+        self._ray_offset_l = self._ray_offset.tolist()
 
     def rays_of(self, world: World) -> tuple[np.ndarray, np.ndarray]:
         """Origins ``(8 * rays, 2)`` and world angles of every ray, sensor by sensor."""
@@ -146,6 +148,17 @@ class IRSensor(_NoisySensor):
 
     def distances(self, world: World) -> np.ndarray:
         """Nearest hit per sensor (``inf`` = none within range), metres, shape ``(8,)``."""
+        fast = getattr(world, "ray_distances_list", None)
+        if fast is not None:  # the kinematic world: 16 rays as Python floats, the same floats
+            pose = world.robot_pose
+            r = _body_radius(world, self.body_radius)
+            h, x, y = pose.heading, pose.x, pose.y
+            cos, sin = math.cos, math.sin
+            sa = [h + a for a in self._ray_sensor_angle_l]
+            d = fast([x + r * cos(a) for a in sa], [y + r * sin(a) for a in sa],
+                     [a + o for a, o in zip(sa, self._ray_offset_l)], IR_RANGE, exclude="robot")
+            k = self.rays
+            return np.array([min(d[i * k:(i + 1) * k]) for i in range(8)])
         origins, angles = self.rays_of(world)
         d = np.asarray(world.ray_distances(origins, angles, IR_RANGE, exclude="robot"), dtype=float)
         return d.reshape(8, self.rays).min(axis=1)

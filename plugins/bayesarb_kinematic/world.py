@@ -384,18 +384,8 @@ class KinematicWorld(World):
             o = np.broadcast_to(o, (len(ang), 2))
         if include_robots and exclude and exclude not in self.body_names:
             raise UnknownNameError("body", exclude, self.body_names)
-        # broad phase in plain Python (a handful of bodies: cheaper than numpy calls): keep
-        # the bodies whose bounding box meets the rays' reach. With short sensor rays that
-        # leaves none, one or two, and only those go to the narrow phase.
         ox_l, oy_l = o[:, 0].tolist(), o[:, 1].tolist()
-        lx, ly, hx, hy = min(ox_l) - max_range, min(oy_l) - max_range, max(ox_l) + max_range, max(oy_l) + max_range
-        segs = [i for i, (x0, x1, y0, y1) in enumerate(self._seg_boxes) if x0 <= hx and x1 >= lx and y0 <= hy and y1 >= ly]
-        discs = [d for d in self._cyl_list if d[0] - d[2] <= hx and d[0] + d[2] >= lx and d[1] - d[2] <= hy
-                 and d[1] + d[2] >= ly]
-        if include_robots:
-            for name, (x, y), r in zip(self.body_names, self._pos.tolist(), self._radius.tolist()):
-                if name != exclude and x - r <= hx and x + r >= lx and y - r <= hy and y + r >= ly:
-                    discs.append((x, y, r))
+        segs, discs = self._broad_phase(ox_l, oy_l, max_range, exclude, include_robots)
         if not segs and not discs:
             return np.full(len(o), np.inf)
         if len(o) * (len(segs) + len(discs)) <= _SCALAR_RAYS:
@@ -424,6 +414,42 @@ class KinematicWorld(World):
             hit[cc <= 0.0] = 0.0
             best = np.minimum(best, hit.min(axis=1))
         return np.where(best <= max_range, best, np.inf)
+
+    def ray_distances_list(self, xs: list[float], ys: list[float], angles: list[float], max_range: float,
+                           exclude: str = "robot", include_robots: bool = True) -> list[float]:
+        """:meth:`ray_distances` for a few rays given as Python lists (origins ``xs``,
+        ``ys`` and ``angles``, one per ray), returning a list: the same floats without the
+        conversions to and from arrays. The Khepera kit's sensors and motions use it when
+        a world has it."""
+        if not len(xs) == len(ys) == len(angles):
+            raise ValueError(f"ray_distances_list: {len(xs)}, {len(ys)} and {len(angles)} values")
+        if include_robots and exclude and exclude not in self.body_names:
+            raise UnknownNameError("body", exclude, self.body_names)
+        if not xs:
+            return []
+        segs, discs = self._broad_phase(xs, ys, max_range, exclude, include_robots)
+        if not segs and not discs:
+            return [math.inf] * len(xs)
+        if len(xs) * (len(segs) + len(discs)) <= _SCALAR_RAYS:
+            return self._narrow_py(xs, ys, angles, max_range, segs, discs)
+        return self.ray_distances(np.column_stack([xs, ys]), np.array(angles, dtype=float), max_range, exclude,
+                                  include_robots).tolist()
+
+    def _broad_phase(self, ox_l: list[float], oy_l: list[float], max_range: float, exclude: str,
+                     include_robots: bool) -> tuple[list[int], list[tuple[float, float, float]]]:
+        """The segments (indices) and discs whose bounding box meets the rays' reach, in
+        plain Python (a handful of bodies: cheaper than numpy calls). With short sensor
+        rays that leaves none, one or two, and only those go to the narrow phase."""
+        lx, ly = min(ox_l) - max_range, min(oy_l) - max_range
+        hx, hy = max(ox_l) + max_range, max(oy_l) + max_range
+        segs = [i for i, (x0, x1, y0, y1) in enumerate(self._seg_boxes) if x0 <= hx and x1 >= lx and y0 <= hy and y1 >= ly]
+        discs = [d for d in self._cyl_list if d[0] - d[2] <= hx and d[0] + d[2] >= lx and d[1] - d[2] <= hy
+                 and d[1] + d[2] >= ly]
+        if include_robots:
+            for name, (x, y), r in zip(self.body_names, self._pos.tolist(), self._radius_list):
+                if name != exclude and x - r <= hx and x + r >= lx and y - r <= hy and y + r >= ly:
+                    discs.append((x, y, r))
+        return segs, discs
 
     def _narrow_py(self, ox_l: list[float], oy_l: list[float], angles: list[float], max_range: float,
                    segs: list[int], discs: list[tuple[float, float, float]]) -> list[float]:
