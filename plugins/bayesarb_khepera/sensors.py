@@ -57,6 +57,7 @@ def ir_response(distance: np.ndarray | float) -> np.ndarray:
 
 _SENSOR_RAD = np.radians(SENSOR_ANGLES_DEG)
 _SENSOR_RAD_L = _SENSOR_RAD.tolist()
+_SENSOR_RAD_L = _SENSOR_RAD.tolist()
 
 
 def _body_radius(world: World, given: float | None) -> float:
@@ -186,6 +187,20 @@ class LightSensor(_NoisySensor):
         self.gain = float(gain)
 
     def noiseless(self, world: World) -> np.ndarray:
+        fast = getattr(world, "light_intensity_list", None)
+        if fast is not None:  # the kinematic world: eight values as Python floats, the same floats
+            pose = world.robot_pose
+            r = _body_radius(world, self.body_radius)
+            h, x, y = pose.heading, pose.x, pose.y
+            cos, sin = math.cos, math.sin
+            ang = [h + a for a in _SENSOR_RAD_L]
+            fs, gain = self.full_scale, self.gain
+            out = []
+            for v in fast([x + r * cos(a) for a in ang], [y + r * sin(a) for a in ang], ang):
+                v = gain * v  # full_scale * np.minimum(np.maximum(gain * v, 0), 1), element by element
+                v = v if v >= 0.0 else 0.0
+                out.append(fs * (v if v <= 1.0 else 1.0))
+            return np.array(out)
         pos, ang = sensor_frames(world, self.body_radius)
         light = np.asarray(world.light_intensity(pos, ang), dtype=float)
         return self.full_scale * np.minimum(np.maximum(self.gain * light, 0.0), 1.0)

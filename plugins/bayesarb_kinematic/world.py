@@ -507,6 +507,14 @@ class KinematicWorld(World):
         blend = np.minimum(np.maximum((d - R) / R, 0.0), 1.0)  # 0 at the lit area's edge, 1 one radius out
         return np.minimum(np.maximum(g.intensity * falloff * (1.0 - blend * (1.0 - facing)), 0.0), 1.0)
 
+    def light_intensity_list(self, xs: list[float], ys: list[float], angles: list[float]) -> list[float]:
+        """:meth:`light_intensity` for a few sensors given as Python lists (positions ``xs``,
+        ``ys`` and facing ``angles``), returning a list: the same floats without array
+        conversions. The Khepera light sensor uses it when a world has it."""
+        if not len(xs) == len(ys) == len(angles):
+            raise ValueError(f"light_intensity_list: {len(xs)}, {len(ys)} and {len(angles)} values")
+        return self._light_py(xs, ys, angles)
+
     def _light_py(self, xs: list[float], ys: list[float], angles: list[float]) -> list[float]:
         """:meth:`light_intensity` on Python floats for a few sensors (the same floats).
 
