@@ -56,6 +56,8 @@ _MAX_SUBSTEPS = 64
 _EPS64 = float(np.finfo(float).eps)
 #: at most this many (ray, body) pairs: the ray narrow phase runs on Python floats
 _SCALAR_RAYS = 96
+#: m: a (ray, body) pair is skipped when their bounding boxes are further apart than this
+_BOX_MARGIN = 1e-9
 
 
 def _wrap(a: np.ndarray) -> np.ndarray:
@@ -161,7 +163,10 @@ class KinematicWorld(World):
         for (left, right), cap in zip(rows, caps):
             if not (finite(left) and finite(right)):
                 left, right = np.nan_to_num(np.array([left, right], dtype=float)).tolist()
-            wheels.append((min(max(left, -cap), cap), min(max(right, -cap), cap)))
+            # np.minimum(np.maximum(w, -cap), cap)
+            left = -cap if left < -cap else (cap if left > cap else left)
+            right = -cap if right < -cap else (cap if right > cap else right)
+            wheels.append((left, right))
         near = self._may_touch_py(wheels, xy)
         if near is None:
             contacts = self._drive_free_py(wheels, xy, hd)
@@ -202,7 +207,12 @@ class KinematicWorld(World):
         reach = [abs(left + right) * half_dt + 1e-9 for left, right in wheels]
         radii = self._radius_list
         w, h = self._size_list
-        seg = any(min(min(x, w - x), min(y, h - y)) - r <= q for (x, y), r, q in zip(xy, radii, reach))
+        seg = False
+        for (x, y), r, q in zip(xy, radii, reach):
+            # min(min(x, w - x), min(y, h - y)) - r <= q: some side within reach
+            if x - r <= q or (w - x) - r <= q or y - r <= q or (h - y) - r <= q:
+                seg = True
+                break
         if self._inner and not seg:
             return self._may_touch(np.array(wheels, dtype=float))
         hypot = math.hypot
@@ -454,15 +464,27 @@ class KinematicWorld(World):
     def _narrow_py(self, ox_l: list[float], oy_l: list[float], angles: list[float], max_range: float,
                    segs: list[int], discs: list[tuple[float, float, float]]) -> list[float]:
         """The narrow phase of :meth:`ray_distances` on Python floats, term by term as the
-        numpy code (so the same floats): for a few rays and bodies it is the cheaper one."""
+        numpy code (so the same floats): for a few rays and bodies it is the cheaper one.
+
+        A (ray, body) pair whose bounding boxes are apart (by more than :data:`_BOX_MARGIN`,
+        far above rounding) is skipped: any hit within ``max_range`` lies in both boxes,
+        so a skipped pair could only have given a value past the range, which is dropped."""
         inf = math.inf
         cos, sin, sqrt = math.cos, math.sin, math.sqrt
-        seg_terms = [(self._ax_l[i], self._ay_l[i], self._ex_l[i], self._ey_l[i]) for i in segs]
+        m = _BOX_MARGIN
+        boxes = self._seg_boxes
+        seg_terms = [(self._ax_l[i], self._ay_l[i], self._ex_l[i], self._ey_l[i], *boxes[i]) for i in segs]
+        disc_terms = [(dx, dy, rad, dx - rad, dx + rad, dy - rad, dy + rad) for dx, dy, rad in discs]
         out = []
         for ox, oy, a in zip(ox_l, oy_l, angles):
             c, sn = cos(a), sin(a)
+            px, py = ox + max_range * c, oy + max_range * sn
+            lx, hx = (ox - m, px + m) if ox <= px else (px - m, ox + m)
+            ly, hy = (oy - m, py + m) if oy <= py else (py - m, oy + m)
             best = inf
-            for ax, ay, ex, ey in seg_terms:
+            for ax, ay, ex, ey, x0, x1, y0, y1 in seg_terms:
+                if x0 > hx or x1 < lx or y0 > hy or y1 < ly:
+                    continue
                 denom = c * ey - sn * ex
                 if denom == 0.0:  # parallel: numpy gives inf or nan here, rejected
                     continue
@@ -471,7 +493,9 @@ class KinematicWorld(World):
                 t = (wx * sn - wy * c) / denom
                 if dist >= 0.0 and t >= 0.0 and t <= 1.0 and dist < best:
                     best = dist
-            for dx, dy, rad in discs:
+            for dx, dy, rad, x0, x1, y0, y1 in disc_terms:
+                if x0 > hx or x1 < lx or y0 > hy or y1 < ly:
+                    continue
                 qx, qy = ox - dx, oy - dy
                 b = qx * c + qy * sn
                 cc = qx * qx + qy * qy - rad * rad
@@ -479,8 +503,10 @@ class KinematicWorld(World):
                 if cc <= 0.0:
                     hit = 0.0
                 else:
-                    hit = -b - sqrt(max(disc, 0.0))
-                    if disc < 0.0 or hit < 0.0:
+                    if disc < 0.0:
+                        continue
+                    hit = -b - sqrt(disc)
+                    if hit < 0.0:
                         continue
                 if hit < best:
                     best = hit
