@@ -61,6 +61,8 @@ PROPOSITIONS = (
 
 SECTORS: dict[str, tuple[int, int]] = {"left": (0, 1), "front": (2, 3), "right": (4, 5), "rear": (6, 7)}
 _L, _F, _R, _B = 0, 1, 2, 3  # sector order in the arrays below
+_SECTOR_PROPS = tuple((f"obstacle_{sector}", i, j) for sector, (i, j) in SECTORS.items())
+_DISTANCE_NODES = tuple(f"distance{i}" for i in range(8))
 
 
 def _logistic(z: np.ndarray) -> np.ndarray:
@@ -179,12 +181,12 @@ class KheperaPerception(Perception):
         props: set[str] = set()
         thr = self.near_threshold
         near = [v > thr for v in irs]
-        for sector, (i, j) in SECTORS.items():
+        for name, i, j in _SECTOR_PROPS:
             if near[i] or near[j]:
-                props.add(f"obstacle_{sector}")
+                props.add(name)
         props.add("near_obstacle" if any(near[i] for i in self._near_list) else "nothing")
         if light is not None:
-            bright = float(np.max(light))
+            bright = max(light.tolist()) if isinstance(light, np.ndarray) else float(np.max(light))
             if bright > self.near_light_level:
                 props.add("near_light")
             if bright < self.shade_level:
@@ -199,9 +201,8 @@ class KheperaPerception(Perception):
         f = self.floor
         g = 1.0 - 2.0 * f
         soft: dict[str, Any] = {}
-        for i in range(8):
-            pi = p[i]
-            soft[f"distance{i}"] = [f + g * pi, f + g * (1.0 - pi)]
+        for key, pi in zip(_DISTANCE_NODES, p):
+            soft[key] = [f + g * pi, f + g * (1.0 - pi)]
         now = [max(p[8], p[9]), max(p[10], p[11]), max(p[12], p[13]), max(p[14], p[15])]
         self._presence.append(now)
 
