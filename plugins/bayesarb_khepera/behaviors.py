@@ -11,6 +11,7 @@ it around a static obstacle. ``forward > 0`` makes a turn an arc instead.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Mapping
 
 import numpy as np
@@ -22,6 +23,7 @@ from .sensors import SENSOR_ANGLES_DEG
 __all__ = ["GoStraight", "TurnLeft", "TurnRight", "FollowLight"]
 
 _SENSOR_ANGLES = np.radians(SENSOR_ANGLES_DEG)
+_SIN, _COS = np.sin(_SENSOR_ANGLES), np.cos(_SENSOR_ANGLES)
 
 
 def _clip(v: float, limit: float) -> float:
@@ -94,10 +96,11 @@ class FollowLight(Behavior):
 
     def bearing(self, light: np.ndarray) -> float:
         """Bearing of the light in radians from the heading (0 = straight ahead)."""
-        w = np.asarray(light, dtype=float) - float(np.min(light))
+        w = np.asarray(light, dtype=float)
+        w = w - w.min()
         if float(w.sum()) <= 0.0:
             return 0.0
-        return float(np.arctan2(np.dot(w, np.sin(_SENSOR_ANGLES)), np.dot(w, np.cos(_SENSOR_ANGLES))))
+        return float(np.arctan2(np.dot(w, _SIN), np.dot(w, _COS)))
 
     def command(self, readings: Mapping[str, np.ndarray], max_speed: float) -> MotorCommand:
         light = readings.get("light")
@@ -105,7 +108,7 @@ class FollowLight(Behavior):
             v = self.speed * max_speed
             return MotorCommand(_clip(v, max_speed), _clip(v, max_speed))
         a = self.bearing(light)
-        forward = self.speed * max_speed * max(0.0, float(np.cos(a)))
+        forward = self.speed * max_speed * max(0.0, math.cos(a))  # math.cos: the same floats as np.cos
         turn = max_speed * max(-1.0, min(1.0, self.gain * a / (np.pi / 2)))
         left, right = forward - turn, forward + turn
         scale = max(1.0, abs(left) / max_speed, abs(right) / max_speed)
