@@ -58,9 +58,11 @@ class _Driving(Motion):
             return self._rays(world, pose, np.asarray(offsets, dtype=float), max_range).tolist()
         h, x, y, r = pose.heading, pose.x, pose.y, self.radius
         ang = [h + o for o in offsets]
-        cos, sin = math.cos, math.sin
-        return fast([x + r * cos(a) for a in ang], [y + r * sin(a) for a in ang], ang, max_range,
-                    exclude=self.body or "robot", include_robots=False)
+        cs = [math.cos(a) for a in ang]
+        sn = [math.sin(a) for a in ang]
+        # the rays point the way their origins sit: the same cosines and sines serve both
+        return fast([x + r * c for c in cs], [y + r * s for s in sn], ang, max_range,
+                    exclude=self.body or "robot", include_robots=False, cosines=cs, sines=sn)
 
     def _rays(self, world: World, pose: Pose, offsets: np.ndarray, max_range: float) -> np.ndarray:
         # a few rays: the origins on Python floats (the same floats as numpy's)

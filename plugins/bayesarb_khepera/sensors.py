@@ -194,9 +194,11 @@ class LightSensor(_NoisySensor):
             h, x, y = pose.heading, pose.x, pose.y
             cos, sin = math.cos, math.sin
             ang = [h + a for a in _SENSOR_RAD_L]
+            cs, sn = [cos(a) for a in ang], [sin(a) for a in ang]
             fs, gain = self.full_scale, self.gain
             out = []
-            for v in fast([x + r * cos(a) for a in ang], [y + r * sin(a) for a in ang], ang):
+            # each sensor faces the way it sits: the same cosines and sines serve both
+            for v in fast([x + r * c for c in cs], [y + r * s for s in sn], ang, cosines=cs, sines=sn):
                 v = gain * v  # full_scale * np.minimum(np.maximum(gain * v, 0), 1), element by element
                 v = v if v >= 0.0 else 0.0
                 out.append(fs * (v if v <= 1.0 else 1.0))

@@ -152,10 +152,11 @@ class KinematicWorld(World):
         # floats; a step that may touch something goes to the vectorized sub-stepping.
         xy = self._pos.tolist()
         hd = self._heading.tolist()
-        poses = [Pose(p[0], p[1], h) for p, h in zip(xy, hd)]
         rows = [(command.left, command.right)]
+        now = self.time
         for k, motion in enumerate(self._motions):
-            c = motion.command(poses[k + 1], self, self.time)
+            p = xy[k + 1]
+            c = motion.command(Pose(p[0], p[1], hd[k + 1]), self, now)
             rows.append((c.left, c.right))
         caps = self._cap_list
         wheels: list[tuple[float, float]] = []
@@ -399,7 +400,9 @@ class KinematicWorld(World):
         if not segs and not discs:
             return np.full(len(o), np.inf)
         if len(o) * (len(segs) + len(discs)) <= _SCALAR_RAYS:
-            return np.array(self._narrow_py(ox_l, oy_l, ang.ravel().tolist(), max_range, segs, discs))
+            a_l = ang.ravel().tolist()
+            return np.array(self._narrow_py(ox_l, oy_l, [math.cos(a) for a in a_l], [math.sin(a) for a in a_l],
+                                            max_range, segs, discs))
         best = np.full(len(o), np.inf)
         c, sn = np.cos(ang), np.sin(ang)
         ox, oy = o[:, 0:1], o[:, 1:2]
@@ -426,11 +429,13 @@ class KinematicWorld(World):
         return np.where(best <= max_range, best, np.inf)
 
     def ray_distances_list(self, xs: list[float], ys: list[float], angles: list[float], max_range: float,
-                           exclude: str = "robot", include_robots: bool = True) -> list[float]:
+                           exclude: str = "robot", include_robots: bool = True,
+                           cosines: list[float] | None = None, sines: list[float] | None = None) -> list[float]:
         """:meth:`ray_distances` for a few rays given as Python lists (origins ``xs``,
         ``ys`` and ``angles``, one per ray), returning a list: the same floats without the
         conversions to and from arrays. The Khepera kit's sensors and motions use it when
-        a world has it."""
+        a world has it. A caller that has ``math.cos``/``math.sin`` of the angles already
+        (for the origins) may pass them as ``cosines``/``sines``."""
         if not len(xs) == len(ys) == len(angles):
             raise ValueError(f"ray_distances_list: {len(xs)}, {len(ys)} and {len(angles)} values")
         if include_robots and exclude and exclude not in self.body_names:
@@ -441,7 +446,9 @@ class KinematicWorld(World):
         if not segs and not discs:
             return [math.inf] * len(xs)
         if len(xs) * (len(segs) + len(discs)) <= _SCALAR_RAYS:
-            return self._narrow_py(xs, ys, angles, max_range, segs, discs)
+            if cosines is None or sines is None:
+                cosines, sines = [math.cos(a) for a in angles], [math.sin(a) for a in angles]
+            return self._narrow_py(xs, ys, cosines, sines, max_range, segs, discs)
         return self.ray_distances(np.column_stack([xs, ys]), np.array(angles, dtype=float), max_range, exclude,
                                   include_robots).tolist()
 
@@ -461,8 +468,8 @@ class KinematicWorld(World):
                     discs.append((x, y, r))
         return segs, discs
 
-    def _narrow_py(self, ox_l: list[float], oy_l: list[float], angles: list[float], max_range: float,
-                   segs: list[int], discs: list[tuple[float, float, float]]) -> list[float]:
+    def _narrow_py(self, ox_l: list[float], oy_l: list[float], cos_l: list[float], sin_l: list[float],
+                   max_range: float, segs: list[int], discs: list[tuple[float, float, float]]) -> list[float]:
         """The narrow phase of :meth:`ray_distances` on Python floats, term by term as the
         numpy code (so the same floats): for a few rays and bodies it is the cheaper one.
 
@@ -470,14 +477,13 @@ class KinematicWorld(World):
         far above rounding) is skipped: any hit within ``max_range`` lies in both boxes,
         so a skipped pair could only have given a value past the range, which is dropped."""
         inf = math.inf
-        cos, sin, sqrt = math.cos, math.sin, math.sqrt
+        sqrt = math.sqrt
         m = _BOX_MARGIN
         boxes = self._seg_boxes
         seg_terms = [(self._ax_l[i], self._ay_l[i], self._ex_l[i], self._ey_l[i], *boxes[i]) for i in segs]
         disc_terms = [(dx, dy, rad, dx - rad, dx + rad, dy - rad, dy + rad) for dx, dy, rad in discs]
         out = []
-        for ox, oy, a in zip(ox_l, oy_l, angles):
-            c, sn = cos(a), sin(a)
+        for ox, oy, c, sn in zip(ox_l, oy_l, cos_l, sin_l):
             px, py = ox + max_range * c, oy + max_range * sn
             lx, hx = (ox - m, px + m) if ox <= px else (px - m, ox + m)
             ly, hy = (oy - m, py + m) if oy <= py else (py - m, oy + m)
@@ -522,7 +528,9 @@ class KinematicWorld(World):
         pts = np.asarray(points, dtype=float).reshape(-1, 2)
         ang = np.asarray(angles, dtype=float).reshape(-1)
         if len(ang) <= 16 and len(pts) == len(ang):
-            return np.array(self._light_py(pts[:, 0].tolist(), pts[:, 1].tolist(), ang.tolist()))
+            a_l = ang.tolist()
+            return np.array(self._light_py(pts[:, 0].tolist(), pts[:, 1].tolist(), [math.cos(a) for a in a_l],
+                                           [math.sin(a) for a in a_l]))
         dx, dy = g.x - pts[:, 0], g.y - pts[:, 1]
         d2 = dx * dx + dy * dy
         d = np.sqrt(d2)
@@ -533,31 +541,35 @@ class KinematicWorld(World):
         blend = np.minimum(np.maximum((d - R) / R, 0.0), 1.0)  # 0 at the lit area's edge, 1 one radius out
         return np.minimum(np.maximum(g.intensity * falloff * (1.0 - blend * (1.0 - facing)), 0.0), 1.0)
 
-    def light_intensity_list(self, xs: list[float], ys: list[float], angles: list[float]) -> list[float]:
+    def light_intensity_list(self, xs: list[float], ys: list[float], angles: list[float],
+                             cosines: list[float] | None = None, sines: list[float] | None = None) -> list[float]:
         """:meth:`light_intensity` for a few sensors given as Python lists (positions ``xs``,
         ``ys`` and facing ``angles``), returning a list: the same floats without array
-        conversions. The Khepera light sensor uses it when a world has it."""
+        conversions. The Khepera light sensor uses it when a world has it. A caller that
+        has ``math.cos``/``math.sin`` of the angles already may pass them."""
         if not len(xs) == len(ys) == len(angles):
             raise ValueError(f"light_intensity_list: {len(xs)}, {len(ys)} and {len(angles)} values")
-        return self._light_py(xs, ys, angles)
+        if cosines is None or sines is None:
+            cosines, sines = [math.cos(a) for a in angles], [math.sin(a) for a in angles]
+        return self._light_py(xs, ys, cosines, sines)
 
-    def _light_py(self, xs: list[float], ys: list[float], angles: list[float]) -> list[float]:
+    def _light_py(self, xs: list[float], ys: list[float], cos_l: list[float], sin_l: list[float]) -> list[float]:
         """:meth:`light_intensity` on Python floats for a few sensors (the same floats).
 
         ``min``/``max`` are written as comparisons (cheaper); for numbers they pick the
         same value as numpy's ``minimum``/``maximum``, signed zeros included."""
         gx, gy, gi = self._light_consts
         R, h2, top = self._light_geom
-        cos, sin, sqrt = math.cos, math.sin, math.sqrt
+        sqrt = math.sqrt
         out = []
-        for px, py, a in zip(xs, ys, angles):
+        for px, py, c, sn in zip(xs, ys, cos_l, sin_l):
             dx, dy = gx - px, gy - py
             d2 = dx * dx + dy * dy
             d = sqrt(d2)
             falloff = top / (d2 + h2)
             if falloff > 1.0:
                 falloff = 1.0
-            facing = 0.5 + 0.5 * (cos(a) * dx + sin(a) * dy) / (d if d >= 1e-12 else 1e-12)
+            facing = 0.5 + 0.5 * (c * dx + sn * dy) / (d if d >= 1e-12 else 1e-12)
             blend = (d - R) / R
             blend = blend if blend >= 0.0 else 0.0
             blend = blend if blend <= 1.0 else 1.0
