@@ -282,6 +282,11 @@ class MaesNetwork(_SparseDynamics):
         self._sm_protected = self.protected_input.tolist()
         self._sm_bw = (self.bw[0].tolist(), self.bw[1].tolist(), rows(self.bw[2]))
         self._sm_fw = (self.fw[0].tolist(), self.fw[1].tolist(), rows(self.fw[2]))
+        # per target, its links' (source, proposition, weight) in the scatter row's order
+        self._sm_bw_rows = tuple(tuple((self._sm_bw[0][k], self._sm_bw[1][k], wt) for k, wt in row)
+                                 for row in self._sm_bw[2])
+        self._sm_fw_rows = tuple(tuple((self._sm_fw[0][k], self._sm_fw[1][k], wt) for k, wt in row)
+                                 for row in self._sm_fw[2])
         self._sm_cf = (self.cf_src.tolist(), self.cf_dst.tolist(), rows(self.cf_mat), self.cf_rev.tolist(),
                        rows(self.cf_scatter))
         self._sm_rank = self.name_rank.tolist()
@@ -319,10 +324,20 @@ class MaesNetwork(_SparseDynamics):
         executable = [c >= q for c, q in zip(matvec(self._sm_C, s), self._sm_pre)]
         prev = self.activation.tolist()
         state_in = matvec(self._sm_state, s)
-        src, prop, scatter = self._sm_bw
-        backward = matvec(scatter, [prev[a] * (not executable[a]) * false[j] for a, j in zip(src, prop)])
-        src, prop, scatter = self._sm_fw
-        forward = matvec(scatter, [prev[a] * executable[a] * false[j] for a, j in zip(src, prop)])
+        # spreading: each target's CSR row summed in stored order, the flow of link k
+        # being prev[src_k] * (not) executable[src_k] * false[prop_k], as the sparse code
+        backward = []
+        for row in self._sm_bw_rows:
+            acc = 0.0
+            for a, j, wt in row:
+                acc += wt * (prev[a] * (not executable[a]) * false[j])
+            backward.append(acc)
+        forward = []
+        for row in self._sm_fw_rows:
+            acc = 0.0
+            for a, j, wt in row:
+                acc += wt * (prev[a] * executable[a] * false[j])
+            forward.append(acc)
         cf_src, cf_dst, cf_mat, cf_rev, cf_scatter = self._sm_cf
         if cf_src:
             w = matvec(cf_mat, s)
@@ -340,11 +355,13 @@ class MaesNetwork(_SparseDynamics):
         else:
             taken = [0.0] * n
         goal, protected = self._sm_goal, self._sm_protected
-        total = [prev[i] + state_in[i] + goal[i] - protected[i] + backward[i] + forward[i] - taken[i]
-                 for i in range(n)]
-        clipped = [max(v, 0.0) for v in total]
+        total, clipped = [], []
         mass = 0.0
-        for v in clipped:
+        for i in range(n):
+            v = prev[i] + state_in[i] + goal[i] - protected[i] + backward[i] + forward[i] - taken[i]
+            total.append(v)
+            v = 0.0 if v < 0.0 else v  # np.maximum(v, 0.0), NaN and signed zero included
+            clipped.append(v)
             mass += v
         if mass > 0:
             target = n * p.pi
