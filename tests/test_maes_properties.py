@@ -91,12 +91,13 @@ def test_selection_and_theta_rule(dynamics, case):
         assert rec.theta == pytest.approx(expected_theta, rel=1e-12)
         executable = {m.name for m in spec.modules if set(m.preconditions) <= state}
         assert {m for m, e in rec.executable.items() if e} == executable
-        qualifying = [m for m in executable if rec.activation[m] >= rec.theta]
+        reach = rec.theta - 1e-9 * max(1.0, abs(rec.theta))  # α ≥ θ within the tie tolerance
+        qualifying = [m for m in executable if rec.activation[m] >= reach]
         if rec.selected is None:
             assert not qualifying
             expected_theta = 0.9 * rec.theta  # exactly 10% less
         else:
-            assert rec.selected in executable and rec.activation[rec.selected] >= rec.theta
+            assert rec.selected in executable and rec.activation[rec.selected] >= reach
             assert rec.activation[rec.selected] >= max(rec.activation[m] for m in qualifying) - 1e-9 * max(
                 1, abs(rec.activation[rec.selected]))
             expected_theta = theta0

@@ -24,7 +24,7 @@ from bayesarb.behaviornet import BehaviorNetworkSpec
 from bayesarb.errors import InputError, UnknownNameError
 from bayesarb.interfaces import BehaviorNetwork, TickRecord
 
-__all__ = ["MaesNetwork", "MinChoNetwork", "TIE_TOLERANCE", "THETA_DECAY", "select"]
+__all__ = ["MaesNetwork", "MinChoNetwork", "TIE_TOLERANCE", "THETA_DECAY", "select", "theta_floor"]
 
 #: Activations closer than this (relative to the best) count as tied; ties go to the
 #: module whose (behavior, name) sorts first. Float sums in a different module order may differ in
@@ -47,14 +47,21 @@ def select(
     activation: np.ndarray, executable: np.ndarray, theta: float, name_rank: np.ndarray
 ) -> int | None:
     """Index of the selected module, or ``None``: among executable modules with
-    ``α ≥ θ`` the highest; ties (within :data:`TIE_TOLERANCE`) go to the first name."""
-    qualifies = executable & (activation >= theta)
+    ``α ≥ θ`` the highest; ties (within :data:`TIE_TOLERANCE`) go to the first name.
+    ``α ≥ θ`` holds within the same tolerance: float sums in another order must not
+    decide whether a module reaches θ."""
+    qualifies = executable & (activation >= theta_floor(theta))
     if not qualifies.any():
         return None
     best = float(activation[qualifies].max())
     tied = qualifies & (activation >= best - TIE_TOLERANCE * max(1.0, abs(best)))
     candidates = np.flatnonzero(tied)
     return int(candidates[np.argmin(name_rank[candidates])])
+
+
+def theta_floor(theta: float) -> float:
+    """The smallest activation that counts as reaching ``θ`` (θ less the tie tolerance)."""
+    return theta - TIE_TOLERANCE * max(1.0, abs(theta))
 
 
 class _LazyComponents(Mapping):
@@ -373,7 +380,8 @@ class MaesNetwork(_SparseDynamics):
         # selection (see select()): the highest qualifying activation, ties to the first name
         theta = self.theta
         winner = None
-        qualifying = [i for i in range(n) if executable[i] and alpha[i] >= theta]
+        reach = theta_floor(theta)
+        qualifying = [i for i in range(n) if executable[i] and alpha[i] >= reach]
         if qualifying:
             best = max(alpha[i] for i in qualifying)
             floor = best - TIE_TOLERANCE * max(1.0, abs(best))

@@ -19,7 +19,7 @@ _TIE = 1e-9
 
 def _select(names: list[str], alpha: dict[str, float], executable: dict[str, bool], theta: float,
             behavior: dict[str, str]) -> str | None:
-    qualifying = [m for m in names if executable[m] and alpha[m] >= theta]
+    qualifying = [m for m in names if executable[m] and alpha[m] >= theta - _TIE * max(1.0, abs(theta))]
     if not qualifying:
         return None
     best = max(alpha[m] for m in qualifying)

@@ -194,17 +194,21 @@ def _check_record(
         if not math.isclose(float(comp["bias"]), float(bias.get(m.name, 0.0)), rel_tol=1e-12, abs_tol=1e-12):
             raise _fail(spec, tick, f"components['{m.name}']['bias'] is {comp['bias']!r}, "
                         f"but β = {bias.get(m.name, 0.0)!r} was passed")
-    qualifying = [m.name for m in spec.modules if rec.executable[m.name] and rec.activation[m.name] >= rec.theta]
+    # α ≥ θ is judged within the tie tolerance either way: an implementation may count a
+    # float-noise miss of θ as reaching it (ours does) or not
+    slack = TIE_TOLERANCE * max(1.0, abs(rec.theta))
+    qualifying = [m.name for m in spec.modules if rec.executable[m.name] and rec.activation[m.name] >= rec.theta - slack]
     if rec.selected is None:
-        if qualifying:
-            raise _fail(spec, tick, f"nothing selected although {qualifying} are executable with α ≥ θ = {rec.theta}")
+        clearly = [m for m in qualifying if rec.activation[m] >= rec.theta + slack]
+        if clearly:
+            raise _fail(spec, tick, f"nothing selected although {clearly} are executable with α ≥ θ = {rec.theta}")
         return
     if rec.selected not in names:
         raise _fail(spec, tick, f"selected '{rec.selected}' is not a module")
     if not rec.executable[rec.selected]:
         raise _fail(spec, tick, f"selected '{rec.selected}' is not executable")
     a = rec.activation[rec.selected]
-    if a < rec.theta:
+    if a < rec.theta - slack:
         raise _fail(spec, tick, f"selected '{rec.selected}' has α = {a} < θ = {rec.theta}")
     best = max(rec.activation[q] for q in qualifying)
     if a < best - TIE_TOLERANCE * max(1.0, abs(best)):
