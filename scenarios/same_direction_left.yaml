@@ -1,8 +1,5 @@
 # Analysis case (paper Figure 5): an obstacle robot moving in the same direction as the
-# robot, on its left, drifting into its path. It drives
-# through the robot's path and then off toward a corner away from the goal (a scripted
-# path, so that the case tested is the same-direction encounter, not a later head-on one
-# when an obstacle bounced off the east wall).
+# robot, on its left, drifting into its path.
 name: same-direction-left
 description: A slower obstacle on the robot's left moves east and drifts right across the robot's path.
 world: kinematic
@@ -10,10 +7,9 @@ seed: 31
 arena: {width: 1.0, height: 1.0}
 moving_obstacles:
   - name: obstacle
-    motion: waypoints
+    motion: straight
     speed: 0.05
     start: {x: 0.3, y: 0.6, heading: -0.25}
-    params: {points: [[0.62, 0.5], [0.85, 0.15]]}
 goal: {x: 0.92, y: 0.5, radius: 0.1, light_height: 0.5}
 robot:
   start: {x: [0.08, 0.12], y: [0.48, 0.52], heading: [-0.05, 0.05]}
