@@ -25,6 +25,7 @@ from typing import Any
 import numpy as np
 
 from .errors import InputError
+from .scenario import segment_distance
 
 __all__ = [
     "BEHAVIOR_CODES",
@@ -203,15 +204,6 @@ def headings_deg(rows: Sequence[Mapping[str, Any]]) -> np.ndarray:
     return np.degrees(np.unwrap(np.array([float(r["pose"][2]) for r in rows]))) if rows else np.array([])
 
 
-def _seg_dist(px: float, py: float, a: Sequence[float], b: Sequence[float]) -> float:
-    ax, ay = a
-    bx, by = b
-    dx, dy = bx - ax, by - ay
-    L2 = dx * dx + dy * dy
-    t = 0.0 if L2 == 0 else max(0.0, min(1.0, ((px - ax) * dx + (py - ay) * dy) / L2))
-    return math.hypot(px - (ax + t * dx), py - (ay + t * dy))
-
-
 def avoidance_events(rows: Sequence[Mapping[str, Any]], scene: Scene | None = None) -> list[dict[str, Any]]:
     """The ticks where an avoidance starts, as the control loop counts them: a turn is
     selected that was not already running while ``near_obstacle`` holds.
@@ -232,7 +224,7 @@ def avoidance_events(rows: Sequence[Mapping[str, Any]], scene: Scene | None = No
                 cands += [(math.hypot(x - cx, y - cy) - cr, "cylinder") for cx, cy, cr in scene.cylinders]
                 w, h = scene.width, scene.height
                 pen = [((0, 0), (w, 0)), ((w, 0), (w, h)), ((w, h), (0, h)), ((0, h), (0, 0))]
-                cands += [(_seg_dist(x, y, a, b), "wall") for a, b in pen + list(scene.walls)]
+                cands += [(segment_distance(x, y, a, b), "wall") for a, b in pen + list(scene.walls)]
                 what = min(cands)[1]
             out.append({"tick": r.get("tick"), "time": float(r["time"]), "x": x, "y": y, "behavior": sel,
                         "nearest": what})

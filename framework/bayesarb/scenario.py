@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import math
 import os
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Annotated, Any, Literal, Union
@@ -40,6 +40,7 @@ __all__ = [
     "sample_layout",
     "Cylinder",
     "MovingObstacleStart",
+    "segment_distance",
 ]
 
 
@@ -328,7 +329,8 @@ def _cylinders_fixed(s: Scenario) -> list[Cylinder]:
     return out
 
 
-def _seg_dist(px: float, py: float, a: tuple[float, float], b: tuple[float, float]) -> float:
+def segment_distance(px: float, py: float, a: Sequence[float], b: Sequence[float]) -> float:
+    """Distance from the point (px, py) to the segment from ``a`` to ``b``."""
     ax, ay = a
     bx, by = b
     dx, dy = bx - ax, by - ay
@@ -342,7 +344,7 @@ def _inside_arena(s: Scenario, x: float, y: float, r: float) -> bool:
 
 
 def _clear_of_walls(s: Scenario, x: float, y: float, r: float) -> bool:
-    return all(_seg_dist(x, y, a, b) >= r for a, b in s.arena.walls)
+    return all(segment_distance(x, y, a, b) >= r for a, b in s.arena.walls)
 
 
 def check_geometry(s: Scenario) -> None:
