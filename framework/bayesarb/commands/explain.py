@@ -171,8 +171,13 @@ def format_explanation(doc: Mapping[str, Any]) -> str:
     else:
         lines.append("effect nodes: none")
     nonzero = {m: b for m, b in doc["bias"].items() if b}
+    why_zero = ""
+    if doc["bias"] and not nonzero:
+        gates = [e.get("gate") for e in (doc.get("effects") or [])]
+        why_zero = (" (a gate held, but no effect node's most probable state maps to a module)"
+                    if any(gates) else " (no gate held)")
     lines.append("β per module: " + (", ".join(f"{m} {b:.3g}" for m, b in doc["bias"].items()) or "all 0")
-                 + ("" if nonzero or not doc["bias"] else " (no gate held)"))
+                 + why_zero)
     lines.append("true propositions: " + (", ".join(doc["propositions"]) or "none"))
     lines.append(f"running behavior after this tick: {doc.get('running') or 'none'}")
     return "\n".join(lines)
