@@ -10,19 +10,11 @@ import yaml
 
 from bayesarb.cli import main
 from bayesarb.plugins import PluginHost, reset_host
+from test_maes_hand import DOC as HAND_DOC
 
 EXAMPLE = Path(__file__).resolve().parents[1] / "scenarios" / "examples" / "khepera_bn.yaml"
-THREE = {
-    "name": "three",
-    "parameters": {"phi": 10, "gamma": 20, "delta": 10, "pi": 10, "theta": 25, "xi": 10},
-    "goals": {"g": 1.0},
-    "protected_goals": ["p"],
-    "modules": [
-        {"name": "a", "preconditions": ["p"], "add": ["q"]},
-        {"name": "b", "preconditions": ["q"], "add": ["g"]},
-        {"name": "c", "preconditions": ["p"], "add": ["g"], "delete": ["p"]},
-    ],
-}
+# the three-module network whose activations tests/test_maes_hand.py works out by hand
+THREE = HAND_DOC
 
 
 @pytest.fixture(autouse=True)

@@ -17,7 +17,7 @@ from __future__ import annotations
 
 import math
 from collections import Counter
-from collections.abc import Callable
+from collections.abc import Callable, Collection
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -29,10 +29,17 @@ from .interfaces import Event, MotorCommand, Observation
 from .plugins import PluginHost, get_host
 from .scenario import Scenario
 
-__all__ = ["ARMS", "Controller", "EpisodeResult", "run_episode"]
+__all__ = ["ARMS", "Controller", "EpisodeResult", "run_episode", "starts_avoidance"]
 
 ARMS = ("baseline", "proposed")
 TURNS = ("turn_left", "turn_right")
+
+
+def starts_avoidance(selected: str | None, running: str | None, propositions: Collection[str]) -> bool:
+    """Whether a tick starts an avoidance manoeuvre: a turn is selected that was not
+    already running, while ``near_obstacle`` holds (the episode summary counts these,
+    the plots mark them)."""
+    return selected in TURNS and selected != running and "near_obstacle" in propositions
 
 
 @dataclass
@@ -191,7 +198,7 @@ class Controller:
             record = network_step(percept.propositions, bias)
             selected = record.selected
             if selected is not None:
-                if selected in TURNS and selected != running and "near_obstacle" in percept.propositions:
+                if starts_avoidance(selected, running, percept.propositions):
                     avoidances += 1
                 running = selected
             if running is not None:

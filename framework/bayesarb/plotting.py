@@ -25,6 +25,7 @@ from typing import Any
 import numpy as np
 
 from .errors import InputError
+from .control import starts_avoidance
 from .scenario import segment_distance
 
 __all__ = [
@@ -48,7 +49,6 @@ BEHAVIOR_CODES: dict[str, int] = {"go_straight": 1, "turn_left": 2, "turn_right"
 #: the paper's result (60 trials per arm), drawn as markers on Figure 2 for the paper scenario
 PAPER_REFERENCE: dict[str, float] = {"baseline": 0.52, "proposed": 0.90}
 
-TURNS = ("turn_left", "turn_right")
 _OBSTACLE_COLORS = ["black", "red", "tab:green", "tab:purple", "tab:orange", "tab:brown"]
 _AVOID_COLORS = {"moving": "red", "cylinder": "tab:green", "wall": "darkorange"}
 _AVOID_LABELS = {"moving": "avoiding a moving obstacle", "cylinder": "avoiding a cylinder", "wall": "avoiding a wall"}
@@ -215,7 +215,7 @@ def avoidance_events(rows: Sequence[Mapping[str, Any]], scene: Scene | None = No
     running = None
     for r in rows:
         sel = r.get("selected")
-        if sel in TURNS and sel != running and "near_obstacle" in (r.get("propositions") or []):
+        if starts_avoidance(sel, running, r.get("propositions") or ()):
             x, y = float(r["pose"][0]), float(r["pose"][1])
             what = None
             if scene is not None:

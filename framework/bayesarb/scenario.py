@@ -216,7 +216,7 @@ class Scenario(_Strict):
         names: list[str] = []
         for spec in self.moving_obstacles:
             base = spec.name or "obstacle"
-            for k in range(spec.count):
+            for _ in range(spec.count):
                 names.append(base if spec.count == 1 and spec.name else f"{base}{len(names) + 1}")
         return names
 
