@@ -97,6 +97,21 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--engine", default=None, metavar="NAME")
     _add_json(p)
 
+    p = sub.add_parser(
+        "replay", help="one trial's episode as an interactive HTML page or an animation",
+        description="A self-contained HTML page (no server, no network) of one trial, its arms side by "
+        "side from the same start: the arena, the sensors, every module's activation, β, the effect "
+        "nodes' posteriors, events and timelines, with a time slider; or the arena and behavior "
+        "timeline as a GIF/MP4.")
+    p.add_argument("source", metavar="RESULTS_DIR_OR_TRACE",
+                   help="a 'compare --out' or 'run --out' folder, or one trace .jsonl")
+    p.add_argument("--seed", type=int, default=None, help="the trial (default: the first traced in every arm)")
+    p.add_argument("--arms", default=None, metavar="A,B", help="arms to show (default: every arm traced)")
+    p.add_argument("--out", default=None, metavar="PAGE.html")
+    p.add_argument("--gif", default=None, metavar="ANIM.gif", help="an animation: .gif, or .mp4 with ffmpeg")
+    p.add_argument("--every", type=int, default=None, metavar="N",
+                   help="animation: one frame every N ticks (default: at most 150 frames)")
+
     p = sub.add_parser("spread", help="run a behavior network alone on fixed propositions")
     p.add_argument("network", metavar="BEHAVIOR_NETWORK")
     p.add_argument("--state", default="", metavar="P,Q,...", help="the true propositions")

@@ -188,11 +188,17 @@ class Sensor(ABC):
         name: registered name (``"ir"``, ``"light"``).
         size: the number of values per reading.
         full_scale: the largest noiseless value (noise is a fraction of it).
+        directions_deg: optional, where each value's sensor points, degrees from the
+            heading (counter-clockwise positive), one per value; ``bayesarb replay``
+            draws them as rays from the body's edge. ``None``: not declared.
+        range_m: optional, how far a ranging sensor sees (metres), the drawn ray length.
     """
 
     name: ClassVar[str] = ""
     size: int = 0
     full_scale: float = 1.0
+    directions_deg: tuple[float, ...] | None = None
+    range_m: float | None = None
 
     @abstractmethod
     def read(self, world: World, rng: np.random.Generator) -> np.ndarray:

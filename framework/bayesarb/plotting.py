@@ -35,6 +35,7 @@ __all__ = [
     "Scene",
     "load_results",
     "avoidance_events",
+    "nearest_obstacle",
     "behavior_series",
     "plot_success",
     "plot_behaviors_angles",
@@ -204,6 +205,19 @@ def headings_deg(rows: Sequence[Mapping[str, Any]]) -> np.ndarray:
     return np.degrees(np.unwrap(np.array([float(r["pose"][2]) for r in rows]))) if rows else np.array([])
 
 
+def nearest_obstacle(x: float, y: float, obstacles: Mapping[str, Sequence[float]], scene: Scene) -> tuple[
+        float, str]:
+    """The nearest thing to the point (x, y): its distance from the point to the thing's
+    surface (metres) and its kind, ``moving`` (an obstacle robot at the given positions),
+    ``cylinder`` or ``wall`` (the pen's sides and inner walls)."""
+    cands = [(math.hypot(x - o[0], y - o[1]) - scene.obstacle_radius, "moving") for o in obstacles.values()]
+    cands += [(math.hypot(x - cx, y - cy) - cr, "cylinder") for cx, cy, cr in scene.cylinders]
+    w, h = scene.width, scene.height
+    pen = [((0, 0), (w, 0)), ((w, 0), (w, h)), ((w, h), (0, h)), ((0, h), (0, 0))]
+    cands += [(segment_distance(x, y, a, b), "wall") for a, b in pen + list(scene.walls)]
+    return min(cands)
+
+
 def avoidance_events(rows: Sequence[Mapping[str, Any]], scene: Scene | None = None) -> list[dict[str, Any]]:
     """The ticks where an avoidance starts, as the control loop counts them: a turn is
     selected that was not already running while ``near_obstacle`` holds.
@@ -217,15 +231,7 @@ def avoidance_events(rows: Sequence[Mapping[str, Any]], scene: Scene | None = No
         sel = r.get("selected")
         if starts_avoidance(sel, running, r.get("propositions") or ()):
             x, y = float(r["pose"][0]), float(r["pose"][1])
-            what = None
-            if scene is not None:
-                cands = [(math.hypot(x - o[0], y - o[1]) - scene.obstacle_radius, "moving")
-                         for o in (r.get("obstacles") or {}).values()]
-                cands += [(math.hypot(x - cx, y - cy) - cr, "cylinder") for cx, cy, cr in scene.cylinders]
-                w, h = scene.width, scene.height
-                pen = [((0, 0), (w, 0)), ((w, 0), (w, h)), ((w, h), (0, h)), ((0, h), (0, 0))]
-                cands += [(segment_distance(x, y, a, b), "wall") for a, b in pen + list(scene.walls)]
-                what = min(cands)[1]
+            what = None if scene is None else nearest_obstacle(x, y, r.get("obstacles") or {}, scene)[1]
             out.append({"tick": r.get("tick"), "time": float(r["time"]), "x": x, "y": y, "behavior": sel,
                         "nearest": what})
         if r.get("running") is not None:

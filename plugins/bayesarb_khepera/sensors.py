@@ -85,6 +85,7 @@ def sensor_frames(world: World, radius: float | None = None) -> tuple[np.ndarray
 class _NoisySensor(Sensor):
     size = 8
     full_scale = FULL_SCALE
+    directions_deg = SENSOR_ANGLES_DEG
 
     def __init__(self, noise: float = 0.05, noise_model: str = "uniform", body_radius: float | None = None) -> None:
         if not 0.0 <= float(noise) <= 1.0:
@@ -122,6 +123,7 @@ class IRSensor(_NoisySensor):
     """
 
     name = "ir"
+    range_m = IR_RANGE
 
     def __init__(self, noise: float = 0.05, noise_model: str = "uniform", rays: int = 2,
                  aperture_deg: float = 15.0, body_radius: float | None = None) -> None:

@@ -29,7 +29,7 @@ from ..experiment import ARMS, TrialResult, compare_statistics, run_trials, tria
 from ..fileio import atomic_write_json, atomic_write_jsonl
 from ..scenario import Scenario, load_scenario, sample_layout
 
-__all__ = ["run", "TRACE_TRIALS", "comparison_document"]
+__all__ = ["run", "TRACE_TRIALS", "comparison_document", "scene_context"]
 
 #: how many trials per arm keep their per-tick trace for ``bayesarb plot``
 TRACE_TRIALS = 3
@@ -48,6 +48,19 @@ def _layout_json(scenario: Scenario, seed: int) -> dict[str, Any]:
         "cylinders": [asdict(c) for c in layout.cylinders],
         "robot": list(layout.robot),
         "moving": [{k: v for k, v in asdict(m).items() if k != "params"} for m in layout.moving],
+    }
+
+
+def scene_context(scenario: Scenario, scenario_file: str, seeds: list[int]) -> dict[str, Any]:
+    """What a results folder's summary.json keeps to draw its traced trials without the
+    scenario file: the arena, the goal, the robot and each traced seed's layout."""
+    return {
+        "scenario_file": str(Path(scenario_file).resolve()),
+        "arena": scenario.arena.model_dump(mode="json"),
+        "goal": scenario.goal.model_dump(mode="json"),
+        "robot": scenario.robot.model_dump(mode="json"),
+        "control_step": scenario.control_step,
+        "layouts": {str(s): _layout_json(scenario, s) for s in seeds},
     }
 
 
@@ -109,7 +122,6 @@ def run(args: argparse.Namespace) -> int:
         atomic_write_jsonl(out / "trials.jsonl", (r.to_json() for r in results))
         summary = dict(doc)
         summary.update({
-            "scenario_file": str(Path(args.scenario).resolve()),
             "world": scenario.world,
             "engine": scenario.controller.engine,
             "jobs": jobs,
@@ -117,10 +129,8 @@ def run(args: argparse.Namespace) -> int:
             "trial_seeds": trial_seeds(seed, args.trials),
             "trace_seeds": traced_seeds,
             "traces": trace_files,
-            "arena": scenario.arena.model_dump(mode="json"),
-            "goal": scenario.goal.model_dump(mode="json"),
-            "layouts": {str(s): _layout_json(scenario, s) for s in traced_seeds},
         })
+        summary.update(scene_context(scenario, args.scenario, traced_seeds))
         # the summary last: a summary.json on disk means the whole comparison finished
         atomic_write_json(out / "summary.json", summary)
         (out / "trials.partial.jsonl").unlink(missing_ok=True)

@@ -9,6 +9,7 @@ from pathlib import Path
 from ..control import run_episode
 from ..fileio import atomic_write_json, atomic_write_jsonl
 from ..scenario import load_scenario
+from .compare import scene_context
 
 
 def run(args: argparse.Namespace) -> int:
@@ -20,7 +21,7 @@ def run(args: argparse.Namespace) -> int:
         out = Path(args.out)
         # the trace first, the summary last: a summary on disk means the run finished
         atomic_write_jsonl(out / "trace.jsonl", result.trace)
-        atomic_write_json(out / "summary.json", summary)
+        atomic_write_json(out / "summary.json", {**summary, **scene_context(scenario, args.scenario, [seed])})
     if args.json:
         print(json.dumps(summary, indent=2))
     else:
