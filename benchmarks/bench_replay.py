@@ -40,6 +40,8 @@ def slow_paper(folder: Path) -> Path:
     doc = yaml.safe_load((REPO / "scenarios/paper.yaml").read_text())
     doc["name"] = "paper-slow-robot"
     doc["robot"]["max_speed"] = 0.004
+    for spec in doc["moving_obstacles"]:  # slow wanderers, so that they seldom hit the slow robot
+        spec["speed"] = 0.01
     for key in ("behavior_network", "bayesian_network"):
         doc["controller"][key] = str((REPO / "scenarios" / doc["controller"][key]).resolve())
     path = folder / "paper_slow.yaml"
@@ -57,13 +59,16 @@ def main() -> int:
     exe = str(Path(sys.executable).with_name("bayesarb"))
     scenario = slow_paper(work)
     results = work / "results"
-    subprocess.run([exe, "compare", str(scenario), "--trials", "1", "--jobs", "1", "--no-progress", "--out",
+    subprocess.run([exe, "compare", str(scenario), "--trials", "3", "--no-progress", "--out",
                     str(results)], check=True, capture_output=True, text=True)
-    from bayesarb.replay import load_replay
-    from bayesarb.replay_page import render_page
     from bayesarb.fileio import atomic_write_text
+    from bayesarb.replay import discover, load_replay
+    from bayesarb.replay_page import render_page
 
-    doc = load_replay(results)
+    # the traced trial whose shorter arm runs longest (the whole 60 s where one does)
+    held = discover(results)
+    seed = max(held.seeds(), key=lambda s: min(sum(1 for _ in held.traces[(a, s)].open()) for a in held.arms()))
+    doc = load_replay(results, seed=seed)
     ticks = {ep["arm"]: ep["ticks"] for ep in doc["episodes"]}
     print(f"bayesarb replay on {scenario.name}: seed {doc['seed']}, ticks per arm {ticks}, "
           f"{os.cpu_count()} cores, load average {os.getloadavg()[0]:.2f}")
@@ -71,12 +76,13 @@ def main() -> int:
     cli = []
     for _ in range(args.repeats):
         start = time.perf_counter()
-        subprocess.run([exe, "replay", str(results), "--out", str(page)], check=True, capture_output=True)
+        subprocess.run([exe, "replay", str(results), "--seed", str(seed), "--out", str(page)], check=True,
+                       capture_output=True)
         cli.append(time.perf_counter() - start)
     inproc = []
     for _ in range(args.repeats):
         start = time.perf_counter()
-        atomic_write_text(work / "page2.html", render_page(load_replay(results)))
+        atomic_write_text(work / "page2.html", render_page(load_replay(results, seed=seed)))
         inproc.append(time.perf_counter() - start)
     size = page.stat().st_size
     traces = sum(f.stat().st_size for f in (results / "traces").glob("*.jsonl"))

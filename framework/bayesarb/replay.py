@@ -118,7 +118,7 @@ def discover(source: str | Path) -> Holdings:
         held.traces[(arm, s.get("seed") if isinstance(s.get("seed"), int) else None)] = path / "trace.jsonl"
     if not held.traces:
         there = sorted(p.name + ("/" if p.is_dir() else "") for p in path.iterdir())
-        hint = (" (compare keeps traces only when run with --out; 'bayesarb run --out DIR' writes one)")
+        hint = " ('bayesarb compare --out' writes traces/ for its first trials, 'bayesarb run --out' trace.jsonl)"
         raise ReplayInputError("holds no traces: neither traces/<arm>-<seed>.jsonl nor trace.jsonl; it holds: "
                                + (", ".join(there[:20]) or "nothing") + hint, file=path)
     return held
@@ -446,10 +446,12 @@ def write_animation(doc: Mapping[str, Any], path: str | Path, every: int | None 
     grid = fig.add_gridspec(2, len(eps), height_ratios=[1.6, 1])
     scene = doc.get("scene")
     r = float(doc["robot_radius"])
-    modules: list[str] = []
+    # the paper's behavior codes (Figure 3), then the next free codes for any other module
+    table = dict(doc.get("behavior_codes") or BEHAVIOR_CODES)
     for ep in eps:
-        modules += [m for m in ep["modules"] if m not in modules]
-    table = {m: k + 1 for k, m in enumerate(modules)}
+        for m in ep["modules"]:
+            if m not in table:
+                table[m] = max(table.values(), default=0) + 1
     dynamic = []
     for k, ep in enumerate(eps):
         ax = fig.add_subplot(grid[0, k])
@@ -489,7 +491,10 @@ def write_animation(doc: Mapping[str, Any], path: str | Path, every: int | None 
         tax.set_xlabel("time (s)", fontsize=8)
         cursor = tax.axvline(times[0], color="black", lw=1.2)
         dynamic.append((ep, trail, body, nose, obst, cursor))
-    title = fig.suptitle("", fontsize=10)
+    title = fig.suptitle(f"{doc['scenario']}, seed {doc['seed']}: t = 0.0 s", fontsize=10)  # room for it
+    # lay the figure out once: the frames only move artists, so the layout need not be redone
+    fig.canvas.draw()
+    fig.set_layout_engine("none")
 
     def draw(i: int) -> list[Any]:
         artists: list[Any] = [title]

@@ -63,7 +63,7 @@ td.barcell { width: 55%; }
 .bar .theta { position: absolute; top: -2px; bottom: -2px; width: 2px; background: #d62728; }
 .num { font-variant-numeric: tabular-nums; text-align: right; }
 .chip { display: inline-block; background: #e8f0e0; border: 1px solid #b8d0a8; border-radius: 9px; padding: 0 7px; margin: 1px; }
-.events { max-height: 110px; overflow-y: auto; margin: 0; padding-left: 16px; }
+.events { max-height: 110px; overflow-y: auto; margin: 0; padding-left: 22px; position: relative; }
 .events li { cursor: pointer; }
 .events li.past { color: #222; }
 .events li.future { color: #aaa; }
@@ -316,12 +316,14 @@ function updatePanel(v, i) {
     rb.bars.forEach(function (b, q) { b.style.height = Math.max(1, 34 * (vals[q] || 0) / rb.full) + "px"; });
     rb.txt.textContent = vals.map(function (x) { return Math.round(x); }).join(" ");
   });
-  ep.events.forEach(function (e, q) { v.evItems[q].className = e.index === t ? "now" : (e.index < t ? "past" : "future"); });
+  let latest = null;
+  ep.events.forEach(function (e, q) { v.evItems[q].className = e.index === t ? "now" : (e.index < t ? "past" : "future"); if (e.index <= t) latest = v.evItems[q]; });
+  v.evList.scrollTop = latest ? Math.max(0, latest.offsetTop - 30) : 0;  // the latest event in view
 }
 
 // -- the timelines: behavior (the paper's Figure 3), heading, clearance ------------------------------
 const TL = document.getElementById("timeline");
-const TL_W = Math.max(700, Math.min(1400, window.innerWidth - 40)), ROW_H = 110, LEFT = 110, RIGHT = 10;
+const TL_W = Math.max(700, Math.min(1600, document.getElementById("timelines").clientWidth - 14)), ROW_H = 110, LEFT = 110, RIGHT = 10;
 // behaviors in the order of the paper's codes (Figure 3: 1 go straight, 2 turn left, ...), then the rest
 const modulesAll = [];
 EPS.forEach(function (ep) { ep.modules.forEach(function (m) { if (modulesAll.indexOf(m) < 0) modulesAll.push(m); }); });
