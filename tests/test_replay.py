@@ -214,11 +214,11 @@ def test_gif_frames(results: Path, tmp_path: Path, capsys: pytest.CaptureFixture
     from PIL import Image
 
     gif = tmp_path / "a.gif"
-    assert main(["replay", str(results), "--gif", str(gif), "--every", "6"]) == 0
+    assert main(["replay", str(results), "--gif", str(gif), "--every", "20"]) == 0
     out = capsys.readouterr().out
     frames = int(re.search(r"\((\d+) frames\)", out).group(1))
     ticks = max(ep["ticks"] for ep in load_replay(results)["episodes"])
-    assert frames == math.ceil(ticks / 6) + (0 if (ticks - 1) % 6 == 0 else 1)
+    assert frames == math.ceil(ticks / 20) + (0 if (ticks - 1) % 20 == 0 else 1)
     with Image.open(gif) as im:
         assert im.format == "GIF" and im.n_frames == frames
 
@@ -233,3 +233,14 @@ def test_no_browser_skips_with_the_reason_but_fails_under_ci(monkeypatch: pytest
     monkeypatch.setenv("CI", "true")
     with pytest.raises(pytest.fail.Exception, match="CI is set but the browser test cannot run"):
         require_browser()
+
+
+def test_a_lone_trace_that_names_no_seed(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    trace = tmp_path / "trace.jsonl"
+    trace.write_text("".join(json.dumps({"time": 0.1 * k, "pose": [0.1 * k, 0.0, 0.0]}) + "\n" for k in range(5)))
+    page = tmp_path / "p.html"
+    assert main(["replay", str(trace), "--out", str(page)]) == 0
+    assert "seed unknown" in capsys.readouterr().out
+    doc = _page_data(page.read_text())
+    assert doc["seed"] is None and doc["episodes"][0]["arm"] == "trace"
+    assert "<title>trace: bayesarb replay</title>" in page.read_text()

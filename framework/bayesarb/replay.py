@@ -512,7 +512,8 @@ def write_animation(doc: Mapping[str, Any], path: str | Path, every: int | None 
             cursor.set_xdata([ep["t"][t], ep["t"][t]])
             artists += [trail, body, nose, cursor, *obst.values()]
         longest = max(eps, key=lambda e: e["ticks"])
-        title.set_text(f"{doc['scenario']}, seed {doc['seed']}: t = {longest['t'][min(i, longest['ticks'] - 1)]:.1f} s")
+        seed = "" if doc["seed"] is None else f", seed {doc['seed']}"
+        title.set_text(f"{doc['scenario']}{seed}: t = {longest['t'][min(i, longest['ticks'] - 1)]:.1f} s")
         return artists
 
     dt = doc.get("control_step") or 0.1

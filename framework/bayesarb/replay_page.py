@@ -23,7 +23,8 @@ def _embed(doc: Any) -> str:
 
 def render_page(doc: dict[str, Any]) -> str:
     """The whole page for a replay document."""
-    title = f"{doc.get('scenario', '')}, seed {doc.get('seed')}: bayesarb replay"
+    seed = "" if doc.get("seed") is None else f", seed {doc['seed']}"
+    title = f"{doc.get('scenario', '')}{seed}: bayesarb replay"
     return (_PAGE.replace("@@TITLE@@", html.escape(title, quote=True))
             .replace("@@DATA@@", _embed(doc)))
 
@@ -114,8 +115,9 @@ function el(tag, cls, text) {
 function fmt(v, n) { return (v === null || v === undefined) ? "-" : Number(v).toFixed(n); }
 function tickOf(ep, i) { return Math.min(i, ep.ticks - 1); }
 
-document.getElementById("title").textContent = D.scenario + ", seed " + D.seed;
-document.title = D.scenario + ", seed " + D.seed + ": bayesarb replay";
+const SEED = D.seed === null || D.seed === undefined ? "" : ", seed " + D.seed;
+document.getElementById("title").textContent = D.scenario + SEED;
+document.title = D.scenario + SEED + ": bayesarb replay";
 document.getElementById("subtitle").textContent = EPS.map(function (e) { return e.arm + ": " + e.outcome; }).join("  \u00B7  ") + "  \u00B7  " + D.source;
 
 // -- the arena: world to canvas -------------------------------------------------------------

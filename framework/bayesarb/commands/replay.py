@@ -26,7 +26,8 @@ def run(args: argparse.Namespace) -> int:
     started = time.perf_counter()
     doc = load_replay(args.source, seed=args.seed, arms=arms)
     arms_text = ", ".join(f"{ep['arm']} ({ep['ticks']} ticks, {ep['outcome']})" for ep in doc["episodes"])
-    print(f"{doc['scenario']}: seed {doc['seed']}: {arms_text}")
+    seed = "seed unknown (the trace's name and summary do not say)" if doc["seed"] is None else f"seed {doc['seed']}"
+    print(f"{doc['scenario']}: {seed}: {arms_text}")
     if args.out:
         out = Path(args.out)
         if out.is_dir():
