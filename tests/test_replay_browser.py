@@ -94,7 +94,8 @@ def test_slider_and_keys_move_the_robot_and_the_panel_to_the_trace(results: Path
 
     def check(t: int) -> None:
         for arm in arms:
-            record = rows[arm][t]["record"]
+            t_arm = min(t, len(rows[arm]) - 1)  # an arm that ended shows its last tick
+            record = rows[arm][t_arm]["record"]
             shown = panel(arm)
             assert set(shown) == set(record["activation"])
             for m, a in record["activation"].items():
@@ -102,7 +103,7 @@ def test_slider_and_keys_move_the_robot_and_the_panel_to_the_trace(results: Path
             sel = driver.execute_script(
                 "return document.querySelector('section.arm[data-arm=\"' + arguments[0] + '\"] .selected')"
                 ".dataset.selected;", arm)
-            assert sel == (rows[arm][t]["selected"] or "none")
+            assert sel == (rows[arm][t_arm]["selected"] or "none")
 
     check(tick)
     # the keyboard: one tick back, then Home
@@ -116,6 +117,19 @@ def test_slider_and_keys_move_the_robot_and_the_panel_to_the_trace(results: Path
     assert driver.execute_script("return window.bayesarbReplay.tick()") == 0
     check(0)
     assert _robot_centres(driver) == at0
+    # play at 8x: ticks go by on their own until pause
+    import time
+
+    driver.execute_script("const s = document.getElementById('speed'); s.value = '8';"
+                          "s.dispatchEvent(new Event('change'));")
+    driver.find_element("id", "play").click()
+    time.sleep(0.6)
+    driver.find_element("id", "play").click()
+    played = driver.execute_script("return window.bayesarbReplay.tick()")
+    assert played > 3
+    time.sleep(0.3)
+    assert driver.execute_script("return window.bayesarbReplay.tick()") == played, "pause did not stop it"
+    check(played)
     shot = tmp_path / "replay.png"
     driver.save_screenshot(str(shot))
     assert shot.read_bytes().startswith(b"\x89PNG") and shot.stat().st_size > 20_000
@@ -154,4 +168,26 @@ def test_a_trace_without_network_records_renders_with_notes(driver, tmp_path: Pa
     assert abs(cx - ex) <= 2.5 and abs(cy - ey) <= 2.5
     png = base64.b64decode(driver.get_screenshot_as_base64())
     assert png.startswith(b"\x89PNG")
+    assert _errors(driver) == []
+
+
+def test_a_ragged_trace_renders_every_tick_without_errors(results: Path, driver, tmp_path: Path) -> None:  # type: ignore[no-untyped-def]
+    # rows of a real trace with fields missing here and there, as a third-party world or
+    # perception might write them: every tick still draws, with no script error
+    summary = json.loads((results / "summary.json").read_text())
+    seed = summary["trace_seeds"][0]
+    rows = read_rows(results / "traces" / f"proposed-{seed}.jsonl")
+    drops = [("record",), ("readings", "obstacles"), ("effects", "bias", "posteriors"), ("propositions", "events"),
+             ("selected", "running"), ()]
+    ragged = [{k: v for k, v in r.items() if k not in drops[i % len(drops)]} for i, r in enumerate(rows)]
+    folder = tmp_path / "ragged"
+    (folder / "traces").mkdir(parents=True)
+    (folder / "summary.json").write_text(json.dumps(summary))
+    (folder / "traces" / f"proposed-{seed}.jsonl").write_text("".join(json.dumps(r) + "\n" for r in ragged))
+    page = tmp_path / "ragged.html"
+    assert main(["replay", str(folder), "--out", str(page)]) == 0
+    _open(driver, page)
+    for tick in range(len(rows)):
+        driver.execute_script("window.bayesarbReplay.seek(arguments[0])", tick)
+    assert driver.execute_script("return window.bayesarbReplay.tick()") == len(rows) - 1
     assert _errors(driver) == []

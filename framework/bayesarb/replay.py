@@ -124,12 +124,61 @@ def discover(source: str | Path) -> Holdings:
     return held
 
 
+def _row_model() -> Any:
+    """The shape of a trace row as far as the page reads it: ``time`` and ``pose`` are
+    required, every other field may be missing (older traces, other perceptions or worlds),
+    but one that is there must have the type the control loop writes."""
+    from pydantic import BaseModel, ConfigDict
+
+    Num = float | None
+
+    class Record(BaseModel):
+        model_config = ConfigDict(extra="allow", strict=True)
+        activation: dict[str, Num] = {}
+        executable: dict[str, bool | None] = {}
+        theta: Num = None
+
+    class Effect(BaseModel):
+        model_config = ConfigDict(extra="allow", strict=True)
+        node: str
+        gate: bool | None = None
+        module: str | None = None
+        posterior: dict[str, Num] = {}
+
+    class Event(BaseModel):
+        model_config = ConfigDict(extra="allow", strict=True)
+        kind: str
+        body: str | None = None
+        other: str | None = None
+
+    class Row(BaseModel):
+        model_config = ConfigDict(extra="allow", strict=True)
+        time: float
+        pose: list[float]
+        tick: int | None = None
+        obstacles: dict[str, list[float]] = {}
+        readings: dict[str, list[Num]] = {}
+        propositions: list[str] = []
+        posteriors: dict[str, list[Num]] | None = None
+        bias: dict[str, Num] = {}
+        effects: list[Effect] = []
+        record: Record | None = None
+        selected: str | None = None
+        running: str | None = None
+        events: list[Event] = []
+
+    return Row
+
+
 def read_trace(path: Path) -> list[dict[str, Any]]:
     """Every row of a trace file; a line that is not a whole trace row is an error naming it."""
     try:
         text = path.read_text(encoding="utf-8")
     except (OSError, UnicodeDecodeError) as exc:
         raise ReplayInputError(f"cannot read: {exc}", file=path) from None
+    from pydantic import ValidationError
+
+    model = _row_model()
     lines = text.splitlines()
     rows = []
     for k, line in enumerate(lines, 1):
@@ -142,11 +191,17 @@ def read_trace(path: Path) -> list[dict[str, Any]]:
             raise ReplayInputError(f"not a whole JSON line: {exc.msg}{cut}; lines 1-{k - 1} of {len(lines)} are "
                                    "readable (re-run the trial to rewrite its trace)",
                                    file=path, key_path=f"line {k}") from None
-        pose = row.get("pose") if isinstance(row, dict) else None
-        if not (isinstance(pose, list) and len(pose) >= 3 and all(isinstance(v, (int, float)) for v in pose[:3])
-                and isinstance(row.get("time"), (int, float))):
-            raise ReplayInputError("not a trace row: needs 'time' (a number) and 'pose' ([x, y, heading])",
-                                   file=path, key_path=f"line {k}")
+        if not isinstance(row, dict):
+            raise ReplayInputError("not a trace row (a JSON object per tick)", file=path, key_path=f"line {k}")
+        try:
+            model.model_validate(row)
+        except ValidationError as exc:
+            err = exc.errors()[0]
+            where = ".".join(str(part) for part in err["loc"])
+            raise ReplayInputError(f"{err['msg']} (got {json.dumps(err.get('input'))[:60]})", file=path,
+                                   key_path=f"line {k}: {where}") from None
+        if len(row["pose"]) < 3:
+            raise ReplayInputError("pose must be [x, y, heading]", file=path, key_path=f"line {k}: pose")
         rows.append(row)
     if not rows:
         raise ReplayInputError("empty trace: no tick to replay", file=path)
