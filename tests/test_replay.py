@@ -185,6 +185,13 @@ def test_bad_input_says_what_is_missing_and_what_is_there(results: Path, tmp_pat
     err = _fails(capsys, str(copy), "--seed", str(seeds[0]), "--out", page)
     assert str(trace) in err and f"line {n}" in err and "truncated" in err and f"lines 1-{n - 1}" in err
     assert not Path(page).exists()
+    # a row whose field has the wrong type: the line and the key path inside it
+    rows = text.splitlines()
+    bad = json.loads(rows[2])
+    bad["record"]["activation"]["go_straight"] = "high"
+    trace.write_text("\n".join(rows[:2] + [json.dumps(bad)] + rows[3:]) + "\n")
+    err = _fails(capsys, str(copy), "--seed", str(seeds[0]), "--out", page)
+    assert "line 3: record.activation.go_straight" in err and "valid number" in err
     # a seed held by one arm only, asked for both
     (copy / "traces" / f"baseline-{seeds[1]}.jsonl").unlink()
     err = _fails(capsys, str(copy), "--seed", str(seeds[1]), "--arms", "baseline,proposed", "--out", page)
@@ -244,3 +251,15 @@ def test_a_lone_trace_that_names_no_seed(tmp_path: Path, capsys: pytest.CaptureF
     doc = _page_data(page.read_text())
     assert doc["seed"] is None and doc["episodes"][0]["arm"] == "trace"
     assert "<title>trace: bayesarb replay</title>" in page.read_text()
+
+
+def test_mp4_needs_ffmpeg(results: Path, tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    from matplotlib import animation
+
+    mp4 = tmp_path / "a.mp4"
+    if animation.writers.is_available("ffmpeg"):
+        assert main(["replay", str(results), "--gif", str(mp4), "--every", "30"]) == 0
+        assert mp4.read_bytes()[4:8] == b"ftyp"
+    else:
+        err = _fails(capsys, str(results), "--gif", str(mp4))
+        assert "needs ffmpeg" in err and not mp4.exists()
