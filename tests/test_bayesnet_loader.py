@@ -62,19 +62,19 @@ def test_cycle_is_named_by_its_nodes(tmp_path):
 
 def test_wrong_cpt_shape(tmp_path):
     msg = load_error(tmp_path, variant({(2, "cpt"): [[0.5, 0.5], [0.5, 0.5]]}))
-    assert "nodes[2].cpt" in msg and "shape [2, 2], expected [2, 2, 2]" in msg
+    assert "nodes[2] (wet).cpt" in msg and "shape [2, 2], expected [2, 2, 2]" in msg
     assert "rain: 2 states" in msg
 
 
 def test_value_outside_unit_interval(tmp_path):
     msg = load_error(tmp_path, variant({(0, "cpt"): [1.2, -0.2]}))
-    assert "nodes[0].cpt" in msg and "outside [0, 1]" in msg
+    assert "nodes[0] (rain).cpt" in msg and "outside [0, 1]" in msg
 
 
 def test_row_not_summing_to_one_names_the_parent_states(tmp_path):
     cpt = [[[0.99, 0.01], [0.8, 0.2]], [[0.9, 0.3], [0.0, 1.0]]]
     msg = load_error(tmp_path, variant({(2, "cpt"): cpt}))
-    assert "nodes[2].cpt[1][0]" in msg
+    assert "nodes[2] (wet).cpt[1][0]" in msg
     assert "rain=no, sprinkler=on" in msg and "sums to 1.2" in msg
 
 
@@ -83,7 +83,7 @@ def test_unknown_parent_gets_did_you_mean(tmp_path):
     with pytest.raises(UnknownNameError) as info:
         load_bayesnet(path)
     msg = str(info.value)
-    assert msg.startswith(f"{path}: nodes[2].parents[0]")
+    assert msg.startswith(f"{path}: nodes[2] (wet).parents[0]")
     assert "did you mean 'rain'" in msg
 
 
@@ -91,12 +91,12 @@ def test_duplicate_node(tmp_path):
     doc = variant()
     doc["nodes"].append({"name": "rain", "states": ["a", "b"], "cpt": [0.5, 0.5]})
     msg = load_error(tmp_path, doc)
-    assert "nodes[3].name" in msg and "duplicate node 'rain' (first at nodes[0])" in msg
+    assert "nodes[3] (rain).name" in msg and "duplicate node 'rain' (first at nodes[0])" in msg
 
 
 def test_duplicate_state(tmp_path):
     msg = load_error(tmp_path, variant({(1, "states"): ["on", "on"]}))
-    assert "nodes[1].states" in msg and "duplicate state 'on'" in msg
+    assert "nodes[1] (sprinkler).states" in msg and "duplicate state 'on'" in msg
 
 
 def test_duplicate_yaml_key(tmp_path):
@@ -127,7 +127,7 @@ def test_missing_file(tmp_path):
 def test_missing_cpt_and_unknown_key(tmp_path):
     doc = variant()
     del doc["nodes"][1]["cpt"]
-    assert "nodes[1]: node 'sprinkler' has no cpt" in load_error(tmp_path, doc)
+    assert "nodes[1] (sprinkler): node 'sprinkler' has no cpt" in load_error(tmp_path, doc)
     assert "nodes[0]: unknown key(s) ['cpd']" in load_error(tmp_path, variant({(0, "cpd"): 1}))
     assert "a network file must be a mapping" in load_error(tmp_path, "[1, 2]")
 

@@ -107,7 +107,7 @@ def test_missing_and_broken_network_files(capsys, tmp_path):
     bad = tmp_path / "bad.yaml"
     bad.write_text("nodes:\n  - name: a\n    states: [x]\n    cpt: [2]\n")
     assert main(["infer", str(bad)]) == 2
-    assert "bad.yaml: nodes[0].cpt" in capsys.readouterr().err
+    assert "bad.yaml: nodes[0] (a).cpt" in capsys.readouterr().err
 
 
 def test_subprocess_exit_code_and_no_traceback():

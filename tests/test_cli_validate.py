@@ -39,7 +39,7 @@ def test_one_bad_file_gives_exit_2_and_a_message_per_file(capsys, tmp_path):
     assert rc == 2
     assert [r["ok"] for r in results] == [True, False, False]
     assert results[1]["kind"] == "bayesian_network"
-    assert "bad.yaml: nodes[0].cpt" in results[1]["error"] and "sums to 1.1" in results[1]["error"]
+    assert "bad.yaml: nodes[0] (a).cpt" in results[1]["error"] and "sums to 1.1" in results[1]["error"]
     assert results[2]["kind"] is None and "file not found" in results[2]["error"]
     assert main(["validate", str(bad), str(missing)]) == 2
     out = capsys.readouterr().out.splitlines()

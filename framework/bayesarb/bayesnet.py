@@ -33,6 +33,7 @@ import numpy as np
 
 from .errors import EvidenceError, ModelError, UnknownNameError
 from .fileio import load_yaml
+from .limits import limit
 
 __all__ = [
     "Node",
@@ -257,8 +258,23 @@ def _err(msg: str, file: str | None, *key_path: object) -> ModelError:
 
 def _name(value: Any, file: str | None, *key: object) -> str:
     if not isinstance(value, str) or not value.strip():
-        raise _err(f"must be a non-empty string, got {value!r}", file, *key)
+        raise _err(f"must be a non-empty string, got {value!r}{quote_hint(value)}", file, *key)
     return value
+
+
+def quote_hint(value: Any) -> str:
+    """What to write instead of an unquoted scalar YAML did not read as a string."""
+    if isinstance(value, bool):
+        word = "true" if value else "false"
+        return f"; unquoted {word} is a boolean in YAML: quote it ('{word}') to mean the name"
+    if isinstance(value, (int, float)):
+        return "; a number is not a name: quote it to mean the name"
+    return ""
+
+
+def _node_key(i: int, name: str | None = None) -> str:
+    """``nodes[3] (rain)``: the index locates the node in the file, the name in the model."""
+    return f"nodes[{i}]" + (f" ({name})" if name else "")
 
 
 def bayesnet_from_dict(doc: Any, file: str | None = None) -> BayesianNetwork:
@@ -278,34 +294,41 @@ def bayesnet_from_dict(doc: Any, file: str | None = None) -> BayesianNetwork:
     raw_nodes = doc.get("nodes")
     if not isinstance(raw_nodes, list) or not raw_nodes:
         raise _err("must be a non-empty list of nodes", file, "nodes")
+    limit("network nodes").check(len(raw_nodes), what="the number of nodes", file=file, key_path="nodes")
 
     specs: list[dict[str, Any]] = []
     seen: dict[str, int] = {}
     for i, raw in enumerate(raw_nodes):
         if not isinstance(raw, Mapping):
-            raise _err(f"a node must be a mapping, got {type(raw).__name__}", file, "nodes", i)
+            raise _err(f"a node must be a mapping, got {type(raw).__name__}", file, _node_key(i))
         extra = set(raw) - {"name", "states", "parents", "cpt", "description"}
         if extra:
-            raise _err(f"unknown key(s) {sorted(map(str, extra))}", file, "nodes", i)
-        nname = _name(raw.get("name"), file, "nodes", i, "name")
+            raise _err(f"unknown key(s) {sorted(map(str, extra))}", file, _node_key(i))
+        nname = _name(raw.get("name"), file, _node_key(i), "name")
+        where = _node_key(i, nname)
         if nname in seen:
-            raise _err(f"duplicate node '{nname}' (first at nodes[{seen[nname]}])", file, "nodes", i, "name")
+            raise _err(f"duplicate node '{nname}' (first at nodes[{seen[nname]}])", file, where, "name")
         seen[nname] = i
         states = raw.get("states")
         if not isinstance(states, list) or len(states) < 1:
-            raise _err("must be a non-empty list of state names", file, "nodes", i, "states")
-        states = [_name(s, file, "nodes", i, "states", j) for j, s in enumerate(states)]
-        dup = [s for s in states if states.count(s) > 1]
-        if dup:
-            raise _err(f"duplicate state '{dup[0]}' in node '{nname}'", file, "nodes", i, "states")
+            raise _err("must be a non-empty list of state names", file, where, "states")
+        limit("node states").check(len(states), what=f"the number of states of node '{nname}'", file=file,
+                                   key_path=f"{where}.states")
+        states = [_name(s, file, where, "states", j) for j, s in enumerate(states)]
+        first_at: dict[str, int] = {}
+        for j, st in enumerate(states):
+            if st in first_at:
+                raise _err(f"duplicate state '{st}' in node '{nname}' (first at states[{first_at[st]}])",
+                           file, where, "states", j)
+            first_at[st] = j
         parents = raw.get("parents", []) or []
         if not isinstance(parents, list):
-            raise _err("must be a list of node names", file, "nodes", i, "parents")
-        parents = [_name(p, file, "nodes", i, "parents", j) for j, p in enumerate(parents)]
+            raise _err("must be a list of node names", file, where, "parents")
+        parents = [_name(p, file, where, "parents", j) for j, p in enumerate(parents)]
         if len(set(parents)) != len(parents):
-            raise _err(f"a parent is listed twice in node '{nname}'", file, "nodes", i, "parents")
+            raise _err(f"a parent is listed twice in node '{nname}'", file, where, "parents")
         if "cpt" not in raw:
-            raise _err(f"node '{nname}' has no cpt", file, "nodes", i)
+            raise _err(f"node '{nname}' has no cpt", file, where)
         specs.append({"i": i, "name": nname, "states": tuple(states), "parents": tuple(parents), "cpt": raw["cpt"]})
 
     for spec in specs:
@@ -313,10 +336,10 @@ def bayesnet_from_dict(doc: Any, file: str | None = None) -> BayesianNetwork:
             if p not in seen:
                 raise UnknownNameError(
                     f"parent of node '{spec['name']}'", p, seen, file=file,
-                    key_path=["nodes", spec["i"], "parents", j],
+                    key_path=[_node_key(spec["i"], spec["name"]), "parents", j],
                 )
             if p == spec["name"]:
-                raise _err(f"node '{p}' is its own parent", file, "nodes", spec["i"], "parents", j)
+                raise _err(f"node '{p}' is its own parent", file, _node_key(spec["i"], p), "parents", j)
 
     graph = nx.DiGraph()
     graph.add_nodes_from(seen)
@@ -331,6 +354,12 @@ def bayesnet_from_dict(doc: Any, file: str | None = None) -> BayesianNetwork:
         raise _err("the network has a cycle: " + " -> ".join(names), file, "nodes")
 
     states_of = {s["name"]: s["states"] for s in specs}
+    cells_limit = limit("CPT cells")
+    cells = 0
+    for spec in specs:
+        cells += math.prod(len(states_of[p]) for p in spec["parents"]) * len(spec["states"])
+        cells_limit.check(cells, what=f"the number of CPT cells up to node '{spec['name']}'", file=file,
+                          key_path=[_node_key(spec["i"], spec["name"]), "cpt"])
     nodes = [
         Node(s["name"], s["states"], s["parents"], _check_cpt(s, states_of, file)) for s in specs
     ]
@@ -339,7 +368,7 @@ def bayesnet_from_dict(doc: Any, file: str | None = None) -> BayesianNetwork:
 
 
 def _check_cpt(spec: dict[str, Any], states_of: Mapping[str, tuple[str, ...]], file: str | None) -> np.ndarray:
-    key = ("nodes", spec["i"], "cpt")
+    key = (_node_key(spec["i"], spec["name"]), "cpt")
     nname = spec["name"]
     expected = tuple(len(states_of[p]) for p in spec["parents"]) + (len(spec["states"]),)
     raw = spec["cpt"]

@@ -24,6 +24,7 @@ from pydantic import (
     Discriminator,
     Field,
     Tag,
+    Strict,
     ValidationError,
     field_validator,
     model_validator,
@@ -31,6 +32,7 @@ from pydantic import (
 
 from .errors import ScenarioError, did_you_mean, format_key_path
 from .fileio import load_yaml
+from .limits import limit
 
 __all__ = [
     "Scenario",
@@ -45,26 +47,43 @@ __all__ = [
 
 
 class _Strict(BaseModel):
-    model_config = ConfigDict(extra="forbid", frozen=True)
+    # numbers must be finite everywhere; an integer is never read from a bool or a string
+    model_config = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False)
+
+
+#: a finite number (an integer is accepted; a bool or a string is not)
+Num = Annotated[float, Strict()]
+#: an integer (not a bool, not a float, not a string)
+Int = Annotated[int, Strict()]
+Point = tuple[Num, Num]
+
+#: the fastest a body may be asked to move (m/s): faster crosses the pen in a tick or two
+MAX_SPEED = 10.0
+#: the largest pen side (m)
+MAX_ARENA = 1000.0
+#: the largest seed (numpy's seed sequences take any integer; results files keep 64 bits)
+MAX_SEED = 2**63 - 1
 
 
 class PoseSpec(_Strict):
-    x: float
-    y: float
-    heading: float = Field(0.0, description="radians, 0 = +x, counter-clockwise")
+    x: Num
+    y: Num
+    heading: Num = Field(0.0, description="radians, 0 = +x, counter-clockwise")
 
 
 class RegionSpec(_Strict):
     """A rectangular start region; heading drawn from ``heading`` (radians) when given
     as [lo, hi], uniformly over the circle when omitted."""
 
-    x: tuple[float, float]
-    y: tuple[float, float]
-    heading: tuple[float, float] | None = None
+    x: Point
+    y: Point
+    heading: Point | None = None
 
     @model_validator(mode="after")
     def _ordered(self) -> "RegionSpec":
-        for key in ("x", "y"):
+        for key in ("x", "y", "heading"):
+            if getattr(self, key) is None:
+                continue
             lo, hi = getattr(self, key)
             if lo > hi:
                 raise ValueError(f"{key}: lower bound {lo} is above upper bound {hi}")
@@ -90,54 +109,54 @@ StartSpec = Annotated[
 class ArenaSpec(_Strict):
     """A walled pen from (0, 0) to (width, height), plus optional inner wall segments."""
 
-    width: float = Field(1.0, gt=0)
-    height: float = Field(1.0, gt=0)
-    walls: list[tuple[tuple[float, float], tuple[float, float]]] = Field(default_factory=list)
+    width: Num = Field(1.0, gt=0, le=MAX_ARENA)
+    height: Num = Field(1.0, gt=0, le=MAX_ARENA)
+    walls: list[tuple[Point, Point]] = Field(default_factory=list)
 
 
 class CylinderSpec(_Strict):
-    x: float
-    y: float
-    radius: float | None = Field(None, gt=0)
+    x: Num
+    y: Num
+    radius: Num | None = Field(None, gt=0)
 
 
 class StaticObstaclesSpec(_Strict):
     """Either explicit ``positions`` or a ``count`` placed at random without overlap."""
 
-    radius: float = Field(0.03, gt=0)
-    positions: list[Union[CylinderSpec, tuple[float, float]]] = Field(default_factory=list)
-    count: int = Field(0, ge=0, le=200)
+    radius: Num = Field(0.03, gt=0)
+    positions: list[Union[CylinderSpec, Point]] = Field(default_factory=list)
+    count: Int = Field(0, ge=0, le=200)
     region: RegionSpec | None = None
-    min_gap: float = Field(0.1, ge=0, description="free space kept between random cylinders and other bodies")
+    min_gap: Num = Field(0.1, ge=0, description="free space kept between random cylinders and other bodies")
 
 
 class MovingObstacleSpec(_Strict):
     name: str | None = None
     motion: str = "wander"
-    speed: float = Field(0.08, ge=0)
-    count: int = Field(1, ge=1, le=50)
+    speed: Num = Field(0.08, ge=0, le=MAX_SPEED)
+    count: Int = Field(1, ge=1, le=50)
     start: StartSpec | None = None
     params: dict[str, Any] = Field(default_factory=dict)
-    diameter: float = Field(0.07, gt=0)
+    diameter: Num = Field(0.07, gt=0)
 
 
 class GoalSpec(_Strict):
-    x: float
-    y: float
-    radius: float = Field(0.15, gt=0, description="radius of the lit goal area")
-    light_height: float = Field(0.1, ge=0)
-    intensity: float = Field(1.0, gt=0)
+    x: Num
+    y: Num
+    radius: Num = Field(0.15, gt=0, description="radius of the lit goal area")
+    light_height: Num = Field(0.1, ge=0, le=MAX_ARENA)
+    intensity: Num = Field(1.0, gt=0, le=1e6)
 
 
 class RobotSpec(_Strict):
     start: StartSpec
-    diameter: float = Field(0.07, gt=0)
-    wheel_distance: float = Field(0.053, gt=0)
-    max_speed: float = Field(0.12, gt=0)
+    diameter: Num = Field(0.07, gt=0)
+    wheel_distance: Num = Field(0.053, gt=0)
+    max_speed: Num = Field(0.12, gt=0, le=MAX_SPEED)
 
 
 class SensorSpec(_Strict):
-    noise: float | None = Field(None, ge=0, le=1, description="fraction of full scale")
+    noise: Num | None = Field(None, ge=0, le=1, description="fraction of full scale")
     params: dict[str, Any] = Field(default_factory=dict)
 
 
@@ -149,7 +168,7 @@ class ControllerSpec(_Strict):
     dynamics: str = "maes"
     perception: str = "khepera"
     perception_params: dict[str, Any] = Field(default_factory=dict)
-    parameters: dict[str, float] = Field(default_factory=dict, description="overrides of the behavior network's")
+    parameters: dict[str, Num] = Field(default_factory=dict, description="overrides of the behavior network's")
     behavior_params: dict[str, dict[str, Any]] = Field(
         default_factory=dict, description="constructor parameters per registered behavior name"
     )
@@ -158,15 +177,15 @@ class ControllerSpec(_Strict):
 class ExpectSpec(_Strict):
     """Regression expectations (``expect:``); the pytest plugin checks them."""
 
-    seeds: list[Annotated[int, Field(ge=0)]] | None = Field(None, min_length=1)
-    trials: int | None = Field(None, ge=1)
-    seed: int | None = Field(None, ge=0)
+    seeds: list[Annotated[Int, Field(ge=0, le=MAX_SEED)]] | None = Field(None, min_length=1, max_length=1000)
+    trials: Int | None = Field(None, ge=1)
+    seed: Int | None = Field(None, ge=0, le=MAX_SEED)
     arm: Literal["proposed", "baseline"] = "proposed"
     outcome: Literal["success", "collision", "timeout"] | None = None
-    min_success_rate: float | None = Field(None, ge=0, le=1)
-    min_margin: float | None = Field(None, ge=-1, le=1, description="proposed minus baseline success rate")
-    max_collisions: int | None = Field(None, ge=0)
-    max_time_to_goal_s: float | None = Field(None, gt=0)
+    min_success_rate: Num | None = Field(None, ge=0, le=1)
+    min_margin: Num | None = Field(None, ge=-1, le=1, description="proposed minus baseline success rate")
+    max_collisions: Int | None = Field(None, ge=0)
+    max_time_to_goal_s: Num | None = Field(None, gt=0)
     behaviors_present: list[str] = Field(default_factory=list)
     behaviors_absent: list[str] = Field(default_factory=list)
 
@@ -175,17 +194,17 @@ class Scenario(_Strict):
     name: str = "scenario"
     description: str = ""
     world: str = "kinematic"
-    seed: int = Field(0, ge=0, description="seeds are non-negative integers")
+    seed: Int = Field(0, ge=0, le=MAX_SEED, description="seeds are non-negative integers")
     arena: ArenaSpec = Field(default_factory=ArenaSpec)
     static_obstacles: StaticObstaclesSpec = Field(default_factory=StaticObstaclesSpec)
     moving_obstacles: list[MovingObstacleSpec] = Field(default_factory=list)
     goal: GoalSpec
     robot: RobotSpec
-    noise: float = Field(0.05, ge=0, le=1, description="default sensor noise, fraction of full scale")
+    noise: Num = Field(0.05, ge=0, le=1, description="default sensor noise, fraction of full scale")
     sensors: dict[str, SensorSpec] = Field(default_factory=dict)
-    time_limit: float = Field(60.0, gt=0)
-    control_step: float = Field(0.1, gt=0, le=1)
-    physics_step: float | None = Field(None, gt=0, description="pybullet only; default control_step / 10")
+    time_limit: Num = Field(60.0, gt=0)
+    control_step: Num = Field(0.1, gt=0, le=1)
+    physics_step: Num | None = Field(None, gt=0, description="pybullet only; default control_step / 10")
     controller: ControllerSpec
     expect: ExpectSpec | None = None
     source: Path | None = Field(None, exclude=True)
@@ -233,6 +252,16 @@ def scenario_from_dict(doc: Any, file: str | os.PathLike[str] | None = None) -> 
         raise ScenarioError("the file is empty; a scenario is a mapping with goal, robot and controller", file=path)
     if not isinstance(doc, Mapping):
         raise ScenarioError(f"a scenario must be a mapping, got {type(doc).__name__}", file=path)
+    _check_finite(doc, [], path)
+    positions = (doc.get("static_obstacles") or {}).get("positions") if isinstance(
+        doc.get("static_obstacles"), Mapping) else None
+    if isinstance(positions, list):
+        limit("fixed positions").check(len(positions), what="the number of fixed cylinders", file=path,
+                                       key_path="static_obstacles.positions")
+    walls = doc.get("arena", {}).get("walls") if isinstance(doc.get("arena"), Mapping) else None
+    if isinstance(walls, list):
+        limit("fixed positions").check(len(walls), what="the number of inner walls", file=path,
+                                       key_path="arena.walls")
     try:
         scenario = Scenario.model_validate(dict(doc))
     except ValidationError as exc:
@@ -246,8 +275,39 @@ def scenario_from_dict(doc: Any, file: str | os.PathLike[str] | None = None) -> 
     if ctrl.bayesian_network is not None:
         updates["bayesian_network"] = _resolve(base, ctrl.bayesian_network, path, "bayesian_network")
     scenario = scenario.model_copy(update={"controller": ctrl.model_copy(update=updates), "source": path})
+    check_timing(scenario)
     check_geometry(scenario)
     return scenario
+
+
+def _check_finite(doc: Any, key: list[Any], file: Path | None) -> None:
+    """Every number anywhere in the document (plugin parameters included) must be finite."""
+    stack: list[tuple[Any, list[Any]]] = [(doc, key)]
+    while stack:
+        value, where = stack.pop()
+        if isinstance(value, float) and not math.isfinite(value):
+            raise ScenarioError(f"must be a finite number, got {value!r}", file=file, key_path=where)
+        if isinstance(value, Mapping):
+            stack.extend((v, where + [str(k)]) for k, v in value.items())
+        elif isinstance(value, list):
+            stack.extend((v, where + [i]) for i, v in enumerate(value))
+
+
+def check_timing(s: Scenario) -> None:
+    """The episode's length in ticks (and physics steps) within the documented limits."""
+    f = s.source
+    ticks = s.time_limit / s.control_step
+    limit("ticks per episode").check(
+        ticks, what=f"time_limit / control_step ({s.time_limit:g} s / {s.control_step:g} s)", file=f,
+        key_path="time_limit")
+    if s.physics_step is not None:
+        if s.physics_step > s.control_step:
+            raise ScenarioError(f"must not exceed control_step ({s.control_step:g} s), got {s.physics_step:g}",
+                                file=f, key_path="physics_step")
+        limit("physics steps per episode").check(
+            s.time_limit / s.physics_step,
+            what=f"time_limit / physics_step ({s.time_limit:g} s / {s.physics_step:g} s)", file=f,
+            key_path="physics_step")
 
 
 def _is_union_tag(part: Any) -> bool:
@@ -266,8 +326,17 @@ def _pydantic_message(err: Mapping[str, Any]) -> str:
         return "required key is missing"
     value = err.get("input")
     if isinstance(value, (int, float, str, bool)) or value is None:
-        return f"{msg} (got {value!r})"
+        hint = ""
+        if isinstance(value, str) and value.lower() in _YAML11_BOOLEANS:
+            hint = (f"; unquoted {value} is a string (YAML 1.2): write a number, or true/false where a "
+                    "yes/no is meant")
+        elif isinstance(value, bool) and err.get("type") in ("int_type", "float_type"):
+            hint = "; true/false is not a number"
+        return f"{msg} (got {value!r}{hint})"
     return msg
+
+
+_YAML11_BOOLEANS = frozenset({"yes", "no", "on", "off", "y", "n"})
 
 
 def _known_keys() -> set[str]:
@@ -281,7 +350,9 @@ def _known_keys() -> set[str]:
 
 def _resolve(base: Path, p: Path, file: Path | None, key: str) -> Path:
     full = p if p.is_absolute() else (base / p)
-    if not full.is_file():
+    if full.is_dir():
+        raise ScenarioError(f"must name a file, but {full} is a directory", file=file, key_path=f"controller.{key}")
+    if not full.exists():
         raise ScenarioError(f"referenced file not found: {full}", file=file, key_path=f"controller.{key}")
     return full.resolve()
 
@@ -368,14 +439,44 @@ def check_geometry(s: Scenario) -> None:
     g = s.goal
     if not (0 <= g.x <= s.arena.width and 0 <= g.y <= s.arena.height):
         raise ScenarioError(f"goal ({g.x}, {g.y}) lies outside the arena", file=f, key_path="goal")
+    for c in fixed:
+        if math.hypot(g.x - c.x, g.y - c.y) < c.radius:
+            raise ScenarioError(f"the goal light ({g.x}, {g.y}) lies inside static obstacle {c.name} "
+                                f"at ({c.x}, {c.y}), radius {c.radius} m: the goal cannot be reached",
+                                file=f, key_path="goal")
     r = s.robot.diameter / 2
     _check_start(s, s.robot.start, r, fixed, ["robot", "start"])
+    start = s.robot.start
+    if isinstance(start, PoseSpec) and math.hypot(start.x - g.x, start.y - g.y) < g.radius:
+        raise ScenarioError(f"start ({start.x}, {start.y}) lies inside the goal area (radius {g.radius} m around "
+                            f"({g.x}, {g.y})): every episode would end in success at once", file=f,
+                            key_path=["robot", "start"])
+    if isinstance(start, RegionSpec) and all(
+            math.hypot(x - g.x, y - g.y) < g.radius for x in start.x for y in start.y):
+        raise ScenarioError(f"the start region x={list(start.x)}, y={list(start.y)} lies inside the goal area "
+                            f"(radius {g.radius} m around ({g.x}, {g.y})): every episode would end in success "
+                            "at once", file=f, key_path=["robot", "start"])
+    # fixed poses of the robot and of moving obstacles must not overlap one another
+    bodies: list[tuple[str, float, float, float, list[Any]]] = []
+    if isinstance(start, PoseSpec):
+        bodies.append(("the robot's start", start.x, start.y, r, ["robot", "start"]))
     for i, m in enumerate(s.moving_obstacles):
+        key = ["moving_obstacles", i, "start"]
         if m.start is not None:
             if isinstance(m.start, PoseSpec) and m.count > 1:
-                raise ScenarioError("a fixed start pose needs count: 1", file=f,
-                                    key_path=["moving_obstacles", i, "start"])
-            _check_start(s, m.start, m.diameter / 2, fixed, ["moving_obstacles", i, "start"])
+                raise ScenarioError("a fixed start pose needs count: 1", file=f, key_path=key)
+            _check_start(s, m.start, m.diameter / 2, fixed, key)
+        if isinstance(m.start, PoseSpec):
+            for what, x, y, rb, _ in bodies:
+                if math.hypot(m.start.x - x, m.start.y - y) < m.diameter / 2 + rb:
+                    raise ScenarioError(f"start ({m.start.x}, {m.start.y}) overlaps {what} ({x}, {y}): the "
+                                        "bodies would collide before the first tick", file=f, key_path=key)
+            bodies.append((f"the start of moving_obstacles[{i}]", m.start.x, m.start.y, m.diameter / 2, key))
+    region = s.static_obstacles.region
+    if region is not None and (region.x[0] < 0 or region.y[0] < 0 or region.x[1] > s.arena.width
+                               or region.y[1] > s.arena.height):
+        raise ScenarioError(f"region x={list(region.x)}, y={list(region.y)} reaches outside the "
+                            f"{s.arena.width} x {s.arena.height} m arena", file=f, key_path="static_obstacles.region")
     if s.static_obstacles.count:
         free = s.arena.width * s.arena.height
         need = s.static_obstacles.count * math.pi * (s.static_obstacles.radius + s.static_obstacles.min_gap / 2) ** 2
@@ -409,8 +510,9 @@ def _check_start(s: Scenario, start: PoseSpec | RegionSpec, r: float, fixed: lis
 class _Placer:
     """Rejection sampling of non-overlapping discs, seeded."""
 
-    def __init__(self, s: Scenario, rng: np.random.Generator) -> None:
+    def __init__(self, s: Scenario, rng: np.random.Generator, seed: int = 0) -> None:
         self.s = s
+        self.seed = seed
         self.rng = rng
         self.discs: list[tuple[float, float, float]] = []
 
@@ -420,7 +522,8 @@ class _Placer:
             return False
         return all(math.hypot(x - a, y - b) >= r + c + gap for a, b, c in self.discs)
 
-    def place(self, region: RegionSpec | None, r: float, gap: float, what: str) -> tuple[float, float, float]:
+    def place(self, region: RegionSpec | None, r: float, gap: float, what: str,
+              key_path: str = "") -> tuple[float, float, float]:
         s = self.s
         xlo, xhi = region.x if region else (0.0, s.arena.width)
         ylo, yhi = region.y if region else (0.0, s.arena.height)
@@ -434,14 +537,14 @@ class _Placer:
                     h = float(self.rng.uniform(-math.pi, math.pi))
                 self.discs.append((x, y, r))
                 return x, y, h
-        raise ScenarioError(f"could not place {what} without overlap after 2000 tries; the arena is too crowded",
-                            file=s.source)
+        raise ScenarioError(f"could not place {what} without overlap after 2000 tries (seed {self.seed}); "
+                            "the arena (or the start region) is too crowded", file=s.source, key_path=key_path)
 
 
 def sample_layout(s: Scenario, seed: int) -> Layout:
     """Draw the episode's layout from ``seed``: the same for every world plugin."""
     rng = np.random.default_rng(np.random.SeedSequence([int(seed), 0xA11]))
-    placer = _Placer(s, rng)
+    placer = _Placer(s, rng, int(seed))
     cylinders = _cylinders_fixed(s)
     placer.discs.extend((c.x, c.y, c.radius) for c in cylinders)
     # the goal area is kept free of random cylinders so that success stays possible
@@ -451,10 +554,10 @@ def sample_layout(s: Scenario, seed: int) -> Layout:
         robot = (s.robot.start.x, s.robot.start.y, s.robot.start.heading)
         placer.discs.append((robot[0], robot[1], r_robot))
     else:
-        robot = placer.place(s.robot.start, r_robot, 0.05, "the robot's start")
+        robot = placer.place(s.robot.start, r_robot, 0.05, "the robot's start", "robot.start")
     moving: list[MovingObstacleStart] = []
     names = iter(s.moving_obstacle_names())
-    for spec in s.moving_obstacles:
+    for i, spec in enumerate(s.moving_obstacles):
         for _ in range(spec.count):
             name = next(names)
             if isinstance(spec.start, PoseSpec):
@@ -462,10 +565,11 @@ def sample_layout(s: Scenario, seed: int) -> Layout:
                 placer.discs.append((pose[0], pose[1], spec.diameter / 2))
             else:
                 region = spec.start if isinstance(spec.start, RegionSpec) else None
-                pose = placer.place(region, spec.diameter / 2, 0.1, f"moving obstacle {name}")
+                pose = placer.place(region, spec.diameter / 2, 0.1, f"moving obstacle {name}",
+                                    f"moving_obstacles[{i}].start")
             moving.append(MovingObstacleStart(name, spec.motion, spec.speed, *pose, spec.diameter, dict(spec.params)))
     for k in range(s.static_obstacles.count):
         x, y, _ = placer.place(s.static_obstacles.region, s.static_obstacles.radius, s.static_obstacles.min_gap,
-                               f"random cylinder {k}")
+                               f"random cylinder {k}", "static_obstacles.count")
         cylinders.append(Cylinder(f"cylinder{len(cylinders)}", x, y, s.static_obstacles.radius))
     return Layout(int(seed), tuple(cylinders), robot, tuple(moving))
