@@ -31,7 +31,7 @@ from typing import Any
 import networkx as nx
 import numpy as np
 
-from .errors import EvidenceError, ModelError, UnknownNameError
+from .errors import EvidenceError, ModelError, UnknownNameError, quote_hint
 from .fileio import load_yaml
 from .limits import limit
 
@@ -260,16 +260,6 @@ def _name(value: Any, file: str | None, *key: object) -> str:
     if not isinstance(value, str) or not value.strip():
         raise _err(f"must be a non-empty string, got {value!r}{quote_hint(value)}", file, *key)
     return value
-
-
-def quote_hint(value: Any) -> str:
-    """What to write instead of an unquoted scalar YAML did not read as a string."""
-    if isinstance(value, bool):
-        word = "true" if value else "false"
-        return f"; unquoted {word} is a boolean in YAML: quote it ('{word}') to mean the name"
-    if isinstance(value, (int, float)):
-        return "; a number is not a name: quote it to mean the name"
-    return ""
 
 
 def _node_key(i: int, name: str | None = None) -> str:

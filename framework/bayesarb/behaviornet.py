@@ -32,7 +32,7 @@ from typing import Any
 
 import networkx as nx
 
-from .errors import ModelError, UnknownNameError, did_you_mean
+from .errors import ModelError, UnknownNameError, did_you_mean, quote_hint
 from .fileio import load_yaml
 
 __all__ = [
@@ -326,7 +326,7 @@ def _unknown_keys(raw: Mapping[Any, Any], allowed: Iterable[str], file: str | No
 
 def _name(value: Any, what: str, file: str | None, *key: object) -> str:
     if not isinstance(value, str) or not value.strip():
-        raise _err(f"{what} must be a non-empty string, got {value!r}", file, *key)
+        raise _err(f"{what} must be a non-empty string, got {value!r}{quote_hint(value)}", file, *key)
     if value != value.strip():
         raise _err(f"{what} {value!r} has leading or trailing spaces", file, *key)
     bad = [c for c in _FORBIDDEN_CHARS if c in value]

@@ -17,14 +17,15 @@ from __future__ import annotations
 
 import math
 from collections import Counter
-from collections.abc import Callable, Collection
+from collections.abc import Callable, Collection, Iterator
+from contextlib import contextmanager
 from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
 
 from .bayesnet import BayesianNetwork, Evidence, compute_bias, load_bayesnet
-from .errors import ScenarioError, UnknownNameError
+from .errors import InputError, ModelError, ScenarioError, UnknownNameError
 from .interfaces import Event, MotorCommand, Observation
 from .plugins import PluginHost, get_host
 from .scenario import Scenario
@@ -55,6 +56,23 @@ def _vec(a: Any) -> Any:
     return np.round(np.asarray(a, dtype=float), 6).tolist()
 
 
+@contextmanager
+def located(file: object, key_path: str, what: str = "") -> Iterator[None]:
+    """Give an error a plugin raises while building from the scenario's parameters the
+    scenario's file and key path (``sensors.ir.params.rayz``), unless it already names a
+    file. ``TypeError``/``ValueError`` from a factory (a wrong keyword or value) count as
+    bad input too, reported with ``what`` was being built."""
+    try:
+        yield
+    except InputError as exc:
+        if exc.file:
+            raise
+        key = f"{key_path}.{exc.key_path}" if exc.key_path else key_path
+        raise ScenarioError(exc.problem, file=file, key_path=key) from None
+    except (TypeError, ValueError) as exc:
+        raise ScenarioError(f"{what or key_path}: {exc}", file=file, key_path=key_path) from None
+
+
 class Controller:
     """Everything one scenario needs, built once and reused across episodes.
 
@@ -75,20 +93,35 @@ class Controller:
         src = scenario.source
         where = {"file": src}
         self.world_item = host.get("world", scenario.world, key_path="world", **where)
-        self.perception = host.get("perception", ctrl.perception, key_path="controller.perception", **where).factory(
-            **ctrl.perception_params
-        )
+        perception_item = host.get("perception", ctrl.perception, key_path="controller.perception", **where)
+        with located(src, "controller.perception_params", f"perception '{ctrl.perception}'"):
+            self.perception = perception_item.factory(**ctrl.perception_params)
+        read = list(self.perception.sensors)
+        for name in scenario.sensors:
+            if name not in read:
+                raise UnknownNameError(f"sensor (the perception '{ctrl.perception}' reads {', '.join(read)})",
+                                       name, read, file=src, key_path=f"sensors.{name}")
         self.sensors = {}
-        for name in self.perception.sensors:
+        for name in read:
             spec = scenario.sensors.get(name)
             params = dict(spec.params) if spec is not None else {}
-            self.sensors[name] = host.get("sensor", name, key_path=f"sensors.{name}", **where).factory(
-                noise=scenario.sensor_noise(name), **params
-            )
+            item = host.get("sensor", name, key_path=f"sensors.{name}", **where)
+            with located(src, f"sensors.{name}.params", f"sensor '{name}'"):
+                self.sensors[name] = item.factory(noise=scenario.sensor_noise(name), **params)
+        for i, mspec in enumerate(scenario.moving_obstacles):
+            # built once here so that a bad parameter is reported now, not when a world resets
+            item = host.get("motion", mspec.motion, key_path=f"moving_obstacles[{i}].motion", **where)
+            with located(src, f"moving_obstacles[{i}].params", f"motion '{mspec.motion}'"):
+                item.factory(speed=mspec.speed, **dict(mspec.params))
         spec = load_behavior_network(ctrl.behavior_network, behaviors=host.names("behavior") or None)
         if ctrl.parameters:
-            spec = spec.with_parameters(**ctrl.parameters)
+            try:
+                spec = spec.with_parameters(**ctrl.parameters)
+            except ModelError as exc:  # the override is the scenario's, not the network file's
+                raise ScenarioError(exc.problem, file=src, key_path=f"controller.{exc.key_path}") from None
         self.spec = spec
+        _check_preconditions(spec, self.perception, ctrl.perception, src)
+        _check_expected_modules(scenario, spec)
         self.network = host.get("dynamics", ctrl.dynamics, key_path="controller.dynamics", **where).factory(spec)
         used = {m.behavior for m in spec.modules}
         for name in ctrl.behavior_params:
@@ -98,11 +131,8 @@ class Controller:
         self.behaviors = {}
         for m in spec.modules:
             item = host.get("behavior", m.behavior, file=spec.source, key_path=f"modules.{m.name}.behavior")
-            try:
+            with located(src, f"controller.behavior_params.{m.behavior}", f"behavior '{m.behavior}'"):
                 self.behaviors[m.name] = item.factory(**ctrl.behavior_params.get(m.behavior, {}))
-            except TypeError as exc:
-                raise ScenarioError(f"behavior '{m.behavior}': {exc}", file=src,
-                                    key_path=f"controller.behavior_params.{m.behavior}") from None
         self.model: BayesianNetwork | None = None
         self.engine = None
         if ctrl.bayesian_network is not None:
@@ -113,9 +143,11 @@ class Controller:
                         raise UnknownNameError(
                             f"module (effect node '{effect.node}' of {self.model.source})", module,
                             self.behaviors, file=src, key_path="controller.bayesian_network")
+            _check_evidence_states(self.model, self.perception, ctrl.perception, src)
             if arm == "proposed":
-                self.engine = host.get("engine", ctrl.engine, key_path="controller.engine", **where).factory(
-                    self.model, **ctrl.engine_options)
+                engine_item = host.get("engine", ctrl.engine, key_path="controller.engine", **where)
+                with located(src, "controller.engine_options", f"engine '{ctrl.engine}'"):
+                    self.engine = engine_item.factory(self.model, **ctrl.engine_options)
         elif arm == "proposed":
             raise ScenarioError("the proposed arm needs controller.bayesian_network", file=src,
                                 key_path="controller.bayesian_network")
@@ -274,6 +306,55 @@ class Controller:
             "behaviors": dict(sorted(counts.items())),
         }
         return EpisodeResult(summary, rows, events_all)
+
+
+def _check_preconditions(spec: Any, perception: Any, name: str, scenario_file: object) -> None:
+    """A precondition no proposition of the perception can make true leaves its module
+    never executable: an error (skipped for a perception that does not declare them)."""
+    produced = tuple(getattr(perception, "propositions", ()) or ())
+    if not produced:
+        return
+    for i, m in enumerate(spec.modules):
+        for j, p in enumerate(m.preconditions):
+            if p not in produced:
+                raise UnknownNameError(
+                    f"precondition (module '{m.name}' could never run: the perception '{name}' of "
+                    f"{scenario_file} never makes it true)", p, produced, file=spec.source,
+                    key_path=["modules", i, "preconditions", j])
+
+
+def _check_expected_modules(scenario: Scenario, spec: Any) -> None:
+    """``expect.behaviors_present`` / ``behaviors_absent`` name modules of the network: a
+    typo would pass (or fail) vacuously."""
+    if scenario.expect is None:
+        return
+    names = spec.module_names
+    for key in ("behaviors_present", "behaviors_absent"):
+        for i, name in enumerate(getattr(scenario.expect, key)):
+            if name not in names:
+                raise UnknownNameError(f"module (of {spec.source})", name, names, file=scenario.source,
+                                       key_path=["expect", key, i])
+
+
+def _check_evidence_states(model: BayesianNetwork, perception: Any, name: str, scenario_file: object) -> None:
+    """A network node the perception gives evidence on must list the states the
+    perception's likelihoods are over, in the same order (else evidence would be
+    applied to the wrong states without a word)."""
+    declared = getattr(perception, "evidence_nodes", None) or {}
+    for node_name, states in declared.items():
+        if node_name not in model:
+            continue
+        node = model.node(node_name)
+        want = tuple(states)
+        if node.states == want:
+            continue
+        i = model.index[node_name]
+        how = ("the same states in another order: reorder them (and the CPT) to match"
+               if sorted(node.states) == sorted(want) else "other states")
+        raise ModelError(
+            f"lists the states {list(node.states)}, but the perception '{name}' (controller.perception of "
+            f"{scenario_file}) gives evidence over {list(want)} in that order; these are {how}",
+            file=model.source, key_path=f"nodes[{i}] ({node_name}).states")
 
 
 def run_episode(scenario: Scenario, seed: int | None = None, arm: str = "proposed", trace: bool = False,

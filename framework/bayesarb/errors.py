@@ -22,6 +22,7 @@ __all__ = [
     "ExpectationFailed",
     "format_key_path",
     "did_you_mean",
+    "quote_hint",
 ]
 
 
@@ -42,6 +43,16 @@ def did_you_mean(name: str, choices: Iterable[str]) -> str:
     if not matches:
         return ""
     return " (did you mean " + " or ".join(f"'{m}'" for m in matches) + "?)"
+
+
+def quote_hint(value: object) -> str:
+    """For a name that YAML did not read as a string: what to write instead."""
+    if isinstance(value, bool):
+        word = "true" if value else "false"
+        return f"; unquoted {word} is a boolean in YAML: quote it ('{word}') to mean the name"
+    if isinstance(value, (int, float)):
+        return "; a number is not a name: quote it to mean the name"
+    return ""
 
 
 class BayesarbError(Exception):

@@ -301,10 +301,17 @@ class Perception(ABC):
     Attributes:
         name: registered name.
         sensors: the sensor names it reads.
+        propositions: every proposition it can make true (empty = not declared); a
+            behavior network precondition outside it is an error when a run is built.
+        evidence_nodes: node name -> the states, in order, of the evidence it gives
+            (empty = not declared); a Bayesian network node of that name must list
+            exactly those states in that order.
     """
 
     name: ClassVar[str] = ""
     sensors: ClassVar[Sequence[str]] = ()
+    propositions: ClassVar[Sequence[str]] = ()
+    evidence_nodes: ClassVar[Mapping[str, Sequence[str]]] = {}
 
     def reset(self) -> None:
         """Forget the history (a new episode)."""

@@ -93,6 +93,8 @@ class KheperaPerception(Perception):
 
     name = "khepera"
     sensors = ("ir", "light")
+    propositions = PROPOSITIONS
+    evidence_nodes = EVIDENCE_NODES
 
     def __init__(self, near_threshold: float = 200.0, presence_threshold: float = 100.0, softness: float = 50.0,
                  near_light_level: float = 150.0, shade_level: float = 800.0, goal_level: float = 900.0,
