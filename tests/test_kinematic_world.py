@@ -84,8 +84,8 @@ def first_contact_straight(x, y, h, cylinders, r=R, size=1.0):
 @given(x=st.floats(0.05, 0.95), y=st.floats(0.05, 0.95), h=st.floats(-math.pi, math.pi),
        cx=st.floats(0.1, 0.9), cy=st.floats(0.1, 0.9))
 def test_robot_at_top_speed_stops_at_the_first_body_it_touches(x, y, h, cx, cy):
-    if math.hypot(x - cx, y - cy) < R + 0.05 + 0.001:
-        return
+    if math.hypot(x - cx, y - cy) < R + 0.05 + 0.001 or math.hypot(x - 0.95, y - 0.95) < 0.02:
+        return  # a start inside the cylinder or the goal area is refused by the scenario loader
     w = KinematicWorld(empty(static_obstacles={"positions": [[cx, cy]], "radius": 0.05},
                              robot={"start": {"x": x, "y": y, "heading": h}}))
     obs, events = drive(w, MotorCommand(1.0, 1.0), 200)  # clipped to the top speed

@@ -1,8 +1,15 @@
-"""Build a kit item from user parameters with clear errors (unknown key, bad value)."""
+"""Build a kit item from user parameters with clear errors (unknown key, bad type, out of range).
+
+Every error is an :class:`~bayesarb.errors.InputError` whose key path is the parameter's
+name; the control loop puts the scenario's file and the path of the parameters block in
+front (``sensors.ir.params.rays``).
+"""
 
 from __future__ import annotations
 
 import inspect
+import math
+import typing
 from collections.abc import Callable, Mapping
 from typing import Any, TypeVar
 
@@ -10,14 +17,72 @@ from bayesarb.errors import InputError, UnknownNameError
 
 T = TypeVar("T")
 
+__all__ = ["build", "in_range"]
+
 
 def build(cls: Callable[..., T], kind: str, name: str, params: Mapping[str, Any]) -> T:
-    """``cls(**params)``; an unknown key gets "did you mean", a bad value an InputError."""
+    """``cls(**params)``; an unknown key gets "did you mean", a bad type or value an InputError."""
     allowed = [p for p in inspect.signature(cls).parameters if p not in ("self", "args", "kwargs")]
-    for key in params:
+    try:
+        hints = typing.get_type_hints(cls.__init__)  # type: ignore[misc]
+    except Exception:  # noqa: BLE001 - hints that do not resolve just skip the type check
+        hints = {}
+    for key, value in params.items():
         if key not in allowed:
-            raise UnknownNameError(f"parameter of {kind} '{name}'", str(key), allowed)
+            raise UnknownNameError(f"parameter of {kind} '{name}'", str(key), allowed, key_path=[str(key)])
+        problem = _type_problem(hints.get(key), value)
+        if problem:
+            raise InputError(f"{kind} '{name}': {problem}", key_path=[str(key)])
     try:
         return cls(**params)
+    except InputError as exc:
+        raise InputError(f"{kind} '{name}': {exc.problem}", key_path=exc.key_path or None) from None
     except (TypeError, ValueError) as exc:
         raise InputError(f"{kind} '{name}': {exc}") from None
+
+
+def _type_problem(hint: Any, value: Any) -> str:
+    """What is wrong with ``value`` for a parameter annotated ``hint`` ("" when nothing)."""
+    if hint is None:
+        return ""
+    args = typing.get_args(hint)
+    optional = type(None) in args
+    if value is None:
+        return "" if optional or hint is type(None) else "must be given a value, got null"
+    base = {a for a in (args or (hint,)) if a is not type(None)}
+    origins = {typing.get_origin(a) or a for a in base}
+    if float in base:
+        if isinstance(value, bool) or not isinstance(value, (int, float)):
+            return f"must be a number, got {value!r}"
+        if not math.isfinite(value):
+            return f"must be a finite number, got {value!r}"
+    elif int in base:
+        if isinstance(value, bool) or not isinstance(value, int):
+            return f"must be an integer, got {value!r}"
+    elif bool in base:
+        if not isinstance(value, bool):
+            return f"must be true or false, got {value!r}"
+    elif str in base:
+        if not isinstance(value, str):
+            return f"must be a string, got {value!r}"
+    elif origins & {tuple, list, typing.Sequence, __import__("collections.abc").abc.Sequence}:
+        if not isinstance(value, (list, tuple)):
+            return f"must be a list, got {value!r}"
+    return ""
+
+
+def in_range(key: str, value: Any, lo: float | None = None, hi: float | None = None, *,
+             lo_open: bool = False, hi_open: bool = False) -> float:
+    """``float(value)``, checked to lie in the interval; else an InputError at ``key``."""
+    try:
+        x = float(value)
+    except (TypeError, ValueError):
+        raise InputError(f"must be a number, got {value!r}", key_path=[key]) from None
+    below = lo is not None and (x <= lo if lo_open else x < lo)
+    above = hi is not None and (x >= hi if hi_open else x > hi)
+    if not math.isfinite(x) or below or above:
+        left = "-inf" if lo is None else f"{lo:g}"
+        right = "inf" if hi is None else f"{hi:g}"
+        interval = ("(" if lo_open or lo is None else "[") + f"{left}, {right}" + (")" if hi_open or hi is None else "]")
+        raise InputError(f"must lie in {interval}, got {value!r}", key_path=[key])
+    return x

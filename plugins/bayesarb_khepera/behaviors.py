@@ -18,6 +18,7 @@ import numpy as np
 
 from bayesarb.interfaces import Behavior, MotorCommand
 
+from ._params import in_range
 from .sensors import SENSOR_ANGLES_DEG
 
 __all__ = ["GoStraight", "TurnLeft", "TurnRight", "FollowLight"]
@@ -39,7 +40,7 @@ class GoStraight(Behavior):
     delete = ()
 
     def __init__(self, speed: float = 1.0) -> None:
-        self.speed = float(speed)
+        self.speed = in_range("speed", speed, -1, 1)
 
     def command(self, readings: Mapping[str, np.ndarray], max_speed: float) -> MotorCommand:
         v = _clip(self.speed * max_speed, max_speed)
@@ -53,8 +54,8 @@ class _Turn(Behavior):
     delete = ("near_obstacle",)
 
     def __init__(self, spin: float = 0.5, forward: float = 0.0) -> None:
-        self.spin = float(spin)
-        self.forward = float(forward)
+        self.spin = in_range("spin", spin, 0, 1)
+        self.forward = in_range("forward", forward, -1, 1)
 
     def command(self, readings: Mapping[str, np.ndarray], max_speed: float) -> MotorCommand:
         f, s = self.forward * max_speed, self.direction * self.spin * max_speed
@@ -91,8 +92,8 @@ class FollowLight(Behavior):
     delete = ()
 
     def __init__(self, gain: float = 1.0, speed: float = 1.0) -> None:
-        self.gain = float(gain)
-        self.speed = float(speed)
+        self.gain = in_range("gain", gain, 0, 1e3)
+        self.speed = in_range("speed", speed, -1, 1)
 
     def bearing(self, light: np.ndarray) -> float:
         """Bearing of the light in radians from the heading (0 = straight ahead)."""

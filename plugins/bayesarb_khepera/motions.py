@@ -21,7 +21,7 @@ import numpy as np
 
 from bayesarb.interfaces import Motion, MotorCommand, Pose, World
 
-from ._params import build
+from ._params import build, in_range
 
 __all__ = ["Wander", "Waypoints", "Straight", "Still", "make_motion"]
 
@@ -117,7 +117,7 @@ class Straight(_Driving):
 
     def __init__(self, speed: float = 0.08, turn_distance: float = 0.03) -> None:
         super().__init__(speed)
-        self.turn_distance = float(turn_distance)
+        self.turn_distance = in_range("turn_distance", turn_distance, 0, 10)
         self._target: float | None = None
         self._bumped = False
 
@@ -164,7 +164,7 @@ class Waypoints(_Driving):
             raise ValueError("points must be a non-empty list of [x, y] pairs")
         self.points = pts
         self.loop = bool(loop)
-        self.tolerance = float(tolerance)
+        self.tolerance = in_range("tolerance", tolerance, 0, 10, lo_open=True)
         self.index = 0
 
     def reset(self, rng: np.random.Generator) -> None:
@@ -211,9 +211,9 @@ class Wander(_Driving):
     def __init__(self, speed: float = 0.08, sense_range: float = 0.1, avoid_distance: float = 0.05,
                  turn_noise: float = 1.0) -> None:
         super().__init__(speed)
-        self.sense_range = float(sense_range)
-        self.avoid_distance = float(avoid_distance)
-        self.turn_noise = float(turn_noise)
+        self.sense_range = in_range("sense_range", sense_range, 0, 10, lo_open=True)
+        self.avoid_distance = in_range("avoid_distance", avoid_distance, 0, 10)
+        self.turn_noise = in_range("turn_noise", turn_noise, 0, 100)
         self._omega = 0.0
         self._avoiding = 0.0   # sign of the in-place turn while avoiding, 0 when not
         self._escape: float | None = None

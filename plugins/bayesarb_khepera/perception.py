@@ -22,7 +22,8 @@ import numpy as np
 from bayesarb.bayesnet import Evidence
 from bayesarb.interfaces import Percept, Perception
 
-from ._params import build
+from ._params import build, in_range
+from .sensors import FULL_SCALE
 
 __all__ = [
     "EVIDENCE_NODES",
@@ -65,6 +66,10 @@ _SECTOR_PROPS = tuple((f"obstacle_{sector}", i, j) for sector, (i, j) in SECTORS
 _DISTANCE_NODES = tuple(f"distance{i}" for i in range(8))
 
 
+#: the longest history (ticks) the trend and direction nodes may look back over
+MAX_WINDOW = 1000
+
+
 def _logistic(z: np.ndarray) -> np.ndarray:
     return 0.5 * (1.0 + np.tanh(0.5 * z))
 
@@ -100,6 +105,15 @@ class KheperaPerception(Perception):
                  near_light_level: float = 150.0, shade_level: float = 800.0, goal_level: float = 900.0,
                  window: int = 3, trend_scale: float = 30.0, floor: float = 0.05,
                  near_sensors: tuple[int, ...] | list[int] = (0, 1, 2, 3, 4, 5)) -> None:
+        # levels and thresholds are IR or light readings, 0..1023; one step past full scale
+        # (1024) is legitimate and means "never reached"
+        for key, value in (("near_threshold", near_threshold), ("presence_threshold", presence_threshold),
+                           ("near_light_level", near_light_level), ("shade_level", shade_level),
+                           ("goal_level", goal_level)):
+            in_range(key, value, 0, 2 * FULL_SCALE)
+        in_range("softness", softness, 0, 10 * FULL_SCALE, lo_open=True)
+        in_range("trend_scale", trend_scale, 0, 10 * FULL_SCALE, lo_open=True)
+        in_range("window", window, 1, MAX_WINDOW)
         if int(window) < 1:
             raise ValueError(f"window must be at least 1 tick, got {window!r}")
         if not 0.0 <= float(floor) < 0.5:

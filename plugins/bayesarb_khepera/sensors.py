@@ -19,7 +19,9 @@ import numpy as np
 
 from bayesarb.interfaces import Sensor, World
 
-from ._params import build
+from bayesarb.limits import limit
+
+from ._params import build, in_range
 
 __all__ = [
     "SENSOR_ANGLES_DEG",
@@ -93,7 +95,7 @@ class _NoisySensor(Sensor):
             raise ValueError(f"noise_model must be 'uniform' or 'gaussian', got {noise_model!r}")
         self.noise = float(noise)
         self.noise_model = noise_model
-        self.body_radius = body_radius
+        self.body_radius = None if body_radius is None else in_range("body_radius", body_radius, 0, 1, lo_open=True)
 
     def _add_noise(self, values: np.ndarray, rng: np.random.Generator) -> np.ndarray:
         bound = self.noise * self.full_scale
@@ -128,8 +130,9 @@ class IRSensor(_NoisySensor):
         super().__init__(noise, noise_model, body_radius)
         if int(rays) < 1:
             raise ValueError(f"rays must be at least 1, got {rays!r}")
+        limit("rays per sensor").check(int(rays), what="rays", key_path=["rays"])
         self.rays = int(rays)
-        a = math.radians(float(aperture_deg))
+        a = math.radians(in_range("aperture_deg", aperture_deg, 0, 180))
         k = np.arange(self.rays)
         self._offsets = -a + (2 * k + 1) * a / self.rays  # centres of equal sub-sectors
         self._ray_sensor_angle = np.repeat(_SENSOR_RAD, self.rays)       # (8 * rays,)
@@ -184,7 +187,7 @@ class LightSensor(_NoisySensor):
     def __init__(self, noise: float = 0.05, noise_model: str = "uniform", gain: float = 1.0,
                  body_radius: float | None = None) -> None:
         super().__init__(noise, noise_model, body_radius)
-        self.gain = float(gain)
+        self.gain = in_range("gain", gain, 0, 1e6)
 
     def noiseless(self, world: World) -> np.ndarray:
         fast = getattr(world, "light_intensity_list", None)

@@ -5,7 +5,9 @@ The kind is read from the document: a mapping with ``nodes`` is a Bayesian netwo
 one with ``modules`` a behavior network, anything else a scenario. A scenario is
 checked further: the networks it references must load, and the world, engine,
 dynamics, perception and motion names it uses must be registered by some plugin (with
-"did you mean" on a typo). Exit code 0 when every file is valid, 2 otherwise; one line
+"did you mean" on a typo), and everything a run builds is built once (perception,
+sensors, motions, behaviors, engine) so that their parameters and the names that must
+match between the files are checked too. Exit code 0 when every file is valid, 2 otherwise; one line
 per file either way. ``--json`` prints ``{"files": [{"file", "kind", "ok", "error"}]}``.
 """
 
@@ -67,6 +69,12 @@ def _check_scenario(path: Path, doc: Any) -> None:
     host.get("perception", ctrl.perception, file=path, key_path="controller.perception")
     for i, spec in enumerate(scenario.moving_obstacles):
         host.get("motion", spec.motion, file=path, key_path=["moving_obstacles", i, "motion"])
+    # build what a run builds (perception, sensors, motions, dynamics, behaviors, engine),
+    # without a world: every parameter and every name is checked against what will exist
+    from ..control import Controller
+
+    arm = "proposed" if ctrl.bayesian_network is not None else "baseline"
+    Controller(scenario, arm=arm, host=host).close()
 
 
 def validate_file(path: str) -> dict[str, Any]:
