@@ -111,8 +111,8 @@ def test_a_crash_names_the_trial_and_keeps_finished_ones(monkeypatch: pytest.Mon
 
 
 @pytest.mark.parametrize("argv, needle", [
-    (["--trials", "0"], "--trials must be at least 1"),
-    (["--jobs", "0"], "--jobs must be at least 1"),
+    (["--trials", "0"], "--trials: must be at least 1"),
+    (["--jobs", "0"], "--jobs: must be at least 1"),
     (["--seed", "-3"], "non-negative"),
 ])
 def test_bad_options_exit_2(fake: None, tmp_path: Path, capsys: pytest.CaptureFixture[str], argv: list[str],

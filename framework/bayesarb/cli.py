@@ -11,13 +11,50 @@ import argparse
 import importlib
 import os
 import sys
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 
 __all__ = ["main", "build_parser"]
 
 
 def _add_json(p: argparse.ArgumentParser) -> None:
     p.add_argument("--json", action="store_true", help="print machine-readable JSON")
+
+
+#: the largest seed any command accepts (the scenario schema's bound too)
+MAX_SEED = 2**63 - 1
+
+
+def _integer(minimum: int, limit_name: str | None = None, maximum: int | None = None) -> Callable[[str], int]:
+    """An argparse type: an integer >= ``minimum`` and within a documented limit, so that
+    a bad value is refused (exit 2) before any work starts."""
+
+    def parse(text: str) -> int:
+        try:
+            value = int(text.strip().replace("_", ""))
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"must be an integer, got {text!r}") from None
+        if value < minimum:
+            raise argparse.ArgumentTypeError(f"must be at least {minimum}, got {value}")
+        if maximum is not None and value > maximum:
+            raise argparse.ArgumentTypeError(f"must be at most {maximum}, got {value}")
+        if limit_name is not None:
+            from .limits import limit  # light: the limits table only
+
+            lim = limit(limit_name)
+            if value > lim.value:
+                raise argparse.ArgumentTypeError(
+                    f"{value:,} is above the limit of {lim.value:,} {lim.unit} ({lim.name}; {lim.how_to_raise()})")
+        return value
+
+    parse.__name__ = "integer"
+    return parse
+
+
+def _seed(text: str) -> int:
+    try:
+        return _integer(0, maximum=MAX_SEED)(text)
+    except argparse.ArgumentTypeError:
+        raise argparse.ArgumentTypeError(f"a seed is a non-negative integer below 2**63, got {text!r}") from None
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -49,14 +86,16 @@ def build_parser() -> argparse.ArgumentParser:
     pc.add_argument("network", metavar="NETWORK")
     pc.add_argument("--evidence", action="append", default=[], metavar="NODE=STATE")
     pc.add_argument("--soft", action="append", default=[], metavar="NODE=p,q,...")
-    pc.add_argument("--random-evidence", type=int, default=0, metavar="N", help="N seeded random evidence rows")
-    pc.add_argument("--seed", type=int, default=0)
-    pc.add_argument("--repeats", type=int, default=200, metavar="N", help="single queries timed per engine")
+    pc.add_argument("--random-evidence", type=_integer(0, "random evidence rows"), default=0, metavar="N",
+                    help="N seeded random evidence rows")
+    pc.add_argument("--seed", type=_seed, default=0)
+    pc.add_argument("--repeats", type=_integer(1, "timed repeats"), default=200, metavar="N",
+                    help="single queries timed per engine")
     _add_json(pc)
 
     p = sub.add_parser("run", help="run one episode of a scenario")
     p.add_argument("scenario", metavar="SCENARIO")
-    p.add_argument("--seed", type=int, default=None)
+    p.add_argument("--seed", type=_seed, default=None)
     p.add_argument("--engine", default=None, metavar="NAME")
     p.add_argument("--world", default=None, metavar="NAME")
     p.add_argument("--arm", choices=["proposed", "baseline"], default="proposed",
@@ -66,9 +105,10 @@ def build_parser() -> argparse.ArgumentParser:
 
     p = sub.add_parser("compare", help="baseline (β ≡ 0) against proposed, on the same seeds")
     p.add_argument("scenario", metavar="SCENARIO")
-    p.add_argument("--trials", type=int, default=60)
-    p.add_argument("--seed", type=int, default=None)
-    p.add_argument("--jobs", type=int, default=None, help="worker processes (default: all cores)")
+    p.add_argument("--trials", type=_integer(1, "trials per command"), default=60)
+    p.add_argument("--seed", type=_seed, default=None)
+    p.add_argument("--jobs", type=_integer(1, "worker processes"), default=None,
+                   help="worker processes (default: all cores)")
     p.add_argument("--engine", default=None, metavar="NAME")
     p.add_argument("--world", default=None, metavar="NAME")
     p.add_argument("--out", default=None, metavar="DIR")
@@ -91,8 +131,9 @@ def build_parser() -> argparse.ArgumentParser:
 
     p = sub.add_parser("explain", help="why a behavior won at a tick")
     p.add_argument("scenario", metavar="SCENARIO")
-    p.add_argument("--seed", type=int, default=None)
-    p.add_argument("--tick", type=int, default=None, help="default: the first tick with an avoidance")
+    p.add_argument("--seed", type=_seed, default=None)
+    p.add_argument("--tick", type=_integer(0, "ticks per episode"), default=None,
+                   help="default: the first tick with an avoidance")
     p.add_argument("--arm", choices=["proposed", "baseline"], default="proposed")
     p.add_argument("--engine", default=None, metavar="NAME")
     _add_json(p)
@@ -100,7 +141,7 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("spread", help="run a behavior network alone on fixed propositions")
     p.add_argument("network", metavar="BEHAVIOR_NETWORK")
     p.add_argument("--state", default="", metavar="P,Q,...", help="the true propositions")
-    p.add_argument("--ticks", type=int, default=10)
+    p.add_argument("--ticks", type=_integer(1, "spread ticks"), default=10)
     p.add_argument("--bias", action="append", default=[], metavar="MODULE=x")
     p.add_argument("--dynamics", default="maes", metavar="NAME")
     _add_json(p)
@@ -114,7 +155,10 @@ def build_parser() -> argparse.ArgumentParser:
 
 def main(argv: Sequence[str] | None = None) -> int:
     parser = build_parser()
-    args = parser.parse_args(argv)
+    try:
+        args = parser.parse_args(argv)
+    except SystemExit as exc:  # argparse has printed the usage and the problem (exit 2), or --help (0)
+        return exc.code if isinstance(exc.code, int) else 2
     name = args.command if args.command != "engines" else "engines_" + args.engines_command
     from .errors import BayesarbError
 

@@ -100,6 +100,9 @@ def trial_seeds(base_seed: int, n: int) -> list[int]:
         raise InputError(f"the seed must be a non-negative integer, got {base_seed}", key_path="seed")
     if int(n) < 0:
         raise InputError(f"the number of trials must be non-negative, got {n}", key_path="trials")
+    from .limits import limit
+
+    limit("trials per command").check(int(n), what="the number of trials", key_path="trials")
     n = int(n)
     words = max(n, 1)
     while True:

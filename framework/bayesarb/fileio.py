@@ -287,9 +287,9 @@ def check_output_dir(path: str | os.PathLike[str], option: str = "--out") -> Pat
     path = Path(path)
     probe = _existing_ancestor(path)
     if probe == path and not path.is_dir():
-        raise InputError("must be a folder, but a file of that name exists", file=path, key_path=option)
+        raise InputError("must be a directory, but a file of that name exists", file=path, key_path=option)
     if not probe.is_dir():
-        raise InputError(f"cannot be created: {probe} is a file, not a folder", file=path, key_path=option)
+        raise InputError(f"cannot be created: {probe} is a file, not a directory", file=path, key_path=option)
     if not os.access(probe, os.W_OK | os.X_OK):
         which = "the folder" if probe == path else f"its parent {probe}"
         raise InputError(f"cannot be written: {which} is not writable", file=path, key_path=option)
@@ -300,7 +300,7 @@ def check_output_file(path: str | os.PathLike[str], option: str = "--out") -> Pa
     """Check, before any work, that a file can be written at ``path`` (its folder may be missing)."""
     path = Path(path)
     if path.is_dir():
-        raise InputError("must be a file name, but a folder of that name exists", file=path, key_path=option)
+        raise InputError("must be a file name, but a directory of that name exists", file=path, key_path=option)
     if path.exists() and not path.is_file():
         raise InputError("is not a regular file", file=path, key_path=option)
     if path.exists() and not os.access(path, os.W_OK):

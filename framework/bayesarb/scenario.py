@@ -294,8 +294,12 @@ def _check_finite(doc: Any, key: list[Any], file: Path | None) -> None:
 
 
 def check_timing(s: Scenario) -> None:
-    """The episode's length in ticks (and physics steps) within the documented limits."""
+    """The episode's length in ticks (and physics steps), and the trials of ``expect``,
+    within the documented limits."""
     f = s.source
+    if s.expect is not None and s.expect.trials is not None:
+        limit("trials per command").check(s.expect.trials, what="the number of trials", file=f,
+                                          key_path="expect.trials")
     ticks = s.time_limit / s.control_step
     limit("ticks per episode").check(
         ticks, what=f"time_limit / control_step ({s.time_limit:g} s / {s.control_step:g} s)", file=f,

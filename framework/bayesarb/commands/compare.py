@@ -26,7 +26,7 @@ from typing import Any, TextIO
 
 from ..errors import BayesarbError, InputError
 from ..experiment import ARMS, TrialResult, compare_statistics, run_trials, trial_seeds
-from ..fileio import atomic_write_json, atomic_write_jsonl
+from ..fileio import atomic_write_json, atomic_write_jsonl, check_output_dir
 from ..scenario import Scenario, load_scenario, sample_layout
 
 __all__ = ["run", "TRACE_TRIALS", "comparison_document"]
@@ -62,6 +62,8 @@ def _open_partial(out: Path) -> TextIO:
 
 
 def run(args: argparse.Namespace) -> int:
+    if args.out:
+        check_output_dir(args.out)  # before the trials, not after them
     scenario = load_scenario(args.scenario).with_overrides(world=args.world, **{"controller.engine": args.engine})
     seed = scenario.seed if args.seed is None else int(args.seed)
     if seed < 0:

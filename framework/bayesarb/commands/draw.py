@@ -23,7 +23,7 @@ from pathlib import Path
 
 from ..behaviornet import BehaviorNetworkSpec
 from ..errors import InputError
-from ..fileio import atomic_write_text
+from ..fileio import atomic_write_text, check_output_file
 from .spread import load_quietly, parse_state
 
 __all__ = ["run", "to_dot", "draw_png", "LINK_STYLE"]
@@ -229,6 +229,7 @@ def run(args: argparse.Namespace) -> int:
     suffix = out.suffix.lower()
     if suffix not in (".png", ".dot", ".gv"):
         raise InputError(f"the output must end in .png or .dot, got {out.name!r}", key_path="--out")
+    check_output_file(out)
     state = None
     if args.state.strip():
         state, notes = parse_state(args.state, spec)

@@ -7,11 +7,13 @@ import json
 from pathlib import Path
 
 from ..control import run_episode
-from ..fileio import atomic_write_json, atomic_write_jsonl
+from ..fileio import atomic_write_json, atomic_write_jsonl, check_output_dir
 from ..scenario import load_scenario
 
 
 def run(args: argparse.Namespace) -> int:
+    if args.out:
+        check_output_dir(args.out)  # before the episode, not after it
     scenario = load_scenario(args.scenario).with_overrides(world=args.world, **{"controller.engine": args.engine})
     seed = scenario.seed if args.seed is None else args.seed
     result = run_episode(scenario, seed=seed, arm=args.arm, trace=args.out is not None)
