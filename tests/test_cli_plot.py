@@ -92,7 +92,7 @@ def test_an_unknown_module_gets_its_own_code() -> None:
 
 @pytest.mark.parametrize("setup, needle", [
     (lambda d: None, "results folder not found"),
-    (lambda d: d.mkdir(), "summary.json: not found"),
+    (lambda d: d.mkdir(), "holds no summary.json"),
     (lambda d: (d.mkdir(), (d / "summary.json").write_text("{oops")), "invalid JSON"),
     (lambda d: (d.mkdir(), (d / "summary.json").write_text('{"scenario": "x"}')), "arms"),
     (lambda d: (d.mkdir(), (d / "summary.json").write_text('{"arms": {"baseline": {"ci95": [0, 1]}}}')),

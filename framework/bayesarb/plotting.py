@@ -26,6 +26,7 @@ import numpy as np
 
 from .errors import InputError
 from .control import starts_avoidance
+from .fileio import check_output_dir, results_incomplete
 from .scenario import segment_distance
 
 __all__ = [
@@ -155,6 +156,9 @@ def load_results(folder: str | Path) -> ResultsFolder:
         raise PlotInputError("results folder not found", file=path)
     if not path.is_dir():
         raise PlotInputError("not a folder (give the folder 'bayesarb compare --out' wrote)", file=path)
+    why = results_incomplete(path)
+    if why is not None:
+        raise PlotInputError(f"{why}; nothing is plotted from an incomplete results folder", file=path)
     summary = _read_json(path / "summary.json")
     if not isinstance(summary, dict):
         raise PlotInputError("must be a JSON object", file=path / "summary.json")
@@ -446,9 +450,20 @@ def pick_trajectory_seed(res: ResultsFolder, arm: str = "proposed") -> int | Non
 
 def plot_results(folder: str | Path, out: str | Path | None = None,
                  same_direction: Sequence[str | Path] = ()) -> tuple[list[Path], list[str]]:
-    """Write every figure the folder supports; return (files written, notes on what was skipped)."""
+    """Write every figure the folder supports; return (files written, notes on what was skipped).
+
+    Every folder (the results and each ``same_direction`` one) and the output location are
+    checked before the first figure is written: a bad argument leaves no figure behind.
+    """
     res = load_results(folder)
-    out_dir = Path(out) if out is not None else res.path
+    out_dir = check_output_dir(out) if out is not None else check_output_dir(res.path, "RESULTS_DIR")
+    cases = []
+    for d in same_direction:
+        other = load_results(d)
+        s = pick_trajectory_seed(other)
+        if s is None:
+            raise PlotInputError("holds no trace of the proposed arm (run compare with --out)", file=other.path)
+        cases.append((f"{other.name}, seed {s}", other.traces[("proposed", s)], other.scene(s)))
     written: list[Path] = []
     notes: list[str] = []
     reference = PAPER_REFERENCE if res.summary.get("scenario") == "paper" else None
@@ -466,13 +481,6 @@ def plot_results(folder: str | Path, out: str | Path | None = None,
     else:
         written.append(plot_trajectory(res.traces[("proposed", seed4)], res.scene(seed4),
                                        out_dir / "fig4_trajectory.png", f"{res.name}, proposed, seed {seed4}"))
-    cases = []
-    for d in same_direction:
-        other = load_results(d)
-        s = pick_trajectory_seed(other)
-        if s is None:
-            raise PlotInputError("holds no trace of the proposed arm (run compare with --out)", file=other.path)
-        cases.append((f"{other.name}, seed {s}", other.traces[("proposed", s)], other.scene(s)))
     if cases:
         written.append(plot_same_direction(cases, out_dir / "fig5_same_direction.png"))
     else:
