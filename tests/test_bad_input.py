@@ -101,6 +101,66 @@ CASES = [
     Case("ok/bn.yaml", "spread", ("--bias", "'go_stright'", "did you mean 'go_straight'"),
          ("--state", "nothing", "--bias", "go_stright=5")),
 ]
+CASES += [
+    # kind 1: a user's mistake that used to surface as an internal error mid-run
+    Case("ok/scenario.yaml", "run", ("--seed", "non-negative", "'-1'"), ("--seed", "-1")),
+    Case("ok/scenario.yaml", "compare", ("--trials", "1,000,000,000", "above the limit", "BAYESARB_MAX_TRIALS"),
+         ("--trials", "1000000000")),
+    Case("scenario_time_limit_inf.yaml", "validate", ("time_limit", "finite", "inf")),
+    Case("scenario_speed_inf.yaml", "run", ("moving_obstacles[0].speed", "finite", "inf")),
+    Case("scenario_rays_huge.yaml", "validate", ("sensors.ir.params.rays", "1,000,000", "limit of 64",
+                                                 "BAYESARB_MAX_RAYS")),
+    # kind 2: unbounded work or memory, refused with the limit and how to raise it
+    Case("scenario_alias_bomb.yaml", "validate", ("aliases expanded", "1,000,000", "YAML nodes")),
+    Case("scenario_time_limit_huge.yaml", "validate", ("time_limit", "ticks per episode", "BAYESARB_MAX_TICKS")),
+    Case("scenario_control_step_tiny.yaml", "run", ("time_limit", "1e-09", "ticks per episode")),
+    Case("scenario_physics_step_tiny.yaml", "validate", ("physics_step", "physics steps per episode",
+                                                         "BAYESARB_MAX_PHYSICS_STEPS")),
+    Case("scenario_many_positions.yaml", "validate", ("static_obstacles.positions", "1,001", "fixed positions")),
+    Case("bayes_many_states.yaml", "validate", ("nodes[0] (big).states", "1,001", "BAYESARB_MAX_STATES")),
+    Case("bayes_too_many_cells.yaml", "validate", ("nodes[20] (child).cpt", "CPT cells", "BAYESARB_MAX_CPT_CELLS")),
+    Case("ok/bn.yaml", "spread", ("--ticks", "100,000,000", "spread ticks"),
+         ("--state", "nothing", "--ticks", "100000000")),
+    Case("ok/bayes.yaml", "engines", ("--random-evidence", "100,000,000", "random evidence rows"),
+         ("--random-evidence", "100000000")),
+    # kind 3: nonsense that validated
+    Case("scenario_seed_yes.yaml", "validate", ("seed", "'yes'", "integer")),
+    Case("scenario_heading_nan.yaml", "validate", ("robot.start.heading", "finite", "nan")),
+    Case("scenario_arena_inf.yaml", "validate", ("arena.width", "finite", "inf")),
+    Case("scenario_goal_radius_inf.yaml", "validate", ("goal.radius", "finite")),
+    Case("scenario_intensity_inf.yaml", "validate", ("goal.intensity", "finite")),
+    Case("scenario_start_on_moving.yaml", "validate", ("moving_obstacles[0].start", "overlaps the robot's start")),
+    Case("scenario_start_in_goal.yaml", "validate", ("robot.start", "inside the goal area")),
+    Case("scenario_goal_in_cylinder.yaml", "validate", ("goal", "inside static obstacle cylinder1")),
+    Case("scenario_unknown_sensor.yaml", "validate", ("sensors.sonar", "unknown sensor 'sonar'", "ir, light")),
+    Case("scenario_absent_typo.yaml", "validate", ("expect.behaviors_absent[0]", "'turn_lefft'",
+                                                   "did you mean 'turn_left'")),
+    Case("scenario_unproduced_precondition.yaml", "validate", (
+        "bn_unproduced_precondition.yaml: modules[0].preconditions[0]", "'near_wall'", "never true")),
+    Case("bn_unproduced_precondition.yaml", "spread", ("near_light",), ("--state", "near_light")),
+    Case("scenario_states_reversed.yaml", "validate", (
+        "bayes_states_reversed.yaml: nodes[0] (distance0).states", "['far', 'near']", "['near', 'far']",
+        "another order")),
+    Case("bayes_states_reversed.yaml", "infer", ("--soft", "2 states"), ("--soft", "distance0=1,2,3")),
+    # kind 4: the right file and the key path
+    Case("scenario_perception_param_typo.yaml", "validate", ("controller.perception_params.near_treshold",
+                                                             "did you mean 'near_threshold'")),
+    Case("scenario_sensor_param_typo.yaml", "run", ("sensors.ir.params.rayz", "did you mean 'rays'")),
+    Case("scenario_engine_option_typo.yaml", "validate", ("controller.engine_options.merge_limt",
+                                                          "did you mean 'merge_limit'")),
+    Case("scenario_motion_param_typo.yaml", "validate", ("moving_obstacles[0].params.turn_distanse",
+                                                         "did you mean 'turn_distance'")),
+    Case("scenario_parameters_typo.yaml", "validate", ("scenario_parameters_typo.yaml: controller.parameters.thetta",
+                                                       "did you mean 'theta'")),
+    Case("bayes_empty_states.yaml", "validate", ("nodes[0] (rain).states", "non-empty")),
+    Case("bayes_boolean_states.yaml", "validate", ("nodes[0] (rain).states[0]", "got True", "quote it")),
+    Case("scenario_region_outside.yaml", "validate", ("static_obstacles.region", "outside the 1.0 x 1.0 m arena")),
+    Case("scenario_network_is_dir.yaml", "validate", ("controller.behavior_network", "is a directory")),
+    Case("scenario_utf16.yaml", "validate", ("UTF-16", "save it as UTF-8")),
+]
+# the bn_unproduced_precondition case above is the network alone: it is valid without a perception
+CASES.remove(Case("bn_unproduced_precondition.yaml", "spread", ("near_light",), ("--state", "near_light")))
+
 # the evidence case whose state is misspelt needs its own argument
 CASES[CASES.index(Case("ok/bayes.yaml", "infer", ("distance_of_obstacles", "'near'", "approach")))] = Case(
     "ok/bayes.yaml", "infer", ("distance_of_obstacles", "'near'", "approach"),
@@ -115,12 +175,14 @@ def _needs_command(name: str) -> None:
 def _argv(case: Case) -> list[str]:
     path = str(CORPUS / case.file)
     if case.command == "run":
-        return ["run", path, "--seed", "1"]
+        return ["run", path, *(case.extra or ("--seed", "1"))]
+    if case.command == "engines":
+        return ["engines", "compare", path, *case.extra]
     return [case.command, path, *case.extra]
 
 
 def _fragments_with_file(case: Case) -> tuple[str, ...]:
-    if case.file.startswith("ok/") and case.command in ("infer", "spread") and case.extra:
+    if case.file.startswith("ok/") and case.extra:
         return case.fragments  # the problem is in a command-line argument, which the message names
     return (Path(case.file).name, *case.fragments)
 
@@ -128,13 +190,16 @@ def _fragments_with_file(case: Case) -> tuple[str, ...]:
 def test_the_corpus_is_large_and_every_file_is_used() -> None:
     files = {p.name for p in CORPUS.iterdir() if p.is_file()}
     used = {Path(c.file).name for c in CASES}
+    # a network file a scenario of the corpus refers to is checked through that scenario
+    texts = [(CORPUS / c.file).read_bytes().decode("utf-8", "ignore") for c in CASES]
+    used |= {name for name in files if any(name in text for text in texts)}
     assert len(files) >= 30
     assert files <= used, f"corpus files without a case: {sorted(files - used)}"
 
 
 @pytest.mark.parametrize("case", CASES, ids=lambda c: c.id)
 def test_bad_input_exits_2_with_a_clear_message(case: Case, capsys: pytest.CaptureFixture[str]) -> None:
-    _needs_command(case.command)
+    _needs_command("engines_compare" if case.command == "engines" else case.command)
     code = cli.main(_argv(case))
     out, err = capsys.readouterr()
     message = out + err
@@ -159,3 +224,17 @@ def test_the_real_command_exits_2_without_traceback(name: str) -> None:
 def test_the_valid_files_validate() -> None:
     _needs_command("validate")
     assert cli.main(["validate", str(OK / "scenario.yaml"), str(OK / "bayes.yaml"), str(OK / "bn.yaml")]) == 0
+
+
+def test_yaml_1_2_files_a_yaml_1_1_loader_got_wrong_validate_and_mean_what_they_say() -> None:
+    from bayesarb.bayesnet import load_bayesnet
+    from bayesarb.scenario import load_scenario
+
+    assert cli.main(["validate", str(OK / "scenario_merge.yaml"), str(OK / "bayes_yes_no.yaml")]) == 0
+    # the merge key copies every key of the anchored mapping; the mapping's own keys win
+    one, two = load_scenario(OK / "scenario_merge.yaml").moving_obstacles
+    assert (two.name, two.motion, two.speed) == ("two", one.motion, one.speed) == ("two", "straight", 0.05)
+    assert (two.start.x, two.start.y) == (0.3, 0.7)
+    # unquoted yes/no/on/off are the strings written
+    model = load_bayesnet(OK / "bayes_yes_no.yaml")
+    assert model.node("raining").states == ("yes", "no") and model.node("lamp").states == ("on", "off")

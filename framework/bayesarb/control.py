@@ -25,7 +25,7 @@ from typing import Any
 import numpy as np
 
 from .bayesnet import BayesianNetwork, Evidence, compute_bias, load_bayesnet
-from .errors import InputError, ModelError, ScenarioError, UnknownNameError
+from .errors import InputError, ModelError, ScenarioError, UnknownNameError, did_you_mean
 from .interfaces import Event, MotorCommand, Observation
 from .plugins import PluginHost, get_host
 from .scenario import Scenario
@@ -67,7 +67,10 @@ def located(file: object, key_path: str, what: str = "") -> Iterator[None]:
     except InputError as exc:
         if exc.file:
             raise
-        key = f"{key_path}.{exc.key_path}" if exc.key_path else key_path
+        inner = exc.key_path
+        if not inner and isinstance(exc, UnknownNameError):
+            inner = exc.name  # an unknown parameter: the culprit is the key itself
+        key = f"{key_path}.{inner}" if inner else key_path
         raise ScenarioError(exc.problem, file=file, key_path=key) from None
     except (TypeError, ValueError) as exc:
         raise ScenarioError(f"{what or key_path}: {exc}", file=file, key_path=key_path) from None
@@ -99,8 +102,9 @@ class Controller:
         read = list(self.perception.sensors)
         for name in scenario.sensors:
             if name not in read:
-                raise UnknownNameError(f"sensor (the perception '{ctrl.perception}' reads {', '.join(read)})",
-                                       name, read, file=src, key_path=f"sensors.{name}")
+                raise ScenarioError(f"unknown sensor '{name}'{did_you_mean(name, read)}: the perception "
+                                    f"'{ctrl.perception}' reads only {', '.join(read)}, so these settings would "
+                                    "be ignored", file=src, key_path=f"sensors.{name}")
         self.sensors = {}
         for name in read:
             spec = scenario.sensors.get(name)
@@ -317,9 +321,10 @@ def _check_preconditions(spec: Any, perception: Any, name: str, scenario_file: o
     for i, m in enumerate(spec.modules):
         for j, p in enumerate(m.preconditions):
             if p not in produced:
-                raise UnknownNameError(
-                    f"precondition (module '{m.name}' could never run: the perception '{name}' of "
-                    f"{scenario_file} never makes it true)", p, produced, file=spec.source,
+                raise ModelError(
+                    f"precondition '{p}'{did_you_mean(p, produced)} is never true: the perception '{name}' "
+                    f"(controller.perception of {scenario_file}) produces only {', '.join(sorted(produced))}, "
+                    f"so module '{m.name}' could never run", file=spec.source,
                     key_path=["modules", i, "preconditions", j])
 
 

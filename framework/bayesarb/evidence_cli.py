@@ -18,17 +18,17 @@ from .errors import EvidenceError, UnknownNameError
 __all__ = ["parse_evidence", "parse_hard_item", "parse_soft_item"]
 
 
-def _split(option: str, item: str, what: str) -> tuple[str, str]:
+def _split(option: str, item: str, what: str, file: object = None) -> tuple[str, str]:
     node, sep, value = item.partition("=")
     node, value = node.strip(), value.strip()
     if not sep or not node or not value:
-        raise EvidenceError(f"expected NODE={what}, got {item!r}", key_path=f"{option} {item}")
+        raise EvidenceError(f"expected NODE={what}, got {item!r}", file=file, key_path=f"{option} {item}")
     return node, value
 
 
 def parse_hard_item(model: BayesianNetwork, item: str, option: str = "--evidence") -> tuple[str, str]:
     """``NODE=STATE`` -> ``(node, state)``, checked against ``model``."""
-    node, state = _split(option, item, "STATE")
+    node, state = _split(option, item, "STATE", model.source)
     where = f"{option} {item}"
     if node not in model:
         raise UnknownNameError("evidence node", node, model.node_names, file=model.source, key_path=where)
@@ -40,7 +40,7 @@ def parse_hard_item(model: BayesianNetwork, item: str, option: str = "--evidence
 
 def parse_soft_item(model: BayesianNetwork, item: str, option: str = "--soft") -> tuple[str, list[float]]:
     """``NODE=p,q,...`` -> ``(node, likelihoods)``, one non-negative number per state."""
-    node, raw = _split(option, item, "p,q,...")
+    node, raw = _split(option, item, "p,q,...", model.source)
     where = f"{option} {item}"
     if node not in model:
         raise UnknownNameError("evidence node", node, model.node_names, file=model.source, key_path=where)
@@ -50,17 +50,18 @@ def parse_soft_item(model: BayesianNetwork, item: str, option: str = "--soft") -
         try:
             v = float(part)
         except ValueError:
-            raise EvidenceError(f"{part.strip()!r} is not a number", key_path=where) from None
+            raise EvidenceError(f"{part.strip()!r} is not a number", file=model.source, key_path=where) from None
         if not math.isfinite(v) or v < 0:
-            raise EvidenceError(f"likelihood {part.strip()} must be finite and non-negative", key_path=where)
+            raise EvidenceError(f"likelihood {part.strip()} must be finite and non-negative", file=model.source,
+                                key_path=where)
         values.append(v)
     if len(values) != len(states):
         raise EvidenceError(
             f"node '{node}' has {len(states)} states {list(states)}, got {len(values)} likelihood(s)",
-            key_path=where,
+            file=model.source, key_path=where,
         )
     if not any(values):
-        raise EvidenceError("likelihoods are all zero: no state is possible", key_path=where)
+        raise EvidenceError("likelihoods are all zero: no state is possible", file=model.source, key_path=where)
     return node, values
 
 
@@ -74,11 +75,13 @@ def parse_evidence(model: BayesianNetwork, hard_items: Sequence[str] = (), soft_
     for item in hard_items:
         node, state = parse_hard_item(model, item)
         if node in hard or node in soft:
-            raise EvidenceError(f"node '{node}' is given evidence twice", key_path=f"--evidence {item}")
+            raise EvidenceError(f"node '{node}' is given evidence twice", file=model.source,
+                                key_path=f"--evidence {item}")
         hard[node] = state
     for item in soft_items:
         node, values = parse_soft_item(model, item)
         if node in hard or node in soft:
-            raise EvidenceError(f"node '{node}' is given evidence twice", key_path=f"--soft {item}")
+            raise EvidenceError(f"node '{node}' is given evidence twice", file=model.source,
+                                key_path=f"--soft {item}")
         soft[node] = values
     return Evidence(hard=hard, soft=soft)

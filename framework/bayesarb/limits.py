@@ -74,10 +74,10 @@ _ALL = (
     Limit("CPT cells", 1_000_000, "CPT cells per network",
           "every cell is a probability the file spells out and every engine stores",
           "BAYESARB_MAX_CPT_CELLS"),
-    Limit("ticks per episode", 100_000, "control ticks (time_limit / control_step)",
+    Limit("ticks per episode", 100_000, "ticks",
           "an episode runs about 10,000 ticks per second; 100,000 ticks is about 3 hours of "
           "simulated time at the default 0.1 s", "BAYESARB_MAX_TICKS"),
-    Limit("physics steps per episode", 2_000_000, "physics steps (time_limit / physics_step)",
+    Limit("physics steps per episode", 2_000_000, "physics steps",
           "pybullet advances every physics step of the episode", "BAYESARB_MAX_PHYSICS_STEPS"),
     Limit("trials per command", 100_000, "trials per arm",
           "every trial is a whole episode and its seed and summary are kept in memory",

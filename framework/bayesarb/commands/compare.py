@@ -10,7 +10,9 @@ architecture, on the same seeds (DESIGN §7–§8).
 
 Every file is written atomically at the end. While the trials run, each finished one
 is appended to ``trials.partial.jsonl``, so a crash keeps what was done; the partial
-file is removed once ``trials.jsonl`` is in place.
+file is removed once ``trials.jsonl`` is in place. From the start until the summary is
+written the folder holds an ``INCOMPLETE`` marker (:func:`bayesarb.fileio.mark_incomplete`),
+so an interrupted run never leaves a folder that looks finished (``bayesarb plot`` refuses it).
 """
 
 from __future__ import annotations
@@ -26,7 +28,7 @@ from typing import Any, TextIO
 
 from ..errors import BayesarbError, InputError
 from ..experiment import ARMS, TrialResult, compare_statistics, run_trials, trial_seeds
-from ..fileio import atomic_write_json, atomic_write_jsonl, check_output_dir
+from ..fileio import atomic_write_json, atomic_write_jsonl, check_output_dir, mark_complete, mark_incomplete
 from ..scenario import Scenario, load_scenario, sample_layout
 
 __all__ = ["run", "TRACE_TRIALS", "comparison_document"]
@@ -56,6 +58,8 @@ def _open_partial(out: Path) -> TextIO:
         if out.exists() and not out.is_dir():
             raise InputError("--out must be a directory; a file of that name exists", file=out)
         out.mkdir(parents=True, exist_ok=True)
+        # until the new summary is written the folder is incomplete, whatever an earlier run left
+        mark_incomplete(out, "bayesarb compare started writing here and has not finished")
         return open(out / "trials.partial.jsonl", "w", encoding="utf-8")
     except OSError as exc:
         raise InputError(f"cannot write results: {exc.strerror or exc}", file=out) from None
@@ -126,6 +130,7 @@ def run(args: argparse.Namespace) -> int:
         # the summary last: a summary.json on disk means the whole comparison finished
         atomic_write_json(out / "summary.json", summary)
         (out / "trials.partial.jsonl").unlink(missing_ok=True)
+        mark_complete(out)
 
     if args.json:
         print(json.dumps(doc, indent=2))

@@ -1,0 +1,6 @@
+# a node without states
+name: empty-states
+nodes:
+  - name: rain
+    states: []
+    cpt: []
