@@ -285,15 +285,20 @@ def check_output_dir(path: str | os.PathLike[str], option: str = "--out") -> Pat
     parent) that cannot be written. Nothing is created here.
     """
     path = Path(path)
-    probe = _existing_ancestor(path)
-    if probe == path and not path.is_dir():
+    if path.exists() and not path.is_dir():
         raise InputError("must be a directory, but a file of that name exists", file=path, key_path=option)
-    if not probe.is_dir():
-        raise InputError(f"cannot be created: {probe} is a file, not a directory", file=path, key_path=option)
-    if not os.access(probe, os.W_OK | os.X_OK):
-        which = "the folder" if probe == path else f"its parent {probe}"
-        raise InputError(f"cannot be written: {which} is not writable", file=path, key_path=option)
+    _check_writable_folder(path, path, option)
     return path
+
+
+def _check_writable_folder(folder: Path, named: Path, option: str) -> None:
+    """``folder`` exists and can be written, or can be created: else an error naming ``named``."""
+    probe = _existing_ancestor(folder)
+    if not probe.is_dir():
+        raise InputError(f"cannot be created: {probe} is a file, not a directory", file=named, key_path=option)
+    if not os.access(probe, os.W_OK | os.X_OK):
+        which = "the folder" if probe == named else f"the folder {probe}"
+        raise InputError(f"cannot be written: {which} is not writable", file=named, key_path=option)
 
 
 def check_output_file(path: str | os.PathLike[str], option: str = "--out") -> Path:
@@ -305,7 +310,7 @@ def check_output_file(path: str | os.PathLike[str], option: str = "--out") -> Pa
         raise InputError("is not a regular file", file=path, key_path=option)
     if path.exists() and not os.access(path, os.W_OK):
         raise InputError("cannot be written: the file is read-only", file=path, key_path=option)
-    check_output_dir(path.parent if str(path.parent) else Path("."), option)
+    _check_writable_folder(path.parent, path, option)
     return path
 
 

@@ -1,0 +1,340 @@
+"""Hostile input that needs a setup the corpus files cannot hold: special files, output
+locations, results folders, limits raised through the environment, and the real
+command's time and memory on the worst cases.
+
+Every case goes through the command line and must exit 2 with the file (or option),
+the key path and the culprit, before any work starts and without a traceback.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import re
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+import yaml
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from bayesarb import cli
+from bayesarb.fileio import INCOMPLETE_MARKER, _expanded_size, _Loader, mark_incomplete, parse_yaml
+from bayesarb.limits import LIMITS
+
+CORPUS = Path(__file__).parent / "bad_input"
+OK = CORPUS / "ok"
+ROOT = Path(__file__).parent.parent
+
+
+def _cli(capsys: pytest.CaptureFixture[str], *argv: str) -> tuple[int, str]:
+    code = cli.main(list(argv))
+    out, err = capsys.readouterr()
+    message = out + err
+    assert "Traceback" not in message and "internal error" not in message, message
+    return code, message
+
+
+# -- input files that are not regular files, or too large ------------------------------------
+
+
+def test_a_fifo_is_refused_without_blocking(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    fifo = tmp_path / "scenario.yaml"
+    os.mkfifo(fifo)  # nobody writes to it: opening it for reading would block forever
+    code, message = _cli(capsys, "validate", str(fifo))
+    assert code == 2 and str(fifo) in message and "FIFO" in message and "not a regular file" in message
+
+
+@pytest.mark.skipif(not Path("/dev/zero").exists(), reason="no /dev/zero")
+def test_dev_zero_is_refused_without_reading(capsys: pytest.CaptureFixture[str]) -> None:
+    code, message = _cli(capsys, "validate", "/dev/zero")
+    assert code == 2 and "/dev/zero" in message and "character device" in message
+
+
+def test_a_file_over_the_size_limit_names_the_limit_and_its_variable(
+        tmp_path: Path, capsys: pytest.CaptureFixture[str], monkeypatch: pytest.MonkeyPatch) -> None:
+    big = tmp_path / "big.yaml"
+    big.write_text("# padding\n" * 300)  # 3,000 bytes
+    monkeypatch.setenv("BAYESARB_MAX_FILE_BYTES", "2000")
+    code, message = _cli(capsys, "validate", str(big))
+    assert code == 2 and "big.yaml" in message and "3,000" in message and "2,000" in message
+    assert "BAYESARB_MAX_FILE_BYTES" in message
+    monkeypatch.setenv("BAYESARB_MAX_FILE_BYTES", "4000")  # raised: the file is read (and is empty YAML)
+    code, message = _cli(capsys, "validate", str(big))
+    assert code == 2 and "empty" in message
+
+
+def test_a_limit_variable_that_is_not_a_number_is_bad_input(
+        capsys: pytest.CaptureFixture[str], monkeypatch: pytest.MonkeyPatch) -> None:
+    monkeypatch.setenv("BAYESARB_MAX_TICKS", "lots")
+    code, message = _cli(capsys, "validate", str(OK / "scenario.yaml"))
+    assert code == 2 and "BAYESARB_MAX_TICKS" in message and "'lots'" in message
+
+
+def test_raising_the_ticks_limit_admits_a_long_episode(
+        tmp_path: Path, capsys: pytest.CaptureFixture[str], monkeypatch: pytest.MonkeyPatch) -> None:
+    text = (OK / "scenario.yaml").read_text().replace("time_limit: 5", "time_limit: 20000")
+    path = OK.parent / "ok" / "long.yaml"  # beside the networks it refers to
+    try:
+        path.write_text(text)
+        code, message = _cli(capsys, "validate", str(path))
+        assert code == 2 and "200,000" in message and "100,000" in message and "BAYESARB_MAX_TICKS" in message
+        monkeypatch.setenv("BAYESARB_MAX_TICKS", "300000")
+        code, message = _cli(capsys, "validate", str(path))
+        assert code == 0, message
+    finally:
+        path.unlink(missing_ok=True)
+
+
+# -- output locations, checked before any work -------------------------------------------
+
+
+@pytest.fixture()
+def no_work(monkeypatch: pytest.MonkeyPatch) -> list[str]:
+    """Record any episode or trial run: a bad output location must stop the command first."""
+    calls: list[str] = []
+    from bayesarb.commands import compare, run
+
+    def episode(*args: object, **kw: object) -> None:
+        calls.append("episode")
+        raise AssertionError("the episode ran before the output location was checked")
+
+    def trials(*args: object, **kw: object) -> None:
+        calls.append("trials")
+        raise AssertionError("the trials ran before the output location was checked")
+
+    monkeypatch.setattr(run, "run_episode", episode)
+    monkeypatch.setattr(compare, "run_trials", trials)
+    return calls
+
+
+def _out_cases(tmp_path: Path) -> dict[str, tuple[Path, str]]:
+    taken = tmp_path / "taken"
+    taken.write_text("a file\n")
+    return {"onto a file": (taken, "a file of that name exists"),
+            "under a file": (taken / "results", "is a file, not a directory")}
+
+
+@pytest.mark.parametrize("command", ["run", "compare"])
+@pytest.mark.parametrize("where", ["onto a file", "under a file"])
+def test_out_is_checked_before_the_run(command: str, where: str, tmp_path: Path, no_work: list[str],
+                                       capsys: pytest.CaptureFixture[str]) -> None:
+    out, needle = _out_cases(tmp_path)[where]
+    code, message = _cli(capsys, command, str(OK / "scenario.yaml"), "--out", str(out))
+    assert code == 2 and str(out) in message and "--out" in message and needle in message
+    assert no_work == []
+
+
+@pytest.mark.skipif(os.geteuid() == 0, reason="root can write into any folder")
+def test_out_in_an_unwritable_folder_is_checked_before_the_run(tmp_path: Path, no_work: list[str],
+                                                                capsys: pytest.CaptureFixture[str]) -> None:
+    locked = tmp_path / "locked"
+    locked.mkdir(mode=0o500)
+    try:
+        code, message = _cli(capsys, "run", str(OK / "scenario.yaml"), "--out", str(locked / "results"))
+        assert code == 2 and "not writable" in message and no_work == []
+    finally:
+        locked.chmod(0o700)
+
+
+def test_draw_out_onto_a_folder_is_refused(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    folder = tmp_path / "net.dot"
+    folder.mkdir()
+    code, message = _cli(capsys, "draw", str(OK / "bn.yaml"), "--out", str(folder))
+    assert code == 2 and "net.dot" in message and "directory of that name exists" in message
+    code, message = _cli(capsys, "draw", str(OK / "bn.yaml"), "--out", str(tmp_path / "taken" / "x.dot"))
+    assert code == 0  # a missing folder is created
+    (tmp_path / "file").write_text("x")
+    code, message = _cli(capsys, "draw", str(OK / "bn.yaml"), "--out", str(tmp_path / "file" / "x.dot"))
+    assert code == 2 and "is a file, not a directory" in message
+
+
+# -- results folders that lie -------------------------------------------------------------
+
+
+def _finished_folder(folder: Path) -> Path:
+    """A minimal complete results folder (what ``compare --out`` writes, without traces)."""
+    folder.mkdir(parents=True)
+    arms = {arm: {"success_rate": rate, "ci95": [rate - 0.1, rate + 0.1], "trials": 10, "successes": int(10 * rate)}
+            for arm, rate in (("baseline", 0.5), ("proposed", 0.8))}
+    (folder / "summary.json").write_text(json.dumps({"scenario": "x", "trials": 10, "seed": 0, "arms": arms}))
+    return folder
+
+
+def test_plot_draws_a_complete_folder(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    res = _finished_folder(tmp_path / "res")
+    code, message = _cli(capsys, "plot", str(res))
+    assert code == 0 and (res / "fig2_success.png").exists(), message
+
+
+def test_plot_refuses_a_folder_marked_incomplete(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    res = _finished_folder(tmp_path / "res")  # an earlier comparison finished here ...
+    mark_incomplete(res, "bayesarb compare started writing here and has not finished")  # ... a new one did not
+    code, message = _cli(capsys, "plot", str(res))
+    assert code == 2 and str(res) in message and "marked incomplete" in message and INCOMPLETE_MARKER in message
+    assert not list(res.glob("*.png"))
+
+
+def test_plot_refuses_a_folder_without_its_summary(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    res = tmp_path / "res"
+    res.mkdir()
+    (res / "trials.partial.jsonl").write_text("{}\n")
+    code, message = _cli(capsys, "plot", str(res))
+    assert code == 2 and "holds no summary.json" in message and not list(res.glob("*.png"))
+
+
+@pytest.mark.parametrize("bad", ["missing", "incomplete", "a file"])
+def test_plot_checks_same_direction_folders_before_writing_any_figure(
+        bad: str, tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    res = _finished_folder(tmp_path / "res")
+    other = tmp_path / "other"
+    if bad == "incomplete":
+        _finished_folder(other)
+        mark_incomplete(other)
+    elif bad == "a file":
+        other.write_text("x")
+    code, message = _cli(capsys, "plot", str(res), "--same-direction", str(other))
+    assert code == 2 and str(other) in message
+    assert not list(res.glob("*.png")), "a figure was written before the bad argument was refused"
+
+
+def test_plot_out_onto_a_file_writes_nothing(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    res = _finished_folder(tmp_path / "res")
+    (tmp_path / "taken").write_text("x")
+    code, message = _cli(capsys, "plot", str(res), "--out", str(tmp_path / "taken"))
+    assert code == 2 and "--out" in message and not list(res.glob("*.png"))
+
+
+def test_an_interrupted_compare_over_a_finished_one_leaves_a_folder_plot_refuses(
+        monkeypatch: pytest.MonkeyPatch, tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    from test_experiment_fakes import FakeController, write_fake_scenario
+
+    from bayesarb import experiment
+
+    class Interrupted(FakeController):
+        def run(self, seed: int, trace: bool = False, on_tick: object = None):  # type: ignore[no-untyped-def]
+            if self.runs >= 2:
+                raise KeyboardInterrupt
+            return super().run(seed, trace, on_tick)
+
+    path = write_fake_scenario(tmp_path / "sc")
+    out = tmp_path / "results"
+    monkeypatch.setattr(experiment, "_default_factory", lambda sc, arm: FakeController(sc, arm))
+    assert cli.main(["compare", str(path), "--trials", "3", "--jobs", "1", "--no-progress", "--out", str(out)]) == 0
+    assert (out / "summary.json").exists() and not (out / INCOMPLETE_MARKER).exists()
+    monkeypatch.setattr(experiment, "_default_factory", lambda sc, arm: Interrupted(sc, arm))
+    assert cli.main(["compare", str(path), "--trials", "5", "--jobs", "1", "--no-progress", "--out", str(out)]) == 130
+    capsys.readouterr()
+    assert (out / "summary.json").exists() and (out / INCOMPLETE_MARKER).exists()  # the old summary is still there
+    code, message = _cli(capsys, "plot", str(out))
+    assert code == 2 and "marked incomplete" in message and not list(out.glob("*.png"))
+
+
+# -- the YAML loader, against independent counts ------------------------------------------
+
+
+def _count_expanded(value: object) -> int:
+    """Nodes of a constructed document: one per scalar, list and mapping, keys included."""
+    if isinstance(value, dict):
+        return 1 + sum(1 + _count_expanded(v) for v in value.values())
+    if isinstance(value, list):
+        return 1 + sum(_count_expanded(v) for v in value)
+    return 1
+
+
+@st.composite
+def aliased_documents(draw: st.DrawFn) -> str:
+    """A document of anchored lists, each made of scalars and aliases of earlier anchors."""
+    lines = []
+    for i in range(draw(st.integers(1, 6))):
+        items = [str(draw(st.integers(0, 9))) if i == 0 or draw(st.booleans()) else f"*a{draw(st.integers(0, i - 1))}"
+                 for _ in range(draw(st.integers(1, 4)))]
+        lines.append(f"k{i}: &a{i} [{', '.join(items)}]")
+    return "\n".join(lines) + "\n"
+
+
+@settings(max_examples=60, deadline=None)
+@given(aliased_documents())
+def test_the_expanded_node_count_is_the_count_of_the_built_document(text: str) -> None:
+    loader = _Loader(text)
+    node = loader.get_single_node()
+    counted = _expanded_size(node, 10**9)
+    assert counted == _count_expanded(yaml.safe_load(text))
+
+
+@given(st.integers(-10**12, 10**12))
+def test_integers_read_as_written(n: int) -> None:
+    assert parse_yaml(f"v: {n}")["v"] == n
+    assert parse_yaml(f"v: 0{abs(n)}")["v"] == abs(n)  # YAML 1.2: a leading zero is decimal, not octal
+
+
+@given(st.sampled_from(["yes", "no", "on", "off", "y", "n"]), st.sampled_from([str.lower, str.upper, str.title]))
+def test_yaml_1_1_booleans_stay_the_strings_written(word: str, case: object) -> None:
+    written = case(word)  # type: ignore[operator]
+    assert parse_yaml(f"states: [{written}]")["states"] == [written]
+
+
+def test_true_false_null_and_floats_are_still_read() -> None:
+    doc = parse_yaml("a: true\nb: False\nc: ~\nd: 1.5e3\ne: .inf\nf: 0x1F\ng: 0o17\n")
+    assert doc == {"a": True, "b": False, "c": None, "d": 1500.0, "e": float("inf"), "f": 31, "g": 15}
+
+
+def test_a_duplicate_key_names_both_lines_but_a_merge_may_be_overridden() -> None:
+    from bayesarb.errors import InputError
+
+    with pytest.raises(InputError, match=r"line 3.*duplicate key 'x' \(first at line 1\)"):
+        parse_yaml("x: 1\ny: 2\nx: 3\n")
+    assert parse_yaml("b: &b {x: 1, y: 2}\nm: {<<: *b, x: 5}\n")["m"] == {"x": 5, "y": 2}
+
+
+# -- limits are documented ------------------------------------------------------------------
+
+
+def test_every_limit_is_in_docs_limits_md_with_its_value_and_variable() -> None:
+    doc = (ROOT / "docs" / "limits.md").read_text(encoding="utf-8")
+    for lim in LIMITS.values():
+        row = next((line for line in doc.splitlines() if line.startswith(f"| {lim.name} |")), None)
+        assert row is not None, f"docs/limits.md has no row for {lim.name!r}"
+        assert f"{lim.default:,}" in row, f"{lim.name}: default {lim.default:,} missing from {row!r}"
+        assert (lim.env or "none") in row, f"{lim.name}: variable missing from {row!r}"
+
+
+# -- the real command: exit code, time and memory on the worst cases -----------------------------
+
+
+HEAVY_CASES = [
+    (["validate", str(CORPUS / "scenario_alias_bomb.yaml")], "aliases expanded"),
+    (["run", str(CORPUS / "scenario_time_limit_huge.yaml")], "ticks per episode"),
+    (["compare", str(OK / "scenario.yaml"), "--trials", "1000000000"], "trials per command"),
+    (["validate", str(CORPUS / "bayes_too_many_cells.yaml")], "CPT cells"),
+    (["validate", "/dev/zero"], "character device"),
+]
+
+
+# one wrapper process runs the command and reports its exit code, output, wall time and
+# peak memory (the children's ru_maxrss, which counts the command alone)
+_MEASURE = """
+import json, resource, subprocess, sys, time
+t = time.monotonic()
+proc = subprocess.run([sys.executable, "-m", "bayesarb", *sys.argv[1:]], capture_output=True, text=True, timeout=60)
+print(json.dumps({"code": proc.returncode, "message": proc.stdout + proc.stderr, "wall": time.monotonic() - t,
+                  "peak_kib": resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss}))
+"""
+
+
+@pytest.mark.parametrize("argv, needle", HEAVY_CASES, ids=lambda v: v if isinstance(v, str) else v[0])
+def test_the_real_command_refuses_quickly_and_small(argv: list[str], needle: str) -> None:
+    proc = subprocess.run([sys.executable, "-c", _MEASURE, *argv], capture_output=True, text=True, timeout=90)
+    got = json.loads(proc.stdout)
+    assert got["code"] == 2, got["message"]
+    assert needle in got["message"] and "Traceback" not in got["message"]
+    assert got["wall"] < 10, f"took {got['wall']:.1f} s"
+    assert got["peak_kib"] < 500 * 1024, f"peak memory {got['peak_kib'] / 1024:.0f} MiB"
+
+
+def test_messages_name_the_limit_in_words_a_user_can_search_for() -> None:
+    for lim in LIMITS.values():
+        assert re.fullmatch(r"[a-zA-Z ]+", lim.name), lim.name
+        assert lim.env is None or re.fullmatch(r"BAYESARB_MAX_[A-Z_]+", lim.env), lim.env
