@@ -82,7 +82,7 @@ _ALL = (
     Limit("trials per command", 100_000, "trials per arm",
           "every trial is a whole episode and its seed and summary are kept in memory",
           "BAYESARB_MAX_TRIALS"),
-    Limit("fixed positions", 1_000, "fixed cylinders",
+    Limit("fixed positions", 1_000, "fixed cylinders (or inner walls)",
           "every cylinder is tested against every ray at every tick", "BAYESARB_MAX_POSITIONS"),
     Limit("rays per sensor", 64, "rays per sensor",
           "every ray is cast at every tick; 2 rays per IR sensor are the default",

@@ -18,6 +18,7 @@ from typing import Any
 
 from bayesarb.hookspecs import hookimpl
 
+from ._params import build
 from .behaviors import FollowLight, GoStraight, TurnLeft, TurnRight
 from .motions import Still, Straight, Waypoints, Wander, make_motion
 from .perception import EVIDENCE_NODES, PROPOSITIONS, KheperaPerception, make_perception
@@ -52,10 +53,20 @@ def bayesarb_register_sensors(register: Any) -> None:
     register("light", make_light, size=8, full_scale=1023.0, description="ambient light, 0..1023, larger = brighter")
 
 
+def _behavior_factory(cls: type) -> Any:
+    """A factory that checks parameter names ("did you mean"), types and ranges."""
+
+    def factory(**params: Any) -> Any:
+        return build(cls, "behavior", cls.name, params)
+
+    factory.__doc__ = cls.__doc__
+    return factory
+
+
 @hookimpl
 def bayesarb_register_behaviors(register: Any) -> None:
     for cls in (GoStraight, TurnLeft, TurnRight, FollowLight):
-        register(cls.name, cls, description=(cls.__doc__ or "").strip().splitlines()[0])
+        register(cls.name, _behavior_factory(cls), description=(cls.__doc__ or "").strip().splitlines()[0])
 
 
 @hookimpl

@@ -20,6 +20,7 @@ from typing import Any
 import numpy as np
 
 from bayesarb.bayesnet import Evidence
+from bayesarb.errors import InputError
 from bayesarb.interfaces import Percept, Perception
 
 from ._params import build, in_range
@@ -131,7 +132,7 @@ class KheperaPerception(Perception):
         self.floor = float(floor)
         sensors = [int(i) for i in near_sensors]
         if not sensors or any(i < 0 or i > 7 for i in sensors):
-            raise ValueError(f"near_sensors must list IR sensor indices 0..7, got {near_sensors!r}")
+            raise InputError(f"must list IR sensor indices 0..7, got {list(near_sensors)!r}", key_path=["near_sensors"])
         self.near_sensors = np.array(sorted(set(sensors)))
         self._near_list = self.near_sensors.tolist()
         self._history: deque[np.ndarray] = deque(maxlen=self.window + 1)

@@ -128,8 +128,7 @@ class IRSensor(_NoisySensor):
     def __init__(self, noise: float = 0.05, noise_model: str = "uniform", rays: int = 2,
                  aperture_deg: float = 15.0, body_radius: float | None = None) -> None:
         super().__init__(noise, noise_model, body_radius)
-        if int(rays) < 1:
-            raise ValueError(f"rays must be at least 1, got {rays!r}")
+        in_range("rays", rays, 1)
         limit("rays per sensor").check(int(rays), what="rays", key_path=["rays"])
         self.rays = int(rays)
         a = math.radians(in_range("aperture_deg", aperture_deg, 0, 180))
