@@ -152,6 +152,8 @@ CASES += [
                                                          "did you mean 'turn_distance'")),
     Case("scenario_parameters_typo.yaml", "validate", ("scenario_parameters_typo.yaml: controller.parameters.thetta",
                                                        "did you mean 'theta'")),
+    Case("scenario_behavior_param_typo.yaml", "validate", ("controller.behavior_params.go_straight.sped",
+                                                           "did you mean 'speed'")),
     Case("bayes_empty_states.yaml", "validate", ("nodes[0] (rain).states", "non-empty")),
     Case("bayes_boolean_states.yaml", "validate", ("nodes[0] (rain).states[0]", "got True", "quote it")),
     Case("scenario_region_outside.yaml", "validate", ("static_obstacles.region", "outside the 1.0 x 1.0 m arena")),

@@ -26,6 +26,7 @@ from .errors import InputError
 from .limits import limit
 
 __all__ = [
+    "regular_file",
     "read_text",
     "load_yaml",
     "check_output_dir",
@@ -47,6 +48,26 @@ _KIND_OF_MODE = (
 )
 
 
+def regular_file(path: str | os.PathLike[str], error: type[InputError] = InputError) -> os.stat_result:
+    """``os.stat`` of ``path``, which must be a regular file: else ``error`` saying what it is
+    (not found, a directory, a FIFO, a device). Nothing is opened, so nothing blocks."""
+    path = Path(path)
+    try:
+        info = os.stat(path)
+    except FileNotFoundError:
+        raise error("file not found", file=path) from None
+    except NotADirectoryError:
+        raise error("file not found (a part of the path is a file, not a directory)", file=path) from None
+    except OSError as exc:
+        raise error(f"cannot read: {exc.strerror or exc}", file=path) from None
+    if stat.S_ISDIR(info.st_mode):
+        raise error("is a directory, not a file", file=path)
+    if not stat.S_ISREG(info.st_mode):
+        kind = next((name for test, name in _KIND_OF_MODE if test(info.st_mode)), "not a regular file")
+        raise error(f"is {kind}, not a regular file", file=path)
+    return info
+
+
 def read_text(path: str | os.PathLike[str], error: type[InputError] = InputError) -> str:
     """The text of a regular file of at most the ``file size`` limit, decoded as UTF-8.
 
@@ -56,19 +77,7 @@ def read_text(path: str | os.PathLike[str], error: type[InputError] = InputError
     A UTF-8 byte-order mark is dropped.
     """
     path = Path(path)
-    try:
-        info = os.stat(path)
-    except FileNotFoundError:
-        raise error("file not found", file=path) from None
-    except NotADirectoryError:
-        raise error("file not found (a part of the path is a file, not a folder)", file=path) from None
-    except OSError as exc:
-        raise error(f"cannot read: {exc.strerror or exc}", file=path) from None
-    if stat.S_ISDIR(info.st_mode):
-        raise error("is a directory, not a file", file=path)
-    if not stat.S_ISREG(info.st_mode):
-        kind = next((name for test, name in _KIND_OF_MODE if test(info.st_mode)), "not a regular file")
-        raise error(f"is {kind}, not a regular file", file=path)
+    info = regular_file(path, error)
     size_limit = limit("file size")
     size_limit.check(info.st_size, what="the file size", file=path)
     bound = size_limit.value

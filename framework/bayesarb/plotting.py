@@ -26,7 +26,7 @@ import numpy as np
 
 from .errors import InputError
 from .control import starts_avoidance
-from .fileio import check_output_dir, results_incomplete
+from .fileio import check_output_dir, read_text, regular_file, results_incomplete
 from .scenario import segment_distance
 
 __all__ = [
@@ -119,19 +119,17 @@ def _scene_from_scenario(res: ResultsFolder, seed: int) -> Scene:
 
 
 def _read_json(path: Path) -> Any:
+    if not path.exists():
+        raise PlotInputError("not found: is this a results folder written by 'bayesarb compare --out'?", file=path)
     try:
-        return json.loads(path.read_text(encoding="utf-8"))
-    except FileNotFoundError:
-        raise PlotInputError("not found: is this a results folder written by 'bayesarb compare --out'?",
-                             file=path) from None
-    except (OSError, UnicodeDecodeError) as exc:
-        raise PlotInputError(f"cannot read: {exc}", file=path) from None
+        return json.loads(read_text(path, PlotInputError))
     except json.JSONDecodeError as exc:
         raise PlotInputError(f"invalid JSON: line {exc.lineno}, column {exc.colno}: {exc.msg}", file=path) from None
 
 
 def _read_jsonl(path: Path) -> list[dict[str, Any]]:
     rows = []
+    regular_file(path, PlotInputError)  # a FIFO or a device would block or never end
     try:
         text = path.read_text(encoding="utf-8")
     except (OSError, UnicodeDecodeError) as exc:
