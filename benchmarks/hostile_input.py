@@ -296,6 +296,38 @@ def build_cases(d: Path) -> list[Case]:
         d, "k4_onoff.yaml", "nodes:\n  - {name: lamp, states: [on, off], cpt: [0.25, 0.75]}\n"), "--evidence", "lamp=off"],
         ("evidence: lamp=off",), code=0))
 
+    # more, written without looking at the loaders again
+    add(Case(3, "time_limit as a string", ["validate", v("m_tl_str.yaml", ("time_limit: 4", 'time_limit: "60"'))],
+             ("m_tl_str.yaml", "time_limit", "'60'")))
+    add(Case(3, "a robot larger than the arena", ["validate", v("m_big_robot.yaml", ("  max_speed: 0.1", "  max_speed: 0.1\n  diameter: 5"))],
+             ("m_big_robot.yaml", "robot.start", "outside the arena")))
+    add(Case(3, "a goal area covering the start", ["validate", v("m_goal_huge.yaml", ("goal: {x: 1.05, y: 0.85, radius: 0.1}",
+                                                                               "goal: {x: 1.05, y: 0.85, radius: 5}"))],
+             ("m_goal_huge.yaml", "robot.start", "goal area")))
+    add(Case(2, "50 big obstacles in a small pen", ["validate", v("m_crowd.yaml", ("goal: {x: 1.05", "  - {count: 50, diameter: 0.4}\ngoal: {x: 1.05"))],
+             ("m_crowd.yaml", "moving_obstacles[2].start", "too crowded")))
+    add(Case(1, "sensor noise 2", ["validate", v("m_noise2.yaml", append="sensors:\n  ir: {noise: 2}\n")],
+             ("m_noise2.yaml", "sensors.ir.noise", "2")))
+    add(Case(4, "noise given twice to a sensor", ["validate", v("m_noise_twice.yaml", append="sensors:\n  ir: {params: {noise: 0.5}}\n")],
+             ("m_noise_twice.yaml", "sensors.ir.params.noise", "sensors.ir.noise")))
+    add(Case(4, "near_sensors a string", ["validate", v("m_near_str.yaml", append="  perception_params: {near_sensors: abc}\n")],
+             ("m_near_str.yaml", "controller.perception_params.near_sensors", "'abc'")))
+    add(Case(4, "numeric state names", ["validate", network(d, "m_num_states.yaml", "nodes:\n  - {name: n, states: [1, 2], cpt: [0.5, 0.5]}\n")],
+             ("m_num_states.yaml", "nodes[0] (n).states[0]", "quote")))
+    add(Case(2, "/dev/null as the behavior network", ["validate", v("m_devnull.yaml", ("behavior_network: bn.yaml",
+                                                                                   "behavior_network: /dev/null"))],
+             ("m_devnull.yaml", "/dev/null", "character device")))
+    add(Case(2, "a symlink to /dev/zero", ["validate", "zero_link.yaml"], ("zero_link.yaml", "character device"),
+             setup=lambda p: os.symlink("/dev/zero", p / "zero_link.yaml")))
+    add(Case(1, "--seed 1e3", ["run", base, "--seed", "1e3"], ("--seed", "1e3")))
+    add(Case(1, "--trials 0x10", ["compare", base, "--trials", "0x10"], ("--trials", "0x10")))
+    add(Case(1, "plot --out under a file", ["plot", "res_ok2", "--out", "taken.txt/figs"], ("taken.txt", "--out")))
+    finished(d, "res_ok2")
+    weird = d / "res_dir_summary"
+    weird.mkdir()
+    (weird / "summary.json").mkdir()
+    add(Case(5, "summary.json is a directory", ["plot", "res_dir_summary"], ("res_dir_summary", "summary.json")))
+
     # kind 5: folders that lie
     res = finished(d, "res_incomplete")
     (res / "INCOMPLETE").write_text("interrupted\n")

@@ -38,12 +38,17 @@ def _integer(minimum: int, limit_name: str | None = None, maximum: int | None = 
         if maximum is not None and value > maximum:
             raise argparse.ArgumentTypeError(f"must be at most {maximum}, got {value}")
         if limit_name is not None:
+            from .errors import InputError
             from .limits import limit  # light: the limits table only
 
             lim = limit(limit_name)
-            if value > lim.value:
+            try:
+                bound = lim.value
+            except InputError as exc:  # the variable that raises the limit is itself bad
+                raise argparse.ArgumentTypeError(str(exc)) from None
+            if value > bound:
                 raise argparse.ArgumentTypeError(
-                    f"{value:,} is above the limit of {lim.value:,} {lim.unit} ({lim.name}; {lim.how_to_raise()})")
+                    f"{value:,} is above the limit of {bound:,} {lim.unit} ({lim.name}; {lim.how_to_raise()})")
         return value
 
     parse.__name__ = "integer"

@@ -65,7 +65,7 @@ def located(file: object, key_path: str, what: str = "") -> Iterator[None]:
     try:
         yield
     except InputError as exc:
-        if exc.file:
+        if exc.file or isinstance(exc, ModelError):  # located already, or about a network, not the parameters
             raise
         inner = exc.key_path
         if not inner and isinstance(exc, UnknownNameError):
@@ -110,6 +110,9 @@ class Controller:
             spec = scenario.sensors.get(name)
             params = dict(spec.params) if spec is not None else {}
             item = host.get("sensor", name, key_path=f"sensors.{name}", **where)
+            if "noise" in params:  # the control loop passes the noise itself
+                raise ScenarioError(f"the noise is set by sensors.{name}.noise (or the scenario's noise), "
+                                    "not among the sensor's params", file=src, key_path=f"sensors.{name}.params.noise")
             with located(src, f"sensors.{name}.params", f"sensor '{name}'"):
                 self.sensors[name] = item.factory(noise=scenario.sensor_noise(name), **params)
         for i, mspec in enumerate(scenario.moving_obstacles):
