@@ -338,3 +338,72 @@ def test_messages_name_the_limit_in_words_a_user_can_search_for() -> None:
     for lim in LIMITS.values():
         assert re.fullmatch(r"[a-zA-Z ]+", lim.name), lim.name
         assert lim.env is None or re.fullmatch(r"BAYESARB_MAX_[A-Z_]+", lim.env), lim.env
+
+
+# -- properties of the schema checks, against hand-computed truth ----------------------------
+
+
+def _valid_doc() -> dict:
+    doc = yaml.safe_load((OK / "scenario.yaml").read_text())
+    doc["controller"]["behavior_network"] = str(OK / "bn.yaml")
+    doc["controller"]["bayesian_network"] = str(OK / "bayes.yaml")
+    doc["controller"]["perception_params"] = {"near_threshold": 150, "softness": 40.0}
+    doc["sensors"] = {"ir": {"noise": 0.02, "params": {"aperture_deg": 12.5}}}
+    return doc
+
+
+def _numeric_paths(doc: object, prefix: tuple = ()) -> list[tuple]:
+    items = doc.items() if isinstance(doc, dict) else enumerate(doc) if isinstance(doc, list) else []
+    out: list[tuple] = []
+    for key, value in items:
+        if isinstance(value, (int, float)) and not isinstance(value, bool):
+            out.append(prefix + (key,))
+        out.extend(_numeric_paths(value, prefix + (key,)))
+    return out
+
+
+@settings(max_examples=80, deadline=None)
+@given(st.data())
+def test_a_non_finite_number_anywhere_is_refused_at_its_key_path(data: st.DataObject) -> None:
+    from bayesarb.errors import ScenarioError, format_key_path
+    from bayesarb.scenario import scenario_from_dict
+
+    doc = _valid_doc()
+    path = data.draw(st.sampled_from(_numeric_paths(doc)))
+    bad = data.draw(st.sampled_from([float("nan"), float("inf"), float("-inf")]))
+    target = doc
+    for key in path[:-1]:
+        target = target[key]
+    target[path[-1]] = bad
+    with pytest.raises(ScenarioError) as info:
+        scenario_from_dict(doc, file=OK / "scenario.yaml")
+    assert f": {format_key_path(path)}: must be a finite number" in str(info.value)
+
+
+@settings(max_examples=80, deadline=None)
+@given(x=st.floats(0.05, 0.95), y=st.floats(0.05, 0.95), ox=st.floats(0.05, 0.95), oy=st.floats(0.05, 0.95),
+       d=st.floats(0.02, 0.1))
+def test_fixed_starts_are_refused_exactly_when_the_bodies_overlap(x: float, y: float, ox: float, oy: float,
+                                                                  d: float) -> None:
+    import math
+
+    from bayesarb.errors import ScenarioError
+    from bayesarb.scenario import scenario_from_dict
+
+    doc = _valid_doc()
+    doc["static_obstacles"] = {"positions": []}
+    doc["goal"] = {"x": 0.99, "y": 0.99, "radius": 0.005}
+    doc["robot"] = {"start": {"x": x, "y": y}, "diameter": 0.07}
+    doc["moving_obstacles"] = [{"motion": "still", "diameter": d, "start": {"x": ox, "y": oy}}]
+    inside = all(r <= c <= 1 - r for r, c in ((0.035, x), (0.035, y), (d / 2, ox), (d / 2, oy)))
+    if not inside:
+        return  # the outside-the-arena check answers first
+    overlap = math.hypot(x - ox, y - oy) < 0.035 + d / 2
+    try:
+        scenario_from_dict(doc, file=OK / "scenario.yaml")
+        refused = ""
+    except ScenarioError as exc:
+        refused = str(exc)
+    assert bool(refused) == overlap, refused
+    if overlap:
+        assert "moving_obstacles[0].start" in refused and "overlaps the robot's start" in refused
