@@ -26,6 +26,7 @@ import numpy as np
 
 from .errors import InputError
 from .control import starts_avoidance
+from .fileio import check_output_dir, read_text, regular_file, results_incomplete
 from .scenario import segment_distance
 
 __all__ = [
@@ -119,19 +120,17 @@ def _scene_from_scenario(res: ResultsFolder, seed: int) -> Scene:
 
 
 def _read_json(path: Path) -> Any:
+    if not path.exists():
+        raise PlotInputError("not found: is this a results folder written by 'bayesarb compare --out'?", file=path)
     try:
-        return json.loads(path.read_text(encoding="utf-8"))
-    except FileNotFoundError:
-        raise PlotInputError("not found: is this a results folder written by 'bayesarb compare --out'?",
-                             file=path) from None
-    except (OSError, UnicodeDecodeError) as exc:
-        raise PlotInputError(f"cannot read: {exc}", file=path) from None
+        return json.loads(read_text(path, PlotInputError))
     except json.JSONDecodeError as exc:
         raise PlotInputError(f"invalid JSON: line {exc.lineno}, column {exc.colno}: {exc.msg}", file=path) from None
 
 
 def _read_jsonl(path: Path) -> list[dict[str, Any]]:
     rows = []
+    regular_file(path, PlotInputError)  # a FIFO or a device would block or never end
     try:
         text = path.read_text(encoding="utf-8")
     except (OSError, UnicodeDecodeError) as exc:
@@ -156,6 +155,9 @@ def load_results(folder: str | Path) -> ResultsFolder:
         raise PlotInputError("results folder not found", file=path)
     if not path.is_dir():
         raise PlotInputError("not a folder (give the folder 'bayesarb compare --out' wrote)", file=path)
+    why = results_incomplete(path)
+    if why is not None:
+        raise PlotInputError(f"{why}; nothing is plotted from an incomplete results folder", file=path)
     summary = _read_json(path / "summary.json")
     if not isinstance(summary, dict):
         raise PlotInputError("must be a JSON object", file=path / "summary.json")
@@ -452,9 +454,20 @@ def pick_trajectory_seed(res: ResultsFolder, arm: str = "proposed") -> int | Non
 
 def plot_results(folder: str | Path, out: str | Path | None = None,
                  same_direction: Sequence[str | Path] = ()) -> tuple[list[Path], list[str]]:
-    """Write every figure the folder supports; return (files written, notes on what was skipped)."""
+    """Write every figure the folder supports; return (files written, notes on what was skipped).
+
+    Every folder (the results and each ``same_direction`` one) and the output location are
+    checked before the first figure is written: a bad argument leaves no figure behind.
+    """
     res = load_results(folder)
-    out_dir = Path(out) if out is not None else res.path
+    out_dir = check_output_dir(out) if out is not None else check_output_dir(res.path, "RESULTS_DIR")
+    cases = []
+    for d in same_direction:
+        other = load_results(d)
+        s = pick_trajectory_seed(other)
+        if s is None:
+            raise PlotInputError("holds no trace of the proposed arm (run compare with --out)", file=other.path)
+        cases.append((f"{other.name}, seed {s}", other.traces[("proposed", s)], other.scene(s)))
     written: list[Path] = []
     notes: list[str] = []
     reference = PAPER_REFERENCE if res.summary.get("scenario") == "paper" else None
@@ -472,13 +485,6 @@ def plot_results(folder: str | Path, out: str | Path | None = None,
     else:
         written.append(plot_trajectory(res.traces[("proposed", seed4)], res.scene(seed4),
                                        out_dir / "fig4_trajectory.png", f"{res.name}, proposed, seed {seed4}"))
-    cases = []
-    for d in same_direction:
-        other = load_results(d)
-        s = pick_trajectory_seed(other)
-        if s is None:
-            raise PlotInputError("holds no trace of the proposed arm (run compare with --out)", file=other.path)
-        cases.append((f"{other.name}, seed {s}", other.traces[("proposed", s)], other.scene(s)))
     if cases:
         written.append(plot_same_direction(cases, out_dir / "fig5_same_direction.png"))
     else:
