@@ -139,6 +139,14 @@ def test_out_in_an_unwritable_folder_is_checked_before_the_run(tmp_path: Path, n
         locked.chmod(0o700)
 
 
+@pytest.mark.skipif(not Path("/proc/self").is_dir(), reason="needs a /proc file system")
+def test_out_in_a_folder_that_refuses_files_is_checked_before_the_run(no_work: list[str],
+                                                                      capsys: pytest.CaptureFixture[str]) -> None:
+    # /proc passes the permission-bit test even as root, yet no file can be made there
+    code, message = _cli(capsys, "run", str(OK / "scenario.yaml"), "--out", "/proc/bayesarb-results")
+    assert code == 2 and "/proc" in message and "refuses new files" in message and no_work == []
+
+
 def test_draw_out_onto_a_folder_is_refused(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     folder = tmp_path / "net.dot"
     folder.mkdir()

@@ -305,9 +305,18 @@ def _check_writable_folder(folder: Path, named: Path, option: str) -> None:
     probe = _existing_ancestor(folder)
     if not probe.is_dir():
         raise InputError(f"cannot be created: {probe} is a file, not a directory", file=named, key_path=option)
+    which = "the folder" if probe == named else f"the folder {probe}"
     if not os.access(probe, os.W_OK | os.X_OK):
-        which = "the folder" if probe == named else f"the folder {probe}"
         raise InputError(f"cannot be written: {which} is not writable", file=named, key_path=option)
+    # os.access answers from permission bits, and as root it says yes to read-only mounts and
+    # pseudo file systems (/proc, /sys): only writing a file there tells.
+    try:
+        fd, probe_file = tempfile.mkstemp(prefix=".bayesarb-probe-", dir=probe)
+    except OSError as exc:
+        raise InputError(f"cannot be written: {which} refuses new files ({exc.strerror})",
+                         file=named, key_path=option) from None
+    os.close(fd)
+    os.unlink(probe_file)
 
 
 def check_output_file(path: str | os.PathLike[str], option: str = "--out") -> Path:
