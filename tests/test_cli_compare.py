@@ -90,10 +90,10 @@ def test_out_folder(fake: None, tmp_path: Path, capsys: pytest.CaptureFixture[st
 
 
 class _Crashing(FakeController):
-    def run(self, seed: int, trace: bool = False, on_tick: Any = None) -> Any:
+    def run(self, seed: int, trace: bool = False, on_tick: Any = None, truth: bool = False) -> Any:
         if self.arm == "proposed" and seed == trial_seeds(1, 4)[2]:
             raise RuntimeError("wheel fell off")
-        return super().run(seed, trace, on_tick)
+        return super().run(seed, trace, on_tick, truth)
 
 
 def test_a_crash_names_the_trial_and_keeps_finished_ones(monkeypatch: pytest.MonkeyPatch, tmp_path: Path,

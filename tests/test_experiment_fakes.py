@@ -69,7 +69,7 @@ class FakeController:
     def close(self) -> None:
         pass
 
-    def run(self, seed: int, trace: bool = False, on_tick: Any = None) -> EpisodeResult:
+    def run(self, seed: int, trace: bool = False, on_tick: Any = None, truth: bool = False) -> EpisodeResult:
         self.runs += 1
         s = self.scenario
         arm_index = 0 if self.arm == "baseline" else 1

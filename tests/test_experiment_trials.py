@@ -72,10 +72,10 @@ def test_first_trials_carry_traces(scenario: Any) -> None:
 class _Exploding(FakeController):
     bad_seed: int = -1
 
-    def run(self, seed: int, trace: bool = False, on_tick: Any = None) -> Any:
+    def run(self, seed: int, trace: bool = False, on_tick: Any = None, truth: bool = False) -> Any:
         if self.arm == "proposed" and seed == _Exploding.bad_seed:
             raise ZeroDivisionError("boom")
-        return super().run(seed, trace, on_tick)
+        return super().run(seed, trace, on_tick, truth)
 
 
 def _exploding_factory(scenario: Any, arm: str) -> Any:

@@ -62,6 +62,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--arm", choices=["proposed", "baseline"], default="proposed",
                    help="proposed = with the Bayesian bias; baseline = behavior network alone (β ≡ 0)")
     p.add_argument("--out", default=None, metavar="DIR")
+    p.add_argument("--truth", action="store_true", help="with --out: add the world's true situation (nearest moving and static body) to every trace row")
     _add_json(p)
 
     p = sub.add_parser("compare", help="baseline (β ≡ 0) against proposed, on the same seeds")
@@ -72,6 +73,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--engine", default=None, metavar="NAME")
     p.add_argument("--world", default=None, metavar="NAME")
     p.add_argument("--out", default=None, metavar="DIR")
+    p.add_argument("--truth", action="store_true", help="with --out: add the world's true situation (nearest moving and static body) to every trace row")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     _add_json(p)
 

@@ -75,9 +75,11 @@ class Controller:
         src = scenario.source
         where = {"file": src}
         self.world_item = host.get("world", scenario.world, key_path="world", **where)
-        self.perception = host.get("perception", ctrl.perception, key_path="controller.perception", **where).factory(
-            **ctrl.perception_params
-        )
+        perception_item = host.get("perception", ctrl.perception, key_path="controller.perception", **where)
+        self.perception = perception_item.factory(**ctrl.perception_params)
+        # the ground truth in the perception's own terms, when its kit declares one
+        # (``truth`` metadata: ``factory(scenario)`` with reset/update/states)
+        self.truth_factory = perception_item.metadata.get("truth")
         self.sensors = {}
         for name in self.perception.sensors:
             spec = scenario.sensors.get(name)
@@ -147,7 +149,19 @@ class Controller:
         )
 
     # -- one episode -----------------------------------------------------------------
-    def run(self, seed: int, trace: bool = False, on_tick: Callable[[dict[str, Any]], None] | None = None) -> EpisodeResult:
+    def make_truth(self) -> Any:
+        """A ground-truth tracker for this scenario (the perception kit's ``truth``)."""
+        if self.truth_factory is None:
+            raise ScenarioError(f"perception '{self.scenario.controller.perception}' declares no ground truth "
+                                "(the 'truth' metadata of its registration)", file=self.scenario.source,
+                                key_path="controller.perception")
+        return self.truth_factory(self.scenario)
+
+    def run(self, seed: int, trace: bool = False, on_tick: Callable[[dict[str, Any]], None] | None = None,
+            truth: bool = False) -> EpisodeResult:
+        """One episode from ``seed``. ``trace`` keeps the per-tick rows; ``truth`` adds to
+        each row the world's true situation when the tick's readings were taken (the
+        perception kit's ground truth, ``row["truth"]``)."""
         s = self.scenario
         world = self.make_world()
         obs: Observation = world.reset(int(seed))
@@ -155,6 +169,12 @@ class Controller:
         self.perception.reset()
         rng = np.random.default_rng(np.random.SeedSequence([int(seed), 1]))
         layout = getattr(world, "layout", None)
+        tracker = None
+        if truth:
+            from .scenario import sample_layout
+
+            tracker = self.make_truth()
+            situation = tracker.reset(layout if layout is not None else sample_layout(s, int(seed)), obs)
         radii = {m.name: m.diameter / 2 for m in layout.moving} if layout is not None else {}
         r_robot = s.robot.diameter / 2
         running: str | None = None  # module whose behavior is running
@@ -242,10 +262,14 @@ class Controller:
                     "command": [command.left, command.right],
                     "events": [{"kind": e.kind, "body": e.body, "other": e.other} for e in events],
                 }
+                if tracker is not None:
+                    row["truth"] = situation.to_json()
                 if trace:
                     rows.append(row)
                 if on_tick is not None:
                     on_tick(row)
+            if tracker is not None:
+                situation = tracker.update(obs)
             done = False
             for e in robot_events:
                 if e.kind == "collision":
@@ -277,10 +301,11 @@ class Controller:
 
 
 def run_episode(scenario: Scenario, seed: int | None = None, arm: str = "proposed", trace: bool = False,
-                host: PluginHost | None = None) -> EpisodeResult:
-    """Build a controller for ``scenario`` and run one episode (seed defaults to the scenario's)."""
+                host: PluginHost | None = None, truth: bool = False) -> EpisodeResult:
+    """Build a controller for ``scenario`` and run one episode (seed defaults to the scenario's);
+    ``truth`` adds the ground truth to every trace row."""
     controller = Controller(scenario, arm=arm, host=host)
     try:
-        return controller.run(scenario.seed if seed is None else int(seed), trace=trace)
+        return controller.run(scenario.seed if seed is None else int(seed), trace=trace, truth=truth)
     finally:
         controller.close()

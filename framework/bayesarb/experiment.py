@@ -120,7 +120,7 @@ def trial_seeds(base_seed: int, n: int) -> list[int]:
 
 # -- running trials ---------------------------------------------------------------------
 
-Task = tuple[str, int, int, bool]  # (arm, index, seed, with trace)
+Task = tuple[str, int, int, bool, bool]  # (arm, index, seed, with trace, with ground truth in the trace)
 
 _WORKER: dict[str, Any] = {}
 
@@ -175,12 +175,12 @@ def _run_chunk(tasks: Sequence[Task]) -> tuple[list[TrialResult], dict[str, Any]
     """
     results: list[TrialResult] = []
     controllers = _WORKER["controllers"]
-    for arm, index, seed, want_trace in tasks:
+    for arm, index, seed, want_trace, want_truth in tasks:
         try:
             controller = controllers.get(arm)
             if controller is None:
                 controller = controllers[arm] = _WORKER["factory"](_WORKER["scenario"], arm)
-            episode = controller.run(seed, trace=want_trace)
+            episode = controller.run(seed, trace=want_trace, truth=want_truth)
         except Exception as exc:  # noqa: BLE001 - reported with arm and seed by the parent
             return results, {
                 "arm": arm,
@@ -230,6 +230,7 @@ def run_trials(
     trace_trials: int = 0,
     on_result: Callable[[TrialResult], None] | None = None,
     controller_factory: Callable[[Scenario, str], Any] | None = None,
+    truth: bool = False,
 ) -> list[TrialResult]:
     """Run ``trials`` seeded trials of every arm; return them ordered by (arm, index).
 
@@ -240,7 +241,8 @@ def run_trials(
     starts in both arms, for plots). ``on_result`` is called in this process with each
     result as it arrives (completion order), so a caller can save finished trials before
     a later one fails. ``controller_factory(scenario, arm)`` builds what runs an episode
-    (default: :class:`~bayesarb.control.Controller`); tests pass fakes.
+    (default: :class:`~bayesarb.control.Controller`); tests pass fakes. ``truth`` adds the
+    world's ground truth to every row of those traces.
 
     A trial that raises stops the run: bad input becomes :class:`InputError`, anything
     else :class:`TrialFailed` naming the arm and seed.
@@ -258,7 +260,8 @@ def run_trials(
     base = scenario.seed if seed is None else int(seed)
     seeds = trial_seeds(base, int(trials))
     # interleaved (trial, arm) order: every chunk holds both arms, so the workers stay balanced
-    tasks: list[Task] = [(arm, i, s, i < trace_trials) for i, s in enumerate(seeds) for arm in arms]
+    tasks: list[Task] = [(arm, i, s, i < trace_trials, truth and i < trace_trials)
+                         for i, s in enumerate(seeds) for arm in arms]
     n_jobs = (os.cpu_count() or 1) if jobs is None else int(jobs)
     n_jobs = max(1, min(n_jobs, len(tasks)))
 

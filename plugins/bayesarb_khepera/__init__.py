@@ -7,7 +7,8 @@ Registered items (``docs/robot-kit.md`` describes each):
 * behaviors ``go_straight``, ``turn_left``, ``turn_right``, ``follow_light``;
 * motions ``wander``, ``waypoints``, ``straight``, ``still`` for moving obstacles;
 * perception ``khepera`` (propositions and evidence; its node contract is
-  :data:`bayesarb_khepera.perception.EVIDENCE_NODES`).
+  :data:`bayesarb_khepera.perception.EVIDENCE_NODES`), with its ground truth
+  :class:`bayesarb_khepera.truth.TruthTracker` (the true situation in the same terms).
 
 Everything here needs numpy only.
 """
@@ -22,6 +23,7 @@ from .behaviors import FollowLight, GoStraight, TurnLeft, TurnRight
 from .motions import Still, Straight, Waypoints, Wander, make_motion
 from .perception import EVIDENCE_NODES, PROPOSITIONS, KheperaPerception, make_perception
 from .sensors import SENSOR_ANGLES_DEG, IRSensor, LightSensor, ir_response, make_ir, make_light
+from .truth import Situation, TruthTracker, situation, situation_states
 
 __all__ = [
     "EVIDENCE_NODES",
@@ -39,6 +41,10 @@ __all__ = [
     "Straight",
     "Still",
     "KheperaPerception",
+    "Situation",
+    "TruthTracker",
+    "situation",
+    "situation_states",
     "bayesarb_register_sensors",
     "bayesarb_register_behaviors",
     "bayesarb_register_motions",
@@ -66,5 +72,5 @@ def bayesarb_register_motions(register: Any) -> None:
 
 @hookimpl
 def bayesarb_register_perceptions(register: Any) -> None:
-    register("khepera", make_perception, sensors="ir,light",
+    register("khepera", make_perception, sensors="ir,light", truth=TruthTracker,
              description="IR/light to propositions and Bayesian evidence (EVIDENCE_NODES)")

@@ -71,6 +71,8 @@ def run(args: argparse.Namespace) -> int:
     if args.jobs is not None and args.jobs < 1:
         raise InputError(f"--jobs must be at least 1, got {args.jobs}")
     jobs = args.jobs or os.cpu_count() or 1
+    if args.truth and not args.out:
+        raise InputError("--truth records the ground truth in the traces: it needs --out DIR")
     out = Path(args.out) if args.out else None
     n_traced = min(TRACE_TRIALS, args.trials) if out is not None else 0
 
@@ -87,7 +89,8 @@ def run(args: argparse.Namespace) -> int:
     started = time.perf_counter()
     try:
         results = run_trials(scenario, ARMS, trials=args.trials, seed=seed, jobs=jobs,
-                             progress=not args.no_progress, trace_trials=n_traced, on_result=on_result)
+                             progress=not args.no_progress, trace_trials=n_traced, on_result=on_result,
+                             truth=args.truth)
     except (BayesarbError, KeyboardInterrupt):
         if partial is not None:
             partial.close()

@@ -7,6 +7,7 @@ import json
 from pathlib import Path
 
 from ..control import run_episode
+from ..errors import InputError
 from ..fileio import atomic_write_json, atomic_write_jsonl
 from ..scenario import load_scenario
 
@@ -14,7 +15,9 @@ from ..scenario import load_scenario
 def run(args: argparse.Namespace) -> int:
     scenario = load_scenario(args.scenario).with_overrides(world=args.world, **{"controller.engine": args.engine})
     seed = scenario.seed if args.seed is None else args.seed
-    result = run_episode(scenario, seed=seed, arm=args.arm, trace=args.out is not None)
+    if args.truth and not args.out:
+        raise InputError("--truth records the ground truth in the trace: it needs --out DIR")
+    result = run_episode(scenario, seed=seed, arm=args.arm, trace=args.out is not None, truth=args.truth)
     summary = result.summary
     if args.out:
         out = Path(args.out)
