@@ -32,7 +32,10 @@ def test_json_schema(fake: None, tmp_path: Path, capsys: pytest.CaptureFixture[s
     code, out, _ = _compare(capsys, str(path), "--trials", "20", "--jobs", "1", "--json")
     assert code == 0
     doc = json.loads(out)
-    assert set(doc) == {"scenario", "trials", "seed", "arms", "fisher_p"}
+    assert set(doc) == {"scenario", "trials", "seed", "arms", "fisher_p", "reference", "pairwise"}
+    # two arms: the one pairwise test is the paper's, and Holm over one test changes nothing
+    assert doc["reference"] == "baseline" and [r["arm"] for r in doc["pairwise"]] == ["proposed"]
+    assert doc["pairwise"][0]["fisher_p"] == doc["pairwise"][0]["p_holm"] == doc["fisher_p"]
     assert doc["scenario"] == "fake-pen" and doc["trials"] == 20 and doc["seed"] == 11  # the scenario's seed
     assert set(doc["arms"]) == {"baseline", "proposed"}
     for arm in doc["arms"].values():

@@ -17,6 +17,7 @@ from bayesarb.control import Controller, run_episode
 from bayesarb.errors import UnknownNameError
 from bayesarb.interfaces import (Behavior, BehaviorNetwork, Event, InferenceEngine, MotorCommand, Observation,
                                  Percept, Perception, Pose, Sensor, TickRecord, World)
+import bayesarb_arms
 from bayesarb.plugins import PluginHost
 from bayesarb.scenario import load_scenario
 
@@ -161,6 +162,7 @@ class FakePlugin:
 def host() -> PluginHost:
     h = PluginHost(autoload=False)
     h.register_plugin(FakePlugin(), "fake-plugin")
+    h.register_plugin(bayesarb_arms, "arms")  # the paper's arms are an ordinary plugin
     assert not h.problems
     return h
 

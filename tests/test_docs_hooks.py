@@ -81,6 +81,10 @@ class EveryHook:
     def bayesarb_register_motions(self, register: Any) -> None:
         register("doc-motion", object)
 
+    @bayesarb.hookimpl
+    def bayesarb_register_arms(self, register: Any) -> None:
+        register("doc-arm", object)
+
 
 def test_every_hook_registers_through_the_host_and_shows_in_plugins(capsys: pytest.CaptureFixture[str]) -> None:
     assert {n for n in dir(EveryHook) if n.startswith("bayesarb_")} == set(hook_names())

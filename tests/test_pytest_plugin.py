@@ -40,6 +40,7 @@ from bayesarb.interfaces import (
     World,
 )
 from bayesarb.bayesnet import Evidence
+import bayesarb_arms
 from bayesarb.plugins import PluginHost, reset_host
 from bayesarb.scenario import scenario_from_dict, sample_layout
 
@@ -182,6 +183,7 @@ class FakePlugin:
 def fake_host():
     host = PluginHost(autoload=False)
     host.register_plugin(FakePlugin(), "fakes")
+    host.register_plugin(bayesarb_arms, "arms")  # the paper's arms are an ordinary plugin
     assert host.problems == []
     reset_host(host)
     yield host

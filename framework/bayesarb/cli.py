@@ -59,14 +59,20 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--seed", type=int, default=None)
     p.add_argument("--engine", default=None, metavar="NAME")
     p.add_argument("--world", default=None, metavar="NAME")
-    p.add_argument("--arm", choices=["proposed", "baseline"], default="proposed",
-                   help="proposed = with the Bayesian bias; baseline = behavior network alone (β ≡ 0)")
+    p.add_argument("--arm", default="proposed", metavar="NAME",
+                   help="a registered or scenario-defined arm (proposed = with the Bayesian bias; "
+                   "baseline = behavior network alone, β ≡ 0)")
     p.add_argument("--out", default=None, metavar="DIR")
     p.add_argument("--truth", action="store_true", help="with --out: add the world's true situation (nearest moving and static body) to every trace row")
     _add_json(p)
 
-    p = sub.add_parser("compare", help="baseline (β ≡ 0) against proposed, on the same seeds")
+    p = sub.add_parser("compare", help="arms side by side on the same seeds (default: baseline and proposed)")
     p.add_argument("scenario", metavar="SCENARIO")
+    p.add_argument("--arms", default=None, metavar="A,B,...",
+                   help="registered or scenario-defined arms (default: baseline,proposed; "
+                   "`bayesarb plugins` lists the registered ones)")
+    p.add_argument("--reference", default=None, metavar="ARM",
+                   help="the arm every other is tested against (default: baseline, else the first)")
     p.add_argument("--trials", type=int, default=60)
     p.add_argument("--seed", type=int, default=None)
     p.add_argument("--jobs", type=int, default=None, help="worker processes (default: all cores)")
@@ -80,12 +86,14 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser(
         "plot", help="PNG figures from a results folder",
         description="PNG counterparts of the paper's figures from a 'bayesarb compare --out' folder: "
-        "fig2_success.png (success rates with 95% Wilson intervals), fig3_behaviors_angles.png "
-        "(behaviors and heading of both arms from the same start), fig4_trajectory.png (trajectories "
-        "with the avoidances circled, beside the behavior over time) and, with --same-direction, "
+        "fig2_success.png (success rates with 95% Wilson intervals, a bar per arm), fig3_behaviors_angles.png "
+        "(behaviors and heading of two arms from the same start), fig4_trajectory.png (the second arm's "
+        "trajectory with the avoidances circled, beside the behavior over time) and, with --same-direction, "
         "fig5_same_direction.png.")
     p.add_argument("results", metavar="RESULTS_DIR")
     p.add_argument("--out", default=None, metavar="DIR", help="where to write (default: RESULTS_DIR)")
+    p.add_argument("--arms", default=None, metavar="A,B",
+                   help="the two arms of the per-trial figures 3 and 4 (default: baseline,proposed)")
     p.add_argument("--same-direction", nargs="+", default=[], metavar="DIR",
                    help="compare --out folders of the same-direction scenarios (for example "
                    "same_direction_left.yaml and same_direction_right.yaml): one column each in "
@@ -95,7 +103,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("scenario", metavar="SCENARIO")
     p.add_argument("--seed", type=int, default=None)
     p.add_argument("--tick", type=int, default=None, help="default: the first tick with an avoidance")
-    p.add_argument("--arm", choices=["proposed", "baseline"], default="proposed")
+    p.add_argument("--arm", default="proposed", metavar="NAME", help="a registered or scenario-defined arm")
     p.add_argument("--engine", default=None, metavar="NAME")
     _add_json(p)
 

@@ -4,13 +4,15 @@ One tick::
 
     readings = {sensor: sensor.read(world, rng)}
     percept  = perception.perceive(readings, previous behavior)      -> propositions P, evidence E
-    beta     = compute_bias(model, engine.posteriors(E), ξ)          (proposed arm only; β ≡ 0 for the baseline)
+    beta     = compute_bias(model, engine.posteriors(E), ξ)          (bias "bayes"; β ≡ 0 with bias "off";
+                                                                       bias "oracle" infers from the ground truth)
     record   = behavior_network.step(P, beta)                        -> the selected module, or none
     command  = the running behavior's motor command on the current readings
     world.step(command)                                              -> observation, events
 
 When no module is selected (θ is being lowered), the behavior that ran last keeps
-running; before any selection the robot stands still.
+running; before any selection the robot stands still. A controller built with ``drive``
+has no networks at all: that one behavior commands every tick.
 """
 
 from __future__ import annotations
@@ -29,9 +31,13 @@ from .interfaces import Event, MotorCommand, Observation
 from .plugins import PluginHost, get_host
 from .scenario import Scenario
 
-__all__ = ["ARMS", "Controller", "EpisodeResult", "run_episode", "starts_avoidance"]
+__all__ = ["ARMS", "BIAS_MODES", "Controller", "EpisodeResult", "run_episode", "starts_avoidance"]
 
+#: the paper's two arms (``bayesarb.arms`` registers them with every other arm)
 ARMS = ("baseline", "proposed")
+#: where β comes from: the Bayesian network on the perception's evidence, nowhere (β ≡ 0),
+#: or the same network on the world's ground truth (the perception kit's ``truth``)
+BIAS_MODES = ("bayes", "off", "oracle")
 TURNS = ("turn_left", "turn_right")
 
 
@@ -58,17 +64,24 @@ def _vec(a: Any) -> Any:
 class Controller:
     """Everything one scenario needs, built once and reused across episodes.
 
-    ``arm`` is ``"proposed"`` (with the Bayesian bias) or ``"baseline"`` (β ≡ 0: the
-    same network, parameters and perception, without the engine's bias).
+    ``arm`` labels the episodes. ``bias`` is one of :data:`BIAS_MODES`; by default
+    ``"off"`` for the arm ``"baseline"`` (β ≡ 0: the same network, parameters and
+    perception, without the engine's bias) and ``"bayes"`` for any other. ``drive`` names a
+    registered behavior that commands every tick with no behavior or Bayesian network
+    (a reactive controller); the perception still runs, for the trace.
     """
 
-    def __init__(self, scenario: Scenario, arm: str = "proposed", host: PluginHost | None = None) -> None:
+    def __init__(self, scenario: Scenario, arm: str = "proposed", host: PluginHost | None = None, *,
+                 bias: str | None = None, drive: str | None = None) -> None:
         from .behaviornet import load_behavior_network  # the module is light; imported here for start-up speed
 
-        if arm not in ARMS:
-            raise ScenarioError(f"unknown arm '{arm}'; known: {', '.join(ARMS)}")
+        bias = bias if bias is not None else ("off" if arm == "baseline" else "bayes")
+        if bias not in BIAS_MODES:
+            raise UnknownNameError("bias", bias, BIAS_MODES, file=scenario.source, key_path=f"arms.{arm}.bias")
         self.scenario = scenario
         self.arm = arm
+        self.bias = bias
+        self.drive = drive
         host = host or get_host()
         self.host = host
         ctrl = scenario.controller
@@ -87,6 +100,19 @@ class Controller:
             self.sensors[name] = host.get("sensor", name, key_path=f"sensors.{name}", **where).factory(
                 noise=scenario.sensor_noise(name), **params
             )
+        self.model: BayesianNetwork | None = None
+        self.engine = None
+        self.network = None
+        self.behaviors = {}
+        if drive is not None:
+            # no networks: one behavior drives (its parameters from behavior_params)
+            item = host.get("behavior", drive, key_path=f"arms.{arm}.drive", **where)
+            self.behaviors[drive] = item.factory(**ctrl.behavior_params.get(drive, {}))
+            self.spec = None
+            self.xi, self.module_names, self._behavior_of = 0.0, [drive], {drive: drive}
+            self._evidence_nodes: set[str] = set()
+            self._world = None
+            return
         spec = load_behavior_network(ctrl.behavior_network, behaviors=host.names("behavior") or None)
         if ctrl.parameters:
             spec = spec.with_parameters(**ctrl.parameters)
@@ -97,7 +123,6 @@ class Controller:
             if name not in used:
                 raise UnknownNameError("behavior in controller.behavior_params", name, used, file=src,
                                        key_path="controller.behavior_params")
-        self.behaviors = {}
         for m in spec.modules:
             item = host.get("behavior", m.behavior, file=spec.source, key_path=f"modules.{m.name}.behavior")
             try:
@@ -105,8 +130,6 @@ class Controller:
             except TypeError as exc:
                 raise ScenarioError(f"behavior '{m.behavior}': {exc}", file=src,
                                     key_path=f"controller.behavior_params.{m.behavior}") from None
-        self.model: BayesianNetwork | None = None
-        self.engine = None
         if ctrl.bayesian_network is not None:
             self.model = load_bayesnet(ctrl.bayesian_network)
             for effect in self.model.effects:
@@ -115,15 +138,18 @@ class Controller:
                         raise UnknownNameError(
                             f"module (effect node '{effect.node}' of {self.model.source})", module,
                             self.behaviors, file=src, key_path="controller.bayesian_network")
-            if arm == "proposed":
+            if bias != "off":
                 self.engine = host.get("engine", ctrl.engine, key_path="controller.engine", **where).factory(
                     self.model, **ctrl.engine_options)
-        elif arm == "proposed":
-            raise ScenarioError("the proposed arm needs controller.bayesian_network", file=src,
+        elif bias != "off":
+            raise ScenarioError(f"the {arm} arm (bias {bias}) needs controller.bayesian_network", file=src,
                                 key_path="controller.bayesian_network")
+        if bias == "oracle":
+            self.make_truth()  # fails now, not mid-run, when the perception has no ground truth
         self._evidence_nodes = set(self.model.node_names) if self.model is not None else set()
         self.xi = float(spec.parameters.xi)
         self.module_names = [m.name for m in spec.modules]
+        self._behavior_of = {m.name: m.behavior for m in spec.modules}
         self._world = None
 
     # -- helpers -------------------------------------------------------------------
@@ -165,12 +191,14 @@ class Controller:
         s = self.scenario
         world = self.make_world()
         obs: Observation = world.reset(int(seed))
-        self.network.reset()
+        if self.network is not None:
+            self.network.reset()
         self.perception.reset()
         rng = np.random.default_rng(np.random.SeedSequence([int(seed), 1]))
         layout = getattr(world, "layout", None)
         tracker = None
-        if truth:
+        oracle = self.bias == "oracle"
+        if truth or oracle:
             from .scenario import sample_layout
 
             tracker = self.make_truth()
@@ -198,9 +226,10 @@ class Controller:
         infer = engine.posteriors if engine is not None and model is not None else None
         filter_evidence = self._filter_evidence
         xi, module_names = self.xi, self.module_names
-        network_step = self.network.step
+        network_step = self.network.step if self.network is not None else None
         behaviors = self.behaviors
-        behavior_of = {m.name: m.behavior for m in self.spec.modules}
+        behavior_of = self._behavior_of
+        drive = self.drive
         max_speed = s.robot.max_speed
         world_step = world.step
         time_limit = s.time_limit - 1e-9
@@ -213,10 +242,19 @@ class Controller:
             bias: dict[str, float] = no_bias
             bias_report: list[dict[str, Any]] = []
             if infer is not None:
-                posteriors = infer(filter_evidence(percept.evidence))
+                if oracle:
+                    # the true situation as hard evidence; the perception's hard evidence
+                    # (the previous behavior) is exact already, its soft evidence is dropped
+                    evidence = Evidence(hard={**percept.evidence.hard, **tracker.states(situation)})
+                else:
+                    evidence = percept.evidence
+                posteriors = infer(filter_evidence(evidence))
                 bias, bias_report = compute_bias(model, posteriors, xi, module_names)  # type: ignore[arg-type]
-            record = network_step(percept.propositions, bias)
-            selected = record.selected
+            if network_step is not None:
+                record = network_step(percept.propositions, bias)
+                selected = record.selected
+            else:
+                record, selected = None, drive
             if selected is not None:
                 if starts_avoidance(selected, running, percept.propositions):
                     avoidances += 1
@@ -256,13 +294,13 @@ class Controller:
                     "posteriors": None if posteriors is None else {k: _vec(v) for k, v in posteriors.items()},
                     "bias": bias,
                     "effects": bias_report,
-                    "record": record.to_json(),
-                    "selected": record.selected,
+                    "record": None if record is None else record.to_json(),
+                    "selected": selected,
                     "running": running,
                     "command": [command.left, command.right],
                     "events": [{"kind": e.kind, "body": e.body, "other": e.other} for e in events],
                 }
-                if tracker is not None:
+                if truth:
                     row["truth"] = situation.to_json()
                 if trace:
                     rows.append(row)
@@ -302,9 +340,13 @@ class Controller:
 
 def run_episode(scenario: Scenario, seed: int | None = None, arm: str = "proposed", trace: bool = False,
                 host: PluginHost | None = None, truth: bool = False) -> EpisodeResult:
-    """Build a controller for ``scenario`` and run one episode (seed defaults to the scenario's);
-    ``truth`` adds the ground truth to every trace row."""
-    controller = Controller(scenario, arm=arm, host=host)
+    """Build arm ``arm`` (registered or scenario-defined) for ``scenario`` and run one
+    episode (seed defaults to the scenario's); ``truth`` adds the ground truth to every
+    trace row."""
+    from .arms import build_arm, check_arms
+
+    check_arms(scenario, [arm], host=host, option="--arm")
+    controller = build_arm(scenario, arm, host)
     try:
         return controller.run(scenario.seed if seed is None else int(seed), trace=trace, truth=truth)
     finally:

@@ -88,14 +88,25 @@ def plan_batches(scenario: Scenario) -> list[ExpectBatch]:
       ``trials`` → one batch of those seeds.
     - otherwise → one single-run item per seed in ``seeds`` (default: ``[seed]``).
 
-    ``min_margin`` runs both arms on the same seeds. Raises :class:`ValueError` for a
-    rate expectation without ``trials`` or ``seeds``.
+    ``min_margin`` runs ``margin_over`` and ``arm`` on the same seeds. Raises
+    :class:`ValueError` for a rate expectation without ``trials`` or ``seeds``, and for an
+    arm no plugin registers and the scenario does not define (with "did you mean").
     """
     e = scenario.expect
     if e is None:
         return []
     first = scenario.seed if e.seed is None else e.seed
-    arms: tuple[str, ...] = ("baseline", "proposed") if e.min_margin is not None else (e.arm,)
+    arms: tuple[str, ...] = (e.margin_over, e.arm) if e.min_margin is not None else (e.arm,)
+    from .arms import arm_names  # the registry of arms needs the plugin host
+    from .errors import did_you_mean
+
+    known = arm_names(scenario)
+    for key, name in (("arm", e.arm), ("margin_over", e.margin_over if e.min_margin is not None else None)):
+        if name is not None and name not in known:
+            raise ValueError(f"expect.{key}: unknown arm '{name}'{did_you_mean(name, known)}; "
+                             f"known: {', '.join(known)}")
+    if len(set(arms)) != len(arms):
+        raise ValueError(f"expect.min_margin: expect.arm and expect.margin_over are the same arm '{e.arm}'")
     if e.trials is not None:
         from .experiment import trial_seeds  # the seeds `bayesarb compare --trials N --seed S` uses
 
@@ -119,7 +130,8 @@ def trial_failures(expect: ExpectSpec, summaries: Mapping[str, Sequence[Mapping[
     prints). Over the batch of the expected arm:
 
     - ``min_success_rate``: the fraction of successes is at least this;
-    - ``min_margin``: proposed minus baseline success rate is at least this;
+    - ``min_margin``: the arm's success rate minus ``margin_over``'s (default the
+      baseline) is at least this;
     - ``max_collisions``: at most this many trials ended in a collision;
     - ``max_time_to_goal_s``: every trial that reached the goal did so within this;
     - ``outcome``: every trial ended so;
@@ -136,11 +148,12 @@ def trial_failures(expect: ExpectSpec, summaries: Mapping[str, Sequence[Mapping[
             k = sum(1 for s in runs if s["outcome"] == "success")
             out.append(f"{e.arm} success rate {rate:.3f} ({k}/{n}), expected at least {e.min_success_rate}")
     if e.min_margin is not None:
-        base, prop = list(summaries.get("baseline", [])), list(summaries.get("proposed", []))
+        other = e.margin_over
+        base, prop = list(summaries.get(other, [])), list(summaries.get(e.arm, []))
         margin = _rate(prop, "success") - _rate(base, "success")
         if margin < e.min_margin - 1e-12:
-            out.append(f"margin proposed - baseline {margin:+.3f} (proposed {_rate(prop, 'success'):.3f}, "
-                       f"baseline {_rate(base, 'success'):.3f}), expected at least {e.min_margin:+}")
+            out.append(f"margin {e.arm} - {other} {margin:+.3f} ({e.arm} {_rate(prop, 'success'):.3f}, "
+                       f"{other} {_rate(base, 'success'):.3f}), expected at least {e.min_margin:+}")
     if e.max_collisions is not None:
         hits = [s for s in runs if s["outcome"] == "collision"]
         if len(hits) > e.max_collisions:

@@ -1,15 +1,16 @@
 """Trials and their statistics: the paper's comparison (DESIGN §7).
 
-A *trial* is (scenario, arm, seed). Both arms run on the same seeds, so every
-difference between them comes from β alone. Trials are spread over worker processes;
+A *trial* is (scenario, arm, seed). Every arm runs on the same seeds (trial *k* of every
+arm starts from the same layout), so every difference between them comes from the arms. Trials are spread over worker processes;
 each worker builds one :class:`~bayesarb.control.Controller` per arm the first time it
 needs it and reuses it for every later trial of that arm. Results come back re-ordered
 by (arm, trial index), so the output is the same whatever the number of processes.
 
 Statistics per arm: success, collision and time-out rates with 95% Wilson score
-intervals, mean time to goal over the successes, mean path length, collisions broken
-down by what was hit. Between the arms: Fisher's exact test (two-sided) on the
-success counts.
+intervals, mean time to goal over the successes, mean path length, mean minimum
+clearance, collisions broken down by what was hit. Between the arms: Fisher's exact test
+(two-sided) on the success counts, of every arm against a reference arm, with Holm's
+adjustment for the number of tests.
 """
 
 from __future__ import annotations
@@ -30,13 +31,13 @@ from .scenario import Scenario
 
 __all__ = [
     "ARMS",
-    "Z95",
     "TrialResult",
     "TrialFailed",
     "trial_seeds",
     "make_controller",
     "run_trials",
     "wilson_interval",
+    "holm_adjust",
     "fisher_exact_p",
     "collision_category",
     "arm_statistics",
@@ -44,9 +45,6 @@ __all__ = [
 ]
 
 ARMS: tuple[str, ...] = ("baseline", "proposed")
-
-#: the 0.975 quantile of the standard normal distribution (two-sided 95%)
-Z95 = 1.959963984540054
 
 _SEED_MASK = 0x7FFFFFFF  # seeds stay non-negative 31-bit integers, valid for ``--seed`` anywhere
 
@@ -126,10 +124,11 @@ _WORKER: dict[str, Any] = {}
 
 
 def make_controller(scenario: Scenario, arm: str) -> Any:
-    """A :class:`~bayesarb.control.Controller` for one arm (what every trial runs on)."""
-    from .control import Controller  # imported here: the control loop pulls in the plugin host
+    """What runs one arm's trials (:func:`bayesarb.arms.build_arm`: a registered or a
+    scenario-defined arm)."""
+    from .arms import build_arm  # imported here: the arms pull in the plugin host
 
-    return Controller(scenario, arm=arm)
+    return build_arm(scenario, arm)
 
 
 # the factory ``run_trials`` and ``bayesarb explain`` use by default; tests replace it
@@ -207,7 +206,7 @@ def _prewarm(scenario: Scenario) -> None:
     """Load the plugins and modules a controller needs once, in this process, before the
     workers fork: they inherit them instead of importing everything again each. Building
     the baseline controller does it (and reports bad input before any worker starts); the
-    proposed arm's engine is built in the workers, so no inference library's threads
+    other arms' engines are built in the workers, so no inference library's threads
     exist in this process when it forks."""
     _default_factory(scenario, "baseline").close()
 
@@ -248,11 +247,9 @@ def run_trials(
     else :class:`TrialFailed` naming the arm and seed.
     """
     arms = list(arms)
-    for arm in arms:
-        if arm not in ARMS:
-            from .errors import UnknownNameError
+    from .arms import check_arms  # the registry of arms needs the plugin host
 
-            raise UnknownNameError("arm", arm, ARMS)
+    check_arms(scenario, arms)
     if int(trials) < 1:
         raise InputError(f"--trials must be at least 1, got {trials}", key_path="trials")
     if jobs is not None and int(jobs) < 1:
@@ -339,10 +336,11 @@ def _progress_bar(total: int, enabled: bool, label: str) -> Any:
 # -- statistics -------------------------------------------------------------------------
 
 
-def wilson_interval(successes: int, n: int, z: float = Z95) -> tuple[float, float]:
-    """The Wilson score interval for a binomial proportion.
+def wilson_interval(successes: int, n: int, confidence: float = 0.95) -> tuple[float, float]:
+    """The Wilson score interval for a binomial proportion (scipy's
+    ``binomtest(k, n).proportion_ci(method="wilson")``, without continuity correction).
 
-    With p̂ = k/n::
+    With p̂ = k/n and z the two-sided normal quantile::
 
         centre    = (p̂ + z²/(2n)) / (1 + z²/n)
         half-width = z / (1 + z²/n) · sqrt(p̂(1 − p̂)/n + z²/(4n²))
@@ -356,14 +354,29 @@ def wilson_interval(successes: int, n: int, z: float = Z95) -> tuple[float, floa
         raise ValueError(f"need 0 <= successes <= n, got {k} of {n}")
     if n == 0:
         return (0.0, 1.0)
-    p = k / n
-    z2 = z * z
-    denom = 1.0 + z2 / n
-    centre = (p + z2 / (2 * n)) / denom
-    half = z / denom * math.sqrt(p * (1 - p) / n + z2 / (4 * n * n))
-    lo = 0.0 if k == 0 else max(0.0, centre - half)  # exactly 0 (and 1 below), not 1e-17 off
-    hi = 1.0 if k == n else min(1.0, centre + half)
+    from scipy.stats import binomtest  # scipy.stats takes a while to import: only when used
+
+    ci = binomtest(k, n).proportion_ci(confidence_level=confidence, method="wilson")
+    lo = 0.0 if k == 0 else max(0.0, float(ci.low))  # exactly 0 (and 1 below), not 1e-17 off
+    hi = 1.0 if k == n else min(1.0, float(ci.high))
     return (lo, hi)
+
+
+def holm_adjust(pvalues: Sequence[float]) -> list[float]:
+    """Holm's step-down adjustment of ``m`` p-values (family-wise error rate).
+
+    Sorted ascending, p₍ᵢ₎ becomes max over j ≤ i of min(1, (m − j + 1) · p₍ⱼ₎); the
+    adjusted values come back in the input's order. Rejecting where the adjusted p is
+    below α controls the chance of any false rejection at α.
+    """
+    m = len(pvalues)
+    order = sorted(range(m), key=lambda i: pvalues[i])
+    out = [1.0] * m
+    running = 0.0
+    for rank, i in enumerate(order):
+        running = max(running, min(1.0, (m - rank) * float(pvalues[i])))
+        out[i] = running
+    return out
 
 
 def fisher_exact_p(k1: int, n1: int, k2: int, n2: int) -> float:
@@ -453,12 +466,30 @@ def arm_statistics(summaries: Sequence[Mapping[str, Any]], moving: Iterable[str]
 
 
 def compare_statistics(results: Sequence[TrialResult], arms: Sequence[str] = ARMS,
-                       moving: Iterable[str] = ()) -> dict[str, Any]:
-    """Per-arm statistics and Fisher's p between the first two arms (``None`` with one arm)."""
+                       moving: Iterable[str] = (), reference: str | None = None) -> dict[str, Any]:
+    """Per-arm statistics and Fisher's exact tests between the arms.
+
+    ``arms`` maps each arm to :func:`arm_statistics`. ``fisher_p`` is baseline against
+    proposed, unadjusted, when both ran (the paper's comparison; ``None`` otherwise).
+    ``pairwise`` tests every other arm against ``reference`` (default: ``baseline`` if it
+    ran, else the first arm) on the success counts, with Holm's adjustment over those
+    tests (``p_holm``) and the difference in success rate (``arm − reference``).
+    """
     moving = list(moving)
+    arms = list(arms)
     per_arm = {arm: arm_statistics([r.summary for r in results if r.arm == arm], moving) for arm in arms}
-    p = None
-    if len(arms) >= 2:
-        a, b = per_arm[arms[0]], per_arm[arms[1]]
-        p = fisher_exact_p(a["successes"], a["trials"], b["successes"], b["trials"])
-    return {"arms": per_arm, "fisher_p": p}
+
+    def fisher(a: str, b: str) -> float:
+        x, y = per_arm[a], per_arm[b]
+        return fisher_exact_p(x["successes"], x["trials"], y["successes"], y["trials"])
+
+    p = fisher("baseline", "proposed") if "baseline" in per_arm and "proposed" in per_arm else None
+    if reference is None:
+        reference = "baseline" if "baseline" in per_arm else (arms[0] if arms else None)
+    others = [a for a in arms if a != reference]
+    raw = [fisher(a, reference) for a in others]  # type: ignore[arg-type]
+    adjusted = holm_adjust(raw)
+    pairwise = [{"arm": a, "reference": reference,
+                 "difference": round(per_arm[a]["success_rate"] - per_arm[reference]["success_rate"], 6),  # type: ignore[index]
+                 "fisher_p": pr, "p_holm": ph} for a, pr, ph in zip(others, raw, adjusted)]
+    return {"arms": per_arm, "fisher_p": p, "reference": reference, "pairwise": pairwise}

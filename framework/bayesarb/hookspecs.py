@@ -93,6 +93,17 @@ def bayesarb_register_motions(register: Register) -> None:
     """
 
 
+@hookspec
+def bayesarb_register_arms(register: Register) -> None:
+    """Register experiment arms (the controllers ``bayesarb compare --arms`` compares).
+
+    Called once when the plugin host loads. ``factory(scenario, host)`` receives the
+    validated :class:`bayesarb.scenario.Scenario` and the plugin host, and returns what
+    runs an episode: an object with ``run(seed, trace=False, on_tick=None, truth=False)
+    -> EpisodeResult`` and ``close()`` (usually a :class:`bayesarb.control.Controller`).
+    """
+
+
 def hook_kinds() -> dict[str, str]:
     """Map each hook name to the kind of item it registers."""
     return {
@@ -103,6 +114,7 @@ def hook_kinds() -> dict[str, str]:
         "bayesarb_register_behaviors": "behavior",
         "bayesarb_register_perceptions": "perception",
         "bayesarb_register_motions": "motion",
+        "bayesarb_register_arms": "arm",
     }
 
 

@@ -257,7 +257,7 @@ def plot_success(summary: Mapping[str, Any], path: str | Path, reference: Mappin
     """Figure 2: success rate per arm with its 95% Wilson interval; dark bar = proposed."""
     arms = [a for a in ("baseline", "proposed") if a in summary["arms"]] + \
         [a for a in summary["arms"] if a not in ("baseline", "proposed")]
-    fig = _figure(4.2, 4.0)
+    fig = _figure(max(4.2, 1.25 * len(arms) + 1.7), 4.0)
     ax = fig.add_subplot()
     rates = [float(summary["arms"][a]["success_rate"]) for a in arms]
     lo = [r - float(summary["arms"][a]["ci95"][0]) for a, r in zip(arms, rates)]
@@ -266,7 +266,8 @@ def plot_success(summary: Mapping[str, Any], path: str | Path, reference: Mappin
     x = np.arange(len(arms))
     ax.bar(x, rates, width=0.6, color=colors, edgecolor="black", yerr=[lo, hi], capsize=6,
            error_kw={"elinewidth": 1.2})
-    labels = {"baseline": "behavior network\n(β ≡ 0)", "proposed": "proposed\n(Bayesian bias)"}
+    labels = {"baseline": "behavior network\n(β ≡ 0)", "proposed": "proposed\n(Bayesian bias)",
+              "baseline-tiebreak": "baseline,\nfixed ties", "oracle-bias": "oracle\nbias"}
     ax.set_xticks(x, [labels.get(a, a) for a in arms])
     for xi, a, r in zip(x, arms, rates):
         n = summary["arms"][a].get("trials", summary.get("trials"))
@@ -295,13 +296,14 @@ def _behavior_axis(ax: Any, table: Mapping[str, int]) -> None:
 
 
 def plot_behaviors_angles(baseline: Sequence[Mapping[str, Any]], proposed: Sequence[Mapping[str, Any]],
-                          path: str | Path, title: str = "") -> Path:
-    """Figure 3: (a) behavior sequence, (b) heading angle over time; solid = baseline,
-    dashed = proposed, both from the same start."""
+                          path: str | Path, title: str = "",
+                          labels: tuple[str, str] = ("behavior network (β ≡ 0)", "proposed")) -> Path:
+    """Figure 3: (a) behavior sequence, (b) heading angle over time of two arms from the
+    same start; solid = the first (by default the baseline), dashed = the second."""
     fig = _figure(7.0, 5.2)
     ax1, ax2 = fig.subplots(2, 1, sharex=True)
     _, _, table = behavior_series(list(baseline) + list(proposed))
-    for rows, style, label in ((baseline, "-", "behavior network (β ≡ 0)"), (proposed, "--", "proposed")):
+    for rows, style, label in ((baseline, "-", labels[0]), (proposed, "--", labels[1])):
         t, y, _ = behavior_series(rows, table)
         ax1.step(t, y, style, where="post", color="black" if style == "-" else "tab:blue", label=label, lw=1.3)
         ax2.plot(t, headings_deg(rows), style, color="black" if style == "-" else "tab:blue", label=label, lw=1.3)
@@ -423,12 +425,12 @@ def _succeeded(rows: Sequence[Mapping[str, Any]]) -> bool:
     return bool(rows) and any(e.get("kind") == "goal" for e in rows[-1].get("events") or [])
 
 
-def pick_pair_seed(res: ResultsFolder) -> int | None:
+def pick_pair_seed(res: ResultsFolder, first: str = "baseline", second: str = "proposed") -> int | None:
     """Figure 3's start: the first traced seed where both arms turn to avoid something,
     else the first seed traced in both arms."""
-    both = [s for s in res.trace_seeds("baseline") if ("proposed", s) in res.traces]
+    both = [s for s in res.trace_seeds(first) if (second, s) in res.traces]
     for s in both:
-        if _has_avoidance(res.traces[("baseline", s)]) and _has_avoidance(res.traces[("proposed", s)]):
+        if _has_avoidance(res.traces[(first, s)]) and _has_avoidance(res.traces[(second, s)]):
             return s
     return both[0] if both else None
 
@@ -445,27 +447,43 @@ def pick_trajectory_seed(res: ResultsFolder, arm: str = "proposed") -> int | Non
 
 
 def plot_results(folder: str | Path, out: str | Path | None = None,
-                 same_direction: Sequence[str | Path] = ()) -> tuple[list[Path], list[str]]:
-    """Write every figure the folder supports; return (files written, notes on what was skipped)."""
+                 same_direction: Sequence[str | Path] = (),
+                 pair: Sequence[str] = ("baseline", "proposed")) -> tuple[list[Path], list[str]]:
+    """Write every figure the folder supports; return (files written, notes on what was skipped).
+
+    Figure 2 has a bar per arm of the comparison; the per-trial figures show the two arms
+    of ``pair`` (Figure 3 both from one start, solid the first; Figure 4 the second)."""
     res = load_results(folder)
+    if len(pair) != 2 or pair[0] == pair[1]:
+        raise PlotInputError(f"--arms takes two different arms, got {','.join(pair)}", key_path="--arms")
+    first, second = pair
+    for arm in pair:
+        if arm not in res.summary["arms"]:
+            from .errors import UnknownNameError
+
+            raise UnknownNameError("arm", arm, res.summary["arms"], file=res.path / "summary.json",
+                                   key_path="--arms")
     out_dir = Path(out) if out is not None else res.path
     written: list[Path] = []
     notes: list[str] = []
     reference = PAPER_REFERENCE if res.summary.get("scenario") == "paper" else None
     written.append(plot_success(res.summary, out_dir / "fig2_success.png", reference))
-    seed = pick_pair_seed(res)
+    seed = pick_pair_seed(res, first, second)
     if seed is None:
         notes.append(f"fig3 skipped: {res.path / 'traces'} holds no trial traced in both arms")
     else:
-        written.append(plot_behaviors_angles(res.traces[("baseline", seed)], res.traces[("proposed", seed)],
+        names = {"baseline": "baseline (β ≡ 0)"}
+        labels = ("behavior network (β ≡ 0)" if first == "baseline" else first, second)
+        written.append(plot_behaviors_angles(res.traces[(first, seed)], res.traces[(second, seed)],
                                              out_dir / "fig3_behaviors_angles.png",
-                                             f"{res.name}, seed {seed}: solid baseline (β ≡ 0), dashed proposed"))
-    seed4 = pick_trajectory_seed(res)
+                                             f"{res.name}, seed {seed}: solid {names.get(first, first)}, "
+                                             f"dashed {names.get(second, second)}", labels))
+    seed4 = pick_trajectory_seed(res, second)
     if seed4 is None:
-        notes.append(f"fig4 skipped: {res.path / 'traces'} holds no trace of the proposed arm")
+        notes.append(f"fig4 skipped: {res.path / 'traces'} holds no trace of the {second} arm")
     else:
-        written.append(plot_trajectory(res.traces[("proposed", seed4)], res.scene(seed4),
-                                       out_dir / "fig4_trajectory.png", f"{res.name}, proposed, seed {seed4}"))
+        written.append(plot_trajectory(res.traces[(second, seed4)], res.scene(seed4),
+                                       out_dir / "fig4_trajectory.png", f"{res.name}, {second}, seed {seed4}"))
     cases = []
     for d in same_direction:
         other = load_results(d)

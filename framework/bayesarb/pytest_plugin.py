@@ -149,9 +149,9 @@ class ScenarioFile(pytest.File):
         """One controller per arm, shared by this file's items and closed at teardown."""
         cache = self.__dict__.setdefault("_controllers", {})
         if arm not in cache:
-            from .control import Controller
+            from .arms import build_arm
 
-            cache[arm] = Controller(scenario, arm=arm)
+            cache[arm] = build_arm(scenario, arm)
         return cache[arm]
 
     def teardown(self) -> None:
@@ -192,9 +192,9 @@ class ScenarioItem(pytest.Item):
         parent = self.parent
         if isinstance(parent, ScenarioFile):
             return parent.controller(self.scenario, arm)
-        from .control import Controller  # pragma: no cover - items always live in a ScenarioFile
+        from .arms import build_arm  # pragma: no cover - items always live in a ScenarioFile
 
-        return Controller(self.scenario, arm=arm)
+        return build_arm(self.scenario, arm)
 
     def runtest(self) -> None:
         from .expect import single_run_failures, trial_failures

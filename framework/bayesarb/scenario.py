@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import math
 import os
+import re
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -155,16 +156,48 @@ class ControllerSpec(_Strict):
     )
 
 
+class ArmSpec(_Strict):
+    """One arm of a scenario's ``arms:`` block: a change of the scenario's controller.
+
+    Unset keys keep the controller's; ``parameters``, ``perception_params``,
+    ``engine_options`` and ``behavior_params`` are merged into the controller's (the arm's
+    values win). ``bias: false`` runs the arm with β ≡ 0 (as the baseline does).
+    """
+
+    description: str = ""
+    behavior_network: Path | None = None
+    bayesian_network: Path | None = None
+    engine: str | None = None
+    engine_options: dict[str, Any] = Field(default_factory=dict)
+    dynamics: str | None = None
+    perception: str | None = None
+    perception_params: dict[str, Any] = Field(default_factory=dict)
+    parameters: dict[str, float] = Field(default_factory=dict)
+    behavior_params: dict[str, dict[str, Any]] = Field(default_factory=dict)
+    bias: bool = True
+
+    def controller_changes(self, ctrl: "ControllerSpec") -> dict[str, Any]:
+        """The fields of ``ctrl`` this arm replaces, with the dictionaries merged."""
+        out: dict[str, Any] = {k: getattr(self, k) for k in
+                               ("behavior_network", "bayesian_network", "engine", "dynamics", "perception")
+                               if getattr(self, k) is not None}
+        for k in ("engine_options", "perception_params", "parameters", "behavior_params"):
+            if getattr(self, k):
+                out[k] = {**getattr(ctrl, k), **getattr(self, k)}
+        return out
+
+
 class ExpectSpec(_Strict):
     """Regression expectations (``expect:``); the pytest plugin checks them."""
 
     seeds: list[Annotated[int, Field(ge=0)]] | None = Field(None, min_length=1)
     trials: int | None = Field(None, ge=1)
     seed: int | None = Field(None, ge=0)
-    arm: Literal["proposed", "baseline"] = "proposed"
+    arm: str = Field("proposed", min_length=1, description="any registered or scenario-defined arm")
     outcome: Literal["success", "collision", "timeout"] | None = None
     min_success_rate: float | None = Field(None, ge=0, le=1)
-    min_margin: float | None = Field(None, ge=-1, le=1, description="proposed minus baseline success rate")
+    min_margin: float | None = Field(None, ge=-1, le=1, description="arm minus margin_over success rate")
+    margin_over: str = Field("baseline", min_length=1, description="the arm min_margin is measured against")
     max_collisions: int | None = Field(None, ge=0)
     max_time_to_goal_s: float | None = Field(None, gt=0)
     behaviors_present: list[str] = Field(default_factory=list)
@@ -187,6 +220,7 @@ class Scenario(_Strict):
     control_step: float = Field(0.1, gt=0, le=1)
     physics_step: float | None = Field(None, gt=0, description="pybullet only; default control_step / 10")
     controller: ControllerSpec
+    arms: dict[str, ArmSpec] = Field(default_factory=dict, description="arms defined by this scenario")
     expect: ExpectSpec | None = None
     source: Path | None = Field(None, exclude=True)
 
@@ -245,7 +279,16 @@ def scenario_from_dict(doc: Any, file: str | os.PathLike[str] | None = None) -> 
     updates: dict[str, Any] = {"behavior_network": _resolve(base, ctrl.behavior_network, path, "behavior_network")}
     if ctrl.bayesian_network is not None:
         updates["bayesian_network"] = _resolve(base, ctrl.bayesian_network, path, "bayesian_network")
-    scenario = scenario.model_copy(update={"controller": ctrl.model_copy(update=updates), "source": path})
+    arms: dict[str, ArmSpec] = {}
+    for name, arm in scenario.arms.items():
+        if not _ARM_NAME_RE.match(name):
+            raise ScenarioError("an arm name is lowercase letters, digits, '-' and '_'", file=path,
+                                key_path=f"arms.{name}")
+        files = {k: _resolve(base, getattr(arm, k), path, k, prefix=f"arms.{name}")
+                 for k in ("behavior_network", "bayesian_network") if getattr(arm, k) is not None}
+        arms[name] = arm.model_copy(update=files)
+    scenario = scenario.model_copy(update={"controller": ctrl.model_copy(update=updates), "source": path,
+                                           "arms": arms})
     check_geometry(scenario)
     return scenario
 
@@ -274,15 +317,18 @@ def _known_keys() -> set[str]:
     """Every key some part of a scenario file accepts (for "did you mean" on a typo)."""
     keys: set[str] = set()
     for model in (Scenario, PoseSpec, RegionSpec, ArenaSpec, CylinderSpec, StaticObstaclesSpec,
-                  MovingObstacleSpec, GoalSpec, RobotSpec, SensorSpec, ControllerSpec, ExpectSpec):
+                  MovingObstacleSpec, GoalSpec, RobotSpec, SensorSpec, ControllerSpec, ArmSpec, ExpectSpec):
         keys.update(model.model_fields)
     return keys
 
 
-def _resolve(base: Path, p: Path, file: Path | None, key: str) -> Path:
+_ARM_NAME_RE = re.compile(r"^[a-z0-9][a-z0-9_\-]*$")  # the names plugins may register
+
+
+def _resolve(base: Path, p: Path, file: Path | None, key: str, prefix: str = "controller") -> Path:
     full = p if p.is_absolute() else (base / p)
     if not full.is_file():
-        raise ScenarioError(f"referenced file not found: {full}", file=file, key_path=f"controller.{key}")
+        raise ScenarioError(f"referenced file not found: {full}", file=file, key_path=f"{prefix}.{key}")
     return full.resolve()
 
 

@@ -4,11 +4,15 @@ Registered items (``docs/robot-kit.md`` describes each):
 
 * sensors ``ir`` (eight IR proximity sensors, 0..1023, range 50 mm) and ``light``
   (eight ambient light sensors, 0..1023, larger = brighter);
-* behaviors ``go_straight``, ``turn_left``, ``turn_right``, ``follow_light``;
+* behaviors ``go_straight``, ``turn_left``, ``turn_right``, ``follow_light`` and
+  ``reactive`` (a whole Braitenberg controller);
 * motions ``wander``, ``waypoints``, ``straight``, ``still`` for moving obstacles;
 * perception ``khepera`` (propositions and evidence; its node contract is
   :data:`bayesarb_khepera.perception.EVIDENCE_NODES`), with its ground truth
   :class:`bayesarb_khepera.truth.TruthTracker` (the true situation in the same terms).
+
+* the arm ``reactive``: the ``reactive`` behavior driving alone, no networks (the
+  reference a robotics reader expects beside the paper's arms).
 
 Everything here needs numpy only.
 """
@@ -19,7 +23,7 @@ from typing import Any
 
 from bayesarb.hookspecs import hookimpl
 
-from .behaviors import FollowLight, GoStraight, TurnLeft, TurnRight
+from .behaviors import FollowLight, GoStraight, Reactive, TurnLeft, TurnRight
 from .motions import Still, Straight, Waypoints, Wander, make_motion
 from .perception import EVIDENCE_NODES, PROPOSITIONS, KheperaPerception, make_perception
 from .sensors import SENSOR_ANGLES_DEG, IRSensor, LightSensor, ir_response, make_ir, make_light
@@ -36,6 +40,7 @@ __all__ = [
     "TurnLeft",
     "TurnRight",
     "FollowLight",
+    "Reactive",
     "Wander",
     "Waypoints",
     "Straight",
@@ -49,6 +54,7 @@ __all__ = [
     "bayesarb_register_behaviors",
     "bayesarb_register_motions",
     "bayesarb_register_perceptions",
+    "bayesarb_register_arms",
 ]
 
 
@@ -60,7 +66,7 @@ def bayesarb_register_sensors(register: Any) -> None:
 
 @hookimpl
 def bayesarb_register_behaviors(register: Any) -> None:
-    for cls in (GoStraight, TurnLeft, TurnRight, FollowLight):
+    for cls in (GoStraight, TurnLeft, TurnRight, FollowLight, Reactive):
         register(cls.name, cls, description=(cls.__doc__ or "").strip().splitlines()[0])
 
 
@@ -74,3 +80,17 @@ def bayesarb_register_motions(register: Any) -> None:
 def bayesarb_register_perceptions(register: Any) -> None:
     register("khepera", make_perception, sensors="ir,light", truth=TruthTracker,
              description="IR/light to propositions and Bayesian evidence (EVIDENCE_NODES)")
+
+
+def make_reactive_arm(scenario: Any, host: Any) -> Any:
+    """The ``reactive`` arm: the ``reactive`` behavior commands every tick, no networks;
+    its parameters come from ``controller.behavior_params.reactive``."""
+    from bayesarb.control import Controller
+
+    return Controller(scenario, arm="reactive", host=host, bias="off", drive="reactive")
+
+
+@hookimpl
+def bayesarb_register_arms(register: Any) -> None:
+    register("reactive", make_reactive_arm,
+             description="Braitenberg avoidance plus light following, no networks")

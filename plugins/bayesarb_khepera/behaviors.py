@@ -20,7 +20,7 @@ from bayesarb.interfaces import Behavior, MotorCommand
 
 from .sensors import SENSOR_ANGLES_DEG
 
-__all__ = ["GoStraight", "TurnLeft", "TurnRight", "FollowLight"]
+__all__ = ["GoStraight", "TurnLeft", "TurnRight", "FollowLight", "Reactive"]
 
 _SENSOR_ANGLES = np.radians(SENSOR_ANGLES_DEG)
 _SIN, _COS = np.sin(_SENSOR_ANGLES), np.cos(_SENSOR_ANGLES)
@@ -111,5 +111,51 @@ class FollowLight(Behavior):
         forward = self.speed * max_speed * max(0.0, math.cos(a))  # math.cos: the same floats as np.cos
         turn = max_speed * max(-1.0, min(1.0, self.gain * a / (np.pi / 2)))
         left, right = forward - turn, forward + turn
+        scale = max(1.0, abs(left) / max_speed, abs(right) / max_speed)
+        return MotorCommand(left / scale, right / scale)
+
+
+class Reactive(Behavior):
+    """Braitenberg avoidance plus light following: a whole controller, no networks.
+
+    Every IR reading pushes the robot away from its side: with proximities
+    ``x_i = ir_i / 1023`` at directions ``θ_i``, the avoidance turn is
+    ``-avoid_gain · Σ x_i sin θ_i`` (an obstacle on the left turns it right) and the
+    forward speed drops by ``brake`` times the largest proximity of the four front
+    sensors. The light pulls as :class:`FollowLight` steers, weakened by that same front
+    proximity so that avoidance wins near an obstacle. An obstacle dead ahead balances
+    the push of both sides (the potential field's saddle); then the robot turns toward
+    ``side`` (``-1`` right, ``+1`` left) at ``avoid_gain`` times the front proximity.
+    """
+
+    name = "reactive"
+    preconditions = ()
+    add = ("avoid_obstacle", "reach_goal")
+    delete = ()
+
+    #: below this share of the front proximity, the sides' push counts as balanced
+    BALANCED = 0.1
+
+    def __init__(self, avoid_gain: float = 2.0, brake: float = 1.0, gain: float = 1.0, speed: float = 1.0,
+                 side: float = -1.0) -> None:
+        self.avoid_gain = float(avoid_gain)
+        self.brake = float(brake)
+        self.speed = float(speed)
+        self.side = float(side)
+        self._light = FollowLight(gain=gain, speed=speed)
+
+    def command(self, readings: Mapping[str, np.ndarray], max_speed: float) -> MotorCommand:
+        x = np.asarray(readings["ir"], dtype=float) / 1023.0
+        push = float(np.dot(x, _SIN))
+        front = float(x[1:5].max())
+        turn = -self.avoid_gain * push
+        if front > 0.0 and abs(push) < self.BALANCED * front:
+            turn += self.side * self.avoid_gain * front
+        light = readings.get("light")
+        a = self._light.bearing(light) if light is not None else 0.0
+        pull = max(-1.0, min(1.0, self._light.gain * a / (np.pi / 2))) * (1.0 - min(1.0, front))
+        forward = self.speed * max(0.0, math.cos(a)) * max(0.0, 1.0 - self.brake * front)
+        left = (forward - turn - pull) * max_speed
+        right = (forward + turn + pull) * max_speed
         scale = max(1.0, abs(left) / max_speed, abs(right) / max_speed)
         return MotorCommand(left / scale, right / scale)

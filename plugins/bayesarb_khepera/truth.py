@@ -72,6 +72,7 @@ __all__ = [
     "POSITION_OF_SENSOR",
     "SIDE_OF_SENSOR",
     "STILL_SPEED",
+    "RECEDING_SPEED",
     "BodyTruth",
     "Situation",
     "TruthTracker",
@@ -91,6 +92,11 @@ SIDE_OF_SENSOR: tuple[str, ...] = tuple(
 
 STILL_SPEED = 1e-4
 """m/s: a relative speed below this has no direction (:attr:`BodyTruth.motion_deg` is ``None``)."""
+
+RECEDING_SPEED = 1e-3
+"""m/s: a body goes away only when the gap grows faster than this. A gap that holds (the
+robot turning on the spot in front of a wall) is no escape: the obstacle is still there
+to be avoided, so :func:`situation_states` says ``approach``."""
 
 _DEFAULT_MOVING_RADIUS = 0.035  # m: a Khepera-sized disc, for an observed body the layout does not list
 
@@ -140,6 +146,11 @@ class BodyTruth:
     def approaching(self) -> bool:
         """Whether the gap to the robot is closing."""
         return self.range_rate < 0.0
+
+    @property
+    def receding(self) -> bool:
+        """Whether the gap grows faster than :data:`RECEDING_SPEED`."""
+        return self.range_rate > RECEDING_SPEED
 
     def to_json(self) -> dict[str, Any]:
         d = asdict(self)
@@ -261,8 +272,8 @@ def situation_states(truth: Situation, sensing_range: float = IR_RANGE, lookback
     what the robot could sense at all). Then
 
     * ``position_of_obstacles`` = its sector (:func:`position_sector`), else ``none``;
-    * ``distance_of_obstacles`` = ``approach`` when its range rate is negative, else
-      ``go_away``; left out when nothing is in range (there is no trend to speak of, as the
+    * ``distance_of_obstacles`` = ``go_away`` when it recedes (range rate above
+      :data:`RECEDING_SPEED`), else ``approach``; left out when nothing is in range (there is no trend to speak of, as the
       perception's evidence is then uninformative too);
     * ``<side>_object`` = where it is now against where it was ``lookback_s`` seconds ago
       (the bearing moved back by its bearing rate; the perception compares with its
@@ -279,7 +290,7 @@ def situation_states(truth: Situation, sensing_range: float = IR_RANGE, lookback
             out[node] = "none"
         return out
     out["position_of_obstacles"] = near.sector
-    out["distance_of_obstacles"] = "approach" if near.approaching else "go_away"
+    out["distance_of_obstacles"] = "go_away" if near.receding else "approach"
     then = side_sector(near.bearing_deg - near.bearing_rate_deg * float(lookback_s))
     for node, (side, came_from, default) in _TO_SIDE.items():
         out[node] = came_from.get(then, default) if near.side == side else "none"

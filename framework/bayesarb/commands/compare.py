@@ -1,5 +1,7 @@
-"""``bayesarb compare``: the behavior network alone (β ≡ 0) against the proposed
-architecture, on the same seeds (DESIGN §7–§8).
+"""``bayesarb compare``: arms side by side on the same seeds (DESIGN §7–§8); by default
+the paper's two, the behavior network alone (β ≡ 0) and the proposed architecture.
+``--arms a,b,c`` picks any registered or scenario-defined arms, ``--reference`` the arm the
+others are tested against (default ``baseline``).
 
 ``--out DIR`` writes::
 
@@ -25,7 +27,8 @@ from pathlib import Path
 from typing import Any, TextIO
 
 from ..errors import BayesarbError, InputError
-from ..experiment import ARMS, TrialResult, compare_statistics, run_trials, trial_seeds
+from ..arms import DEFAULT_ARMS, DEFAULT_REFERENCE, check_arms, describe_arm, parse_arm_list
+from ..experiment import TrialResult, compare_statistics, run_trials, trial_seeds
 from ..fileio import atomic_write_json, atomic_write_jsonl
 from ..scenario import Scenario, load_scenario, sample_layout
 
@@ -35,11 +38,13 @@ __all__ = ["run", "TRACE_TRIALS", "comparison_document"]
 TRACE_TRIALS = 3
 
 
-def comparison_document(scenario: Scenario, trials: int, seed: int, results: list[TrialResult]) -> dict[str, Any]:
-    """What ``compare --json`` prints: ``{"scenario", "trials", "seed", "arms", "fisher_p"}``."""
-    stats = compare_statistics(results, ARMS, moving=scenario.moving_obstacle_names())
+def comparison_document(scenario: Scenario, trials: int, seed: int, results: list[TrialResult],
+                        arms: list[str] | tuple[str, ...] = DEFAULT_ARMS, reference: str | None = None) -> dict[str, Any]:
+    """What ``compare --json`` prints: ``{"scenario", "trials", "seed", "arms", "fisher_p",
+    "reference", "pairwise"}`` (``fisher_p``: baseline vs proposed, unadjusted, when both ran)."""
+    stats = compare_statistics(results, arms, moving=scenario.moving_obstacle_names(), reference=reference)
     return {"scenario": scenario.name, "trials": int(trials), "seed": int(seed), "arms": stats["arms"],
-            "fisher_p": stats["fisher_p"]}
+            "fisher_p": stats["fisher_p"], "reference": stats["reference"], "pairwise": stats["pairwise"]}
 
 
 def _layout_json(scenario: Scenario, seed: int) -> dict[str, Any]:
@@ -70,6 +75,11 @@ def run(args: argparse.Namespace) -> int:
         raise InputError(f"--trials must be at least 1, got {args.trials}")
     if args.jobs is not None and args.jobs < 1:
         raise InputError(f"--jobs must be at least 1, got {args.jobs}")
+    arms = parse_arm_list(args.arms) or list(DEFAULT_ARMS)
+    reference = args.reference
+    if reference is None:
+        reference = DEFAULT_REFERENCE if DEFAULT_REFERENCE in arms else arms[0]
+    check_arms(scenario, arms, reference=reference)
     jobs = args.jobs or os.cpu_count() or 1
     if args.truth and not args.out:
         raise InputError("--truth records the ground truth in the traces: it needs --out DIR")
@@ -88,7 +98,7 @@ def run(args: argparse.Namespace) -> int:
 
     started = time.perf_counter()
     try:
-        results = run_trials(scenario, ARMS, trials=args.trials, seed=seed, jobs=jobs,
+        results = run_trials(scenario, arms, trials=args.trials, seed=seed, jobs=jobs,
                              progress=not args.no_progress, trace_trials=n_traced, on_result=on_result,
                              truth=args.truth)
     except (BayesarbError, KeyboardInterrupt):
@@ -98,13 +108,13 @@ def run(args: argparse.Namespace) -> int:
                   file=sys.stderr)
         raise
     wall = time.perf_counter() - started
-    doc = comparison_document(scenario, args.trials, seed, results)
+    doc = comparison_document(scenario, args.trials, seed, results, arms, reference)
 
     if out is not None and partial is not None:
         partial.close()
         traced_seeds = trial_seeds(seed, n_traced)
         trace_files = []
-        for arm in ARMS:
+        for arm in arms:
             for s in traced_seeds:
                 name = f"traces/{arm}-{s}.jsonl"
                 atomic_write_jsonl(out / name, traces[(arm, s)])
@@ -115,6 +125,7 @@ def run(args: argparse.Namespace) -> int:
             "scenario_file": str(Path(args.scenario).resolve()),
             "world": scenario.world,
             "engine": scenario.controller.engine,
+            "arm_descriptions": {a: describe_arm(scenario, a) for a in arms},
             "jobs": jobs,
             "wall_time_s": round(wall, 3),
             "trial_seeds": trial_seeds(seed, args.trials),
@@ -133,7 +144,7 @@ def run(args: argparse.Namespace) -> int:
     else:
         print(format_table(doc, scenario, jobs=jobs, wall_s=wall))
         if out is not None:
-            print(f"wrote {out / 'summary.json'}, trials.jsonl and {2 * n_traced} traces "
+            print(f"wrote {out / 'summary.json'}, trials.jsonl and {len(arms) * n_traced} traces "
                   f"(plot them with: bayesarb plot {out})")
     return 0
 
@@ -143,32 +154,43 @@ def _pct(x: float) -> str:
 
 
 def format_table(doc: dict[str, Any], scenario: Scenario, jobs: int, wall_s: float) -> str:
-    """The human-readable comparison: rates with Wilson intervals, Fisher's p, times."""
+    """The human-readable comparison: per arm the rates with Wilson intervals, time to goal,
+    path and clearance; then Fisher's tests against the reference arm (Holm-adjusted)."""
+    arms = list(doc["arms"])
+    width = max(16, *(len(a) + (8 if a == "baseline" else 0) + 1 for a in arms))
     lines = [
         f"scenario {doc['scenario']}  (world {scenario.world}, engine {scenario.controller.engine})",
         f"{doc['trials']} trials per arm on the same seeds, seed {doc['seed']}, "
         f"{jobs} job(s), wall time {wall_s:.1f} s",
         "",
-        f"{'arm':<16} {'success':>7} {'rate':>6}  {'95% CI':<16}  {'collision':>9} {'timeout':>8} "
-        f"{'time to goal':>12} {'path':>7}",
+        f"{'arm':<{width}} {'success':>7} {'rate':>6}  {'95% CI':<16}  {'collision':>9} {'timeout':>8} "
+        f"{'time to goal':>12} {'path':>7} {'clearance':>9}",
     ]
-    for arm in ARMS:
+    for arm in arms:
         a = doc["arms"][arm]
         lo, hi = a["ci95"]
         ttg = "-" if a["mean_time_to_goal_s"] is None else f"{a['mean_time_to_goal_s']:.1f} s"
         path = "-" if a["mean_path_length_m"] is None else f"{a['mean_path_length_m']:.2f} m"
+        clear = "-" if a.get("mean_min_clearance_m") is None else f"{1000 * a['mean_min_clearance_m']:.0f} mm"
         label = arm + (" (β ≡ 0)" if arm == "baseline" else "")
         count = f"{a['successes']}/{a['trials']}"
         ci = f"[{_pct(lo)}, {_pct(hi)}]"
         lines.append(
-            f"{label:<16} {count:>7} {_pct(a['success_rate']):>6}  {ci:<16}  "
-            f"{_pct(a['collision_rate']):>9} {_pct(a['timeout_rate']):>8} {ttg:>12} {path:>7}")
+            f"{label:<{width}} {count:>7} {_pct(a['success_rate']):>6}  {ci:<16}  "
+            f"{_pct(a['collision_rate']):>9} {_pct(a['timeout_rate']):>8} {ttg:>12} {path:>7} {clear:>9}")
     p = doc["fisher_p"]
     lines.append("")
     if p is not None:
         lines.append(f"Fisher's exact test on successes, baseline vs proposed (two-sided): p = {p:.3g}")
+    pairs = doc.get("pairwise") or []
+    if pairs and not (len(pairs) == 1 and p is not None and {pairs[0]["arm"], pairs[0]["reference"]}
+                      == {"baseline", "proposed"}):
+        lines.append(f"against {doc['reference']} (Fisher, two-sided; Holm-adjusted over {len(pairs)} tests):")
+        for row in pairs:
+            lines.append(f"  {row['arm']:<{width}} {100 * row['difference']:+6.1f} points  "
+                         f"p = {row['fisher_p']:.3g}  adjusted p = {row['p_holm']:.3g}")
     parts = []
-    for arm in ARMS:
+    for arm in arms:
         by = doc["arms"][arm]["collisions_by"]
         what = ", ".join(f"{k.replace('_', ' ')} {v}" for k, v in by.items() if v or k != "other")
         parts.append(f"{arm}: {what}")

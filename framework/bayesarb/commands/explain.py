@@ -43,6 +43,12 @@ def _num(x: Any) -> float:
 def explain_row(row: Mapping[str, Any]) -> dict[str, Any]:
     """The explanation of one trace row (``--json`` prints it, with the run's context)."""
     record = row["record"]
+    if record is None:  # an arm without a behavior network: one behavior drives
+        running = row.get("running")
+        return {"tick": row["tick"], "time": row.get("time"), "pose": row.get("pose"), "selected": running,
+                "running": running, "theta": None, "modules": [], "effects": [], "bias": {},
+                "propositions": list(row.get("propositions") or []), "evidence": row.get("evidence"),
+                "reason": f"no behavior network in this arm: {running} commands every tick."}
     theta = float(record["theta"])
     activation = {m: float(a) for m, a in record["activation"].items()}
     executable = {m: bool(record["executable"].get(m, False)) for m in activation}
@@ -141,8 +147,10 @@ def format_explanation(doc: Mapping[str, Any]) -> str:
     for m in mods:
         keys += [k for k in m["components"] if k not in keys]
     lines.append("")
-    lines.append(f"activation components (θ = {doc['theta']:.4g}):")
-    if len(mods) <= 6:  # modules as columns: components read top to bottom
+    if not mods:
+        lines.append("activation components: none (no behavior network)")
+    elif len(mods) <= 6:
+        lines.append(f"activation components (θ = {doc['theta']:.4g}):")  # modules as columns: components read top to bottom
         header = ["", *[m["name"] + (" *" if m["winner"] else "") for m in mods]]
         rows = [[k, *[m["components"].get(k, math.nan) for m in mods]] for k in keys]
         if "bias" not in keys:  # a dynamics that does not report β as a component
@@ -152,6 +160,7 @@ def format_explanation(doc: Mapping[str, Any]) -> str:
         rows += [["executable", *[m["executable"] for m in mods]], ["≥ θ", *[m["reaches_theta"] for m in mods]]]
         lines += ["  " + x for x in _table(header, rows)]
     else:
+        lines.append(f"activation components (θ = {doc['theta']:.4g}):")
         header = ["module", "exec", "β", "activation", "≥ θ", *keys]
         rows = [[m["name"] + (" *" if m["winner"] else ""), m["executable"], m["beta"], m["activation"],
                  m["reaches_theta"], *[m["components"].get(k, math.nan) for k in keys]] for m in mods]
@@ -166,8 +175,8 @@ def format_explanation(doc: Mapping[str, Any]) -> str:
             post = ", ".join(f"{s} {p:.3f}" for s, p in (e.get("posterior") or {}).items())
             rows.append([e.get("node"), e.get("gate"), e.get("most_probable"), e.get("module") or "-", post])
         lines += ["  " + x for x in _table(["node", "gate", "most probable", "β goes to", "posterior"], rows)]
-    elif doc["arm"] == "baseline":
-        lines.append("effect nodes: none consulted (baseline arm, β ≡ 0)")
+    elif not doc["bias"] or doc["arm"] == "baseline":
+        lines.append(f"effect nodes: none consulted ({doc['arm']} arm, β ≡ 0)")
     else:
         lines.append("effect nodes: none")
     nonzero = {m: b for m, b in doc["bias"].items() if b}
@@ -190,6 +199,9 @@ def run(args: argparse.Namespace) -> int:
         raise InputError(f"--seed must be a non-negative integer, got {seed}")
     if args.tick is not None and args.tick < 0:
         raise InputError(f"--tick must be 0 or more, got {args.tick}")
+    from ..arms import check_arms
+
+    check_arms(scenario, [args.arm], option="--arm")
     controller = experiment._default_factory(scenario, args.arm)  # the seam tests replace
     last: dict[str, Any] = {}
 

@@ -9,7 +9,10 @@ from ..plotting import plot_results
 
 
 def run(args: argparse.Namespace) -> int:
-    written, notes = plot_results(args.results, args.out, getattr(args, "same_direction", None) or ())
+    from ..arms import parse_arm_list
+
+    pair = parse_arm_list(getattr(args, "arms", None)) or ["baseline", "proposed"]
+    written, notes = plot_results(args.results, args.out, getattr(args, "same_direction", None) or (), pair)
     for path in written:
         print(f"wrote {path}")
     for note in notes:
