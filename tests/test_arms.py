@@ -357,7 +357,7 @@ def test_five_arms_end_to_end_table_and_json(tmp_path: Path, capsys: pytest.Capt
     path = _short(tmp_path, time_limit=3)
     out = tmp_path / "res"
     assert main(["compare", str(path), "--arms", ",".join(FIVE), "--trials", "2", "--jobs", "1", "--no-progress",
-                 "--out", str(out)]) == 0
+                 "--out", str(out), "--truth"]) == 0
     table = capsys.readouterr().out
     for arm in FIVE:
         assert f"\n{arm}" in table
@@ -367,6 +367,9 @@ def test_five_arms_end_to_end_table_and_json(tmp_path: Path, capsys: pytest.Capt
     assert summary["fisher_p"] is not None and summary["reference"] == "baseline"
     assert {json.loads(line)["arm"] for line in (out / "trials.jsonl").read_text().splitlines()} == set(FIVE)
     assert len(summary["traces"]) == 2 * len(FIVE)
+    for name in summary["traces"]:  # --truth: every traced row carries the ground truth
+        rows = [json.loads(line) for line in (out / name).read_text().splitlines()]
+        assert rows and all(r["truth"]["static"] is not None for r in rows)
     # the per-trial figures for any two arms
     assert main(["plot", str(out), "--arms", "reactive,oracle-bias"]) == 0
     assert (out / "fig3_behaviors_angles.png").is_file() and (out / "fig4_trajectory.png").is_file()

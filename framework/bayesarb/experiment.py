@@ -262,7 +262,7 @@ def run_trials(
     n_jobs = (os.cpu_count() or 1) if jobs is None else int(jobs)
     n_jobs = max(1, min(n_jobs, len(tasks)))
 
-    bar = _progress_bar(len(tasks), progress, scenario.name)
+    bar = _progress_bar(len(tasks), progress, f"{scenario.name}: {', '.join(arms)}")
     done: list[TrialResult] = []
 
     def deliver(batch: Iterable[TrialResult]) -> None:
