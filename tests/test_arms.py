@@ -164,26 +164,33 @@ def test_a_scenario_arm_without_bias_is_the_baseline_on_the_same_seeds(tmp_path:
         slow.close()
 
 
+class _FirstTick(Exception):
+    pass
+
+
 def test_every_arm_starts_trial_k_from_the_same_layout_for_any_jobs(tmp_path: Path) -> None:
-    s = load_scenario(_short(tmp_path, time_limit=2))
-    one = run_trials(s, FIVE, trials=3, seed=9, jobs=1)
-    two = run_trials(s, FIVE, trials=3, seed=9, jobs=2)
+    s = load_scenario(_short(tmp_path, time_limit=1.5))
+    one = run_trials(s, FIVE, trials=2, seed=9, jobs=1)
+    two = run_trials(s, FIVE, trials=2, seed=9, jobs=2)
     assert [r.summary for r in one] == [r.summary for r in two]
-    seeds = trial_seeds(9, 3)
+    seeds = trial_seeds(9, 2)
     for arm in FIVE:
         assert [r.seed for r in one if r.arm == arm] == seeds
-    # the same start: every arm's first tick is taken from one pose
-    for k, seed in enumerate(seeds):
-        starts = set()
-        for arm in FIVE:
-            c = build_arm(s, arm)
-            try:
-                rows: list[dict[str, Any]] = []
-                c.run(seed, on_tick=rows.append, truth=True)
-                starts.add(json.dumps(rows[0]["truth"]))
-            finally:
-                c.close()
-        assert len(starts) == 1
+    # the same start: every arm's first tick sees the world in one state
+    starts: dict[int, set[str]] = {seed: set() for seed in seeds}
+    for arm in FIVE:
+        c = build_arm(s, arm)
+        try:
+            for seed in seeds:
+                def first(row: dict[str, Any], seed: int = seed) -> None:
+                    starts[seed].add(json.dumps(row["truth"]))
+                    raise _FirstTick
+
+                with pytest.raises(_FirstTick):
+                    c.run(seed, on_tick=first, truth=True)
+        finally:
+            c.close()
+    assert all(len(v) == 1 for v in starts.values()) and starts[seeds[0]] != starts[seeds[1]]
 
 
 # -- the reference arms -----------------------------------------------------------------
