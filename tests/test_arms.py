@@ -383,3 +383,14 @@ def test_five_arms_end_to_end_table_and_json(tmp_path: Path, capsys: pytest.Capt
     assert main(["plot", str(out), "--arms", "reactive,oracle"]) == 2
     assert "did you mean 'oracle-bias'" in capsys.readouterr().err
     assert list(summary["arm_descriptions"]) == FIVE and all(summary["arm_descriptions"].values())
+
+
+def test_explain_an_arm_without_networks(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    path = _short(tmp_path, time_limit=2)
+    assert main(["explain", str(path), "--arm", "reactive", "--json"]) == 0
+    doc = json.loads(capsys.readouterr().out)
+    assert doc["arm"] == "reactive" and doc["modules"] == [] and doc["running"] == "reactive"
+    assert "no behavior network" in doc["reason"]
+    assert main(["explain", str(path), "--arm", "oracle-bias", "--tick", "3"]) == 0
+    out = capsys.readouterr().out
+    assert "oracle-bias arm, tick 3" in out and "effect nodes (Bayesian posteriors)" in out
