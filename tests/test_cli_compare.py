@@ -32,7 +32,10 @@ def test_json_schema(fake: None, tmp_path: Path, capsys: pytest.CaptureFixture[s
     code, out, _ = _compare(capsys, str(path), "--trials", "20", "--jobs", "1", "--json")
     assert code == 0
     doc = json.loads(out)
-    assert set(doc) == {"scenario", "trials", "seed", "arms", "fisher_p"}
+    assert set(doc) == {"scenario", "trials", "seed", "arms", "fisher_p", "reference", "pairwise"}
+    # two arms: the one pairwise test is the paper's, and Holm over one test changes nothing
+    assert doc["reference"] == "baseline" and [r["arm"] for r in doc["pairwise"]] == ["proposed"]
+    assert doc["pairwise"][0]["fisher_p"] == doc["pairwise"][0]["p_holm"] == doc["fisher_p"]
     assert doc["scenario"] == "fake-pen" and doc["trials"] == 20 and doc["seed"] == 11  # the scenario's seed
     assert set(doc["arms"]) == {"baseline", "proposed"}
     for arm in doc["arms"].values():
@@ -90,10 +93,10 @@ def test_out_folder(fake: None, tmp_path: Path, capsys: pytest.CaptureFixture[st
 
 
 class _Crashing(FakeController):
-    def run(self, seed: int, trace: bool = False, on_tick: Any = None) -> Any:
+    def run(self, seed: int, trace: bool = False, on_tick: Any = None, truth: bool = False) -> Any:
         if self.arm == "proposed" and seed == trial_seeds(1, 4)[2]:
             raise RuntimeError("wheel fell off")
-        return super().run(seed, trace, on_tick)
+        return super().run(seed, trace, on_tick, truth)
 
 
 def test_a_crash_names_the_trial_and_keeps_finished_ones(monkeypatch: pytest.MonkeyPatch, tmp_path: Path,

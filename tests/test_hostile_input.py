@@ -222,10 +222,10 @@ def test_an_interrupted_compare_over_a_finished_one_leaves_a_folder_plot_refuses
     from bayesarb import experiment
 
     class Interrupted(FakeController):
-        def run(self, seed: int, trace: bool = False, on_tick: object = None):  # type: ignore[no-untyped-def]
+        def run(self, seed: int, trace: bool = False, on_tick: object = None, truth: bool = False):  # type: ignore[no-untyped-def]
             if self.runs >= 2:
                 raise KeyboardInterrupt
-            return super().run(seed, trace, on_tick)
+            return super().run(seed, trace, on_tick, truth=truth)
 
     path = write_fake_scenario(tmp_path / "sc")
     out = tmp_path / "results"
