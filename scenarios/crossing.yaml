@@ -18,8 +18,8 @@ robot:
 noise: 0.05
 time_limit: 40
 controller:
-  behavior_network: models/paper_bn.yaml
-  bayesian_network: models/paper_bayes.yaml
+  behavior_network: bayesarb:paper_bn
+  bayesian_network: bayesarb:paper_bayes
   engine: exact
   dynamics: maes
   perception: khepera

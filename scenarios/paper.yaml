@@ -25,8 +25,8 @@ noise: 0.05
 time_limit: 60
 control_step: 0.1
 controller:
-  behavior_network: models/paper_bn.yaml
-  bayesian_network: models/paper_bayes.yaml
+  behavior_network: bayesarb:paper_bn
+  bayesian_network: bayesarb:paper_bayes
   engine: exact
   dynamics: maes
   perception: khepera

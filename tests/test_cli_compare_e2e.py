@@ -9,6 +9,8 @@ from pathlib import Path
 import pytest
 import yaml
 
+from bayesarb.resources import resolve_model_path
+
 from bayesarb.cli import main
 
 REPO = Path(__file__).resolve().parent.parent
@@ -31,7 +33,7 @@ def short_paper(tmp_path_factory: pytest.TempPathFactory) -> Path:
     doc = yaml.safe_load(PAPER.read_text())
     doc["time_limit"] = 4.0
     for key in ("behavior_network", "bayesian_network"):
-        doc["controller"][key] = str((PAPER.parent / doc["controller"][key]).resolve())
+        doc["controller"][key] = str(resolve_model_path(doc["controller"][key], PAPER.parent).resolve())
     path = tmp_path_factory.mktemp("short") / "short_paper.yaml"
     path.write_text(yaml.safe_dump(doc))
     return path

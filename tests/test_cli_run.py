@@ -22,7 +22,7 @@ def short_paper(tmp_path: Path) -> Path:
     """The paper scenario with a 4 s time limit (models by absolute path)."""
     doc = yaml.safe_load((ROOT / "scenarios" / "paper.yaml").read_text())
     doc["time_limit"] = 4
-    models = ROOT / "scenarios" / "models"
+    models = ROOT / "framework" / "bayesarb" / "models"
     doc["controller"]["behavior_network"] = str(models / "paper_bn.yaml")
     doc["controller"]["bayesian_network"] = str(models / "paper_bayes.yaml")
     path = tmp_path / "short.yaml"

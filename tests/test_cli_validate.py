@@ -8,6 +8,8 @@ from pathlib import Path
 import pytest
 import yaml
 
+from bayesarb.resources import resolve_model_path
+
 from bayesarb.cli import main
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -68,7 +70,7 @@ def _scenario_copy(tmp_path: Path, **controller: object) -> Path:
     doc = yaml.safe_load(SCENARIO.read_text())
     for key in ("behavior_network", "bayesian_network"):
         if doc["controller"].get(key):
-            doc["controller"][key] = str((SCENARIO.parent / doc["controller"][key]).resolve())
+            doc["controller"][key] = str(resolve_model_path(doc["controller"][key], SCENARIO.parent).resolve())
     doc["controller"].update(controller)
     path = tmp_path / "scenario.yaml"
     path.write_text(yaml.safe_dump(doc))

@@ -7,7 +7,7 @@ import math
 
 import numpy as np
 import pytest
-from hypothesis import given, strategies as st
+from hypothesis import given, settings, strategies as st
 
 from bayesarb.behaviornet import behavior_network_from_dict
 from bayesarb.errors import InputError
@@ -185,10 +185,28 @@ def test_bad_bias_is_an_input_error():
     net = make_maes(spec)
     with pytest.raises(InputError, match="did you mean 'm1'"):
         net.step(set(), {"m11": 1.0})
-    with pytest.raises(InputError, match=">= 0"):
-        net.step(set(), {"m1": -1.0})
+    with pytest.raises(InputError, match="finite number"):
+        net.step(set(), {"m1": float("nan")})
     with pytest.raises(InputError, match="not the string"):
         net.step("p1", None)
+
+
+@settings(max_examples=25, deadline=None)
+@given(seed=st.integers(0, 10_000), beta=st.floats(-80.0, 0.0), state_bits=st.integers(0, 2**6 - 1))
+def test_a_negative_bias_is_clipped_at_zero(seed, beta, state_bits):
+    """α = max(D + β, 0): against the same tick without β, on both step paths."""
+    spec = random_behavior_network(6, seed=seed)
+    props = sorted(spec.propositions)
+    state = {p for k, p in enumerate(props) if state_bits >> k & 1}
+    for size in (6, 40):  # the small-network path and the vectorized one
+        spec_n = spec if size == 6 else random_behavior_network(size, seed=seed)
+        target = spec_n.modules[0].name
+        plain, biased = make_maes(spec_n), make_maes(spec_n)
+        want = plain.step(state).activation
+        got = biased.step(state, {target: beta}).activation
+        assert got[target] == pytest.approx(max(want[target] + beta, 0.0), abs=1e-9)
+        assert got[target] >= 0.0
+        assert all(got[m] == pytest.approx(want[m], abs=1e-9) for m in want if m != target)
 
 
 def test_unknown_propositions_in_the_state_are_ignored():

@@ -16,6 +16,11 @@ File format (see ``docs/formats.md``)::
       - node: left_turn
         gate: {distance_of_obstacles: approach}  # each must be its node's most probable state
         behaviors: {turn_left: turn_left, no_turn: null}   # state -> module (null = none)
+        weight: 1                                # optional: β = weight * ξ; negative suppresses
+
+A file may start from another with ``extends: PATH_OR_PACKAGE:NAME`` and add or replace
+nodes and effects (:mod:`bayesarb.extends`). Paths may be package resources
+(``bayesarb:paper_bayes``, :mod:`bayesarb.resources`).
 """
 
 from __future__ import annotations
@@ -32,7 +37,9 @@ import networkx as nx
 import numpy as np
 
 from .errors import EvidenceError, ModelError, UnknownNameError
+from .extends import BAYESNET_EXTEND_KEYS, EXTENDS_KEY, extend_bayesnet_doc
 from .fileio import load_yaml
+from .resources import resolve_model_path
 
 __all__ = [
     "Node",
@@ -68,11 +75,17 @@ class Node:
 
 @dataclass(frozen=True)
 class Effect:
-    """An effect node's mapping from its states to behavior-network modules."""
+    """An effect node's mapping from its states to behavior-network modules.
+
+    ``weight`` scales the bias: the module mapped to the most probable state gets
+    ``weight * ξ`` while the gate holds. The paper's effects have weight 1; a negative
+    weight suppresses the module (see :func:`compute_bias`).
+    """
 
     node: str
     gate: tuple[tuple[str, str], ...]
     behaviors: Mapping[str, str | None]
+    weight: float = 1.0
 
 
 @dataclass(frozen=True)
@@ -237,7 +250,9 @@ class BayesianNetwork:
             out["nodes"].append(entry)
         if self.effects:
             out["effects"] = [
-                {"node": e.node, "gate": dict(e.gate), "behaviors": dict(e.behaviors)} for e in self.effects
+                {"node": e.node, "gate": dict(e.gate), "behaviors": dict(e.behaviors),
+                 **({"weight": e.weight} if e.weight != 1.0 else {})}
+                for e in self.effects
             ]
         return out
 
@@ -246,7 +261,8 @@ class BayesianNetwork:
 
 
 def load_bayesnet(path: str | os.PathLike[str]) -> BayesianNetwork:
-    """Load and validate a Bayesian network YAML file."""
+    """Load and validate a Bayesian network YAML file (a path or ``PACKAGE:NAME``)."""
+    path = resolve_model_path(path, error=ModelError)
     doc = load_yaml(path, ModelError)
     return bayesnet_from_dict(doc, file=str(path))
 
@@ -269,6 +285,11 @@ def bayesnet_from_dict(doc: Any, file: str | None = None) -> BayesianNetwork:
     """
     if not isinstance(doc, Mapping):
         raise _err(f"a network file must be a mapping with 'nodes', got {type(doc).__name__}", file)
+    if EXTENDS_KEY in doc:
+        unknown = set(doc) - {"name", "nodes", "effects", "description", EXTENDS_KEY, *BAYESNET_EXTEND_KEYS}
+        if unknown:
+            raise _err(f"unknown key(s) {sorted(map(str, unknown))}", file)
+        doc = extend_bayesnet_doc(doc, file, load_bayesnet)
     unknown_top = set(doc) - {"name", "nodes", "effects", "description"}
     if unknown_top:
         raise _err(f"unknown key(s) {sorted(map(str, unknown_top))}", file)
@@ -390,7 +411,7 @@ def _parse_effects(raw: Any, states_of: Mapping[str, tuple[str, ...]], file: str
     for i, item in enumerate(raw):
         if not isinstance(item, Mapping):
             raise _err("an effect must be a mapping with node, gate and behaviors", file, "effects", i)
-        extra = set(item) - {"node", "gate", "behaviors", "description"}
+        extra = set(item) - {"node", "gate", "behaviors", "weight", "description"}
         if extra:
             raise _err(f"unknown key(s) {sorted(map(str, extra))}", file, "effects", i)
         node = _name(item.get("node"), file, "effects", i, "node")
@@ -422,7 +443,10 @@ def _parse_effects(raw: Any, states_of: Mapping[str, tuple[str, ...]], file: str
             if module is not None and not isinstance(module, str):
                 raise _err(f"must be a module name or null, got {module!r}", file, "effects", i, "behaviors", state)
             mapping[str(state)] = module
-        out.append(Effect(node, tuple(gate), mapping))
+        weight = item.get("weight", 1.0)
+        if isinstance(weight, bool) or not isinstance(weight, (int, float)) or not math.isfinite(weight):
+            raise _err(f"must be a finite number (negative suppresses), got {weight!r}", file, "effects", i, "weight")
+        out.append(Effect(node, tuple(gate), mapping, float(weight)))
     return out
 
 
@@ -471,11 +495,16 @@ def compute_bias(
     """The paper's β (equation 4) from effect-node posteriors.
 
     For every effect node whose gate holds, the module mapped to its most probable state
-    gets ξ (once, however many effect nodes point at it); every other module gets 0.
-    Ties between states go to the first state in the node's order. Returns the bias per
-    module and, per effect node, what happened (for explanations).
+    gets ``weight * ξ``; every other module gets 0. With the paper's weight 1 a module
+    gets ξ once, however many effect nodes point at it. In general a module's β is the
+    largest positive ``weight * ξ`` aimed at it plus the most negative one, so
+    boosts do not add up and one suppression is enough. Ties between states go to the
+    first state in the node's order. Returns the bias per module and, per effect node,
+    what happened (for explanations).
     """
     bias: dict[str, float] = {m: 0.0 for m in (modules or [])}
+    boost: dict[str, float] = {}
+    suppress: dict[str, float] = {}
     report: list[dict[str, Any]] = []
     for effect in model.effects:
         p = _as_list(posteriors[effect.node])
@@ -484,7 +513,13 @@ def compute_bias(
         gate = gate_holds(effect, posteriors, model)
         target = effect.behaviors.get(top) if gate else None
         if target is not None:
-            bias[target] = float(xi)
+            value = effect.weight * float(xi)
+            if value >= 0:
+                boost[target] = max(boost.get(target, 0.0), value)
+            else:
+                suppress[target] = min(suppress.get(target, 0.0), value)
         report.append({"node": effect.node, "gate": gate, "most_probable": top, "module": target,
                        "posterior": dict(zip(states, p))})
+    for target in boost.keys() | suppress.keys():
+        bias[target] = boost.get(target, 0.0) + suppress.get(target, 0.0)
     return bias, report

@@ -14,6 +14,10 @@ File format (see ``docs/behavior-network.md``)::
         add: [avoid_obstacle]
         delete: [nothing]
 
+A file may start from another with ``extends: PATH_OR_PACKAGE:NAME`` (for example
+``extends: bayesarb:paper_bn``) and add or replace modules, goals and parameters
+(:mod:`bayesarb.extends`).
+
 The dynamics (how activation spreads) live in dynamics plugins (``maes``, ``min-cho``);
 this module only describes the network and its links.
 """
@@ -33,7 +37,9 @@ from typing import Any
 import networkx as nx
 
 from .errors import ModelError, UnknownNameError, did_you_mean
+from .extends import BEHAVIORNET_EXTEND_KEYS, EXTENDS_KEY, extend_behaviornet_doc
 from .fileio import load_yaml
+from .resources import resolve_model_path
 
 __all__ = [
     "CompetenceModule",
@@ -306,8 +312,10 @@ def load_behavior_network(
     """Load and validate a behavior network YAML file.
 
     ``behaviors`` are the registered behavior names a module may run; when ``None`` the
-    plugin host's are used (and the check is skipped when none is registered).
+    plugin host's are used (and the check is skipped when none is registered). ``path``
+    may be a package resource (``bayesarb:paper_bn``).
     """
+    path = resolve_model_path(path, error=ModelError)
     doc = load_yaml(path, ModelError)
     return behavior_network_from_dict(doc, file=str(path), behaviors=behaviors)
 
@@ -365,6 +373,10 @@ def behavior_network_from_dict(
     """
     if not isinstance(doc, Mapping):
         raise _err(f"a behavior network file must be a mapping with 'modules', got {type(doc).__name__}", file)
+    if EXTENDS_KEY in doc:
+        _unknown_keys(doc, _TOP_KEYS + (EXTENDS_KEY,) + BEHAVIORNET_EXTEND_KEYS, file)
+        doc = extend_behaviornet_doc(
+            doc, file, lambda base: load_behavior_network(base, behaviors=behaviors))
     _unknown_keys(doc, _TOP_KEYS, file)
     name = doc.get("name", Path(file).stem if file else "behavior_network")
     if not isinstance(name, str) or not name.strip():

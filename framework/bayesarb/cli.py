@@ -20,16 +20,41 @@ def _add_json(p: argparse.ArgumentParser) -> None:
     p.add_argument("--json", action="store_true", help="print machine-readable JSON")
 
 
+def _add_set(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--set", action="append", default=[], metavar="KEY.PATH=VALUE", dest="overrides",
+                   help="override any scenario key before it is checked, e.g. --set noise=0.1, "
+                   "--set controller.engine_options.max_iterations=50, --set moving_obstacles[0].speed=0.05 "
+                   "(VALUE is read as YAML; repeatable)")
+
+
+def _version() -> str:
+    from . import __version__
+
+    return f"bayesarb {__version__}"
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="bayesarb",
         description="Probabilistic behavior arbitration: behavior networks biased by Bayesian inference.",
     )
+    parser.add_argument("--version", action="version", version=_version())
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
     sub.required = True
 
     p = sub.add_parser("plugins", help="list installed plugins and what they register")
+    p.add_argument("--hooks", action="store_true", help="list every hook a plugin can implement instead")
     _add_json(p)
+
+    p = sub.add_parser("new-plugin", help="write a new plugin package, ready to install and test",
+                       description="Write an installable plugin package NAME (pyproject.toml with the entry "
+                       "point, the hook implementation, a conformance test, a regression scenario with an "
+                       "expect: block, a README). Then: pip install -e NAME[test] && cd NAME && pytest")
+    p.add_argument("name", metavar="NAME", help="the plugin's name, e.g. 'wait' (package bayesarb-wait, module bayesarb_wait)")
+    p.add_argument("--kind", required=True, metavar="KIND",
+                   help="behavior, sensor, engine, world, perception, motion (or arm, with the arms hook)")
+    p.add_argument("--dir", default=None, metavar="DIR", help="where to write the package (default: ./bayesarb-NAME)")
+    p.add_argument("--force", action="store_true", help="write into DIR even if it exists and is not empty")
 
     p = sub.add_parser("validate", help="check scenario, Bayesian network and behavior network files")
     p.add_argument("files", nargs="+", metavar="FILE")
@@ -49,9 +74,16 @@ def build_parser() -> argparse.ArgumentParser:
     pc.add_argument("network", metavar="NETWORK")
     pc.add_argument("--evidence", action="append", default=[], metavar="NODE=STATE")
     pc.add_argument("--soft", action="append", default=[], metavar="NODE=p,q,...")
-    pc.add_argument("--random-evidence", type=int, default=0, metavar="N", help="N seeded random evidence rows")
+    pc.add_argument("--rows", "--random-evidence", type=int, default=0, metavar="N", dest="random_evidence",
+                    help="N seeded random evidence rows")
     pc.add_argument("--seed", type=int, default=0)
     pc.add_argument("--repeats", type=int, default=200, metavar="N", help="single queries timed per engine")
+    pc.add_argument("--engines", default=None, metavar="A,B,...", help="the engines to compare (default: all installed)")
+    pc.add_argument("--engine-option", action="append", default=[], metavar="NAME.KEY=VALUE",
+                    help="an option for one engine's factory, e.g. pomegranate.max_iter=50 (VALUE read as YAML)")
+    pc.add_argument("--budget", type=float, default=60.0, metavar="SECONDS",
+                    help="time budget per engine; an engine over it skips the rest of its measurements (default 60)")
+    pc.add_argument("--no-progress", action="store_true", help="no progress bar")
     _add_json(pc)
 
     p = sub.add_parser("run", help="run one episode of a scenario")
@@ -62,6 +94,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--arm", choices=["proposed", "baseline"], default="proposed",
                    help="proposed = with the Bayesian bias; baseline = behavior network alone (β ≡ 0)")
     p.add_argument("--out", default=None, metavar="DIR")
+    _add_set(p)
     _add_json(p)
 
     p = sub.add_parser("compare", help="baseline (β ≡ 0) against proposed, on the same seeds")
@@ -73,6 +106,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--world", default=None, metavar="NAME")
     p.add_argument("--out", default=None, metavar="DIR")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    _add_set(p)
     _add_json(p)
 
     p = sub.add_parser(
@@ -95,6 +129,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--tick", type=int, default=None, help="default: the first tick with an avoidance")
     p.add_argument("--arm", choices=["proposed", "baseline"], default="proposed")
     p.add_argument("--engine", default=None, metavar="NAME")
+    _add_set(p)
     _add_json(p)
 
     p = sub.add_parser("spread", help="run a behavior network alone on fixed propositions")
@@ -116,6 +151,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
     name = args.command if args.command != "engines" else "engines_" + args.engines_command
+    name = name.replace("-", "_")
     from .errors import BayesarbError
 
     try:

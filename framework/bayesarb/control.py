@@ -11,6 +11,16 @@ One tick::
 
 When no module is selected (θ is being lowered), the behavior that ran last keeps
 running; before any selection the robot stands still.
+
+Behavior lifecycle (see :class:`bayesarb.interfaces.Behavior`): every behavior's
+``reset()`` at the start of each episode; ``on_selected()`` when its module starts
+running (it was not running the tick before) and ``on_deselected()`` when another
+module takes over, both before that tick's ``command``.
+
+Everything a run needs is resolved and cross-checked when the controller is built (so
+``bayesarb validate`` can build one and report what ``run`` would): plugin names and
+their options, the behavior network's behaviors, the Bayesian network's effect modules,
+and the perception's contract with both networks (:meth:`Controller.check_contract`).
 """
 
 from __future__ import annotations
@@ -24,8 +34,8 @@ from typing import Any
 import numpy as np
 
 from .bayesnet import BayesianNetwork, Evidence, compute_bias, load_bayesnet
-from .errors import ScenarioError, UnknownNameError
-from .interfaces import Event, MotorCommand, Observation
+from .errors import InputError, ScenarioError, UnknownNameError
+from .interfaces import NO_BEHAVIOR, Event, MotorCommand, Observation
 from .plugins import PluginHost, get_host
 from .scenario import Scenario
 
@@ -75,47 +85,63 @@ class Controller:
         src = scenario.source
         where = {"file": src}
         self.world_item = host.get("world", scenario.world, key_path="world", **where)
-        self.perception = host.get("perception", ctrl.perception, key_path="controller.perception", **where).factory(
-            **ctrl.perception_params
-        )
+        self.perception = host.get("perception", ctrl.perception, key_path="controller.perception", **where).build(
+            options=ctrl.perception_params, file=src, key_path="controller.perception_params")
         self.sensors = {}
-        for name in self.perception.sensors:
+        # the perception's sensors, then any other sensor the scenario configures (its
+        # readings reach the behaviors and the trace)
+        for name in [*self.perception.sensors, *(n for n in scenario.sensors if n not in self.perception.sensors)]:
             spec = scenario.sensors.get(name)
             params = dict(spec.params) if spec is not None else {}
-            self.sensors[name] = host.get("sensor", name, key_path=f"sensors.{name}", **where).factory(
-                noise=scenario.sensor_noise(name), **params
-            )
-        spec = load_behavior_network(ctrl.behavior_network, behaviors=host.names("behavior") or None)
+            self.sensors[name] = host.get("sensor", name, key_path=f"sensors.{name}", **where).build(
+                options=params, fixed={"noise": scenario.sensor_noise(name)}, file=src,
+                key_path=f"sensors.{name}.params")
+        try:
+            spec = load_behavior_network(ctrl.behavior_network, behaviors=host.names("behavior") or None)
+        except InputError as exc:
+            raise ScenarioError(f"the referenced behavior network is invalid: {exc}", file=src,
+                                key_path="controller.behavior_network") from None
         if ctrl.parameters:
-            spec = spec.with_parameters(**ctrl.parameters)
+            try:
+                spec = spec.with_parameters(**ctrl.parameters)
+            except InputError as exc:  # the override is in the scenario, not the network file
+                raise ScenarioError(exc.problem, file=src,
+                                    key_path="controller." + (exc.key_path or "parameters")) from None
         self.spec = spec
         self.network = host.get("dynamics", ctrl.dynamics, key_path="controller.dynamics", **where).factory(spec)
         used = {m.behavior for m in spec.modules}
         for name in ctrl.behavior_params:
             if name not in used:
                 raise UnknownNameError("behavior in controller.behavior_params", name, used, file=src,
-                                       key_path="controller.behavior_params")
+                                       key_path=f"controller.behavior_params.{name}")
         self.behaviors = {}
-        for m in spec.modules:
-            item = host.get("behavior", m.behavior, file=spec.source, key_path=f"modules.{m.name}.behavior")
-            try:
-                self.behaviors[m.name] = item.factory(**ctrl.behavior_params.get(m.behavior, {}))
-            except TypeError as exc:
-                raise ScenarioError(f"behavior '{m.behavior}': {exc}", file=src,
-                                    key_path=f"controller.behavior_params.{m.behavior}") from None
+        for i, m in enumerate(spec.modules):
+            item = host.get("behavior", m.behavior, file=spec.source, key_path=f"modules[{i}].behavior")
+            self.behaviors[m.name] = item.build(options=ctrl.behavior_params.get(m.behavior, {}), file=src,
+                                                key_path=f"controller.behavior_params.{m.behavior}")
+        for i, mspec in enumerate(scenario.moving_obstacles):
+            # the world builds motions per episode; one throwaway build here checks their options
+            host.get("motion", mspec.motion, key_path=f"moving_obstacles[{i}].motion", **where).build(
+                options=mspec.params, fixed={"speed": mspec.speed}, file=src,
+                key_path=f"moving_obstacles[{i}].params")
         self.model: BayesianNetwork | None = None
         self.engine = None
         if ctrl.bayesian_network is not None:
-            self.model = load_bayesnet(ctrl.bayesian_network)
-            for effect in self.model.effects:
-                for module in effect.behaviors.values():
+            try:
+                self.model = load_bayesnet(ctrl.bayesian_network)
+            except InputError as exc:
+                raise ScenarioError(f"the referenced Bayesian network is invalid: {exc}", file=src,
+                                    key_path="controller.bayesian_network") from None
+            for e, effect in enumerate(self.model.effects):
+                for state, module in effect.behaviors.items():
                     if module is not None and module not in self.behaviors:
                         raise UnknownNameError(
-                            f"module (effect node '{effect.node}' of {self.model.source})", module,
-                            self.behaviors, file=src, key_path="controller.bayesian_network")
+                            f"module (the behavior network {spec.source or spec.name} has no such module)", module,
+                            self.behaviors, file=self.model.source, key_path=f"effects[{e}].behaviors.{state}")
+            self.check_contract()
             if arm == "proposed":
-                self.engine = host.get("engine", ctrl.engine, key_path="controller.engine", **where).factory(
-                    self.model, **ctrl.engine_options)
+                self.engine = host.get("engine", ctrl.engine, key_path="controller.engine", **where).build(
+                    self.model, options=ctrl.engine_options, file=src, key_path="controller.engine_options")
         elif arm == "proposed":
             raise ScenarioError("the proposed arm needs controller.bayesian_network", file=src,
                                 key_path="controller.bayesian_network")
@@ -123,6 +149,65 @@ class Controller:
         self.xi = float(spec.parameters.xi)
         self.module_names = [m.name for m in spec.modules]
         self._world = None
+
+    # -- the perception's contract ---------------------------------------------------
+    def check_contract(self) -> None:
+        """Cross-check the perception against both networks (raises :class:`InputError`).
+
+        * every precondition of a module is a proposition the perception can produce
+          (when it declares ``propositions``): otherwise the module can never run;
+        * every evidence node the perception gives that the Bayesian network also has
+          lists the same states in the same order (when it declares ``evidence_nodes``):
+          likelihoods are per state, in order;
+        * when the Bayesian network has the perception's ``previous_behavior_node``, that
+          node has a state for every behavior a module runs (and for
+          :data:`~bayesarb.interfaces.NO_BEHAVIOR`), and the perception can report each of
+          those behaviors (``reported_behaviors``): a behavior it cannot report would reach
+          the network as "none", the same as nothing selected.
+        """
+        p, spec, model = self.perception, self.spec, self.model
+        src = self.scenario.source
+        name = self.scenario.controller.perception
+        if p.propositions is not None:
+            known = set(p.propositions)
+            for i, m in enumerate(spec.modules):
+                for j, prop in enumerate(m.preconditions):
+                    if prop not in known:
+                        raise UnknownNameError(
+                            f"precondition (perception '{name}' never produces it, so module '{m.name}' "
+                            "could never run)", prop, known, file=spec.source,
+                            key_path=["modules", i, "preconditions", j])
+        if model is None:
+            return
+        for node, states in (p.evidence_nodes or {}).items():
+            if node in model and tuple(model.node(node).states) != tuple(states):
+                if node == p.previous_behavior_node:
+                    continue  # checked below: the model may know more behaviors
+                raise InputError(
+                    f"node '{node}' has states {list(model.node(node).states)}, but perception '{name}' gives "
+                    f"evidence over {list(states)} (same states, same order)", file=model.source,
+                    key_path=f"nodes[{model.index[node]}].states")
+        node = p.previous_behavior_node
+        if node is None or node not in model:
+            return
+        states = set(model.node(node).states)
+        reported = set(p.reported_behaviors or ())
+        needed = sorted({m.behavior for m in spec.modules})
+        for behavior in [*needed, NO_BEHAVIOR]:
+            if behavior not in states:
+                module = next((m.name for m in spec.modules if m.behavior == behavior), None)
+                runs = f" (module '{module}' runs it)" if module else " (before anything is selected)"
+                raise InputError(
+                    f"node '{node}' has no state '{behavior}'{runs}; add one, e.g. with extends: and "
+                    f"add_states: {{{node}: {{{behavior}: {NO_BEHAVIOR}}}}}", file=model.source,
+                    key_path=f"nodes[{model.index[node]}].states")
+        for behavior in needed:
+            if behavior not in reported:
+                raise InputError(
+                    f"perception '{name}' cannot report behavior '{behavior}' as {node} (it reports "
+                    f"{', '.join(sorted(reported)) or 'none'}); the network would see '{NO_BEHAVIOR}' instead. "
+                    f"Give the perception the behavior (khepera: perception_params: {{behaviors: [{behavior}]}})",
+                    file=src, key_path="controller.perception_params")
 
     # -- helpers -------------------------------------------------------------------
     def make_world(self) -> Any:
@@ -153,6 +238,8 @@ class Controller:
         obs: Observation = world.reset(int(seed))
         self.network.reset()
         self.perception.reset()
+        for behavior in self.behaviors.values():
+            behavior.reset()
         rng = np.random.default_rng(np.random.SeedSequence([int(seed), 1]))
         layout = getattr(world, "layout", None)
         radii = {m.name: m.diameter / 2 for m in layout.moving} if layout is not None else {}
@@ -200,6 +287,10 @@ class Controller:
             if selected is not None:
                 if starts_avoidance(selected, running, percept.propositions):
                     avoidances += 1
+                if selected != running:
+                    if running is not None:
+                        behaviors[running].on_deselected()
+                    behaviors[selected].on_selected()
                 running = selected
             if running is not None:
                 command = behaviors[running].command(readings, max_speed)

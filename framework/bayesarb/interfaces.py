@@ -20,6 +20,7 @@ if TYPE_CHECKING:  # pragma: no cover - typing only
     from .behaviornet import BehaviorNetworkSpec
 
 __all__ = [
+    "NO_BEHAVIOR",
     "Pose",
     "MotorCommand",
     "Event",
@@ -34,6 +35,10 @@ __all__ = [
     "Perception",
     "Motion",
 ]
+
+
+#: what a perception reports as the previous behavior before anything has been selected
+NO_BEHAVIOR = "none"
 
 
 @dataclass(frozen=True)
@@ -282,12 +287,29 @@ class Behavior(ABC):
     Attributes:
         name: registered name (``"go_straight"``).
         preconditions, add, delete: optional defaults for a module that runs it.
+
+    Lifecycle (the control loop calls these; the defaults do nothing): ``reset()`` at the
+    start of every episode, before the first tick; ``on_selected()`` when the module
+    running this behavior starts running (it was not running the tick before);
+    ``on_deselected()`` when another module takes over. Both come before that tick's
+    ``command``. While the network selects nothing (θ is being lowered) the running
+    behavior keeps running and gets no call. A timed behavior ("stand still for N
+    ticks") starts its count in ``on_selected`` and counts down in ``command``.
     """
 
     name: ClassVar[str] = ""
     preconditions: ClassVar[Sequence[str]] = ()
     add: ClassVar[Sequence[str]] = ()
     delete: ClassVar[Sequence[str]] = ()
+
+    def reset(self) -> None:
+        """A new episode starts: forget any state kept from the last one."""
+
+    def on_selected(self) -> None:
+        """The module running this behavior starts running."""
+
+    def on_deselected(self) -> None:
+        """Another module takes over from the one running this behavior."""
 
     @abstractmethod
     def command(self, readings: Mapping[str, np.ndarray], max_speed: float) -> MotorCommand:
@@ -301,10 +323,25 @@ class Perception(ABC):
     Attributes:
         name: registered name.
         sensors: the sensor names it reads.
+        propositions: every proposition it can make true, or ``None`` (undeclared).
+            Declared, a module precondition outside it is an error when a run is built.
+        evidence_nodes: evidence node name -> its states in order, or ``None``. A
+            Bayesian network node of the same name must list the same states in the same
+            order (except ``previous_behavior_node``).
+        previous_behavior_node: the evidence node that receives the previous behavior as
+            hard evidence (``"previous_behavior"``), or ``None`` if it reports none.
+        reported_behaviors: the behaviors it can report on that node (anything else
+            would be reported as :data:`NO_BEHAVIOR`). When the Bayesian network has the
+            node, every behavior a module runs must be reported and be a state of the
+            node: a mismatch is an error when the run is built, never a silent ``none``.
     """
 
     name: ClassVar[str] = ""
     sensors: ClassVar[Sequence[str]] = ()
+    propositions: Sequence[str] | None = None
+    evidence_nodes: Mapping[str, Sequence[str]] | None = None
+    previous_behavior_node: str | None = None
+    reported_behaviors: Sequence[str] | None = None
 
     def reset(self) -> None:
         """Forget the history (a new episode)."""

@@ -14,17 +14,18 @@ Environment variables (read when a host is created):
 from __future__ import annotations
 
 import importlib.metadata as importlib_metadata
+import inspect
 import os
 import re
 import threading
-from collections.abc import Callable, Iterable
+from collections.abc import Callable, Iterable, Mapping
 from dataclasses import dataclass, field
 from typing import Any
 
 import pluggy
 
 from . import hookspecs
-from .errors import PluginError, UnknownNameError
+from .errors import InputError, PluginError, UnknownNameError, did_you_mean
 
 __all__ = [
     "ENV_DISABLE_AUTOLOAD",
@@ -54,6 +55,54 @@ class RegisteredItem:
     plugin: str
     distribution: str | None
     metadata: dict[str, Any] = field(default_factory=dict)
+
+    def option_names(self, *consumed: str) -> list[str] | None:
+        """The keyword options the factory accepts (``None``: any, it takes ``**kwargs``),
+        without the ``consumed`` ones the host passes itself."""
+        try:
+            params = inspect.signature(self.factory).parameters.values()
+        except (TypeError, ValueError):  # a builtin or C callable without a signature
+            return None
+        if any(p.kind is inspect.Parameter.VAR_KEYWORD for p in params):
+            return None
+        return [p.name for p in params
+                if p.kind in (p.POSITIONAL_OR_KEYWORD, p.KEYWORD_ONLY) and p.name not in consumed]
+
+    def build(self, *args: Any, options: Mapping[str, Any] | None = None, file: object | None = None,
+              key_path: str = "", fixed: Mapping[str, Any] | None = None) -> Any:
+        """Call the factory with ``args``, the host's own keywords ``fixed`` and the user's
+        ``options`` (from the file ``file`` at ``key_path``).
+
+        An option the factory does not accept is an :class:`~bayesarb.errors.UnknownNameError`
+        at ``key_path.OPTION`` with "did you mean"; a ``TypeError`` or ``ValueError`` the
+        factory raises while user options are given becomes an
+        :class:`~bayesarb.errors.InputError` at ``key_path`` (bad input, exit 2), never an
+        internal error.
+        """
+        options = dict(options or {})
+        fixed = dict(fixed or {})
+        what = f"{self.kind} '{self.name}'"
+        accepted = self.option_names(*fixed)
+        if accepted is not None:
+            n_positional = len(args)
+            settable = accepted[n_positional:] if n_positional else accepted
+            for key in options:
+                if key not in settable:
+                    raise UnknownNameError(f"option of {what}", str(key), settable, file=file,
+                                           key_path=f"{key_path}.{key}" if key_path else str(key))
+        try:
+            return self.factory(*args, **fixed, **options)
+        except InputError as exc:
+            if exc.file or not options:
+                raise
+            # the plugin checked its own options but could not know where they came from
+            name = getattr(exc, "name", None)
+            where = f"{key_path}.{name}" if isinstance(name, str) and name in options else key_path
+            raise InputError(exc.problem, file=file, key_path=where) from None
+        except (TypeError, ValueError) as exc:
+            if not options:
+                raise  # no user options: a bug in the plugin, reported as one
+            raise InputError(f"{what}: {exc}", file=file, key_path=key_path) from None
 
     def to_json(self) -> dict[str, Any]:
         return {
@@ -117,7 +166,15 @@ class PluginHost:
             self.register_plugin(plugin, ep.name, distribution=dist)
 
     def register_plugin(self, plugin: object, name: str, distribution: str | None = None) -> None:
-        """Register a plugin object (a module or an instance with hook implementations)."""
+        """Register a plugin object (a module or an instance with hook implementations).
+
+        A function whose name starts with ``bayesarb_`` but is no hook (a misspelt hook)
+        makes the plugin invalid, with "did you mean" naming the closest hook.
+        """
+        misspelt = _misspelt_hooks(plugin)
+        if misspelt:
+            self.problems.append(PluginProblem(name, "invalid plugin: " + "; ".join(misspelt)))
+            return
         try:
             self.pm.register(plugin, name=name)
             self.pm.check_pending()
@@ -203,6 +260,25 @@ class PluginHost:
         """Raise a :class:`PluginError` summarising every recorded problem, if any."""
         if self.problems:
             raise PluginError("; ".join(f"plugin '{p.plugin}': {p.message}" for p in self.problems))
+
+
+def _misspelt_hooks(plugin: object) -> list[str]:
+    """One message per attribute named like a hook (``bayesarb_...``) that is not one."""
+    hooks = list(KINDS)
+    out = []
+    for attr in sorted(dir(plugin)):
+        if not attr.startswith(hookspecs.PROJECT + "_") or attr in hooks:
+            continue
+        value = getattr(plugin, attr, None)
+        if not (inspect.isfunction(value) or inspect.ismethod(value)):
+            continue
+        # pluggy reads only functions marked @hookimpl; a bayesarb_register_* function without
+        # the marker is a hook that was meant but would be ignored without a word
+        if not (hasattr(value, hookspecs.PROJECT + "_impl") or attr.startswith(hookspecs.PROJECT + "_register")):
+            continue
+        hint = did_you_mean(attr, hooks)
+        out.append(f"'{attr}' is not a bayesarb hook{hint}; hooks: bayesarb plugins --hooks")
+    return out
 
 
 _HOST: PluginHost | None = None

@@ -221,8 +221,14 @@ class Scenario(_Strict):
         return names
 
 
-def load_scenario(path: str | os.PathLike[str]) -> Scenario:
+def load_scenario(path: str | os.PathLike[str], overrides: Sequence[str] = ()) -> Scenario:
+    """Load and check a scenario file; ``overrides`` are ``KEY.PATH=VALUE`` items
+    (``--set``, :mod:`bayesarb.overrides`) applied to the document before the checks."""
     doc = load_yaml(path, ScenarioError)
+    if overrides:
+        from .overrides import apply_overrides
+
+        doc = apply_overrides(doc, overrides, file=path)
     return scenario_from_dict(doc, file=Path(path))
 
 
@@ -280,7 +286,12 @@ def _known_keys() -> set[str]:
 
 
 def _resolve(base: Path, p: Path, file: Path | None, key: str) -> Path:
-    full = p if p.is_absolute() else (base / p)
+    from .resources import resolve_model_path  # a path or a package resource (bayesarb:paper_bn)
+
+    try:
+        full = resolve_model_path(p, base, error=ScenarioError)
+    except ScenarioError as exc:
+        raise ScenarioError(exc.problem, file=file, key_path=f"controller.{key}") from None
     if not full.is_file():
         raise ScenarioError(f"referenced file not found: {full}", file=file, key_path=f"controller.{key}")
     return full.resolve()

@@ -20,7 +20,7 @@ from typing import Any
 import numpy as np
 
 from bayesarb.bayesnet import Evidence
-from bayesarb.interfaces import Percept, Perception
+from bayesarb.interfaces import NO_BEHAVIOR, Percept, Perception
 
 from ._params import build
 
@@ -33,7 +33,9 @@ __all__ = [
     "make_perception",
 ]
 
-BEHAVIOR_STATES = ("go_straight", "turn_left", "turn_right", "follow_light", "none")
+#: the kit's behaviors, reported as ``previous_behavior`` out of the box
+KIT_BEHAVIORS = ("go_straight", "turn_left", "turn_right", "follow_light")
+BEHAVIOR_STATES = (*KIT_BEHAVIORS, NO_BEHAVIOR)
 
 EVIDENCE_NODES: dict[str, tuple[str, ...]] = {
     **{f"distance{i}": ("near", "far") for i in range(8)},
@@ -44,8 +46,9 @@ EVIDENCE_NODES: dict[str, tuple[str, ...]] = {
     "front_object": ("left2front", "front", "right2front", "none"),
     "rear_object": ("left2rear", "rear", "right2rear", "none"),
 }
-"""Evidence node name -> its states in order. ``previous_behavior`` is hard evidence;
-every other node gets soft evidence (a likelihood per state)."""
+"""Evidence node name -> its states in order. ``previous_behavior`` is hard evidence
+(its states grow with the perception's ``behaviors`` parameter); every other node gets
+soft evidence (a likelihood per state)."""
 
 PROPOSITIONS = (
     "nothing",
@@ -89,15 +92,22 @@ class KheperaPerception(Perception):
         near_sensors: the IR sensors whose *near* reading makes ``near_obstacle`` true
             and ``nothing`` false (default all six front and side sensors, 0-5); the
             ``obstacle_<sector>`` propositions and the evidence always use all eight.
+        behaviors: more behaviors to report as ``previous_behavior`` (beside the kit's
+            four), e.g. ``[wait]`` for a plugin's ``wait`` behavior. A behavior network
+            running a behavior the perception does not report, with a Bayesian network
+            that has a ``previous_behavior`` node, is refused when the run is built.
     """
 
     name = "khepera"
     sensors = ("ir", "light")
+    propositions = PROPOSITIONS
+    previous_behavior_node = "previous_behavior"
 
     def __init__(self, near_threshold: float = 200.0, presence_threshold: float = 100.0, softness: float = 50.0,
                  near_light_level: float = 150.0, shade_level: float = 800.0, goal_level: float = 900.0,
                  window: int = 3, trend_scale: float = 30.0, floor: float = 0.05,
-                 near_sensors: tuple[int, ...] | list[int] = (0, 1, 2, 3, 4, 5)) -> None:
+                 near_sensors: tuple[int, ...] | list[int] = (0, 1, 2, 3, 4, 5),
+                 behaviors: tuple[str, ...] | list[str] = ()) -> None:
         if int(window) < 1:
             raise ValueError(f"window must be at least 1 tick, got {window!r}")
         if not 0.0 <= float(floor) < 0.5:
@@ -116,6 +126,13 @@ class KheperaPerception(Perception):
         sensors = [int(i) for i in near_sensors]
         if not sensors or any(i < 0 or i > 7 for i in sensors):
             raise ValueError(f"near_sensors must list IR sensor indices 0..7, got {near_sensors!r}")
+        if isinstance(behaviors, str) or not all(isinstance(b, str) and b for b in behaviors):
+            raise ValueError(f"behaviors must be a list of behavior names, got {behaviors!r}")
+        if NO_BEHAVIOR in behaviors:
+            raise ValueError(f"'{NO_BEHAVIOR}' is what is reported before any selection, not a behavior")
+        self.reported_behaviors = (*KIT_BEHAVIORS, *(b for b in behaviors if b not in KIT_BEHAVIORS))
+        self._reported = frozenset(self.reported_behaviors)
+        self.evidence_nodes = {**EVIDENCE_NODES, "previous_behavior": (*self.reported_behaviors, NO_BEHAVIOR)}
         self.near_sensors = np.array(sorted(set(sensors)))
         self._near_list = self.near_sensors.tolist()
         self._history: deque[np.ndarray] = deque(maxlen=self.window + 1)
@@ -234,7 +251,9 @@ class KheperaPerception(Perception):
         n = now[_B]
         soft["rear_object"] = [f + n * bl, f + n * (bb + bn + bf), f + n * br, f + 1.0 - n]
 
-        prev = previous_behavior if previous_behavior in BEHAVIOR_STATES else "none"
+        # a behavior outside the reported ones can only run with a network that has no
+        # previous_behavior node (the controller checks that), where this is dropped
+        prev = previous_behavior if previous_behavior in self._reported else NO_BEHAVIOR
         return Percept(frozenset(props), Evidence(hard={"previous_behavior": prev}, soft=soft))
 
     def _t_vector(self, n: int) -> tuple[np.ndarray, float]:

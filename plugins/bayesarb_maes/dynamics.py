@@ -194,9 +194,10 @@ class _SparseDynamics(BehaviorNetwork):
             if i is None:
                 raise UnknownNameError("module", str(name), self.names, key_path="bias")
             if isinstance(value, bool) or not isinstance(value, (int, float, np.floating, np.integer)) \
-                    or not math.isfinite(value) or value < 0:
-                # β is ξ or 0 in the paper (equation 4); a negative bias has no meaning there
-                raise InputError(f"bias of module '{name}' must be a finite number >= 0, got {value!r}",
+                    or not math.isfinite(value):
+                # β is ξ or 0 in the paper (equation 4); a model may also ask for a negative
+                # β (an effect with a negative weight), which maes clips at 0 like every activation
+                raise InputError(f"bias of module '{name}' must be a finite number, got {value!r}",
                                  key_path="bias")
             beta[i] = float(value)
         return beta
@@ -244,7 +245,9 @@ class MaesNetwork(_SparseDynamics):
     conflictor links (only the stronger of two mutually conflicting modules inhibits);
     sum, clip at 0, rescale to mean π, add β, select. The carried activation is
     α = D + β (β stays in the activation the next tick spreads from), with the
-    winner's reset to 0.
+    winner's reset to 0. A negative β (an effect with a negative weight) is clipped
+    like every activation: α = max(D + β, 0), so it can hold a module at 0 for a tick
+    but never makes it negative, and the next tick spreads from 0.
     """
 
     name: ClassVar[str] = "maes"
@@ -376,7 +379,8 @@ class MaesNetwork(_SparseDynamics):
             factor = min(target / mass, sys.float_info.max)
         else:
             decayed, factor = clipped, 1.0
-        alpha = [d + b for d, b in zip(decayed, beta)]
+        # a negative β can hold a module down to 0, never below (Maes's activations are >= 0)
+        alpha = [d + b if d + b > 0.0 else 0.0 for d, b in zip(decayed, beta)]
         # selection (see select()): the highest qualifying activation, ties to the first name
         theta = self.theta
         winner = None
@@ -451,7 +455,7 @@ class MaesNetwork(_SparseDynamics):
             factor = min(target / mass, sys.float_info.max)
         else:
             decayed, factor = clipped, 1.0
-        alpha = decayed + beta
+        alpha = np.maximum(decayed + beta, 0.0)  # a negative β stops at 0, as in the small path
         arrays = {
             "previous": prev, "state": state_in, "goals": self.goal_input,
             "protected": self.protected_input, "backward": backward, "forward": forward,

@@ -115,7 +115,7 @@ class ReferenceMaes(_Reference):
             c = comp[i]
             c["decayed"] = c["clipped"] / mass * n * p.pi if mass > 0 else c["clipped"]
             c["bias"] = float(bias.get(i, 0.0))
-            alpha[i] = c["decayed"] + c["bias"]
+            alpha[i] = max(c["decayed"] + c["bias"], 0.0)  # a negative β stops at 0
         out = self._select_and_update(alpha, ex)
         out["components"] = comp
         return out

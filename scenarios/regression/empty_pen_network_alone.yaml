@@ -11,7 +11,7 @@ robot:
 noise: 0.05
 time_limit: 30
 controller:
-  behavior_network: ../models/paper_bn.yaml
+  behavior_network: bayesarb:paper_bn
 expect:
   arm: baseline
   seeds: [0, 1, 2]

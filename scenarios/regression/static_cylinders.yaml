@@ -15,8 +15,8 @@ robot:
 noise: 0.05
 time_limit: 20
 controller:
-  behavior_network: ../models/paper_bn.yaml
-  bayesian_network: ../models/paper_bayes.yaml
+  behavior_network: bayesarb:paper_bn
+  bayesian_network: bayesarb:paper_bayes
   perception_params: {near_threshold: 120, near_sensors: [1, 2, 3, 4], near_light_level: 100, shade_level: 1024}
 # With the Bayesian bias the robot gets round every cylinder to the goal, never touching one.
 expect:

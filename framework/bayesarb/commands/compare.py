@@ -62,7 +62,7 @@ def _open_partial(out: Path) -> TextIO:
 
 
 def run(args: argparse.Namespace) -> int:
-    scenario = load_scenario(args.scenario).with_overrides(world=args.world, **{"controller.engine": args.engine})
+    scenario = load_scenario(args.scenario, args.overrides).with_overrides(world=args.world, **{"controller.engine": args.engine})
     seed = scenario.seed if args.seed is None else int(args.seed)
     if seed < 0:
         raise InputError(f"--seed must be a non-negative integer, got {seed}")

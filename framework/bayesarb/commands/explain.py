@@ -184,7 +184,7 @@ def format_explanation(doc: Mapping[str, Any]) -> str:
 
 
 def run(args: argparse.Namespace) -> int:
-    scenario = load_scenario(args.scenario).with_overrides(**{"controller.engine": args.engine})
+    scenario = load_scenario(args.scenario, args.overrides).with_overrides(**{"controller.engine": args.engine})
     seed = scenario.seed if args.seed is None else int(args.seed)
     if seed < 0:
         raise InputError(f"--seed must be a non-negative integer, got {seed}")

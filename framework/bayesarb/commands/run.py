@@ -12,7 +12,7 @@ from ..scenario import load_scenario
 
 
 def run(args: argparse.Namespace) -> int:
-    scenario = load_scenario(args.scenario).with_overrides(world=args.world, **{"controller.engine": args.engine})
+    scenario = load_scenario(args.scenario, args.overrides).with_overrides(world=args.world, **{"controller.engine": args.engine})
     seed = scenario.seed if args.seed is None else args.seed
     result = run_episode(scenario, seed=seed, arm=args.arm, trace=args.out is not None)
     summary = result.summary

@@ -2,11 +2,20 @@
 network files.
 
 The kind is read from the document: a mapping with ``nodes`` is a Bayesian network,
-one with ``modules`` a behavior network, anything else a scenario. A scenario is
-checked further: the networks it references must load, and the world, engine,
-dynamics, perception and motion names it uses must be registered by some plugin (with
-"did you mean" on a typo). Exit code 0 when every file is valid, 2 otherwise; one line
-per file either way. ``--json`` prints ``{"files": [{"file", "kind", "ok", "error"}]}``.
+one with ``modules`` a behavior network, anything else a scenario (a file with only
+``extends:`` and changes has the kind of the file it extends). A FILE may be a package
+resource (``bayesarb:paper_bayes``).
+
+A scenario is checked exactly as ``bayesarb run`` would build it — by building the
+run's controller for the arm that needs the most (the proposed arm when the scenario has
+a Bayesian network), without running an episode: every plugin name (world, engine,
+dynamics, perception, sensors, behaviors, motions) with "did you mean" on a typo, the
+options given to each of their factories (``controller.engine_options.sample`` is an
+unknown option with its key path), the networks it references, and every
+cross-reference between them: an effect's module, the perception's propositions for
+every precondition, its evidence nodes' states, and the behaviors it can report as the
+previous behavior. Exit code 0 when every file is valid, 2 otherwise; one line per
+file either way. ``--json`` prints ``{"files": [{"file", "kind", "ok", "error"}]}``.
 """
 
 from __future__ import annotations
@@ -17,9 +26,11 @@ from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
 
-from ..bayesnet import bayesnet_from_dict, load_bayesnet
-from ..errors import BayesarbError, InputError, ModelError, ScenarioError
+from ..bayesnet import load_bayesnet
+from ..errors import BayesarbError, InputError
+from ..extends import BAYESNET_EXTEND_KEYS, BEHAVIORNET_EXTEND_KEYS, EXTENDS_KEY
 from ..fileio import load_yaml
+from ..resources import resolve_model_path
 
 __all__ = ["run", "validate_file", "detect_kind"]
 
@@ -28,12 +39,19 @@ KIND_BEHAVIORNET = "behavior_network"
 KIND_SCENARIO = "scenario"
 
 
-def detect_kind(doc: Any) -> str:
+def detect_kind(doc: Any, file: str | None = None) -> str:
     """The kind of a parsed document (see the module docstring)."""
-    if isinstance(doc, Mapping) and "nodes" in doc:
+    if isinstance(doc, Mapping) and ("nodes" in doc or "effects" in doc
+                                     or any(k in doc for k in BAYESNET_EXTEND_KEYS)):
         return KIND_BAYESNET
-    if isinstance(doc, Mapping) and "modules" in doc:
+    if isinstance(doc, Mapping) and ("modules" in doc or any(k in doc for k in BEHAVIORNET_EXTEND_KEYS)):
         return KIND_BEHAVIORNET
+    if isinstance(doc, Mapping) and isinstance(doc.get(EXTENDS_KEY), str) and "controller" not in doc:
+        try:
+            base = resolve_model_path(doc[EXTENDS_KEY], Path(file).parent if file else None)
+            return detect_kind(load_yaml(base), str(base))
+        except (BayesarbError, RecursionError):
+            return KIND_BAYESNET  # the loader reports what is wrong with the base
     return KIND_SCENARIO
 
 
@@ -43,46 +61,30 @@ def _behaviornet_loader() -> Any:
     return load_behavior_network
 
 
-def _check_scenario(path: Path, doc: Any) -> None:
-    from ..plugins import get_host
-    from ..scenario import scenario_from_dict
+def _check_scenario(path: Path) -> None:
+    from ..control import Controller
+    from ..scenario import load_scenario
 
-    scenario = scenario_from_dict(doc, file=path)
-    ctrl = scenario.controller
-    if ctrl.bayesian_network is not None:
-        try:
-            load_bayesnet(ctrl.bayesian_network)
-        except InputError as exc:
-            raise ScenarioError(f"the referenced Bayesian network is invalid: {exc}", file=path,
-                                key_path="controller.bayesian_network") from None
-    try:
-        _behaviornet_loader()(ctrl.behavior_network)
-    except InputError as exc:
-        raise ScenarioError(f"the referenced behavior network is invalid: {exc}", file=path,
-                            key_path="controller.behavior_network") from None
-    host = get_host()
-    host.get("world", scenario.world, file=path, key_path="world")
-    host.get("engine", ctrl.engine, file=path, key_path="controller.engine")
-    host.get("dynamics", ctrl.dynamics, file=path, key_path="controller.dynamics")
-    host.get("perception", ctrl.perception, file=path, key_path="controller.perception")
-    for i, spec in enumerate(scenario.moving_obstacles):
-        host.get("motion", spec.motion, file=path, key_path=["moving_obstacles", i, "motion"])
+    scenario = load_scenario(path)
+    arm = "proposed" if scenario.controller.bayesian_network is not None else "baseline"
+    Controller(scenario, arm=arm).close()  # builds and cross-checks everything; runs nothing
 
 
 def validate_file(path: str) -> dict[str, Any]:
     """Validate one file: ``{"file", "kind", "ok", "error"}`` (``error`` is ``None`` when ok)."""
     result: dict[str, Any] = {"file": str(path), "kind": None, "ok": False, "error": None}
     try:
-        doc = load_yaml(path, InputError)
-        kind = detect_kind(doc)
+        full = resolve_model_path(path)
+        doc = load_yaml(full, InputError)
+        kind = detect_kind(doc, str(full))
         result["kind"] = kind
         if kind == KIND_BAYESNET:
-            bayesnet_from_dict(doc, file=str(path))
+            load_bayesnet(full)
         elif kind == KIND_BEHAVIORNET:
-            _behaviornet_loader()(path)
+            _behaviornet_loader()(full)
         else:
-            _check_scenario(Path(path), doc)
-    except (BayesarbError, ModelError) as exc:
+            _check_scenario(full)
+    except BayesarbError as exc:
         result["error"] = str(exc)
         return result
     result["ok"] = True

@@ -272,9 +272,10 @@ def _check_one(net: BehaviorNetwork, spec: BehaviorNetworkSpec, seed: int, ticks
     # bad bias input is an error, not a silent wrong result
     net.reset()
     first_module = spec.modules[0].name
+    # (a negative β is allowed: a model with a negative effect weight asks for one)
     for bad, why in (({first_module + "_no_such_module": 1.0}, "an unknown module"),
-                     ({first_module: -1.0}, "a negative value"),
-                     ({first_module: float("nan")}, "NaN")):
+                     ({first_module: float("nan")}, "NaN"),
+                     ({first_module: float("inf")}, "infinity")):
         try:
             net.step(frozenset(), bad)
         except InputError:
