@@ -11,7 +11,10 @@ $(STAMP): pyproject.toml
 	test -x $(BIN)/python || $(PY) -m venv $(VENV)
 	$(BIN)/python -m pip install -q --upgrade pip
 	$(BIN)/python -m pip install -q "torch==2.13.0"
-	$(BIN)/python -m pip install -q -e ".[dev]"
+	$(BIN)/python -m pip install -q -e ".[test]"
+	# setuptools' editable install finds the two package roots with an import hook, which
+	# type checkers cannot follow; a plain path file lets mypy resolve bayesarb's types too
+	$(BIN)/python -c 'import pathlib, sysconfig; pathlib.Path(sysconfig.get_paths()["purelib"], "bayesarb-typing.pth").write_text("".join(str(pathlib.Path(d).resolve()) + "\n" for d in ("framework", "plugins")))'
 	if [ -d docs/examples/bayesarb-backoff ]; then $(BIN)/python -m pip install -q -e docs/examples/bayesarb-backoff; fi
 	touch $(STAMP)
 

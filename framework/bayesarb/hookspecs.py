@@ -56,6 +56,7 @@ __all__ = [
     "BehaviorRegister",
     "PerceptionRegister",
     "MotionRegister",
+    "ArmRegister",
     "hook_kinds",
     "hook_reference",
 ]
@@ -103,6 +104,12 @@ class MotionRegister(Protocol):
     """``register(name, factory, **metadata)`` for motions: ``factory(speed=..., **params) -> Motion``."""
 
     def __call__(self, name: str, factory: Callable[..., Motion], /, **metadata: Any) -> None: ...
+
+
+class ArmRegister(Protocol):
+    """``register(name, factory, **metadata)`` for arms: ``factory(scenario, host) -> controller``."""
+
+    def __call__(self, name: str, factory: Callable[[Scenario, Any], Any], /, **metadata: Any) -> None: ...
 
 
 @hookspec
@@ -203,7 +210,7 @@ def hook_reference() -> list[dict[str, str]]:
         out.append({
             "hook": hook,
             "kind": kind,
-            "signature": f"{hook}{inspect.signature(fn)}",
+            "signature": f"{hook}{inspect.signature(fn)}".replace("'", ""),  # postponed annotations are strings
             "doc": doc.splitlines()[0] if doc else "",
             "register": f"bayesarb.hookspecs.{protocol}",
             "factory": factory,

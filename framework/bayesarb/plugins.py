@@ -88,7 +88,7 @@ class RegisteredItem:
             settable = accepted[n_positional:] if n_positional else accepted
             for key in options:
                 if key not in settable:
-                    raise UnknownNameError(f"option of {what}", str(key), settable, file=file,
+                    raise UnknownNameError(f"{what} option", str(key), settable, file=file,
                                            key_path=f"{key_path}.{key}" if key_path else str(key))
         try:
             return self.factory(*args, **fixed, **options)
@@ -97,7 +97,13 @@ class RegisteredItem:
                 raise
             # the plugin checked its own options but could not know where they came from
             name = getattr(exc, "name", None)
-            where = f"{key_path}.{name}" if isinstance(name, str) and name in options else key_path
+            inner = exc.key_path[len("options."):] if exc.key_path.startswith("options.") else exc.key_path
+            if isinstance(name, str) and name in options:
+                where = f"{key_path}.{name}"
+            elif inner and inner.split(".")[0].split("[")[0] in options:
+                where = f"{key_path}.{inner}"
+            else:
+                where = key_path
             raise InputError(exc.problem, file=file, key_path=where) from None
         except (TypeError, ValueError) as exc:
             if not options:

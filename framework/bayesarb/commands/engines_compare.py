@@ -14,6 +14,13 @@ engine reports:
 * ``batch_rows_per_s``: rows per second of ``posteriors_batch`` over the rows (tiled to
   at least 64 rows), median of three runs;
 * ``exact``: whether the engine declares itself exact.
+
+``--engines a,b`` picks the engines (default: every installed one); ``--engine-option
+NAME.KEY=VALUE`` passes an option to one engine's factory (checked like a scenario's
+``controller.engine_options``); ``--rows N`` is ``--random-evidence N``. Each engine has
+a time budget (``--budget SECONDS``, default 60): an engine over it stops where it is,
+keeps what was measured, and its entry says under ``"skipped"`` what was left out. A
+progress bar on standard error shows which engine runs (``--no-progress`` hides it).
 """
 
 from __future__ import annotations
@@ -21,8 +28,9 @@ from __future__ import annotations
 import argparse
 import json
 import statistics
+import sys
 import time
-from collections.abc import Sequence
+from collections.abc import Callable, Mapping, Sequence
 from typing import Any
 
 import numpy as np
@@ -76,57 +84,149 @@ def _tile(batch: EvidenceBatch, size: int) -> EvidenceBatch:
     )
 
 
+class _Budget:
+    """One engine's time budget: ``over()`` once ``seconds`` have passed since the start."""
+
+    def __init__(self, seconds: float) -> None:
+        self.seconds = float(seconds)
+        self.start = time.perf_counter()
+
+    def over(self) -> bool:
+        return time.perf_counter() - self.start > self.seconds
+
+
 def _measure(engine: Any, model: BayesianNetwork, rows: Sequence[Evidence], batch: EvidenceBatch,
-             reference: list[dict[str, np.ndarray]] | None, repeats: int) -> dict[str, Any]:
-    singles = [engine.posteriors(r) for r in rows]  # also the warm-up (imports, builds)
-    batched = engine.posteriors_batch(batch)
-    diff: float | None = None
+             reference: list[dict[str, np.ndarray]] | None, repeats: int, budget: _Budget | None = None,
+             tick: Callable[[int], None] | None = None) -> dict[str, Any]:
+    """Agreement, single-query latency and batch throughput of one engine. With a
+    ``budget``, the measurement stops once the engine is over it: what was measured is
+    kept, the rest is ``None`` and ``"skipped"`` says what was left out."""
+    budget = budget or _Budget(float("inf"))
+    advance = tick or (lambda n: None)
+    singles = []
+    for r in rows:  # also the warm-up (imports, builds)
+        singles.append(engine.posteriors(r))
+        advance(1)
+        if budget.over():
+            break
+    out: dict[str, Any] = {"exact": bool(engine.exact), "max_abs_diff": None, "median_latency_us": None,
+                           "batch_rows_per_s": None}
+    batched = None
+    if len(singles) == len(rows) and not budget.over():
+        batched = engine.posteriors_batch(batch)
+    advance(1)
     if reference is not None:
         diff = 0.0
-        for r, want in enumerate(reference):
-            for name, p in want.items():
-                diff = max(diff, float(np.max(np.abs(np.asarray(singles[r][name]) - p))),
-                           float(np.max(np.abs(np.asarray(batched[name])[r] - p))))
+        for r, got in enumerate(singles):
+            for name, p in reference[r].items():
+                diff = max(diff, float(np.max(np.abs(np.asarray(got[name]) - p))))
+                if batched is not None:
+                    diff = max(diff, float(np.max(np.abs(np.asarray(batched[name])[r] - p))))
+        out["max_abs_diff"] = diff
     latencies = []
     for i in range(max(1, repeats)):
+        if budget.over():
+            break
         row = rows[i % len(rows)]
         t0 = time.perf_counter()
         engine.posteriors(row)
         latencies.append(time.perf_counter() - t0)
-    big = _tile(batch, max(MIN_BATCH_ROWS, batch.size))
-    engine.posteriors_batch(big)
+        advance(1)
+    if latencies:
+        out["median_latency_us"] = statistics.median(latencies) * 1e6
     throughputs = []
-    for _ in range(3):
-        t0 = time.perf_counter()
+    if batched is not None and not budget.over():
+        big = _tile(batch, max(MIN_BATCH_ROWS, batch.size))
         engine.posteriors_batch(big)
-        throughputs.append(big.size / max(time.perf_counter() - t0, 1e-12))
-    return {
-        "exact": bool(engine.exact),
-        "max_abs_diff": diff,
-        "median_latency_us": statistics.median(latencies) * 1e6,
-        "batch_rows_per_s": statistics.median(throughputs),
-    }
+        for _ in range(3):
+            if budget.over():
+                break
+            t0 = time.perf_counter()
+            engine.posteriors_batch(big)
+            throughputs.append(big.size / max(time.perf_counter() - t0, 1e-12))
+    advance(1)
+    if throughputs:
+        out["batch_rows_per_s"] = statistics.median(throughputs)
+    if budget.over():
+        done = [f"{len(singles)} of {len(rows)} rows checked"]
+        done.append(f"{len(latencies)} of {max(1, repeats)} timed queries")
+        done.append("batch timed" if throughputs else "batch not timed")
+        out["skipped"] = f"over its {budget.seconds:g} s budget: " + ", ".join(done) + "; the rest skipped"
+    return out
+
+
+def parse_engine_options(items: Sequence[str], engines: Sequence[str]) -> dict[str, dict[str, Any]]:
+    """``NAME.KEY=VALUE`` items (VALUE read as YAML) to ``{engine: {key: value}}``."""
+    import yaml
+
+    from ..errors import InputError, UnknownNameError
+
+    out: dict[str, dict[str, Any]] = {}
+    for text in items:
+        key, sep, raw = text.partition("=")
+        name, dot, option = key.strip().partition(".")
+        if not sep or not dot or not name or not option:
+            raise InputError(f"--engine-option {text!r}: expected NAME.KEY=VALUE, e.g. pomegranate.max_iter=50")
+        if name not in engines:
+            raise UnknownNameError("engine in --engine-option", name, engines, key_path="--engine-option")
+        try:
+            value = yaml.safe_load(raw) if raw.strip() else ""
+        except yaml.YAMLError:
+            raise InputError(f"--engine-option {text!r}: the value is not valid YAML") from None
+        out.setdefault(name, {})[option] = value
+    return out
 
 
 def compare_engines(model: BayesianNetwork, rows: Sequence[Evidence], *, repeats: int = 200,
-                    engines: Sequence[str] | None = None) -> dict[str, Any]:
+                    engines: Sequence[str] | None = None, options: Mapping[str, Mapping[str, Any]] | None = None,
+                    budget_s: float | None = None, progress: bool = False) -> dict[str, Any]:
     """Measure every installed engine (or ``engines``) on ``rows``; the JSON document
-    without ``network`` and ``seed``."""
+    without ``network`` and ``seed``. ``options[engine]`` go to that engine's factory
+    (an unknown one is an error naming ``--engine-option``); ``budget_s`` is each
+    engine's time budget; ``progress`` shows a bar on standard error."""
     host = get_host()
     rows = list(rows) or [Evidence()]
     batch = model.batch(rows)
+    names = list(engines) if engines is not None else host.names("engine")
+    for name in names:
+        host.get("engine", name, key_path="--engines")
+    options = options or {}
     reference_name, reference = _reference(model, host, rows)
     out: dict[str, Any] = {}
-    for name in engines if engines is not None else host.names("engine"):
-        try:
-            engine = host.create("engine", name, model)
-            out[name] = _measure(engine, model, rows, batch, reference, repeats)
-        except BayesarbError:
-            raise
-        except Exception as exc:  # one broken engine must not hide the others
-            out[name] = {"exact": bool(host.get("engine", name).metadata.get("exact", True)),
-                         "max_abs_diff": None, "median_latency_us": None, "batch_rows_per_s": None,
-                         "error": f"{type(exc).__name__}: {exc}"}
+    steps = len(rows) + max(1, repeats) + 2
+    bar = None
+    if progress:
+        from tqdm import tqdm
+
+        bar = tqdm(total=steps * len(names), desc="engines", unit="query", leave=False, file=sys.stderr)
+    try:
+        for name in names:
+            if bar is not None:
+                bar.set_description(f"engine {name}")
+            done = 0
+
+            def tick(n: int) -> None:
+                nonlocal done
+                done += n
+                if bar is not None:
+                    bar.update(n)
+
+            item = host.get("engine", name)
+            engine = item.build(model, options=options.get(name), key_path=f"--engine-option {name}")
+            try:
+                out[name] = _measure(engine, model, rows, batch, reference, repeats,
+                                     None if budget_s is None else _Budget(budget_s), tick)
+            except BayesarbError:
+                raise
+            except Exception as exc:  # one broken engine must not hide the others
+                out[name] = {"exact": bool(item.metadata.get("exact", True)),
+                             "max_abs_diff": None, "median_latency_us": None, "batch_rows_per_s": None,
+                             "error": f"{type(exc).__name__}: {exc}"}
+            if bar is not None:
+                bar.update(steps - done)  # a skipped rest still counts as done
+    finally:
+        if bar is not None:
+            bar.close()
     return {"reference": reference_name, "engines": out}
 
 
@@ -150,7 +250,21 @@ def run(args: argparse.Namespace) -> int:
         ]
     else:
         rows = [given]
-    result = compare_engines(model, rows, repeats=args.repeats)
+    if args.budget <= 0:
+        raise EvidenceError(f"must be > 0 seconds, got {args.budget}", key_path="--budget")
+    host = get_host()
+    if args.engines is None:
+        engines = host.names("engine")
+    else:
+        engines = [e.strip() for e in args.engines.split(",") if e.strip()]
+        if not engines:
+            raise EvidenceError("must name at least one engine", key_path="--engines")
+        for name in engines:
+            host.get("engine", name, key_path="--engines")
+    options = parse_engine_options(args.engine_option, engines)
+    result = compare_engines(model, rows, repeats=args.repeats, engines=engines, options=options,
+                             budget_s=args.budget, progress=not args.no_progress and not args.json
+                             and sys.stderr.isatty())
     doc = {"network": model.name, "evidence_rows": len(rows), "seed": args.seed,
            "reference": result["reference"], "engines": result["engines"]}
     if args.json:
@@ -169,4 +283,6 @@ def run(args: argparse.Namespace) -> int:
     for name, entry in result["engines"].items():
         if "error" in entry:
             print(f"engine '{name}' failed: {entry['error']}")
+        if "skipped" in entry:
+            print(f"engine '{name}' {entry['skipped']}")
     return 0

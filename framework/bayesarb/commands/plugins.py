@@ -1,4 +1,8 @@
-"""``bayesarb plugins``: every registered item, its kind, plugin and distribution."""
+"""``bayesarb plugins``: every registered item, its kind, plugin and distribution.
+
+``--hooks`` lists every hook a plugin can implement instead: its signature, one line of
+documentation, the typed ``register`` protocol and what the factory is called with.
+"""
 
 from __future__ import annotations
 
@@ -8,7 +12,24 @@ import json
 from ..plugins import get_host
 
 
+def _hooks(as_json: bool) -> int:
+    from ..hookspecs import hook_reference
+
+    hooks = hook_reference()
+    if as_json:
+        print(json.dumps({"hooks": hooks}, indent=2))
+        return 0
+    for h in hooks:
+        print(h["signature"])
+        print(f"    {h['doc']}")
+        print(f"    register: {h['register']}; factory: {h['factory']}")
+    print("\nImplement one in your plugin with @bayesarb.hookimpl; start one with: bayesarb new-plugin NAME --kind KIND")
+    return 0
+
+
 def run(args: argparse.Namespace) -> int:
+    if getattr(args, "hooks", False):
+        return _hooks(args.json)
     host = get_host()
     items = host.all_items()
     if args.json:

@@ -1,6 +1,7 @@
 """Public conformance checks for plugin authors (in the manner of Gymnasium's ``check_env``).
 
-``check_world``, ``check_engine`` and ``check_behavior_network`` are imported lazily, so
+One per kind of item: ``check_world``, ``check_engine``, ``check_behavior_network``,
+``check_behavior``, ``check_sensor``, ``check_perception``, ``check_motion``. They are imported lazily, so
 ``import bayesarb.testing`` stays cheap and a check whose module is absent does not
 break the others.
 """
@@ -10,7 +11,8 @@ from __future__ import annotations
 import importlib
 from typing import Any
 
-__all__ = ["check_world", "check_engine", "check_behavior_network"]
+__all__ = ["check_world", "check_engine", "check_behavior_network", "check_behavior", "check_sensor",
+           "check_perception", "check_motion"]
 
 _WHERE = {
     "check_world": "world",
@@ -18,6 +20,11 @@ _WHERE = {
     "check_behavior_network": "behaviornet",
     "EngineReport": "engine",
     "brute_force_posteriors": "engine",
+    "check_behavior": "items",
+    "check_sensor": "items",
+    "check_perception": "items",
+    "check_motion": "items",
+    "PenWorld": "items",
 }
 
 
