@@ -96,3 +96,66 @@ def test_random_rows_are_seeded_possible_and_share_a_pattern(network):
     assert all(set(r.soft) == {"a", "r"} for r in rows)  # every root gets soft evidence
     assert all(set(r.hard) == set(rows[0].hard) and r.hard for r in rows)
     model.batch(rows)  # one pattern: batchable
+
+
+def test_pick_engines_and_pass_options(network, capsys):
+    code = main(["engines", "compare", str(network), "--rows", "4", "--repeats", "2", "--engines", "exact",
+                 "--engine-option", "exact.cache=false", "--json"])
+    doc = json.loads(capsys.readouterr().out)
+    assert code == 0 and list(doc["engines"]) == ["exact"] and doc["evidence_rows"] == 4
+    assert doc["engines"]["exact"]["max_abs_diff"] < 1e-12
+
+
+@pytest.mark.parametrize("argv, message", [
+    (["--engines", "exakt"], "--engines: unknown engine 'exakt' (did you mean 'exact'?)"),
+    (["--engines", "exact", "--engine-option", "exact.sample=3"], "--engine-option exact.sample"),
+    (["--engines", "exact", "--engine-option", "pomegranate.max_iter=3"], "unknown engine in --engine-option"),
+    (["--engine-option", "max_iter=3"], "expected NAME.KEY=VALUE"),
+    (["--budget", "0"], "--budget"),
+])
+def test_bad_engine_choices_are_exit_2(network, capsys, argv, message):
+    code = main(["engines", "compare", str(network), "--repeats", "1", *argv])
+    err = capsys.readouterr().err
+    assert code == 2 and message in err and "internal error" not in err, err
+
+
+def test_an_engine_over_its_budget_skips_the_rest_with_a_note(network, capsys):
+    import time
+
+    from bayesarb.interfaces import InferenceEngine
+    from bayesarb.plugins import PluginHost, reset_host
+    import bayesarb
+
+    class Slow(InferenceEngine):
+        name = "slow"
+
+        def posteriors(self, evidence=None):
+            time.sleep(0.05)
+            return get_host().create("engine", "exact", self.model).posteriors(evidence)
+
+    class Plugin:
+        @bayesarb.hookimpl
+        def bayesarb_register_engines(self, register):
+            register("slow", Slow)
+
+    host = PluginHost()
+    host.register_plugin(Plugin(), "slow")
+    reset_host(host)
+    try:
+        code = main(["engines", "compare", str(network), "--rows", "40", "--repeats", "50", "--engines",
+                     "exact,slow", "--budget", "0.3", "--json"])
+        doc = json.loads(capsys.readouterr().out)
+        code_text = main(["engines", "compare", str(network), "--rows", "40", "--repeats", "50", "--engines",
+                          "exact,slow", "--budget", "0.3"])
+        out = capsys.readouterr().out
+    finally:
+        reset_host(None)
+    assert code == 0 and code_text == 0
+    slow, exact = doc["engines"]["slow"], doc["engines"]["exact"]
+    assert "skipped" not in exact and exact["batch_rows_per_s"] > 0
+    # 0.3 s at 0.05 s a query: about 7 of the 40 rows, nothing timed, no batch
+    assert slow["skipped"].startswith("over its 0.3 s budget")
+    checked = int(slow["skipped"].split(": ")[1].split(" of ")[0])
+    assert 1 <= checked < 40
+    assert slow["max_abs_diff"] < 1e-12 and slow["batch_rows_per_s"] is None
+    assert "engine 'slow' over its 0.3 s budget" in out

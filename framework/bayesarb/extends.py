@@ -42,6 +42,10 @@ EXTENDS_KEY = "extends"
 BAYESNET_EXTEND_KEYS = ("remove_nodes", "remove_effects", "add_states")
 BEHAVIORNET_EXTEND_KEYS = ("remove_modules",)
 
+class UnknownNameInExtensionError(UnknownNameError, ModelError):
+    """An unknown node, state, effect or module named by an extension (with "did you mean")."""
+
+
 # files being extended right now, innermost last (a cycle check across nested loads)
 _CHAIN: list[Path] = []
 
@@ -82,13 +86,13 @@ def _add_state(nodes: list[dict[str, Any]], node: str, new: str, like: str, file
     key = ["add_states", node]
     by_name = {n["name"]: n for n in nodes}
     if node not in by_name:
-        raise UnknownNameError("node", node, by_name, file=file, key_path=key)
+        raise UnknownNameInExtensionError("node", node, by_name, file=file, key_path=key)
     target = by_name[node]
     states = list(target["states"])
     if new in states:
         raise ModelError(f"node '{node}' already has a state '{new}'", file=file, key_path=key + [new])
     if like not in states:
-        raise UnknownNameError(f"state of node '{node}'", str(like), states, file=file, key_path=key + [new])
+        raise UnknownNameInExtensionError(f"state of node '{node}'", str(like), states, file=file, key_path=key + [new])
     k = states.index(like)
     cpt = np.array(target["cpt"], dtype=float)
     cpt = np.concatenate([cpt, cpt[..., k:k + 1]], axis=-1)
@@ -110,12 +114,12 @@ def extend_bayesnet_doc(doc: Mapping[str, Any], file: str | None, load: Callable
     effects: list[dict[str, Any]] = base.get("effects", [])
     for name in _names(doc.get("remove_nodes"), file, "remove_nodes"):
         if name not in {n["name"] for n in nodes}:
-            raise UnknownNameError("node", name, [n["name"] for n in nodes], file=file, key_path="remove_nodes")
+            raise UnknownNameInExtensionError("node", name, [n["name"] for n in nodes], file=file, key_path="remove_nodes")
         nodes = [n for n in nodes if n["name"] != name]
         effects = [e for e in effects if e["node"] != name]
     for name in _names(doc.get("remove_effects"), file, "remove_effects"):
         if name not in {e["node"] for e in effects}:
-            raise UnknownNameError("effect node", name, [e["node"] for e in effects], file=file,
+            raise UnknownNameInExtensionError("effect node", name, [e["node"] for e in effects], file=file,
                                    key_path="remove_effects")
         effects = [e for e in effects if e["node"] != name]
     add_states = doc.get("add_states") or {}
@@ -157,7 +161,7 @@ def extend_behaviornet_doc(doc: Mapping[str, Any], file: str | None, load: Calla
     modules: list[Any] = base["modules"]
     for name in _names(doc.get("remove_modules"), file, "remove_modules"):
         if name not in {m["name"] for m in modules}:
-            raise UnknownNameError("module", name, [m["name"] for m in modules], file=file,
+            raise UnknownNameInExtensionError("module", name, [m["name"] for m in modules], file=file,
                                    key_path="remove_modules")
         modules = [m for m in modules if m["name"] != name]
     raw_modules = doc.get("modules") or []
