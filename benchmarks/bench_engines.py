@@ -8,7 +8,7 @@ Engines: our ``exact`` engine (the baseline of every ratio), our ``pomegranate``
     .venv/bin/python benchmarks/bench_engines.py [--repeats 200] [--batch 256] [--seed 0]
 
 A missing peer is skipped with a note. Models: the paper-size network
-(``scenarios/models/paper_bayes.yaml`` when present, else one built here: eight
+(``bayesarb:paper_bayes`` (``framework/bayesarb/models/paper_bayes.yaml``) when present, else one built here: eight
 soft-evidence roots distance0..7 [near, far] and 2-4 states elsewhere) and random
 networks of 20, 50 and 100 nodes (each node has 1-3 parents among the six nodes before
 it, 2-4 states). Evidence rows: soft likelihoods on the roots, hard evidence drawn from
@@ -41,7 +41,7 @@ from bayesarb.plugins import get_host
 from bayesarb.testing.engine import sample_assignment
 
 ROOT = Path(__file__).resolve().parents[1]
-PAPER = ROOT / "scenarios" / "models" / "paper_bayes.yaml"
+PAPER = ROOT / "framework" / "bayesarb" / "models" / "paper_bayes.yaml"
 
 Posteriors = dict[str, np.ndarray]
 

@@ -2,7 +2,7 @@
 
 Networks: the paper-sized example ``scenarios/examples/avoid_moving_obstacles.yaml``
 (soft evidence on distance0..7, with and without hard evidence on previous_behavior),
-the paper's own network ``scenarios/models/paper_bayes.yaml`` when present, and seeded
+the paper's own network ``bayesarb:paper_bayes`` (``framework/bayesarb/models/paper_bayes.yaml``) when present, and seeded
 random networks of 50 and 100 nodes. For each:
 
 * single: median wall time of one ``posteriors`` call (every marginal), cycling over
@@ -129,7 +129,7 @@ def cases(seed: int) -> list[tuple[str, BayesianNetwork, list[str], list[str]]]:
     dist = [f"distance{i}" for i in range(8)]
     out.append(("paper-size example, soft d0..7", example, [], dist))
     out.append(("paper-size example, soft d0..7 + hard previous_behavior", example, ["previous_behavior"], dist))
-    paper = ROOT / "scenarios" / "models" / "paper_bayes.yaml"
+    paper = ROOT / "framework" / "bayesarb" / "models" / "paper_bayes.yaml"
     if paper.is_file():
         model = load_bayesnet(paper)
         roots = [n.name for n in model.nodes if not n.parents and n.name not in dist]

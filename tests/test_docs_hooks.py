@@ -38,7 +38,8 @@ def test_hook_is_documented(hook: str) -> None:
     section = DOC[heading.end():].split("\n### ", 1)[0].split("\n## ", 1)[0]
     for label in ("*Signature:*", "*When:*", "*What it must do:*", "*Factory:*"):
         assert label in section, f"the entry for {hook} lacks {label}"
-    assert f"{hook}(register: Register) -> None" in section
+    signature = next(h["signature"] for h in hookspecs.hook_reference() if h["hook"] == hook)
+    assert signature in section  # the typed register protocol, as `bayesarb plugins --hooks` prints it
     assert "factory(" in section
 
 

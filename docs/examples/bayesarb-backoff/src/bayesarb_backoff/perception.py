@@ -9,7 +9,9 @@ import numpy as np
 
 from bayesarb.interfaces import Percept, Perception
 
-__all__ = ["BumperPerception"]
+__all__ = ["BumperPerception", "BUMP_PROPOSITIONS"]
+
+BUMP_PROPOSITIONS = ("bumped", "bumped_left", "bumped_right")
 
 
 class BumperPerception(Perception):
@@ -27,6 +29,12 @@ class BumperPerception(Perception):
         missing = [s for s in self.base.sensors if s not in self.sensors]
         if missing:
             raise ValueError(f"perception {base!r} reads sensors {missing} that khepera-bumper does not provide")
+        # the contract with the networks: the base's, plus the bump propositions
+        base_props = self.base.propositions
+        self.propositions = None if base_props is None else (*base_props, *BUMP_PROPOSITIONS)
+        self.evidence_nodes = self.base.evidence_nodes
+        self.previous_behavior_node = self.base.previous_behavior_node
+        self.reported_behaviors = self.base.reported_behaviors
 
     def reset(self) -> None:
         self.base.reset()
