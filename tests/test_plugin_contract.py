@@ -334,3 +334,16 @@ def test_every_installed_item_passes_its_check(kind, check):
     assert names
     for name in names:
         check(host.get(kind, name).factory, params=PARAMS.get((kind, name)))
+
+
+def test_set_works_on_compare_and_explain(tmp_path, capsys):
+    path = scenario(tmp_path)
+    assert main(["compare", str(path), "--trials", "1", "--jobs", "1", "--no-progress", "--json",
+                 "--set", "time_limit=1.0"]) == 0
+    doc = json.loads(capsys.readouterr().out)
+    assert doc["arms"]["proposed"]["timeout_rate"] == 1.0  # 1 s is too short to reach the light
+    assert main(["explain", str(path), "--tick", "3", "--json", "--set", "robot.start.heading=3.9"]) == 0
+    explained = json.loads(capsys.readouterr().out)
+    assert explained["tick"] == 3
+    code, err = run_err(capsys, ["explain", str(path), "--set", "controller.dynamics=maess"])
+    assert code == 2 and "did you mean 'maes'" in err
