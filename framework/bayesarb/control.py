@@ -135,9 +135,9 @@ class Controller:
             for e, effect in enumerate(self.model.effects):
                 for state, module in effect.behaviors.items():
                     if module is not None and module not in self.behaviors:
-                        raise UnknownNameError(
-                            f"module (the behavior network {spec.source or spec.name} has no such module)", module,
-                            self.behaviors, file=self.model.source, key_path=f"effects[{e}].behaviors.{state}")
+                        # the modules are the behavior network's (spec.source); the mistake is here
+                        raise UnknownNameError("module", module, self.behaviors, file=self.model.source,
+                                               key_path=f"effects[{e}].behaviors.{state}")
             self.check_contract()
             if arm == "proposed":
                 self.engine = host.get("engine", ctrl.engine, key_path="controller.engine", **where).build(

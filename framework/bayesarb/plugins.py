@@ -13,6 +13,7 @@ Environment variables (read when a host is created):
 
 from __future__ import annotations
 
+import difflib
 import importlib.metadata as importlib_metadata
 import inspect
 import os
@@ -25,7 +26,7 @@ from typing import Any
 import pluggy
 
 from . import hookspecs
-from .errors import InputError, PluginError, UnknownNameError, did_you_mean
+from .errors import InputError, PluginError, UnknownNameError
 
 __all__ = [
     "ENV_DISABLE_AUTOLOAD",
@@ -282,7 +283,8 @@ def _misspelt_hooks(plugin: object) -> list[str]:
         # the marker is a hook that was meant but would be ignored without a word
         if not (hasattr(value, hookspecs.PROJECT + "_impl") or attr.startswith(hookspecs.PROJECT + "_register")):
             continue
-        hint = did_you_mean(attr, hooks)
+        close = difflib.get_close_matches(attr, hooks, n=1, cutoff=0.6)  # one hook: the closest
+        hint = f" (did you mean '{close[0]}'?)" if close else ""
         out.append(f"'{attr}' is not a bayesarb hook{hint}; hooks: bayesarb plugins --hooks")
     return out
 
