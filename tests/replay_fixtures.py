@@ -18,8 +18,6 @@ def short_paper(folder: Path, name: str = HOSTILE, time_limit: float = 6.0) -> P
     doc = yaml.safe_load((ROOT / "scenarios" / "paper.yaml").read_text())
     doc["name"] = name
     doc["time_limit"] = time_limit
-    for key in ("behavior_network", "bayesian_network"):
-        doc["controller"][key] = str((ROOT / "scenarios" / doc["controller"][key]).resolve())
     folder.mkdir(parents=True, exist_ok=True)
     path = folder / "short.yaml"
     path.write_text(yaml.safe_dump(doc))

@@ -27,7 +27,7 @@ from bayesarb.scenario import load_scenario
 from bayesarb_khepera.behaviors import Reactive
 
 ROOT = Path(__file__).resolve().parents[1]
-MODELS = ROOT / "scenarios" / "models"
+MODELS = ROOT / "framework" / "bayesarb" / "models"
 FIVE = ["baseline", "proposed", "baseline-tiebreak", "reactive", "oracle-bias"]
 
 

@@ -136,7 +136,7 @@ CASES += [
     Case("scenario_absent_typo.yaml", "validate", ("expect.behaviors_absent[0]", "'turn_lefft'",
                                                    "did you mean 'turn_left'")),
     Case("scenario_unproduced_precondition.yaml", "validate", (
-        "bn_unproduced_precondition.yaml: modules[0].preconditions[0]", "'near_wall'", "never true")),
+        "bn_unproduced_precondition.yaml: modules[0].preconditions[0]", "'near_wall'", "never produces it")),
     Case("bn_unproduced_precondition.yaml", "spread", ("near_light",), ("--state", "near_light")),
     Case("scenario_states_reversed.yaml", "validate", (
         "bayes_states_reversed.yaml: nodes[0] (distance0).states", "['far', 'near']", "['near', 'far']",

@@ -15,6 +15,7 @@ from hypothesis import given
 from hypothesis import strategies as st
 
 from bayesarb.bayesnet import load_bayesnet
+from bayesarb.resources import resolve_model_path
 from bayesarb.cli import main
 from bayesarb.interfaces import Observation, Pose
 from bayesarb.scenario import Cylinder, Layout, MovingObstacleStart, scenario_from_dict
@@ -39,7 +40,7 @@ def _scenario():
         "name": "truth", "arena": {"width": 1.0, "height": 1.0},
         "goal": {"x": 0.9, "y": 0.9},
         "robot": {"start": {"x": 0.5, "y": 0.5, "heading": 0.0}},
-        "controller": {"behavior_network": str(ROOT / "scenarios/models/paper_bn.yaml")},
+        "controller": {"behavior_network": "bayesarb:paper_bn"},
     })
 
 
@@ -106,11 +107,11 @@ def test_sector_boundaries_are_halfway_between_sensor_directions(bearing, positi
 
 
 def test_sector_names_are_the_paper_model_states() -> None:
-    model = load_bayesnet(ROOT / "scenarios/models/paper_bayes.yaml")
+    model = load_bayesnet(resolve_model_path("bayesarb:paper_bayes"))
     positions = model.node("position_of_obstacles").states
     assert set(POSITION_OF_SENSOR) | {"none"} == set(positions)
     # the same grouping of sensors as the script that wrote the model's CPT
-    spec = importlib.util.spec_from_file_location("build_paper_bayes", ROOT / "scenarios/models/build_paper_bayes.py")
+    spec = importlib.util.spec_from_file_location("build_paper_bayes", resolve_model_path("bayesarb:paper_bayes").parent / "build_paper_bayes.py")
     mod = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(mod)  # type: ignore[union-attr]
     for state, sensors in mod.POSITION_SENSORS.items():
@@ -160,7 +161,7 @@ def test_situation_states_hand_worked() -> None:
     st_ = situation_states(Situation(1.0, _body(0.0, 0.0, distance=0.06), None))
     assert "distance_of_obstacles" not in st_ and set(st_.values()) == {"none"}
     for node, state in situation_states(Situation(1.0, _body(150.0, 50.0), None)).items():
-        states = EVIDENCE_NODES.get(node) or load_bayesnet(ROOT / "scenarios/models/paper_bayes.yaml").node(node).states
+        states = EVIDENCE_NODES.get(node) or load_bayesnet(resolve_model_path("bayesarb:paper_bayes")).node(node).states
         assert state in states
 
 
@@ -180,8 +181,6 @@ def test_tracker_needs_reset_and_measures_the_last_step() -> None:
 def short_head_on(tmp_path: Path) -> Path:
     doc = yaml.safe_load((ROOT / "scenarios" / "head_on.yaml").read_text())
     doc["time_limit"] = 2
-    for key in ("behavior_network", "bayesian_network"):
-        doc["controller"][key] = str((ROOT / "scenarios" / doc["controller"][key]).resolve())
     doc.pop("expect", None)
     path = tmp_path / "short.yaml"
     path.write_text(yaml.safe_dump(doc))

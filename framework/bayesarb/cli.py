@@ -60,6 +60,17 @@ def _seed(text: str) -> int:
         return _integer(0, maximum=MAX_SEED)(text)
     except argparse.ArgumentTypeError:
         raise argparse.ArgumentTypeError(f"a seed is a non-negative integer below 2**63, got {text!r}") from None
+def _add_set(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--set", action="append", default=[], metavar="KEY.PATH=VALUE", dest="overrides",
+                   help="override any scenario key before it is checked, e.g. --set noise=0.1, "
+                   "--set controller.engine_options.max_iterations=50, --set moving_obstacles[0].speed=0.05 "
+                   "(VALUE is read as YAML; repeatable)")
+
+
+def _version() -> str:
+    from . import __version__
+
+    return f"bayesarb {__version__}"
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -67,11 +78,23 @@ def build_parser() -> argparse.ArgumentParser:
         prog="bayesarb",
         description="Probabilistic behavior arbitration: behavior networks biased by Bayesian inference.",
     )
+    parser.add_argument("--version", action="version", version=_version())
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
     sub.required = True
 
     p = sub.add_parser("plugins", help="list installed plugins and what they register")
+    p.add_argument("--hooks", action="store_true", help="list every hook a plugin can implement instead")
     _add_json(p)
+
+    p = sub.add_parser("new-plugin", help="write a new plugin package, ready to install and test",
+                       description="Write an installable plugin package NAME (pyproject.toml with the entry "
+                       "point, the hook implementation, a conformance test, a regression scenario with an "
+                       "expect: block, a README). Then: pip install -e NAME[test] && cd NAME && pytest")
+    p.add_argument("name", metavar="NAME", help="the plugin's name, e.g. 'wait' (package bayesarb-wait, module bayesarb_wait)")
+    p.add_argument("--kind", required=True, metavar="KIND",
+                   help="behavior, sensor, engine, world, perception, motion (or arm, with the arms hook)")
+    p.add_argument("--dir", default=None, metavar="DIR", help="where to write the package (default: ./bayesarb-NAME)")
+    p.add_argument("--force", action="store_true", help="write into DIR even if it exists and is not empty")
 
     p = sub.add_parser("validate", help="check scenario, Bayesian network and behavior network files")
     p.add_argument("files", nargs="+", metavar="FILE")
@@ -91,11 +114,17 @@ def build_parser() -> argparse.ArgumentParser:
     pc.add_argument("network", metavar="NETWORK")
     pc.add_argument("--evidence", action="append", default=[], metavar="NODE=STATE")
     pc.add_argument("--soft", action="append", default=[], metavar="NODE=p,q,...")
-    pc.add_argument("--random-evidence", type=_integer(0, "random evidence rows"), default=0, metavar="N",
-                    help="N seeded random evidence rows")
+    pc.add_argument("--rows", "--random-evidence", type=_integer(0, "random evidence rows"), default=0, metavar="N",
+                    dest="random_evidence", help="N seeded random evidence rows")
     pc.add_argument("--seed", type=_seed, default=0)
     pc.add_argument("--repeats", type=_integer(1, "timed repeats"), default=200, metavar="N",
                     help="single queries timed per engine")
+    pc.add_argument("--engines", default=None, metavar="A,B,...", help="the engines to compare (default: all installed)")
+    pc.add_argument("--engine-option", action="append", default=[], metavar="NAME.KEY=VALUE",
+                    help="an option for one engine's factory, e.g. pomegranate.max_iter=50 (VALUE read as YAML)")
+    pc.add_argument("--budget", type=float, default=60.0, metavar="SECONDS",
+                    help="time budget per engine; an engine over it skips the rest of its measurements (default 60)")
+    pc.add_argument("--no-progress", action="store_true", help="no progress bar")
     _add_json(pc)
 
     p = sub.add_parser("run", help="run one episode of a scenario")
@@ -108,6 +137,7 @@ def build_parser() -> argparse.ArgumentParser:
                    "baseline = behavior network alone, β ≡ 0)")
     p.add_argument("--out", default=None, metavar="DIR")
     p.add_argument("--truth", action="store_true", help="with --out: add the world's true situation (nearest moving and static body) to every trace row")
+    _add_set(p)
     _add_json(p)
 
     p = sub.add_parser("compare", help="arms side by side on the same seeds (default: baseline and proposed)")
@@ -126,6 +156,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--out", default=None, metavar="DIR")
     p.add_argument("--truth", action="store_true", help="with --out: add the world's true situation (nearest moving and static body) to every trace row")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    _add_set(p)
     _add_json(p)
 
     p = sub.add_parser(
@@ -151,6 +182,7 @@ def build_parser() -> argparse.ArgumentParser:
                    help="default: the first tick with an avoidance")
     p.add_argument("--arm", default="proposed", metavar="NAME", help="a registered or scenario-defined arm")
     p.add_argument("--engine", default=None, metavar="NAME")
+    _add_set(p)
     _add_json(p)
 
     p = sub.add_parser(
@@ -190,6 +222,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     except SystemExit as exc:  # argparse has printed the usage and the problem (exit 2), or --help (0)
         return exc.code if isinstance(exc.code, int) else 2
     name = args.command if args.command != "engines" else "engines_" + args.engines_command
+    name = name.replace("-", "_")
     from .errors import BayesarbError
 
     try:

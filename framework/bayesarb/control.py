@@ -13,6 +13,16 @@ One tick::
 When no module is selected (θ is being lowered), the behavior that ran last keeps
 running; before any selection the robot stands still. A controller built with ``drive``
 has no networks at all: that one behavior commands every tick.
+
+Behavior lifecycle (see :class:`bayesarb.interfaces.Behavior`): every behavior's
+``reset()`` at the start of each episode; ``on_selected()`` when its module starts
+running (it was not running the tick before) and ``on_deselected()`` when another
+module takes over, both before that tick's ``command``.
+
+Everything a run needs is resolved and cross-checked when the controller is built (so
+``bayesarb validate`` can build one and report what ``run`` would): plugin names and
+their options, the behavior network's behaviors, the Bayesian network's effect modules,
+and the perception's contract with both networks (:meth:`Controller.check_contract`).
 """
 
 from __future__ import annotations
@@ -20,15 +30,14 @@ from __future__ import annotations
 import math
 from collections import Counter
 from collections.abc import Callable, Collection, Iterator
-from contextlib import contextmanager
 from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
 
 from .bayesnet import BayesianNetwork, Evidence, compute_bias, load_bayesnet
-from .errors import InputError, ModelError, ScenarioError, UnknownNameError, did_you_mean
-from .interfaces import Event, MotorCommand, Observation
+from .errors import InputError, ScenarioError, UnknownNameError
+from .interfaces import NO_BEHAVIOR, Event, MotorCommand, Observation
 from .plugins import PluginHost, get_host
 from .scenario import Scenario
 
@@ -62,26 +71,6 @@ def _vec(a: Any) -> Any:
     return np.round(np.asarray(a, dtype=float), 6).tolist()
 
 
-@contextmanager
-def located(file: object, key_path: str, what: str = "") -> Iterator[None]:
-    """Give an error a plugin raises while building from the scenario's parameters the
-    scenario's file and key path (``sensors.ir.params.rayz``), unless it already names a
-    file. ``TypeError``/``ValueError`` from a factory (a wrong keyword or value) count as
-    bad input too, reported with ``what`` was being built."""
-    try:
-        yield
-    except InputError as exc:
-        if exc.file or isinstance(exc, ModelError):  # located already, or about a network, not the parameters
-            raise
-        inner = exc.key_path
-        if not inner and isinstance(exc, UnknownNameError):
-            inner = exc.name  # an unknown parameter: the culprit is the key itself
-        key = f"{key_path}.{inner}" if inner else key_path
-        raise ScenarioError(exc.problem, file=file, key_path=key) from None
-    except (TypeError, ValueError) as exc:
-        raise ScenarioError(f"{what or key_path}: {exc}", file=file, key_path=key_path) from None
-
-
 class Controller:
     """Everything one scenario needs, built once and reused across episodes.
 
@@ -110,78 +99,80 @@ class Controller:
         where = {"file": src}
         self.world_item = host.get("world", scenario.world, key_path="world", **where)
         perception_item = host.get("perception", ctrl.perception, key_path="controller.perception", **where)
-        with located(src, "controller.perception_params", f"perception '{ctrl.perception}'"):
-            self.perception = perception_item.factory(**ctrl.perception_params)
-        read = list(self.perception.sensors)
-        for name in scenario.sensors:
-            if name not in read:
-                raise ScenarioError(f"unknown sensor '{name}'{did_you_mean(name, read)}: the perception "
-                                    f"'{ctrl.perception}' reads only {', '.join(read)}, so these settings would "
-                                    "be ignored", file=src, key_path=f"sensors.{name}")
+        self.perception = perception_item.build(options=ctrl.perception_params, file=src,
+                                                key_path="controller.perception_params")
         # the ground truth in the perception's own terms, when its kit declares one
         # (``truth`` metadata: ``factory(scenario)`` with reset/update/states)
         self.truth_factory = perception_item.metadata.get("truth")
         self.sensors = {}
-        for name in read:
+        # the perception's sensors, then any other sensor the scenario configures (its
+        # readings reach the behaviors and the trace)
+        for name in [*self.perception.sensors, *(n for n in scenario.sensors if n not in self.perception.sensors)]:
             spec = scenario.sensors.get(name)
             params = dict(spec.params) if spec is not None else {}
-            item = host.get("sensor", name, key_path=f"sensors.{name}", **where)
             if "noise" in params:  # the control loop passes the noise itself
                 raise ScenarioError(f"the noise is set by sensors.{name}.noise (or the scenario's noise), "
                                     "not among the sensor's params", file=src, key_path=f"sensors.{name}.params.noise")
-            with located(src, f"sensors.{name}.params", f"sensor '{name}'"):
-                self.sensors[name] = item.factory(noise=scenario.sensor_noise(name), **params)
+            self.sensors[name] = host.get("sensor", name, key_path=f"sensors.{name}", **where).build(
+                options=params, fixed={"noise": scenario.sensor_noise(name)}, file=src,
+                key_path=f"sensors.{name}.params")
         for i, mspec in enumerate(scenario.moving_obstacles):
-            # built once here so that a bad parameter is reported now, not when a world resets
-            item = host.get("motion", mspec.motion, key_path=f"moving_obstacles[{i}].motion", **where)
-            with located(src, f"moving_obstacles[{i}].params", f"motion '{mspec.motion}'"):
-                item.factory(speed=mspec.speed, **dict(mspec.params))
+            # the world builds motions per episode; one throwaway build here checks their options
+            host.get("motion", mspec.motion, key_path=f"moving_obstacles[{i}].motion", **where).build(
+                options=mspec.params, fixed={"speed": mspec.speed}, file=src,
+                key_path=f"moving_obstacles[{i}].params")
         self.model: BayesianNetwork | None = None
         self.engine = None
         self.network = None
         self.behaviors = {}
         if drive is not None:
             # no networks: one behavior drives (its parameters from behavior_params)
-            item = host.get("behavior", drive, key_path=f"arms.{arm}.drive", **where)
-            with located(src, f"controller.behavior_params.{drive}", f"behavior '{drive}'"):
-                self.behaviors[drive] = item.factory(**ctrl.behavior_params.get(drive, {}))
+            self.behaviors[drive] = host.get("behavior", drive, key_path=f"arms.{arm}.drive", **where).build(
+                options=ctrl.behavior_params.get(drive, {}), file=src, key_path=f"controller.behavior_params.{drive}")
             self.spec = None
             self.xi, self.module_names, self._behavior_of = 0.0, [drive], {drive: drive}
             self._evidence_nodes: set[str] = set()
             self._world = None
             return
-        spec = load_behavior_network(ctrl.behavior_network, behaviors=host.names("behavior") or None)
+        try:
+            spec = load_behavior_network(ctrl.behavior_network, behaviors=host.names("behavior") or None)
+        except InputError as exc:
+            raise ScenarioError(f"the referenced behavior network is invalid: {exc}", file=src,
+                                key_path="controller.behavior_network") from None
         if ctrl.parameters:
             try:
                 spec = spec.with_parameters(**ctrl.parameters)
-            except ModelError as exc:  # the override is the scenario's, not the network file's
-                raise ScenarioError(exc.problem, file=src, key_path=f"controller.{exc.key_path}") from None
+            except InputError as exc:  # the override is in the scenario, not the network file
+                raise ScenarioError(exc.problem, file=src,
+                                    key_path="controller." + (exc.key_path or "parameters")) from None
         self.spec = spec
-        _check_preconditions(spec, self.perception, ctrl.perception, src)
         _check_expected_modules(scenario, spec)
         self.network = host.get("dynamics", ctrl.dynamics, key_path="controller.dynamics", **where).factory(spec)
         used = {m.behavior for m in spec.modules}
         for name in ctrl.behavior_params:
             if name not in used:
                 raise UnknownNameError("behavior in controller.behavior_params", name, used, file=src,
-                                       key_path="controller.behavior_params")
-        for m in spec.modules:
-            item = host.get("behavior", m.behavior, file=spec.source, key_path=f"modules.{m.name}.behavior")
-            with located(src, f"controller.behavior_params.{m.behavior}", f"behavior '{m.behavior}'"):
-                self.behaviors[m.name] = item.factory(**ctrl.behavior_params.get(m.behavior, {}))
+                                       key_path=f"controller.behavior_params.{name}")
+        for i, m in enumerate(spec.modules):
+            item = host.get("behavior", m.behavior, file=spec.source, key_path=f"modules[{i}].behavior")
+            self.behaviors[m.name] = item.build(options=ctrl.behavior_params.get(m.behavior, {}), file=src,
+                                                key_path=f"controller.behavior_params.{m.behavior}")
         if ctrl.bayesian_network is not None:
-            self.model = load_bayesnet(ctrl.bayesian_network)
-            for effect in self.model.effects:
-                for module in effect.behaviors.values():
+            try:
+                self.model = load_bayesnet(ctrl.bayesian_network)
+            except InputError as exc:
+                raise ScenarioError(f"the referenced Bayesian network is invalid: {exc}", file=src,
+                                    key_path="controller.bayesian_network") from None
+            for e, effect in enumerate(self.model.effects):
+                for state, module in effect.behaviors.items():
                     if module is not None and module not in self.behaviors:
-                        raise UnknownNameError(
-                            f"module (effect node '{effect.node}' of {self.model.source})", module,
-                            self.behaviors, file=src, key_path="controller.bayesian_network")
-            _check_evidence_states(self.model, self.perception, ctrl.perception, src)
+                        # the modules are the behavior network's (spec.source); the mistake is here
+                        raise UnknownNameError("module", module, self.behaviors, file=self.model.source,
+                                               key_path=f"effects[{e}].behaviors.{state}")
+            self.check_contract()
             if bias != "off":
-                engine_item = host.get("engine", ctrl.engine, key_path="controller.engine", **where)
-                with located(src, "controller.engine_options", f"engine '{ctrl.engine}'"):
-                    self.engine = engine_item.factory(self.model, **ctrl.engine_options)
+                self.engine = host.get("engine", ctrl.engine, key_path="controller.engine", **where).build(
+                    self.model, options=ctrl.engine_options, file=src, key_path="controller.engine_options")
         elif bias != "off":
             raise ScenarioError(f"the {arm} arm (bias {bias}) needs controller.bayesian_network", file=src,
                                 key_path="controller.bayesian_network")
@@ -192,6 +183,68 @@ class Controller:
         self.module_names = [m.name for m in spec.modules]
         self._behavior_of = {m.name: m.behavior for m in spec.modules}
         self._world = None
+
+    # -- the perception's contract ---------------------------------------------------
+    def check_contract(self) -> None:
+        """Cross-check the perception against both networks (raises :class:`InputError`).
+
+        * every precondition of a module is a proposition the perception can produce
+          (when it declares ``propositions``): otherwise the module can never run;
+        * every evidence node the perception gives that the Bayesian network also has
+          lists the same states in the same order (when it declares ``evidence_nodes``):
+          likelihoods are per state, in order;
+        * when the Bayesian network has the perception's ``previous_behavior_node``, that
+          node has a state for every behavior a module runs (and for
+          :data:`~bayesarb.interfaces.NO_BEHAVIOR`), and the perception can report each of
+          those behaviors (``reported_behaviors``): a behavior it cannot report would reach
+          the network as "none", the same as nothing selected.
+        """
+        p, spec, model = self.perception, self.spec, self.model
+        src = self.scenario.source
+        name = self.scenario.controller.perception
+        if p.propositions is not None:
+            known = set(p.propositions)
+            for i, m in enumerate(spec.modules):
+                for j, prop in enumerate(m.preconditions):
+                    if prop not in known:
+                        raise UnknownNameError(
+                            f"precondition (perception '{name}' never produces it, so module '{m.name}' "
+                            "could never run)", prop, known, file=spec.source,
+                            key_path=["modules", i, "preconditions", j])
+        if model is None:
+            return
+        for node, states in (p.evidence_nodes or {}).items():
+            if node in model and tuple(model.node(node).states) != tuple(states):
+                if node == p.previous_behavior_node:
+                    continue  # checked below: the model may know more behaviors
+                have = list(model.node(node).states)
+                how = ("the same states in another order: reorder them (and the CPT) to match"
+                       if sorted(have) == sorted(states) else "other states")
+                raise InputError(
+                    f"node '{node}' has states {have}, but perception '{name}' (controller.perception of "
+                    f"{src}) gives evidence over {list(states)} in that order; these are {how}",
+                    file=model.source, key_path=f"nodes[{model.index[node]}] ({node}).states")
+        node = p.previous_behavior_node
+        if node is None or node not in model:
+            return
+        states = set(model.node(node).states)
+        reported = set(p.reported_behaviors or ())
+        needed = sorted({m.behavior for m in spec.modules})
+        for behavior in [*needed, NO_BEHAVIOR]:
+            if behavior not in states:
+                module = next((m.name for m in spec.modules if m.behavior == behavior), None)
+                runs = f" (module '{module}' runs it)" if module else " (before anything is selected)"
+                raise InputError(
+                    f"node '{node}' has no state '{behavior}'{runs}; add one, e.g. with extends: and "
+                    f"add_states: {{{node}: {{{behavior}: {NO_BEHAVIOR}}}}}", file=model.source,
+                    key_path=f"nodes[{model.index[node]}] ({node}).states")
+        for behavior in needed:
+            if behavior not in reported:
+                raise InputError(
+                    f"perception '{name}' cannot report behavior '{behavior}' as {node} (it reports "
+                    f"{', '.join(sorted(reported)) or 'none'}); the network would see '{NO_BEHAVIOR}' instead. "
+                    f"Give the perception the behavior (khepera: perception_params: {{behaviors: [{behavior}]}})",
+                    file=src, key_path="controller.perception_params")
 
     # -- helpers -------------------------------------------------------------------
     def make_world(self) -> Any:
@@ -235,6 +288,8 @@ class Controller:
         if self.network is not None:
             self.network.reset()
         self.perception.reset()
+        for behavior in self.behaviors.values():
+            behavior.reset()
         rng = np.random.default_rng(np.random.SeedSequence([int(seed), 1]))
         layout = getattr(world, "layout", None)
         tracker = None
@@ -299,6 +354,10 @@ class Controller:
             if selected is not None:
                 if starts_avoidance(selected, running, percept.propositions):
                     avoidances += 1
+                if selected != running:
+                    if running is not None:
+                        behaviors[running].on_deselected()
+                    behaviors[selected].on_selected()
                 running = selected
             if running is not None:
                 command = behaviors[running].command(readings, max_speed)
@@ -379,22 +438,6 @@ class Controller:
         return EpisodeResult(summary, rows, events_all)
 
 
-def _check_preconditions(spec: Any, perception: Any, name: str, scenario_file: object) -> None:
-    """A precondition no proposition of the perception can make true leaves its module
-    never executable: an error (skipped for a perception that does not declare them)."""
-    produced = tuple(getattr(perception, "propositions", ()) or ())
-    if not produced:
-        return
-    for i, m in enumerate(spec.modules):
-        for j, p in enumerate(m.preconditions):
-            if p not in produced:
-                raise ModelError(
-                    f"precondition '{p}'{did_you_mean(p, produced)} is never true: the perception '{name}' "
-                    f"(controller.perception of {scenario_file}) produces only {', '.join(sorted(produced))}, "
-                    f"so module '{m.name}' could never run", file=spec.source,
-                    key_path=["modules", i, "preconditions", j])
-
-
 def _check_expected_modules(scenario: Scenario, spec: Any) -> None:
     """``expect.behaviors_present`` / ``behaviors_absent`` name modules of the network: a
     typo would pass (or fail) vacuously."""
@@ -406,27 +449,6 @@ def _check_expected_modules(scenario: Scenario, spec: Any) -> None:
             if name not in names:
                 raise UnknownNameError(f"module (of {spec.source})", name, names, file=scenario.source,
                                        key_path=["expect", key, i])
-
-
-def _check_evidence_states(model: BayesianNetwork, perception: Any, name: str, scenario_file: object) -> None:
-    """A network node the perception gives evidence on must list the states the
-    perception's likelihoods are over, in the same order (else evidence would be
-    applied to the wrong states without a word)."""
-    declared = getattr(perception, "evidence_nodes", None) or {}
-    for node_name, states in declared.items():
-        if node_name not in model:
-            continue
-        node = model.node(node_name)
-        want = tuple(states)
-        if node.states == want:
-            continue
-        i = model.index[node_name]
-        how = ("the same states in another order: reorder them (and the CPT) to match"
-               if sorted(node.states) == sorted(want) else "other states")
-        raise ModelError(
-            f"lists the states {list(node.states)}, but the perception '{name}' (controller.perception of "
-            f"{scenario_file}) gives evidence over {list(want)} in that order; these are {how}",
-            file=model.source, key_path=f"nodes[{i}] ({node_name}).states")
 
 
 def run_episode(scenario: Scenario, seed: int | None = None, arm: str = "proposed", trace: bool = False,

@@ -274,8 +274,14 @@ class Scenario(_Strict):
         return names
 
 
-def load_scenario(path: str | os.PathLike[str]) -> Scenario:
+def load_scenario(path: str | os.PathLike[str], overrides: Sequence[str] = ()) -> Scenario:
+    """Load and check a scenario file; ``overrides`` are ``KEY.PATH=VALUE`` items
+    (``--set``, :mod:`bayesarb.overrides`) applied to the document before the checks."""
     doc = load_yaml(path, ScenarioError)
+    if overrides:
+        from .overrides import apply_overrides
+
+        doc = apply_overrides(doc, overrides, file=path)
     return scenario_from_dict(doc, file=Path(path))
 
 
@@ -399,7 +405,12 @@ _ARM_NAME_RE = re.compile(r"^[a-z0-9][a-z0-9_\-]*$")  # the names plugins may re
 
 
 def _resolve(base: Path, p: Path, file: Path | None, key: str, prefix: str = "controller") -> Path:
-    full = p if p.is_absolute() else (base / p)
+    from .resources import resolve_model_path  # a path or a package resource (bayesarb:paper_bn)
+
+    try:
+        full = resolve_model_path(p, base, error=ScenarioError)
+    except ScenarioError as exc:
+        raise ScenarioError(exc.problem, file=file, key_path=f"{prefix}.{key}") from None
     if full.is_dir():
         raise ScenarioError(f"must name a file, but {full} is a directory", file=file, key_path=f"{prefix}.{key}")
     if not full.exists():

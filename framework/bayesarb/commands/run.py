@@ -16,7 +16,7 @@ from .compare import scene_context
 def run(args: argparse.Namespace) -> int:
     if args.out:
         check_output_dir(args.out)  # before the episode, not after it
-    scenario = load_scenario(args.scenario).with_overrides(world=args.world, **{"controller.engine": args.engine})
+    scenario = load_scenario(args.scenario, args.overrides).with_overrides(world=args.world, **{"controller.engine": args.engine})
     seed = scenario.seed if args.seed is None else args.seed
     if args.truth and not args.out:
         raise InputError("--truth records the ground truth in the trace: it needs --out DIR")
