@@ -11,7 +11,7 @@ from __future__ import annotations
 from abc import ABC, abstractmethod
 from collections.abc import Collection, Mapping, Sequence
 from dataclasses import dataclass, field
-from typing import TYPE_CHECKING, Any, ClassVar
+from typing import TYPE_CHECKING, Any, ClassVar, Protocol, runtime_checkable
 
 import numpy as np
 
@@ -33,6 +33,12 @@ __all__ = [
     "Behavior",
     "Perception",
     "Motion",
+    "RobotBody",
+    "RobotBlindRays",
+    "LightField",
+    "BindableMotion",
+    "CollisionAwareMotion",
+    "missing_capabilities",
 ]
 
 
@@ -188,11 +194,14 @@ class Sensor(ABC):
         name: registered name (``"ir"``, ``"light"``).
         size: the number of values per reading.
         full_scale: the largest noiseless value (noise is a fraction of it).
+        requires: the capabilities (Protocols below, e.g. :class:`LightField`) a world
+            must have for this sensor; see :func:`missing_capabilities`.
     """
 
     name: ClassVar[str] = ""
     size: int = 0
     full_scale: float = 1.0
+    requires: ClassVar[tuple[type, ...]] = ()
 
     @abstractmethod
     def read(self, world: World, rng: np.random.Generator) -> np.ndarray:
@@ -332,3 +341,57 @@ class Motion(ABC):
     @abstractmethod
     def command(self, pose: Pose, world: World, time: float) -> MotorCommand:
         raise NotImplementedError
+
+
+# -- capabilities ----------------------------------------------------------------------
+# What only some worlds offer, or only some motions want, is a Protocol: a world or a
+# motion has the capability when it has the members (``isinstance(world, RobotBlindRays)``).
+# Check once, when the parts are put together, not on every tick (an ``isinstance``
+# against a Protocol costs microseconds).
+
+
+@runtime_checkable
+class RobotBody(Protocol):
+    """A world that tells the controlled robot's radius (m): where a kit's sensors sit."""
+
+    robot_radius: float
+
+
+@runtime_checkable
+class RobotBlindRays(Protocol):
+    """A world whose rays can leave every robot out: they see walls and static obstacles
+    only (a wanderer that cannot see robots, as in the paper's experiment)."""
+
+    def static_ray_distances(self, origins: np.ndarray, angles: np.ndarray, max_range: float) -> np.ndarray:
+        """:meth:`World.ray_distances` against walls and static obstacles only."""
+        ...
+
+
+@runtime_checkable
+class LightField(Protocol):
+    """A world with a goal light: what a light sensor at ``points`` facing ``angles`` receives."""
+
+    def light_intensity(self, points: np.ndarray, angles: np.ndarray) -> np.ndarray:
+        ...
+
+
+@runtime_checkable
+class BindableMotion(Protocol):
+    """A motion that wants to know the body it drives before ``reset`` (its name, radius,
+    wheel distance and the control step)."""
+
+    def bind(self, name: str, radius: float, wheel_distance: float, dt: float) -> None:
+        ...
+
+
+@runtime_checkable
+class CollisionAwareMotion(Protocol):
+    """A motion that is told when its body bumped into ``other`` (to turn away)."""
+
+    def notify_collision(self, other: str) -> None:
+        ...
+
+
+def missing_capabilities(world: object, required: Sequence[type]) -> list[str]:
+    """The names of the capabilities in ``required`` that ``world`` lacks (``[]``: none)."""
+    return [cap.__name__ for cap in required if not isinstance(world, cap)]

@@ -1,14 +1,17 @@
 """How moving obstacles drive: ``wander``, ``waypoints``, ``straight`` and ``still``.
 
-Each is a :class:`~bayesarb.interfaces.Motion` built as ``factory(speed=..., **params)``.
-Worlds that know more call ``bind(name=, radius=, wheel_distance=, dt=)`` before
-``reset(rng)`` (the kinematic world does); without it the Khepera defaults apply.
-A world may also call ``notify_collision(other)`` after the obstacle bumped into
-something; the motions use it to turn away.
+Each is a :class:`~bayesarb.interfaces.Motion` built as ``factory(speed=..., **params)``,
+and a :class:`~bayesarb.interfaces.BindableMotion`: worlds that know more call
+``bind(name=, radius=, wheel_distance=, dt=)`` before ``reset(rng)`` (both built-in
+worlds do); without it the Khepera II's defaults apply. The driving ones are also
+:class:`~bayesarb.interfaces.CollisionAwareMotion`: a world calls
+``notify_collision(other)`` after the obstacle bumped into something, and they turn away.
 
-Sensing motions (``wander``, ``straight``) cast rays with ``include_robots=False`` when
-the world supports that keyword: they see walls and cylinders but not robots, so they
-can run into the controlled robot, as in the paper's experiment.
+Sensing motions (``wander``, ``straight``) cast their rays through
+``static_ray_distances`` on a world that has it
+(:class:`~bayesarb.interfaces.RobotBlindRays`): they see walls and cylinders but not
+robots, so they can run into the controlled robot, as in the paper's experiment. On
+another world they see everything but their own body.
 """
 
 from __future__ import annotations
@@ -19,11 +22,20 @@ from typing import Any
 
 import numpy as np
 
-from bayesarb.interfaces import Motion, MotorCommand, Pose, World
+from bayesarb.interfaces import Motion, MotorCommand, Pose, RobotBlindRays, World
 
 from ._params import build
 
 __all__ = ["Wander", "Waypoints", "Straight", "Still", "make_motion"]
+
+
+#: the Khepera II's body radius (m), wheel distance (m) and a 10 Hz control step (s):
+#: what a motion assumes until a world binds it to its body
+_KHEPERA_RADIUS, _KHEPERA_WHEEL_DISTANCE, _DEFAULT_DT = 0.035, 0.053, 0.1
+#: rad: a turn in place toward a target heading ends within this of it
+_HEADING_TOLERANCE = 1e-3
+#: m/s: wheel speeds are scaled by the speed limit; below this it counts as standing
+_MIN_SPEED = 1e-12
 
 
 def _wrap(a: float) -> float:
@@ -36,10 +48,12 @@ class _Driving(Motion):
             raise ValueError(f"speed must be >= 0, got {speed!r}")
         self.speed = float(speed)
         self.body = ""
-        self.radius = 0.035
-        self.wheel_distance = 0.053
-        self.dt = 0.1
+        self.radius = _KHEPERA_RADIUS
+        self.wheel_distance = _KHEPERA_WHEEL_DISTANCE
+        self.dt = _DEFAULT_DT
         self.rng = np.random.default_rng(0)
+        self._world: World | None = None  # the world _robot_blind was checked for
+        self._robot_blind = False
 
     def bind(self, name: str, radius: float, wheel_distance: float, dt: float) -> None:
         self.body, self.radius, self.wheel_distance, self.dt = name, float(radius), float(wheel_distance), float(dt)
@@ -50,31 +64,18 @@ class _Driving(Motion):
     def notify_collision(self, other: str) -> None:
         """The world reports a bump; by default nothing changes."""
 
-    def _rays_list(self, world: World, pose: Pose, offsets: list[float], max_range: float) -> list[float]:
-        """:meth:`_rays` as a list, through the world's ``ray_distances_list`` when it has
-        one (the kinematic world: no array conversions for a few rays)."""
-        fast = getattr(world, "ray_distances_list", None)
-        if fast is None:
-            return self._rays(world, pose, np.asarray(offsets, dtype=float), max_range).tolist()
-        h, x, y, r = pose.heading, pose.x, pose.y, self.radius
-        ang = [h + o for o in offsets]
-        cs = [math.cos(a) for a in ang]
-        sn = [math.sin(a) for a in ang]
-        # the rays point the way their origins sit: the same cosines and sines serve both
-        return fast([x + r * c for c in cs], [y + r * s for s in sn], ang, max_range,
-                    exclude=self.body or "robot", include_robots=False, cosines=cs, sines=sn)
-
     def _rays(self, world: World, pose: Pose, offsets: np.ndarray, max_range: float) -> np.ndarray:
-        # a few rays: the origins on Python floats (the same floats as numpy's)
-        h, x, y, r = pose.heading, pose.x, pose.y, self.radius
-        ang = [h + o for o in offsets.tolist()]
-        cos, sin = math.cos, math.sin
-        origins = np.array([(x + r * cos(a), y + r * sin(a)) for a in ang])
-        try:
-            return np.asarray(world.ray_distances(origins, ang, max_range, exclude=self.body or "robot",
-                                                  include_robots=False), dtype=float)
-        except TypeError:  # a world without the include_robots keyword
-            return np.asarray(world.ray_distances(origins, ang, max_range, exclude=self.body or "robot"), dtype=float)
+        """Distances along rays from the body's rim at ``offsets`` from its heading (each
+        ray points the way its origin sits), blind to robots where the world allows it."""
+        if world is not self._world:  # check the capability once per world
+            self._world, self._robot_blind = world, isinstance(world, RobotBlindRays)
+        angles = pose.heading + offsets
+        origins = np.empty((len(angles), 2))
+        origins[:, 0] = pose.x + self.radius * np.cos(angles)
+        origins[:, 1] = pose.y + self.radius * np.sin(angles)
+        if self._robot_blind:
+            return world.static_ray_distances(origins, angles, max_range)  # type: ignore[attr-defined]
+        return world.ray_distances(origins, angles, max_range, exclude=self.body or "robot")
 
     def _spin(self, rate: float) -> MotorCommand:
         """Rotate in place at ``rate`` rad/s, limited to what the wheels allow at ``speed``."""
@@ -86,7 +87,7 @@ class _Driving(Motion):
     def _drive(self, v: float, omega: float) -> MotorCommand:
         s = omega * self.wheel_distance / 2.0
         left, right = v - s, v + s
-        scale = max(1.0, abs(left) / max(self.speed, 1e-12), abs(right) / max(self.speed, 1e-12))
+        scale = max(1.0, abs(left) / max(self.speed, _MIN_SPEED), abs(right) / max(self.speed, _MIN_SPEED))
         return MotorCommand(left / scale, right / scale)
 
 
@@ -139,7 +140,7 @@ class Straight(_Driving):
                 self._target = _wrap(pose.heading + math.pi)
         if self._target is not None:
             err = _wrap(self._target - pose.heading)
-            if abs(err) < 1e-3:
+            if abs(err) < _HEADING_TOLERANCE:
                 self._target = None
             else:
                 return self._spin(err / self.dt)
@@ -155,6 +156,8 @@ class Waypoints(_Driving):
     """
 
     name = "waypoints"
+    #: rad: further off the next point than this, it turns in place before driving on
+    TURN_IN_PLACE = 0.5
 
     def __init__(self, speed: float = 0.08, points: Sequence[Sequence[float]] = (), loop: bool = False,
                  tolerance: float = 0.005) -> None:
@@ -185,7 +188,7 @@ class Waypoints(_Driving):
         else:
             return MotorCommand(0.0, 0.0)
         err = _wrap(math.atan2(ty - pose.y, tx - pose.x) - pose.heading)
-        if abs(err) > 0.5:
+        if abs(err) > self.TURN_IN_PLACE:
             return self._spin(err / self.dt)
         v = min(self.speed, dist / self.dt)
         return self._drive(v, err / self.dt)
@@ -203,10 +206,18 @@ class Wander(_Driving):
     """
 
     name = "wander"
+    #: the rays, from its right (−90°) to its left (90°)
     _OFFSETS = np.radians([-90.0, -45.0, -20.0, 0.0, 20.0, 45.0, 90.0])
-    _FRONT = np.array([1, 2, 3, 4, 5])
-    _FRONT_L = (1, 2, 3, 4, 5)
-    _OFFSETS_L = _OFFSETS.tolist()
+    _FRONT = (1, 2, 3, 4, 5)   # the forward rays (±45°): what blocks the way
+    _RIGHT, _LEFT = 0, 6       # the side rays
+    #: 1/s: how fast the random turn rate reverts to 0 (the Ornstein-Uhlenbeck process's rate)
+    TURN_REVERSION = 1.0
+    #: rad/s: the extra turn away from a side wall nearer than ``avoid_distance``
+    SIDE_STEER = 1.5
+    #: rad: an escape turn after a bump ends within this of its target heading
+    ESCAPE_TOLERANCE = 0.05
+    #: after a bump it turns away by a random angle in this range (radians, either way)
+    ESCAPE_TURN = (0.6 * math.pi, 1.4 * math.pi)
 
     def __init__(self, speed: float = 0.08, sense_range: float = 0.1, avoid_distance: float = 0.05,
                  turn_noise: float = 1.0) -> None:
@@ -227,39 +238,37 @@ class Wander(_Driving):
         self._escape_pending = None
 
     def notify_collision(self, other: str) -> None:
-        self._escape_pending = float(self.rng.uniform(0.6 * math.pi, 1.4 * math.pi)) * float(self.rng.choice([-1, 1]))
+        self._escape_pending = float(self.rng.uniform(*self.ESCAPE_TURN)) * float(self.rng.choice([-1, 1]))
 
     def command(self, pose: Pose, world: World, time: float) -> MotorCommand:
         if self._escape_pending is not None:
             self._escape = _wrap(pose.heading + self._escape_pending)
             self._escape_pending = None
         sense, avoid = self.sense_range, self.avoid_distance
-        d = [v if math.isfinite(v) else sense for v in self._rays_list(world, pose, self._OFFSETS_L, sense)]
-        blocked = any(d[i] < avoid for i in self._FRONT_L)
+        # nothing within range reads as the range itself
+        d = [v if math.isfinite(v) else sense for v in self._rays(world, pose, self._OFFSETS, sense).tolist()]
+        blocked = any(d[i] < avoid for i in self._FRONT)
         if self._escape is not None:
             err = _wrap(self._escape - pose.heading)
-            if abs(err) < 0.05 and not blocked:
-                self._escape = None
-            elif abs(err) >= 0.05:
+            if abs(err) >= self.ESCAPE_TOLERANCE:
                 return self._spin(err / self.dt)
-            else:
-                self._escape = None
+            self._escape = None
         if blocked:
             if self._avoiding == 0.0:
-                left_room, right_room = sum(d[4:]), sum(d[:3])  # in order, as numpy sums a few values
+                left_room, right_room = sum(d[4:]), sum(d[:3])
                 self._avoiding = 1.0 if left_room >= right_room else -1.0
             return self._spin(self._avoiding * 2.0 * self.speed / self.wheel_distance)
         self._avoiding = 0.0
         # Ornstein-Uhlenbeck turn rate: seeded, mean-reverting, so paths curve but do not spin
-        theta = 1.0
-        self._omega += -theta * self._omega * self.dt + self.turn_noise * math.sqrt(2 * theta * self.dt) * float(
+        rate = self.TURN_REVERSION
+        self._omega += -rate * self._omega * self.dt + self.turn_noise * math.sqrt(2 * rate * self.dt) * float(
             self.rng.normal())
         # keep off the side walls: steer away from a side closer than the avoid distance
         side = 0.0
-        if d[0] < self.avoid_distance:
-            side += 1.5
-        if d[6] < self.avoid_distance:
-            side -= 1.5
+        if d[self._RIGHT] < avoid:
+            side += self.SIDE_STEER
+        if d[self._LEFT] < avoid:
+            side -= self.SIDE_STEER
         return self._drive(self.speed, self._omega + side)
 
 

@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import math
 from collections import deque
+from collections.abc import Sequence
 from collections.abc import Mapping
 from typing import Any
 
@@ -60,13 +61,8 @@ PROPOSITIONS = (
 )
 
 SECTORS: dict[str, tuple[int, int]] = {"left": (0, 1), "front": (2, 3), "right": (4, 5), "rear": (6, 7)}
-_L, _F, _R, _B = 0, 1, 2, 3  # sector order in the arrays below
 _SECTOR_PROPS = tuple((f"obstacle_{sector}", i, j) for sector, (i, j) in SECTORS.items())
 _DISTANCE_NODES = tuple(f"distance{i}" for i in range(8))
-
-
-def _logistic(z: np.ndarray) -> np.ndarray:
-    return 0.5 * (1.0 + np.tanh(0.5 * z))
 
 
 class KheperaPerception(Perception):
@@ -118,130 +114,99 @@ class KheperaPerception(Perception):
             raise ValueError(f"near_sensors must list IR sensor indices 0..7, got {near_sensors!r}")
         self.near_sensors = np.array(sorted(set(sensors)))
         self._near_list = self.near_sensors.tolist()
-        self._history: deque[np.ndarray] = deque(maxlen=self.window + 1)
-        # per history entry, what perceive() computed from it: its peak and its sector presence
+        # the history, ``window`` ticks back: each tick's peak IR value and sector presence
         self._peaks: deque[float] = deque(maxlen=self.window + 1)
         self._presence: deque[list[float]] = deque(maxlen=self.window + 1)
-        # the two logistics of perceive() in one numpy call: (ir - centre) / softness for
-        # the near likelihood (first 8) and the sector presence (last 8)
+        # the centres of perceive()'s two logistics, one per sensor each
         self._centres = np.array([self.near_threshold] * 8 + [self.presence_threshold] * 8)
-        self._t_cache: dict[int, tuple[np.ndarray, float]] = {}
+        self._centred_ticks: dict[int, tuple[np.ndarray, float]] = {}
 
     def reset(self) -> None:
-        self._history.clear()
         self._peaks.clear()
         self._presence.clear()
 
-    # -- pieces (public so tests and tools can look at them) --------------------------
-    def _soft(self, p: np.ndarray | float) -> np.ndarray:
-        return self.floor + (1.0 - 2.0 * self.floor) * np.asarray(p, dtype=float)
-
-    def distance_likelihoods(self, ir: np.ndarray) -> np.ndarray:
-        """``(8, 2)`` likelihoods [near, far]: a logistic in the IR value centred on
-        ``near_threshold`` with scale ``softness``, floored."""
-        p = _logistic((ir - self.near_threshold) / self.softness)
-        return np.stack([self._soft(p), self._soft(1.0 - p)], axis=1)
-
-    def sector_presence(self, ir: np.ndarray) -> np.ndarray:
-        """Per sector (left, front, right, rear), how surely an obstacle is there, in [0, 1]."""
-        p = _logistic((ir - self.presence_threshold) / self.softness)
-        return np.maximum(p[0::2], p[1::2])  # sectors are sensor pairs (0,1), (2,3), (4,5), (6,7)
-
-    def sector_distribution(self, ir: np.ndarray) -> np.ndarray:
-        """Where the obstacle is, as weights over (left, front, right, rear, none) summing to 1:
-        sectors share the surest presence in proportion to their own; ``none`` gets the rest."""
-        s = self.sector_presence(ir)
-        total, top = float(s.sum()), float(s.max())
-        out = np.zeros(5)
-        if total > 0.0:
-            out[:4] = s / total * top
-        out[4] = 1.0 - top
-        return out
-
-    def trend(self) -> float:
-        """Least-squares slope of the largest IR value over the history (IR units per tick)."""
-        if len(self._history) < 2:
-            return 0.0
-        peaks = np.array([float(h.max()) for h in self._history])
-        t = np.arange(len(peaks)) - (len(peaks) - 1) / 2.0
-        return float(np.dot(t, peaks) / np.dot(t, t))
-
-    # -- the interface ---------------------------------------------------------------
     def perceive(self, readings: Mapping[str, np.ndarray], previous_behavior: str | None) -> Percept:
-        # Eight values per sensor: numpy only for the one vector call (the logistic) and
-        # the trend's dot product, plain Python floats elsewhere. Every value is computed
-        # as the public pieces above compute it (distance_likelihoods, sector_presence,
-        # sector_distribution, trend), so both give the same floats.
         ir = np.asarray(readings["ir"], dtype=float)
-        light = readings.get("light")
-        self._history.append(ir.copy())
-        irs = ir.tolist()
-        peak = max(irs)
-        self._peaks.append(peak)
+        ir_values = ir.tolist()
+        props = self._propositions(ir_values, readings.get("light"))
+        floor, scale = self.floor, 1.0 - 2.0 * self.floor
+        # both logistics in one vector call: P(near) per sensor (first 8), P(an obstacle
+        # is there) per sensor (last 8)
+        z = (np.concatenate((ir, ir)) - self._centres) / self.softness
+        p = (0.5 * (1.0 + np.tanh(0.5 * z))).tolist()
+        soft: dict[str, Any] = {node: [floor + scale * p_near, floor + scale * (1.0 - p_near)]
+                                for node, p_near in zip(_DISTANCE_NODES, p)}
+        # a sector is as surely occupied as its surer sensor: sectors are sensor pairs
+        presence = [max(p[8], p[9]), max(p[10], p[11]), max(p[12], p[13]), max(p[14], p[15])]
+        self._peaks.append(max(ir_values))
+        self._presence.append(presence)
+        soft["distance_of_obstacles"] = self._approach_likelihood()
+        soft.update(self._direction_likelihoods(presence))
+        prev = previous_behavior if previous_behavior in BEHAVIOR_STATES else "none"
+        return Percept(frozenset(props), Evidence(hard={"previous_behavior": prev}, soft=soft))
+
+    def _propositions(self, ir_values: list[float], light: np.ndarray | None) -> set[str]:
         props: set[str] = set()
-        thr = self.near_threshold
-        near = [v > thr for v in irs]
+        near = [v > self.near_threshold for v in ir_values]
         for name, i, j in _SECTOR_PROPS:
             if near[i] or near[j]:
                 props.add(name)
         props.add("near_obstacle" if any(near[i] for i in self._near_list) else "nothing")
-        if light is not None:
-            bright = max(light.tolist()) if isinstance(light, np.ndarray) else float(np.max(light))
-            if bright > self.near_light_level:
-                props.add("near_light")
-            if bright < self.shade_level:
-                props.add("shade_area")
-            if bright >= self.goal_level:
-                props.add("at_goal_light")
-        else:
+        if light is None:
             props.add("shade_area")
+            return props
+        bright = max(np.asarray(light, dtype=float).tolist())
+        if bright > self.near_light_level:
+            props.add("near_light")
+        if bright < self.shade_level:
+            props.add("shade_area")
+        if bright >= self.goal_level:
+            props.add("at_goal_light")
+        return props
 
-        z = (np.concatenate((ir, ir)) - self._centres) / self.softness
-        p = (0.5 * (1.0 + np.tanh(0.5 * z))).tolist()
+    def _approach_likelihood(self) -> list[float]:
+        """[approach, go_away]: a logistic in the least-squares slope of the peak IR
+        reading over the history; uninformative before two ticks or with no obstacle."""
+        ticks = len(self._peaks)
+        if ticks < 2 or max(self._peaks) <= self.presence_threshold:
+            return [1.0, 1.0]
+        centred, norm = self._centred_ticks.get(ticks) or self._centre_ticks(ticks)
+        slope = float(np.dot(centred, np.array(self._peaks)) / norm)
+        rising = 1.0 / (1.0 + math.exp(-slope / self.trend_scale))
+        floor, scale = self.floor, 1.0 - 2.0 * self.floor
+        return [floor + scale * rising, floor + scale * (1.0 - rising)]
+
+    def _centre_ticks(self, ticks: int) -> tuple[np.ndarray, float]:
+        """Tick numbers ``0 .. ticks-1`` centred on their mean, and their sum of squares."""
+        centred = np.arange(ticks) - (ticks - 1) / 2.0
+        self._centred_ticks[ticks] = (centred, float(np.dot(centred, centred)))
+        return self._centred_ticks[ticks]
+
+    def _direction_likelihoods(self, now: Sequence[float]) -> dict[str, list[float]]:
+        """Where the obstacle is now versus ``window`` ticks ago, per sector node.
+
+        Then: the sectors share the surest presence in proportion to their own, ``none``
+        gets the rest. A node's states (e.g. ``left_object``: front2left, left,
+        rear2left, none) weigh how surely the obstacle is in that sector now by where it
+        was; ``floor`` keeps every state possible.
+        """
+        then = self._presence[0]
+        total, surest = sum(then), max(then)
+        was_left, was_front, was_right, was_rear = ((v / total * surest for v in then) if total > 0.0
+                                                    else (0.0, 0.0, 0.0, 0.0))
+        was_none = 1.0 - surest
+        now_left, now_front, now_right, now_rear = now
         f = self.floor
-        g = 1.0 - 2.0 * f
-        soft: dict[str, Any] = {}
-        for key, pi in zip(_DISTANCE_NODES, p):
-            soft[key] = [f + g * pi, f + g * (1.0 - pi)]
-        now = [max(p[8], p[9]), max(p[10], p[11]), max(p[12], p[13]), max(p[14], p[15])]
-        self._presence.append(now)
-
-        # approach / go away: the trend of the peak reading, uninformative with no obstacle
-        peak_seen = max(self._peaks)
-        n_hist = len(self._peaks)
-        if n_hist >= 2 and peak_seen > self.presence_threshold:
-            t, tt = self._t_cache.get(n_hist) or self._t_vector(n_hist)
-            trend = float(np.dot(t, np.array(self._peaks)) / tt)
-            a = 1.0 / (1.0 + math.exp(-trend / self.trend_scale))
-            soft["distance_of_obstacles"] = [f + g * a, f + g * (1.0 - a)]
-        else:
-            soft["distance_of_obstacles"] = [1.0, 1.0]
-
-        # direction change: where the obstacle is now versus ``window`` ticks ago
-        s0 = self._presence[0]
-        total, top = ((s0[0] + s0[1]) + s0[2]) + s0[3], max(s0)
-        if total > 0.0:
-            bl, bf, br, bb = (v / total * top for v in s0)
-        else:
-            bl = bf = br = bb = 0.0
-        bn = 1.0 - top
-        n = now[_L]
-        soft["left_object"] = [f + n * bf, f + n * (bl + bn + br), f + n * bb, f + 1.0 - n]
-        n = now[_R]
-        soft["right_object"] = [f + n * bf, f + n * (br + bn + bl), f + n * bb, f + 1.0 - n]
-        n = now[_F]
-        soft["front_object"] = [f + n * bl, f + n * (bf + bn + bb), f + n * br, f + 1.0 - n]
-        n = now[_B]
-        soft["rear_object"] = [f + n * bl, f + n * (bb + bn + bf), f + n * br, f + 1.0 - n]
-
-        prev = previous_behavior if previous_behavior in BEHAVIOR_STATES else "none"
-        return Percept(frozenset(props), Evidence(hard={"previous_behavior": prev}, soft=soft))
-
-    def _t_vector(self, n: int) -> tuple[np.ndarray, float]:
-        """The centred tick numbers of :meth:`trend` for ``n`` history entries, and t·t."""
-        t = np.arange(n) - (n - 1) / 2.0
-        self._t_cache[n] = (t, np.dot(t, t))
-        return self._t_cache[n]
+        return {
+            "left_object": [f + now_left * was_front, f + now_left * (was_left + was_none + was_right),
+                            f + now_left * was_rear, f + 1.0 - now_left],
+            "right_object": [f + now_right * was_front, f + now_right * (was_right + was_none + was_left),
+                             f + now_right * was_rear, f + 1.0 - now_right],
+            "front_object": [f + now_front * was_left, f + now_front * (was_front + was_none + was_rear),
+                             f + now_front * was_right, f + 1.0 - now_front],
+            "rear_object": [f + now_rear * was_left, f + now_rear * (was_rear + was_none + was_front),
+                            f + now_rear * was_right, f + 1.0 - now_rear],
+        }
 
 
 def make_perception(**params: Any) -> KheperaPerception:

@@ -2,7 +2,9 @@
 
 Placement (DESIGN §6): sensor 0 on the left, sweeping through the front to the right,
 6 and 7 at the rear, on the body's edge, pointing :data:`SENSOR_ANGLES_DEG` from the
-heading. Both sensors read the *controlled* robot (``world.robot_pose``).
+heading. Both sensors read the *controlled* robot (``world.robot_pose``); they sit on a
+body of the world's ``robot_radius`` when the world tells it
+(:class:`~bayesarb.interfaces.RobotBody`), else on the Khepera II's.
 
 Noise: each value gets ``uniform(-1, 1) * noise * full_scale`` (or a Gaussian with
 standard deviation ``noise * full_scale / 2`` clipped to the same bound), then the reading
@@ -17,7 +19,8 @@ from typing import Any
 
 import numpy as np
 
-from bayesarb.interfaces import Sensor, World
+from bayesarb.errors import PluginError
+from bayesarb.interfaces import LightField, RobotBody, Sensor, World, missing_capabilities
 
 from ._params import build
 
@@ -27,6 +30,7 @@ __all__ = [
     "IR_TABLE_VALUES",
     "IR_RANGE",
     "FULL_SCALE",
+    "KHEPERA_RADIUS",
     "ir_response",
     "IRSensor",
     "LightSensor",
@@ -39,6 +43,8 @@ SENSOR_ANGLES_DEG = (90.0, 45.0, 10.0, -10.0, -45.0, -90.0, 160.0, -160.0)
 """Where each sensor points, in degrees from the heading (counter-clockwise positive)."""
 
 FULL_SCALE = 1023.0
+KHEPERA_RADIUS = 0.035
+"""Metres: the Khepera II is a disc 70 mm across; its sensors sit on the rim."""
 IR_RANGE = 0.05
 """Metres: the IR response is 0 at and beyond this distance from the sensor."""
 
@@ -56,30 +62,28 @@ def ir_response(distance: np.ndarray | float) -> np.ndarray:
 
 
 _SENSOR_RAD = np.radians(SENSOR_ANGLES_DEG)
-_SENSOR_RAD_L = _SENSOR_RAD.tolist()
-_SENSOR_RAD_L = _SENSOR_RAD.tolist()
 
 
 def _body_radius(world: World, given: float | None) -> float:
     if given is not None:
         return float(given)
-    r = getattr(world, "robot_radius", None)
-    if r is not None:
-        return float(r)
-    scenario = getattr(world, "scenario", None)
-    if scenario is not None:
-        return float(scenario.robot.diameter) / 2.0
-    return 0.035
+    return float(world.robot_radius) if isinstance(world, RobotBody) else KHEPERA_RADIUS
+
+
+def _rim_points(world: World, radius: float, angles_on_body: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Points on the robot's rim at ``angles_on_body`` from its heading, and those
+    directions as world angles."""
+    pose = world.robot_pose
+    ang = pose.heading + angles_on_body
+    points = np.empty((len(ang), 2))
+    points[:, 0] = pose.x + radius * np.cos(ang)
+    points[:, 1] = pose.y + radius * np.sin(ang)
+    return points, ang
 
 
 def sensor_frames(world: World, radius: float | None = None) -> tuple[np.ndarray, np.ndarray]:
     """World positions ``(8, 2)`` and facing angles ``(8,)`` of the eight sensors."""
-    pose = world.robot_pose
-    r = _body_radius(world, radius)
-    h, x, y = pose.heading, pose.x, pose.y
-    ang = [h + a for a in _SENSOR_RAD_L]  # eight values: Python floats, the same as numpy's
-    cos, sin = math.cos, math.sin
-    return np.array([(x + r * cos(a), y + r * sin(a)) for a in ang]), np.array(ang)
+    return _rim_points(world, _body_radius(world, radius), _SENSOR_RAD)
 
 
 class _NoisySensor(Sensor):
@@ -94,6 +98,19 @@ class _NoisySensor(Sensor):
         self.noise = float(noise)
         self.noise_model = noise_model
         self.body_radius = body_radius
+        self._world: World | None = None  # the world _radius was worked out for
+        self._radius = KHEPERA_RADIUS
+
+    def _radius_on(self, world: World) -> float:
+        """Where the sensors sit on ``world``'s robot, worked out (and the world's
+        capabilities checked) once per world."""
+        if world is not self._world:
+            missing = missing_capabilities(world, self.requires)
+            if missing:
+                raise PluginError(f"sensor '{self.name}' needs a world with {', '.join(missing)}; "
+                                  f"{type(world).__name__} has not")
+            self._world, self._radius = world, _body_radius(world, self.body_radius)
+        return self._radius
 
     def _add_noise(self, values: np.ndarray, rng: np.random.Generator) -> np.ndarray:
         bound = self.noise * self.full_scale
@@ -102,7 +119,6 @@ class _NoisySensor(Sensor):
                 values = values + rng.uniform(-bound, bound, size=values.shape)
             else:
                 values = values + np.minimum(np.maximum(rng.normal(0.0, bound / 2.0, size=values.shape), -bound), bound)
-        # np.minimum/np.maximum: np.clip costs several microseconds on 8 values
         return np.minimum(np.maximum(values, 0.0), self.full_scale)
 
 
@@ -110,8 +126,8 @@ class IRSensor(_NoisySensor):
     """Eight IR proximity sensors, 0..1023 (larger = nearer), range 50 mm.
 
     Each sensor casts ``rays`` rays spread over its ``±aperture_deg`` cone (at the
-    centres of equal sub-sectors) in one vectorized ``ray_distances`` call; the sensor
-    reports the largest response, i.e. the nearest hit.
+    centres of equal sub-sectors), all eight sensors' rays in one ``ray_distances``
+    call; the sensor reports the largest response, i.e. the nearest hit.
 
     Args:
         noise: noise bound as a fraction of full scale (default 5%, as in the paper).
@@ -131,35 +147,17 @@ class IRSensor(_NoisySensor):
         self.rays = int(rays)
         a = math.radians(float(aperture_deg))
         k = np.arange(self.rays)
-        self._offsets = -a + (2 * k + 1) * a / self.rays  # centres of equal sub-sectors
-        self._ray_sensor_angle = np.repeat(_SENSOR_RAD, self.rays)       # (8 * rays,)
-        self._ray_offset = np.tile(self._offsets, 8)
-        self._ray_sensor_angle_l = self._ray_sensor_angle.tolist()
-        self._ray_offset_l = self._ray_offset.tolist()
+        offsets = -a + (2 * k + 1) * a / self.rays  # centres of equal sub-sectors
+        self._ray_sensor_angle = np.repeat(_SENSOR_RAD, self.rays)  # (8 * rays,): each ray's sensor
+        self._ray_offset = np.tile(offsets, 8)                     # and its angle from the sensor's axis
 
     def rays_of(self, world: World) -> tuple[np.ndarray, np.ndarray]:
         """Origins ``(8 * rays, 2)`` and world angles of every ray, sensor by sensor."""
-        pose = world.robot_pose
-        r = _body_radius(world, self.body_radius)
-        sa = pose.heading + self._ray_sensor_angle
-        origins = np.empty((len(sa), 2))
-        origins[:, 0] = pose.x + r * np.cos(sa)
-        origins[:, 1] = pose.y + r * np.sin(sa)
-        return origins, sa + self._ray_offset
+        origins, sensor_angles = _rim_points(world, self._radius_on(world), self._ray_sensor_angle)
+        return origins, sensor_angles + self._ray_offset
 
     def distances(self, world: World) -> np.ndarray:
         """Nearest hit per sensor (``inf`` = none within range), metres, shape ``(8,)``."""
-        fast = getattr(world, "ray_distances_list", None)
-        if fast is not None:  # the kinematic world: 16 rays as Python floats, the same floats
-            pose = world.robot_pose
-            r = _body_radius(world, self.body_radius)
-            h, x, y = pose.heading, pose.x, pose.y
-            cos, sin = math.cos, math.sin
-            sa = [h + a for a in self._ray_sensor_angle_l]
-            d = fast([x + r * cos(a) for a in sa], [y + r * sin(a) for a in sa],
-                     [a + o for a, o in zip(sa, self._ray_offset_l)], IR_RANGE, exclude="robot")
-            k = self.rays
-            return np.array([min(d[i * k:(i + 1) * k]) for i in range(8)])
         origins, angles = self.rays_of(world)
         d = np.asarray(world.ray_distances(origins, angles, IR_RANGE, exclude="robot"), dtype=float)
         return d.reshape(8, self.rays).min(axis=1)
@@ -180,6 +178,7 @@ class LightSensor(_NoisySensor):
     """
 
     name = "light"
+    requires = (LightField,)
 
     def __init__(self, noise: float = 0.05, noise_model: str = "uniform", gain: float = 1.0,
                  body_radius: float | None = None) -> None:
@@ -187,23 +186,7 @@ class LightSensor(_NoisySensor):
         self.gain = float(gain)
 
     def noiseless(self, world: World) -> np.ndarray:
-        fast = getattr(world, "light_intensity_list", None)
-        if fast is not None:  # the kinematic world: eight values as Python floats, the same floats
-            pose = world.robot_pose
-            r = _body_radius(world, self.body_radius)
-            h, x, y = pose.heading, pose.x, pose.y
-            cos, sin = math.cos, math.sin
-            ang = [h + a for a in _SENSOR_RAD_L]
-            cs, sn = [cos(a) for a in ang], [sin(a) for a in ang]
-            fs, gain = self.full_scale, self.gain
-            out = []
-            # each sensor faces the way it sits: the same cosines and sines serve both
-            for v in fast([x + r * c for c in cs], [y + r * s for s in sn], ang, cosines=cs, sines=sn):
-                v = gain * v  # full_scale * np.minimum(np.maximum(gain * v, 0), 1), element by element
-                v = v if v >= 0.0 else 0.0
-                out.append(fs * (v if v <= 1.0 else 1.0))
-            return np.array(out)
-        pos, ang = sensor_frames(world, self.body_radius)
+        pos, ang = _rim_points(world, self._radius_on(world), _SENSOR_RAD)
         light = np.asarray(world.light_intensity(pos, ang), dtype=float)
         return self.full_scale * np.minimum(np.maximum(self.gain * light, 0.0), 1.0)
 

@@ -38,8 +38,14 @@ Collisions
 Sensors
     Sensors are shared code: they call :meth:`PybulletWorld.ray_distances` (one
     ``rayTestBatch``, the sensor's own body masked out through its collision group) and
-    :meth:`PybulletWorld.light_intensity` (the kinematic world's light model; with
-    ``shadows=True`` a ``rayTestBatch`` towards the lamp also lets bodies cast shadows).
+    :meth:`PybulletWorld.light_intensity` (the goal light of
+    :func:`bayesarb_kinematic.arena.light_intensity`; with ``shadows=True`` a
+    ``rayTestBatch`` towards the lamp also lets bodies cast shadows).
+
+What is not a matter of the simulator — the light model, how obstacle motions are built,
+bound and told of bumps, wheel-speed limits, the goal and time-out rules — is the
+kinematic world's own code (:mod:`bayesarb_kinematic.arena`), so both worlds run the
+same rules.
 
 pybullet is imported by this module; the plugin's ``__init__`` imports this module
 only when a world is built.
@@ -58,8 +64,8 @@ import numpy as np
 
 from bayesarb.errors import ScenarioError, UnknownNameError
 from bayesarb.interfaces import Event, MotorCommand, Observation, Pose, World
-from bayesarb.plugins import get_host
 from bayesarb.scenario import Layout, Scenario, sample_layout
+from bayesarb_kinematic import arena
 
 from . import GUI_ENV
 from ._quiet import quiet_c_output
@@ -69,7 +75,6 @@ with quiet_c_output():  # the C library prints its banner at import
 
 __all__ = [
     "PybulletWorld",
-    "light_model",
     "WALL_THICKNESS",
     "INNER_WALL_THICKNESS",
     "RAY_HEIGHT",
@@ -138,27 +143,6 @@ def _want_gui(gui: bool | None) -> bool:
     return True
 
 
-def light_model(goal: Any, points: np.ndarray, angles: np.ndarray) -> np.ndarray:
-    """The kinematic world's goal light, unoccluded: values in ``[0, 1]``.
-
-    1.0 inside the lit area (``goal.radius``); outside it an inverse-square falloff of the
-    3D distance to a lamp ``goal.light_height`` above the goal, continuous at the edge,
-    times a cardioid ``(1 + cos phi) / 2`` for the sensor's facing, blended in over one
-    lit-area radius outside the edge. (Kept identical to
-    ``bayesarb_kinematic.world.KinematicWorld.light_intensity``; the agreement test
-    compares the two.)
-    """
-    dx, dy = goal.x - points[:, 0], goal.y - points[:, 1]
-    d = np.hypot(dx, dy)
-    R, hgt = goal.radius, goal.light_height
-    falloff = np.where(d <= R, 1.0, (R * R + hgt * hgt) / (d * d + hgt * hgt))
-    with np.errstate(invalid="ignore", divide="ignore"):
-        cos_phi = np.where(d > 1e-12, (np.cos(angles) * dx + np.sin(angles) * dy) / d, 1.0)
-    facing = 0.5 * (1.0 + cos_phi)
-    blend = np.clip((d - R) / R, 0.0, 1.0)
-    return np.clip(goal.intensity * falloff * (1.0 - blend * (1.0 - facing)), 0.0, 1.0)
-
-
 class PybulletWorld(World):
     """A :class:`~bayesarb.interfaces.World` simulated by pybullet (see the module docstring).
 
@@ -199,14 +183,8 @@ class PybulletWorld(World):
         self._client = -1
         self._closed = False
         self.gui = False
-        host = get_host()
-        # resolve motion names now, so a typo fails when the world is built, not mid-run
-        self._motion_items = [
-            host.get("motion", spec.motion, file=scenario.source, key_path=f"moving_obstacles[{i}].motion")
-            for i, spec in enumerate(scenario.moving_obstacles)
-        ]
+        self._motion_items = arena.resolve_motions(scenario)
         self._fastest = max([self.max_speed, *(m.speed for m in scenario.moving_obstacles)])
-        self._spec_of = [i for i, spec in enumerate(scenario.moving_obstacles) for _ in range(spec.count)]
         self._connect(_want_gui(gui))
         self.layout: Layout | None = None
         self.time = 0.0
@@ -377,18 +355,15 @@ class PybulletWorld(World):
         self._robot = self._mover("robot", "robot", 2, self.scenario.robot.diameter, self.max_speed,
                                   self.layout.robot, (0.2, 0.4, 0.9, 1))
         self._obstacles: list[_Mover] = []
-        for k, start in enumerate(self.layout.moving):
+        motions = arena.build_motions(self.scenario, self._motion_items, self.layout, seed, self.wheel_distance,
+                                      self.dt)
+        for k, (start, motion) in enumerate(zip(self.layout.moving, motions)):
             # one collision-group bit per moving body so that its own rays can skip it;
             # past 28 obstacles the last bit is shared (those obstacles' rays skip each other)
             bit = min(3 + k, _MAX_GROUP_BIT)
             mover = self._mover(start.name, f"robot:{start.name}", bit, start.diameter,
                                 max(start.speed, self.max_speed), (start.x, start.y, start.heading),
                                 (0.85, 0.25, 0.2, 1))
-            motion = self._motion_items[self._spec_of[k]].factory(speed=start.speed, **dict(start.params))
-            bind = getattr(motion, "bind", None)
-            if callable(bind):
-                bind(name=start.name, radius=start.diameter / 2.0, wheel_distance=self.wheel_distance, dt=self.dt)
-            motion.reset(np.random.default_rng(np.random.SeedSequence([seed, 2, k])))
             mover.motion = motion
             self._obstacles.append(mover)
         self._movers = [self._robot, *self._obstacles]
@@ -453,8 +428,8 @@ class PybulletWorld(World):
             cmd = m.motion.command(Pose(m.x, m.y, m.heading), self, self.time)
             wheels.append((cmd.left, cmd.right))
         for m, (left, right) in zip(self._movers, wheels):
-            m.left = _clip(left, m.cap)
-            m.right = _clip(right, m.cap)
+            m.left = arena.clip_wheel(left, m.cap)
+            m.right = arena.clip_wheel(right, m.cap)
             m.stopped = False
         contacts: list[tuple[str, str]] = []
         seen: set[tuple[str, str]] = set()
@@ -488,19 +463,11 @@ class PybulletWorld(World):
             m = self._by_name[body]
             events.append(Event("collision", self.time, body=body, other=other, detail={"x": m.x, "y": m.y}))
             if m is not robot:
-                notify = getattr(m.motion, "notify_collision", None)
-                if callable(notify):
-                    notify(other)
+                arena.notify_bump(m.motion, other)
         robot_hit = any(e.body == "robot" for e in events)
-        g = self.scenario.goal
-        d_goal = math.hypot(robot.x - g.x, robot.y - g.y)
-        if d_goal <= g.radius:
-            events.append(Event("goal", self.time, detail={"distance": d_goal}))
-        timeout = self.time >= self.scenario.time_limit - 1e-9
-        if timeout:
-            events.append(Event("timeout", self.time))
-        self._done = self._done or robot_hit or timeout or d_goal <= g.radius
-        return self._observation(), events
+        ends, over = arena.end_of_step(self.scenario, self.time, robot.x, robot.y, robot_hit)
+        self._done = self._done or over
+        return self._observation(), events + ends
 
     def _after_physics_step(self, touched: dict[int, set[int]], contacts: list[tuple[str, str]],
                             seen: set[tuple[str, str]]) -> None:
@@ -650,6 +617,10 @@ class PybulletWorld(World):
         result = np.array(out)
         return np.where(result <= max_range, result, np.inf)
 
+    def static_ray_distances(self, origins: np.ndarray, angles: np.ndarray, max_range: float) -> np.ndarray:
+        """:meth:`ray_distances` against walls and cylinders only (no robot)."""
+        return self.ray_distances(origins, angles, max_range, exclude="", include_robots=False)
+
     def _cast(self, ox: list[float], oy: list[float], cos: list[float], sin: list[float], max_range: float,
               mask: int, backstep: float, depth: int = 0) -> list[float]:
         """One ``rayTestBatch``: the distance from each origin to the body hit (``inf`` = none).
@@ -737,13 +708,13 @@ class PybulletWorld(World):
     def light_intensity(self, points: np.ndarray, angles: np.ndarray) -> np.ndarray:
         """Light in ``[0, 1]`` from the goal light at ``points (n, 2)`` for sensors facing ``angles``.
 
-        The kinematic world's model (:func:`light_model`); with ``shadows=True`` a point
+        The kinematic world's model (:func:`bayesarb_kinematic.arena.light_intensity`); with ``shadows=True`` a point
         whose ray towards the lamp (``goal.light_height`` above the goal) hits a body is dark.
         """
         self._check_open()
         pts = np.asarray(points, dtype=float).reshape(-1, 2)
         ang = np.asarray(angles, dtype=float).reshape(-1)
-        out = light_model(self.scenario.goal, pts, ang)
+        out = arena.light_intensity(self.scenario.goal, pts, ang)
         if self.shadows and len(pts):
             g = self.scenario.goal
             start = np.column_stack([pts, np.full(len(pts), RAY_HEIGHT)])
@@ -752,13 +723,6 @@ class PybulletWorld(World):
             hits = _pb.rayTestBatch(start.tolist(), lamp, collisionFilterMask=mask, physicsClientId=self._client)
             out = np.where([h[0] >= 0 for h in hits], 0.0, out)
         return out
-
-
-def _clip(value: float, cap: float) -> float:
-    value = float(value)
-    if value != value:  # NaN, as the kinematic world's nan_to_num
-        return 0.0
-    return max(-cap, min(cap, value))
 
 
 def _yaw_quat(heading: float) -> tuple[float, float, float, float]:

@@ -1,0 +1,119 @@
+"""The scenario's rules that every world simulating it shares: the goal light, the
+obstacles' motions (built, bound and told of bumps), wheel-speed limits and the goal and
+time-out events.
+
+The kinematic world is the reference model of a scenario's arena; the pybullet world
+simulates the same arena with Bullet's bodies and is checked against it. What is not a
+matter of the simulator — how the lamp lights the floor, when an episode ends, how an
+obstacle's motion is set up — lives here, once, and both worlds import it. (It lives in
+the kinematic plugin because that plugin defines the model and needs numpy only; the
+core under ``framework/`` never imports it.)
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from typing import Any
+
+import numpy as np
+
+from bayesarb.interfaces import BindableMotion, CollisionAwareMotion, Event, Motion
+from bayesarb.scenario import Layout, Scenario
+
+__all__ = [
+    "TIME_TOLERANCE",
+    "light_intensity",
+    "clip_wheel",
+    "resolve_motions",
+    "build_motions",
+    "notify_bump",
+    "end_of_step",
+]
+
+#: s: episode time is ``steps * control_step``; a step within this of the time limit has
+#: reached it (the product's rounding must not add a tick)
+TIME_TOLERANCE = 1e-9
+#: m: the facing term divides by the distance to the lamp's foot; below this (the sensor
+#: on the goal's centre, deep inside the lit area where facing has no weight) it divides
+#: by this instead of by zero
+_MIN_DISTANCE = 1e-12
+
+
+def light_intensity(goal: Any, points: np.ndarray, angles: np.ndarray) -> np.ndarray:
+    """Light in ``[0, 1]`` at ``points (n, 2)`` for sensors facing ``angles (n,)``, no occlusion.
+
+    1.0 inside the lit area (``goal.radius``); outside it an inverse-square falloff of the
+    3D distance to a lamp ``goal.light_height`` above the goal, continuous at the edge
+    (``(R^2 + h^2) / (d^2 + h^2)``), times a cardioid ``(1 + cos phi) / 2`` for the
+    sensor's facing, blended in over one lit-area radius outside the edge so that the
+    field stays continuous.
+    """
+    pts = np.asarray(points, dtype=float).reshape(-1, 2)
+    ang = np.asarray(angles, dtype=float).reshape(-1)
+    dx, dy = goal.x - pts[:, 0], goal.y - pts[:, 1]
+    d2 = dx * dx + dy * dy
+    d = np.sqrt(d2)
+    lit_radius, h2 = goal.radius, goal.light_height * goal.light_height
+    # (R^2 + h^2) / (d^2 + h^2) >= 1 exactly when d <= R: the minimum is the lit area's 1
+    falloff = np.minimum(1.0, (lit_radius * lit_radius + h2) / (d2 + h2))
+    facing = 0.5 + 0.5 * (np.cos(ang) * dx + np.sin(ang) * dy) / np.maximum(d, _MIN_DISTANCE)
+    blend = np.minimum(np.maximum((d - lit_radius) / lit_radius, 0.0), 1.0)  # 0 at the edge, 1 a radius out
+    return np.minimum(np.maximum(goal.intensity * falloff * (1.0 - blend * (1.0 - facing)), 0.0), 1.0)
+
+
+def clip_wheel(value: float, cap: float) -> float:
+    """A commanded wheel speed limited to ``[-cap, cap]``; NaN (a broken behavior) is 0."""
+    value = float(value)
+    if value != value:
+        return 0.0
+    return -cap if value < -cap else (cap if value > cap else value)
+
+
+def resolve_motions(scenario: Scenario, host: Any = None) -> list[Any]:
+    """The registered motion item of every ``moving_obstacles`` entry, resolved when the
+    world is built so that a typo fails then, with its key path, not mid-run."""
+    if host is None:
+        from bayesarb.plugins import get_host
+
+        host = get_host()
+    return [host.get("motion", spec.motion, key_path=f"moving_obstacles[{i}].motion", file=scenario.source)
+            for i, spec in enumerate(scenario.moving_obstacles)]
+
+
+def build_motions(scenario: Scenario, items: Sequence[Any], layout: Layout, seed: int,
+                  wheel_distance: float, dt: float) -> list[Motion]:
+    """One motion per moving obstacle of ``layout``: built from its entry's item with its
+    speed and parameters, bound to its body when it is a :class:`BindableMotion`, and
+    reset with its own generator (``SeedSequence([seed, 2, k])`` for the k-th obstacle)."""
+    entry_of = [i for i, spec in enumerate(scenario.moving_obstacles) for _ in range(spec.count)]
+    motions: list[Motion] = []
+    for k, start in enumerate(layout.moving):
+        motion = items[entry_of[k]].factory(speed=start.speed, **dict(start.params))
+        if isinstance(motion, BindableMotion):
+            motion.bind(name=start.name, radius=start.diameter / 2.0, wheel_distance=wheel_distance, dt=dt)
+        motion.reset(np.random.default_rng(np.random.SeedSequence([int(seed), 2, k])))
+        motions.append(motion)
+    return motions
+
+
+def notify_bump(motion: Motion, other: str) -> None:
+    """Tell a :class:`CollisionAwareMotion` that its body bumped into ``other``."""
+    if isinstance(motion, CollisionAwareMotion):
+        motion.notify_collision(other)
+
+
+def end_of_step(scenario: Scenario, time: float, robot_x: float, robot_y: float,
+                robot_hit: bool) -> tuple[list[Event], bool]:
+    """The goal and time-out events after a step, and whether the episode is over
+    (the robot hit something, its centre is in the lit area, or time is up)."""
+    goal = scenario.goal
+    events: list[Event] = []
+    distance = math.hypot(robot_x - goal.x, robot_y - goal.y)
+    reached = distance <= goal.radius
+    if reached:
+        events.append(Event("goal", time, detail={"distance": distance}))
+    timeout = time >= scenario.time_limit - TIME_TOLERANCE
+    if timeout:
+        events.append(Event("timeout", time))
+    return events, robot_hit or reached or timeout
