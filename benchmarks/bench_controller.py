@@ -3,7 +3,7 @@ per-piece breakdown, against the reference implementation, and the wall time of
 ``bayesarb compare`` with one and two workers.
 
     .venv/bin/python benchmarks/bench_controller.py [--scenario scenarios/paper.yaml] [--trials 20]
-        [--reference COMMIT] [--no-reference] [--compare-trials 60] [--no-compare]
+        [--reference COMMIT] [--no-reference] [--no-frozen] [--compare-trials 60] [--no-compare]
 
 A tick is the whole of DESIGN §3: IR and light reads (16 IR rays, 8 light values),
 perception, exact inference and β (proposed arm), the behavior network step, the
@@ -15,13 +15,20 @@ The breakdown runs the same episodes again with a timer around each piece; the t
 cost a little, so the pieces add up to slightly more than a plain tick. "loop" is what
 is left: the control loop itself and the behaviors' commands.
 
-The reference is the implementation at ``--reference`` (default: the commit before the
-loop's performance work; see :data:`OPTIMISED`) for the files that work touched (the
-kinematic world, the Khepera kit, the ``maes`` dynamics, the control loop,
-``compute_bias``), on top of the current tree for everything else (so the exact engine
-is the same in both: its own speed-up is measured by ``benchmarks/bench_exact.py``). It runs in
-a subprocess with those files first on ``sys.path``, on the same scenario and seeds.
-Run on an otherwise idle machine: other processes on the cores show up in the figures.
+Two baselines run in the same invocation, each the current tree with the loop's files
+(:data:`OPTIMISED`: the kinematic world, the Khepera kit, the ``maes`` dynamics, the
+control loop, ``compute_bias``) replaced, so the exact engine is the same in all three
+(its own speed-up is measured by ``benchmarks/bench_exact.py``):
+
+* "frozen": those files as they were before the loop lost its Python-float twins
+  (commit 02cd873), kept in this repository as :data:`FROZEN` (a ``git archive`` of
+  them), so the figure never depends on the history being there;
+* "ref": those files at ``--reference`` (default: the commit before the loop's
+  performance work), read from the git history.
+
+Each runs in a subprocess with its files first on ``sys.path``, on the same scenario and
+seeds. Run on an otherwise idle machine: other processes on the cores show up in the
+figures (the ratios, measured in the same run, suffer less).
 """
 
 from __future__ import annotations
@@ -51,6 +58,9 @@ OPTIMISED: dict[str, str | None] = {
     "framework/bayesarb/control.py": None,
     "framework/bayesarb/bayesnet.py": None,
 }
+#: the loop's files at 02cd873, before they lost their Python-float twins:
+#: ``git archive 02cd873 <the paths of OPTIMISED> | gzip -n``
+FROZEN = REPO / "benchmarks" / "frozen" / "loop-02cd873.tar.gz"
 PIECES = ("sensors", "perception", "inference+beta", "behavior network", "world step", "loop")
 
 
@@ -132,28 +142,34 @@ def measure(scenario_path: str, trials: int, repeats: int) -> dict[str, Any]:
     return out
 
 
-def reference_tree(commit: str, dest: Path) -> Path:
-    """The current ``framework`` and ``plugins`` with the optimised files as at ``commit``."""
+def reference_tree(commit: str | None, dest: Path) -> Path:
+    """The current ``framework`` and ``plugins`` with the optimised files as at ``commit``
+    (``None``: as in :data:`FROZEN`)."""
     for top in ("framework", "plugins"):
         shutil.copytree(REPO / top, dest / top, ignore=shutil.ignore_patterns("__pycache__", "*.egg-info"))
-    for path, own in OPTIMISED.items():
+    for path in OPTIMISED:
         target = dest / path
         if target.is_dir():
             shutil.rmtree(target)
         else:
             target.unlink(missing_ok=True)
+    if commit is None:
+        subprocess.run(["tar", "-xzf", str(FROZEN), "-C", str(dest)], check=True)
+        return dest
+    for path, own in OPTIMISED.items():
         at = own if own is not None and commit == REFERENCE_COMMIT else commit
         archive = subprocess.run(["git", "archive", at, path], cwd=REPO, capture_output=True, check=True).stdout
         subprocess.run(["tar", "-x", "-C", str(dest)], input=archive, check=True)
     return dest
 
 
-def measure_reference(commit: str, scenario: str, trials: int, repeats: int) -> dict[str, Any] | None:
+def measure_reference(commit: str | None, scenario: str, trials: int, repeats: int) -> dict[str, Any] | None:
+    """:func:`measure` on :func:`reference_tree`, in a subprocess; ``None`` if it cannot run."""
     with tempfile.TemporaryDirectory(prefix="bayesarb-ref-") as tmp:
         try:
             root = reference_tree(commit, Path(tmp))
         except (subprocess.CalledProcessError, FileNotFoundError) as exc:
-            print(f"(no reference: cannot read commit {commit}: {exc})")
+            print(f"(no baseline: cannot read {commit or FROZEN}: {exc})")
             return None
         env = dict(os.environ, PYTHONPATH=os.pathsep.join([str(root / "framework"), str(root / "plugins")]))
         cmd = [sys.executable, __file__, "--measure-only", "--scenario", scenario, "--trials", str(trials),
@@ -176,10 +192,10 @@ def timed_compare(scenario: str, trials: int, jobs: int) -> tuple[float, str]:
     return wall, proc.stdout
 
 
-def _row(name: str, m: dict[str, Any], ref: dict[str, Any] | None) -> str:
+def _row(name: str, m: dict[str, Any], baselines: list[dict[str, Any]]) -> str:
     line = f"| {name:<9} | {m['ticks']:>6,} | {m['ticks_per_s']:>8,.0f} | {1e6 / m['ticks_per_s']:>7.0f} |"
-    if ref is not None:
-        line += f" {ref['ticks_per_s']:>8,.0f} | {m['ticks_per_s'] / ref['ticks_per_s']:>5.1f}x |"
+    for base in baselines:
+        line += f" {base['ticks_per_s']:>9,.0f} | {m['ticks_per_s'] / base['ticks_per_s']:>5.2f}x |"
     return line
 
 
@@ -190,6 +206,7 @@ def main() -> int:
     ap.add_argument("--repeats", type=int, default=2, help="timed passes; the best counts (default 2)")
     ap.add_argument("--reference", default=REFERENCE_COMMIT, help="commit of the reference implementation")
     ap.add_argument("--no-reference", action="store_true", help="skip the reference run")
+    ap.add_argument("--no-frozen", action="store_true", help="skip the frozen copy's run")
     ap.add_argument("--compare-trials", type=int, default=60)
     ap.add_argument("--no-compare", action="store_true", help="skip timing `bayesarb compare`")
     ap.add_argument("--measure-only", action="store_true", help=argparse.SUPPRESS)
@@ -210,40 +227,48 @@ def main() -> int:
     print(f"scenario {args.scenario}, {args.trials} seeds per arm, untraced, one core; numpy {numpy.__version__}, "
           f"python {sys.version.split()[0]}")
     cur = measure(args.scenario, args.trials, args.repeats)
-    ref = None if args.no_reference else measure_reference(args.reference, args.scenario, args.trials, args.repeats)
-    if ref is not None:
+    bases: dict[str, dict[str, Any]] = {}
+    if not args.no_frozen:
+        frozen = measure_reference(None, args.scenario, args.trials, args.repeats)
+        if frozen is not None:
+            bases["frozen 02cd873"] = frozen
+    if not args.no_reference:
+        ref = measure_reference(args.reference, args.scenario, args.trials, args.repeats)
+        if ref is not None:
+            bases[f"ref {args.reference[:7]}"] = ref
+    for label, base in bases.items():
         for arm in cur["arms"]:
-            if cur["arms"][arm]["outcomes"] != ref["arms"][arm]["outcomes"] or \
-                    cur["arms"][arm]["ticks"] != ref["arms"][arm]["ticks"]:
-                print(f"WARNING: the {arm} arm's outcomes differ from the reference's")
+            if cur["arms"][arm]["outcomes"] != base["arms"][arm]["outcomes"] or \
+                    cur["arms"][arm]["ticks"] != base["arms"][arm]["ticks"]:
+                print(f"WARNING: the {arm} arm's outcomes differ from the {label} run's")
     print()
     head = "| arm       |  ticks |  ticks/s | µs/tick |"
     rule = "|-----------|-------:|---------:|--------:|"
-    if ref is not None:
-        head += f" ref {args.reference[:7]} | ratio |"
-        rule += "---------:|------:|"
+    for label in bases:
+        head += f" {label:>9} | ratio |"
+        rule += "-" * (max(9, len(label)) + 1) + ":|------:|"
     print(head)
     print(rule)
     for arm in ("baseline", "proposed"):
-        print(_row(arm, cur["arms"][arm], None if ref is None else ref["arms"][arm]))
-    print(_row("both", cur["both"], None if ref is None else ref["both"]))
+        print(_row(arm, cur["arms"][arm], [b["arms"][arm] for b in bases.values()]))
+    print(_row("both", cur["both"], [b["both"] for b in bases.values()]))
     print()
     print("µs per tick by piece (timers on; 'loop' = the rest of the tick):")
     print()
     head = "| piece            | baseline | proposed |"
     rule = "|------------------|---------:|---------:|"
-    if ref is not None:
-        head += " ref baseline | ref proposed |"
-        rule += "-------------:|-------------:|"
+    for label in bases:
+        head += f" {label} baseline | {label} proposed |"
+        rule += "-" * (len(label) + 10) + ":|" + "-" * (len(label) + 10) + ":|"
     print(head)
     print(rule)
     for piece in PIECES:
         line = f"| {piece:<16} |"
         for arm in ("baseline", "proposed"):
             line += f" {cur['arms'][arm]['us_per_tick'][piece]:>8.1f} |"
-        if ref is not None:
+        for label, base in bases.items():
             for arm in ("baseline", "proposed"):
-                line += f" {ref['arms'][arm]['us_per_tick'][piece]:>12.1f} |"
+                line += f" {base['arms'][arm]['us_per_tick'][piece]:>{len(label) + 9}.1f} |"
         print(line)
 
     if not args.no_compare:

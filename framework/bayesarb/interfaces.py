@@ -38,6 +38,7 @@ __all__ = [
     "LightField",
     "BindableMotion",
     "CollisionAwareMotion",
+    "RaySensingMotion",
     "missing_capabilities",
 ]
 
@@ -389,6 +390,24 @@ class CollisionAwareMotion(Protocol):
     """A motion that is told when its body bumped into ``other`` (to turn away)."""
 
     def notify_collision(self, other: str) -> None:
+        ...
+
+
+@runtime_checkable
+class RaySensingMotion(Protocol):
+    """A motion that senses through rays from its body's rim (blind to robots where the
+    world allows) and says which before it chooses its command, so that a world can cast
+    every obstacle's rays in one query. ``command(pose, world, time)`` must give the
+    same as ``command_from_rays(pose, <those rays' distances>, time)``."""
+
+    def rim_rays(self, pose: Pose) -> tuple[np.ndarray, float] | None:
+        """The rays to cast this step: their angles from the heading and their range
+        (m); ``None`` for none."""
+        ...
+
+    def command_from_rays(self, pose: Pose, distances: Sequence[float] | None, time: float) -> MotorCommand:
+        """The command, given the distances (m, ``inf`` for nothing within range) along
+        :meth:`rim_rays`, in their order (``None`` when it asked for none)."""
         ...
 
 

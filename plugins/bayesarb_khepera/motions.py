@@ -7,7 +7,10 @@ worlds do); without it the Khepera II's defaults apply. The driving ones are als
 :class:`~bayesarb.interfaces.CollisionAwareMotion`: a world calls
 ``notify_collision(other)`` after the obstacle bumped into something, and they turn away.
 
-Sensing motions (``wander``, ``straight``) cast their rays through
+Sensing motions (``wander``, ``straight``) are :class:`~bayesarb.interfaces.RaySensingMotion`:
+they say which rays they want (``rim_rays``) and choose from the distances
+(``command_from_rays``), so a world may cast every obstacle's rays in one query; their
+``command(pose, world, time)`` casts them itself. Either way the rays go through
 ``static_ray_distances`` on a world that has it
 (:class:`~bayesarb.interfaces.RobotBlindRays`): they see walls and cylinders but not
 robots, so they can run into the controlled robot, as in the paper's experiment. On
@@ -91,6 +94,21 @@ class _Driving(Motion):
         return MotorCommand(left / scale, right / scale)
 
 
+class _Sensing(_Driving):
+    """A driving motion that chooses from ray distances (see the module docstring)."""
+
+    def rim_rays(self, pose: Pose) -> tuple[np.ndarray, float] | None:
+        raise NotImplementedError
+
+    def command_from_rays(self, pose: Pose, distances: Sequence[float] | None, time: float) -> MotorCommand:
+        raise NotImplementedError
+
+    def command(self, pose: Pose, world: World, time: float) -> MotorCommand:
+        request = self.rim_rays(pose)
+        distances = None if request is None else self._rays(world, pose, *request)
+        return self.command_from_rays(pose, distances, time)
+
+
 class Still(Motion):
     """Stands where it started (a parked robot)."""
 
@@ -103,7 +121,7 @@ class Still(Motion):
         return MotorCommand(0.0, 0.0)
 
 
-class Straight(_Driving):
+class Straight(_Sensing):
     """Keeps its heading at ``speed``; at a wall or cylinder it turns back (rotates by π in
     place) and drives the other way. For head-on, same-direction and crossing cases.
 
@@ -132,11 +150,14 @@ class Straight(_Driving):
         if self._target is None:
             self._bumped = True
 
-    def command(self, pose: Pose, world: World, time: float) -> MotorCommand:
+    def rim_rays(self, pose: Pose) -> tuple[np.ndarray, float] | None:
+        # it looks ahead only while driving, not while turning back
+        return (self._OFFSETS, self.turn_distance) if self._target is None else None
+
+    def command_from_rays(self, pose: Pose, distances: Sequence[float] | None, time: float) -> MotorCommand:
         bumped, self._bumped = self._bumped, False
         if self._target is None:
-            near = self._rays(world, pose, self._OFFSETS, self.turn_distance)
-            if bumped or bool(np.any(np.isfinite(near))):
+            if bumped or (distances is not None and any(math.isfinite(d) for d in distances)):
                 self._target = _wrap(pose.heading + math.pi)
         if self._target is not None:
             err = _wrap(self._target - pose.heading)
@@ -194,7 +215,7 @@ class Waypoints(_Driving):
         return self._drive(v, err / self.dt)
 
 
-class Wander(_Driving):
+class Wander(_Sensing):
     """Wanders at ``speed``, avoiding walls and static cylinders; blind to robots.
 
     Seven rays (−90°…90°) reach ``sense_range`` from the body's edge. When one of the
@@ -240,13 +261,17 @@ class Wander(_Driving):
     def notify_collision(self, other: str) -> None:
         self._escape_pending = float(self.rng.uniform(*self.ESCAPE_TURN)) * float(self.rng.choice([-1, 1]))
 
-    def command(self, pose: Pose, world: World, time: float) -> MotorCommand:
+    def rim_rays(self, pose: Pose) -> tuple[np.ndarray, float] | None:
+        return self._OFFSETS, self.sense_range
+
+    def command_from_rays(self, pose: Pose, distances: Sequence[float] | None, time: float) -> MotorCommand:
+        assert distances is not None  # it always asks for its rays
         if self._escape_pending is not None:
             self._escape = _wrap(pose.heading + self._escape_pending)
             self._escape_pending = None
         sense, avoid = self.sense_range, self.avoid_distance
         # nothing within range reads as the range itself
-        d = [v if math.isfinite(v) else sense for v in self._rays(world, pose, self._OFFSETS, sense).tolist()]
+        d = [v if math.isfinite(v) else sense for v in distances]
         blocked = any(d[i] < avoid for i in self._FRONT)
         if self._escape is not None:
             err = _wrap(self._escape - pose.heading)

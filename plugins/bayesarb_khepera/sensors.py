@@ -61,7 +61,7 @@ def ir_response(distance: np.ndarray | float) -> np.ndarray:
     return np.interp(d_mm, IR_TABLE_MM, IR_TABLE_VALUES, left=IR_TABLE_VALUES[0], right=0.0)
 
 
-_SENSOR_RAD = np.radians(SENSOR_ANGLES_DEG)
+_SENSOR_RAD = np.radians(SENSOR_ANGLES_DEG).tolist()
 
 
 def _body_radius(world: World, given: float | None) -> float:
@@ -70,15 +70,13 @@ def _body_radius(world: World, given: float | None) -> float:
     return float(world.robot_radius) if isinstance(world, RobotBody) else KHEPERA_RADIUS
 
 
-def _rim_points(world: World, radius: float, angles_on_body: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Points on the robot's rim at ``angles_on_body`` from its heading, and those
-    directions as world angles."""
+def _rim_points(world: World, radius: float, angles_on_body: list[float]) -> tuple[np.ndarray, np.ndarray]:
+    """Points ``(n, 2)`` on the robot's rim at ``angles_on_body`` from its heading, and
+    those directions as world angles ``(n,)``."""
     pose = world.robot_pose
-    ang = pose.heading + angles_on_body
-    points = np.empty((len(ang), 2))
-    points[:, 0] = pose.x + radius * np.cos(ang)
-    points[:, 1] = pose.y + radius * np.sin(ang)
-    return points, ang
+    angles = [pose.heading + a for a in angles_on_body]
+    cos, sin = math.cos, math.sin
+    return np.array([(pose.x + radius * cos(a), pose.y + radius * sin(a)) for a in angles]), np.array(angles)
 
 
 def sensor_frames(world: World, radius: float | None = None) -> tuple[np.ndarray, np.ndarray]:
@@ -148,8 +146,8 @@ class IRSensor(_NoisySensor):
         a = math.radians(float(aperture_deg))
         k = np.arange(self.rays)
         offsets = -a + (2 * k + 1) * a / self.rays  # centres of equal sub-sectors
-        self._ray_sensor_angle = np.repeat(_SENSOR_RAD, self.rays)  # (8 * rays,): each ray's sensor
-        self._ray_offset = np.tile(offsets, 8)                     # and its angle from the sensor's axis
+        self._ray_sensor_angle = np.repeat(_SENSOR_RAD, self.rays).tolist()  # each ray's sensor,
+        self._ray_offset = np.tile(offsets, 8)                              # its angle off the sensor's axis
 
     def rays_of(self, world: World) -> tuple[np.ndarray, np.ndarray]:
         """Origins ``(8 * rays, 2)`` and world angles of every ray, sensor by sensor."""

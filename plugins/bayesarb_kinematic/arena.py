@@ -47,19 +47,24 @@ def light_intensity(goal: Any, points: np.ndarray, angles: np.ndarray) -> np.nda
     3D distance to a lamp ``goal.light_height`` above the goal, continuous at the edge
     (``(R^2 + h^2) / (d^2 + h^2)``), times a cardioid ``(1 + cos phi) / 2`` for the
     sensor's facing, blended in over one lit-area radius outside the edge so that the
-    field stays continuous.
+    field stays continuous. (Python floats, point by point: a light sensor reads eight.)
     """
-    pts = np.asarray(points, dtype=float).reshape(-1, 2)
-    ang = np.asarray(angles, dtype=float).reshape(-1)
-    dx, dy = goal.x - pts[:, 0], goal.y - pts[:, 1]
-    d2 = dx * dx + dy * dy
-    d = np.sqrt(d2)
-    lit_radius, h2 = goal.radius, goal.light_height * goal.light_height
-    # (R^2 + h^2) / (d^2 + h^2) >= 1 exactly when d <= R: the minimum is the lit area's 1
-    falloff = np.minimum(1.0, (lit_radius * lit_radius + h2) / (d2 + h2))
-    facing = 0.5 + 0.5 * (np.cos(ang) * dx + np.sin(ang) * dy) / np.maximum(d, _MIN_DISTANCE)
-    blend = np.minimum(np.maximum((d - lit_radius) / lit_radius, 0.0), 1.0)  # 0 at the edge, 1 a radius out
-    return np.minimum(np.maximum(goal.intensity * falloff * (1.0 - blend * (1.0 - facing)), 0.0), 1.0)
+    pts = np.asarray(points, dtype=float).reshape(-1, 2).tolist()
+    ang = np.asarray(angles, dtype=float).reshape(-1).tolist()
+    gx, gy, lit_radius, strength = goal.x, goal.y, goal.radius, goal.intensity
+    h2 = goal.light_height * goal.light_height
+    edge = lit_radius * lit_radius + h2  # (R^2 + h^2): the falloff is 1 at the lit area's edge
+    sqrt, cos, sin = math.sqrt, math.cos, math.sin
+    out = []
+    for (px, py), a in zip(pts, ang):
+        dx, dy = gx - px, gy - py
+        d2 = dx * dx + dy * dy
+        d = sqrt(d2)
+        falloff = min(1.0, edge / (d2 + h2))  # >= 1 exactly inside the lit area
+        facing = 0.5 + 0.5 * (cos(a) * dx + sin(a) * dy) / max(d, _MIN_DISTANCE)
+        blend = min(max((d - lit_radius) / lit_radius, 0.0), 1.0)  # 0 at the edge, 1 a radius out
+        out.append(min(max(strength * falloff * (1.0 - blend * (1.0 - facing)), 0.0), 1.0))
+    return np.array(out)
 
 
 def clip_wheel(value: float, cap: float) -> float:

@@ -1,13 +1,11 @@
-"""Vectorized planar geometry for the kinematic world (numpy only).
+"""Planar geometry for the kinematic world.
 
-Three kinds of query, each over many bodies at once:
-
-* ray casts against segments and discs (:func:`ray_segments`, :func:`ray_discs`);
+* the exact differential-drive arc of one body (:func:`arc_pose`, Python floats: a
+  world steps a handful of bodies);
 * time of first contact of discs moving on straight chords against static segments
   and discs (:func:`toi_segments`, :func:`toi_discs`) and against each other
-  (:func:`toi_pairs`); these are exact for linear motion, so no contact is ever
-  missed, however fast a body moves;
-* the exact differential-drive arc (:func:`arc_pose`).
+  (:func:`toi_pairs`), vectorized over every body and obstacle at once; these are exact
+  for linear motion, so no contact is ever missed, however fast a body moves.
 
 Times of impact are fractions ``tau`` of a chord in ``[0, 1]``; ``inf`` means no
 contact. A body already touching another counts as a contact at ``tau = 0`` only when
@@ -16,74 +14,31 @@ it moves further in, so a body at contact can always back or slide away.
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
-__all__ = [
-    "arc_pose",
-    "ray_segments",
-    "ray_discs",
-    "toi_discs",
-    "toi_segments",
-    "toi_pairs",
-    "point_segment_distance",
-]
+__all__ = ["arc_pose", "wrap", "toi_discs", "toi_segments", "toi_pairs"]
 
 _EPS = 1e-12
 
 
-def arc_pose(x: np.ndarray, y: np.ndarray, heading: np.ndarray, v: np.ndarray, omega: np.ndarray,
-             t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def arc_pose(x: float, y: float, heading: float, v: float, omega: float, t: float) -> tuple[float, float, float]:
     """Pose after driving ``t`` seconds at linear speed ``v`` and turn rate ``omega``.
 
-    The exact arc, written through the chord (length ``v t sinc(omega t / 2)`` along the
-    mean heading) so it stays well conditioned as ``omega -> 0``.
+    The exact arc, written through the chord (length ``v t sin(h) / h`` with
+    ``h = omega t / 2``, along the mean heading) so it stays well conditioned as
+    ``omega -> 0``. The heading is not wrapped (see :func:`wrap`).
     """
     half = omega * t / 2.0
-    chord = v * t * np.sinc(half / np.pi)  # np.sinc(x) = sin(pi x) / (pi x)
+    chord = v * t * (math.sin(half) / half if half != 0.0 else 1.0)
     mid = heading + half
-    return x + chord * np.cos(mid), y + chord * np.sin(mid), heading + 2.0 * half
+    return x + chord * math.cos(mid), y + chord * math.sin(mid), heading + 2.0 * half
 
 
-def point_segment_distance(p: np.ndarray, a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """Distance from points ``p (n, 2)`` to segments ``a, b (m, 2)``: shape ``(n, m)``."""
-    e = b - a
-    L2 = np.maximum((e * e).sum(-1), _EPS)
-    q = p[:, None, :] - a[None, :, :]
-    t = np.minimum(np.maximum((q * e[None]).sum(-1) / L2, 0.0), 1.0)
-    closest = a[None] + t[..., None] * e[None]
-    return np.hypot(p[:, None, 0] - closest[..., 0], p[:, None, 1] - closest[..., 1])
-
-
-# -- rays ---------------------------------------------------------------------------
-
-
-def ray_segments(origins: np.ndarray, dirs: np.ndarray, a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """Distance along unit rays to segments: ``(n, m)``, ``inf`` where a ray misses."""
-    if len(a) == 0:
-        return np.full((len(origins), 0), np.inf)
-    e = b - a                                           # (m, 2)
-    denom = dirs[:, None, 0] * e[None, :, 1] - dirs[:, None, 1] * e[None, :, 0]  # cross(u, e)
-    w = a[None, :, :] - origins[:, None, :]             # (n, m, 2)
-    cross_we = w[..., 0] * e[None, :, 1] - w[..., 1] * e[None, :, 0]
-    cross_wu = w[..., 0] * dirs[:, None, 1] - w[..., 1] * dirs[:, None, 0]
-    with np.errstate(divide="ignore", invalid="ignore"):
-        s = cross_we / denom
-        t = cross_wu / denom
-    ok = (np.abs(denom) > _EPS) & (s >= 0.0) & (t >= 0.0) & (t <= 1.0)
-    return np.where(ok, s, np.inf)
-
-
-def ray_discs(origins: np.ndarray, dirs: np.ndarray, centers: np.ndarray, radii: np.ndarray) -> np.ndarray:
-    """Distance along unit rays to discs: ``(n, k)``; 0 for an origin inside a disc."""
-    if len(centers) == 0:
-        return np.full((len(origins), 0), np.inf)
-    q = origins[:, None, :] - centers[None, :, :]       # (n, k, 2)
-    b = q[..., 0] * dirs[:, None, 0] + q[..., 1] * dirs[:, None, 1]
-    c = (q * q).sum(-1) - radii[None, :] ** 2
-    disc = b * b - c
-    s = -b - np.sqrt(np.maximum(disc, 0.0))
-    out = np.where((disc >= 0.0) & (s >= 0.0), s, np.inf)
-    return np.where(c <= 0.0, 0.0, out)
+def wrap(angle: float) -> float:
+    """``angle`` in ``(-pi, pi]``."""
+    return math.atan2(math.sin(angle), math.cos(angle))
 
 
 # -- times of impact ----------------------------------------------------------------

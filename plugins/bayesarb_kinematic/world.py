@@ -26,10 +26,18 @@ Collisions
 
 Rays
     :meth:`KinematicWorld.ray_distances` first keeps the walls and discs whose bounding
-    boxes meet the rays' reach (with short sensor rays usually none, one or two), then
-    solves every (ray, body) pair of those in one numpy expression.
-    :meth:`KinematicWorld.static_ray_distances` leaves every robot out
-    (:class:`~bayesarb.interfaces.RobotBlindRays`).
+    boxes meet the box all the rays reach into (with short sensor rays usually none,
+    one or two), then solves each ray against those of them whose boxes meet its own, in
+    closed form. :meth:`KinematicWorld.static_ray_distances` leaves every robot out
+    (:class:`~bayesarb.interfaces.RobotBlindRays`). The moving obstacles' rays
+    (:class:`~bayesarb.interfaces.RaySensingMotion`) are cast in one query per step.
+
+Numbers
+    A scenario has a handful of bodies: the per-step work (the free arcs, the broad
+    phase, the rays, the light) runs on Python floats, body by body, where numpy's fixed
+    cost per call would be most of the time; the contact solver, run only when the
+    broad phase finds something within reach, is vectorized over every body and
+    obstacle (:mod:`bayesarb_kinematic.geometry`).
 
 Light
     :meth:`KinematicWorld.light_intensity` is the goal light of
@@ -39,11 +47,12 @@ Light
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 
 import numpy as np
 
 from bayesarb.errors import UnknownNameError
-from bayesarb.interfaces import Event, MotorCommand, Observation, Pose, World
+from bayesarb.interfaces import Event, MotorCommand, Observation, Pose, RaySensingMotion, World
 from bayesarb.scenario import Layout, Scenario, sample_layout
 
 from . import arena
@@ -62,22 +71,15 @@ _MAX_SUBSTEPS = 64
 #: m: added to every body's reach in the broad phase, far above the rounding of the
 #: distances it is compared with, so that a contact at the reach's very end is kept
 _REACH_MARGIN = 1e-9
+#: m: a (ray, body) pair is skipped when their bounding boxes are further apart than this
+_BOX_MARGIN = 1e-9
 #: contacts whose time of impact lies within this (a fraction of the chord) of the first
 #: one happen at the same instant: each is reported
 _SAME_CONTACT = 1e-12
 
 
-def _wrap(a: np.ndarray) -> np.ndarray:
-    return np.arctan2(np.sin(a), np.cos(a))
-
-
-def _boxes_meet(box: tuple[float, float, float, float], lx: float, hx: float, ly: float, hy: float) -> bool:
-    x0, x1, y0, y1 = box
-    return x0 <= hx and x1 >= lx and y0 <= hy and y1 >= ly
-
-
 class KinematicWorld(World):
-    """A numpy world for the scenario's arena; see the module docstring for the model.
+    """A 2D world for the scenario's arena; see the module docstring for the model.
 
     Besides the :class:`~bayesarb.interfaces.World` interface it exposes ``layout`` (the
     episode's :class:`~bayesarb.scenario.Layout`), ``obstacle_poses``, ``time``,
@@ -103,6 +105,9 @@ class KinematicWorld(World):
         lo, hi = np.minimum(self._seg_a, self._seg_b), np.maximum(self._seg_a, self._seg_b)
         #: per segment (x min, x max, y min, y max): what the broad phases test first
         self._seg_boxes = [(a[0], b[0], a[1], b[1]) for a, b in zip(lo.tolist(), hi.tolist())]
+        #: per segment, for the rays: its start (ax, ay), direction (ex, ey) and box
+        self._seg_rays = [(ax, ay, bx - ax, by - ay, *box) for (ax, ay), (bx, by), box
+                          in zip(self._seg_a.tolist(), self._seg_b.tolist(), self._seg_boxes)]
         self._motion_items = arena.resolve_motions(scenario)
         self.layout: Layout | None = None
         self.time = 0.0
@@ -117,9 +122,9 @@ class KinematicWorld(World):
         self.cylinder_names = [c.name for c in layout.cylinders]
         self._cyl_c = np.array([[c.x, c.y] for c in layout.cylinders], dtype=float).reshape(-1, 2)
         self._cyl_r = np.array([c.radius for c in layout.cylinders], dtype=float)
-        #: per cylinder (x, y, radius) and its bounding box, for the broad phases
+        #: per cylinder (x, y, radius) and, for the rays, with its box
         self._cylinders = [(c.x, c.y, c.radius) for c in layout.cylinders]
-        self._cyl_boxes = [(x - r, x + r, y - r, y + r) for x, y, r in self._cylinders]
+        self._cyl_rays = [(x, y, r, x - r, x + r, y - r, y + r) for x, y, r in self._cylinders]
         self.body_names = ["robot", *(m.name for m in layout.moving)]
         self._pos = np.array([layout.robot[:2], *[(m.x, m.y) for m in layout.moving]], dtype=float)
         self._heading = np.array([layout.robot[2], *[m.heading for m in layout.moving]], dtype=float)
@@ -127,6 +132,7 @@ class KinematicWorld(World):
         self._radius = np.array(self._radii, dtype=float)
         self._caps = [self.max_speed, *(max(m.speed, self.max_speed) for m in layout.moving)]
         self._motions = arena.build_motions(s, self._motion_items, layout, int(seed), self.wheel_distance, self.dt)
+        self._ray_sensing = [isinstance(m, RaySensingMotion) for m in self._motions]
         self._steps = 0
         self.time = 0.0
         self._done = False
@@ -134,11 +140,10 @@ class KinematicWorld(World):
 
     def step(self, command: MotorCommand) -> tuple[Observation, list[Event]]:
         poses = self._poses()
-        now = self.time
-        commands = [command, *(motion.command(pose, self, now) for motion, pose in zip(self._motions, poses[1:]))]
+        commands = [command, *self._obstacle_commands(poses)]
         wheels = [(arena.clip_wheel(c.left, cap), arena.clip_wheel(c.right, cap))
                   for c, cap in zip(commands, self._caps)]
-        contacts = self._advance(np.array(wheels, dtype=float), *self._within_reach(wheels, poses))
+        contacts = self._advance(wheels, poses, *self._within_reach(wheels, poses))
         self._steps += 1
         self.time = self._steps * self.dt
         events: list[Event] = []
@@ -161,6 +166,42 @@ class KinematicWorld(World):
             obs = Observation(obs.time, obs.robot, obs.obstacles, done=True)
         return obs, events
 
+    def _obstacle_commands(self, poses: list[Pose]) -> list[MotorCommand]:
+        """Every moving obstacle's command at ``poses``; the rays of all the
+        :class:`~bayesarb.interfaces.RaySensingMotion` ones are cast in one query, from
+        each body's rim, blind to robots."""
+        now = self.time
+        requests = [motion.rim_rays(pose) if sensing else None
+                    for motion, pose, sensing in zip(self._motions, poses[1:], self._ray_sensing)]
+        xs: list[float] = []
+        ys: list[float] = []
+        cosines: list[float] = []
+        sines: list[float] = []
+        ranges: list[float] = []
+        ends: list[int] = []
+        cos, sin = math.cos, math.sin
+        for pose, radius, request in zip(poses[1:], self._radii[1:], requests):
+            if request is not None:
+                offsets, max_range = request
+                for offset in offsets.tolist():
+                    c, sn = cos(pose.heading + offset), sin(pose.heading + offset)
+                    xs.append(pose.x + radius * c)
+                    ys.append(pose.y + radius * sn)
+                    cosines.append(c)
+                    sines.append(sn)
+                ranges += [float(max_range)] * len(offsets)
+            ends.append(len(xs))
+        found = self._cast(xs, ys, cosines, sines, ranges, None) if xs else []
+        commands = []
+        start = 0
+        for motion, pose, sensing, request, end in zip(self._motions, poses[1:], self._ray_sensing, requests, ends):
+            if sensing:
+                commands.append(motion.command_from_rays(pose, None if request is None else found[start:end], now))
+            else:
+                commands.append(motion.command(pose, self, now))
+            start = end
+        return commands
+
     # -- integration -----------------------------------------------------------------
     def _within_reach(self, wheels: list[tuple[float, float]], poses: list[Pose]) -> tuple[bool, bool, bool]:
         """Broad phase: which kinds of contact (segments, cylinders, pairs of bodies) are
@@ -172,18 +213,22 @@ class KinematicWorld(World):
         conservative for a slanted inner wall).
         """
         half_dt = self.dt / 2.0
-        reach = [abs(left + right) * half_dt + _REACH_MARGIN for left, right in wheels]
-        grown = [r + q for r, q in zip(self._radii, reach)]  # how far each body may extend
-        seg = any(_boxes_meet(box, p.x - g, p.x + g, p.y - g, p.y + g)
-                  for p, g in zip(poses, grown) for box in self._seg_boxes)
         hypot = math.hypot
-        cyl = any(hypot(p.x - cx, p.y - cy) - cr <= g for p, g in zip(poses, grown) for cx, cy, cr in self._cylinders)
+        seg = cyl = False
+        grown = []  # how far each body may extend from its centre within the step
+        for (left, right), radius, pose in zip(wheels, self._radii, poses):
+            g = radius + abs(left + right) * half_dt + _REACH_MARGIN
+            grown.append(g)
+            x, y = pose.x, pose.y
+            lx, hx, ly, hy = x - g, x + g, y - g, y + g
+            seg = seg or any(x0 <= hx and x1 >= lx and y0 <= hy and y1 >= ly for x0, x1, y0, y1 in self._seg_boxes)
+            cyl = cyl or any(hypot(x - cx, y - cy) - cr <= g for cx, cy, cr in self._cylinders)
         pair = any(hypot(poses[i].x - poses[j].x, poses[i].y - poses[j].y) <= grown[i] + grown[j]
                    for i in range(len(poses)) for j in range(i + 1, len(poses)))
         return seg, cyl, pair
 
-    def _advance(self, wheels: np.ndarray, seg: bool = True, cyl: bool = True,
-                 pair: bool = True) -> list[tuple[str, str]]:
+    def _advance(self, wheels: list[tuple[float, float]], poses: list[Pose], seg: bool, cyl: bool,
+                 pair: bool) -> list[tuple[str, str]]:
         """Move every body one control step; return the contacts as (body, other).
 
         ``seg``, ``cyl``, ``pair`` say which kinds of contact are possible (see
@@ -192,17 +237,17 @@ class KinematicWorld(World):
         sagitta, are swept against what may be hit.
         """
         dt = self.dt
-        v = wheels.sum(axis=1) / 2.0
-        omega = (wheels[:, 1] - wheels[:, 0]) / self.wheel_distance
+        speeds = [(left + right) / 2.0 for left, right in wheels]
+        turns = [(right - left) / self.wheel_distance for left, right in wheels]
         if not (seg or cyl or pair):
-            x, y, heading = geo.arc_pose(self._pos[:, 0], self._pos[:, 1], self._heading, v, omega, dt)
-            self._pos = np.stack([x, y], axis=1)
-            self._heading = _wrap(heading)
+            ends = [geo.arc_pose(p.x, p.y, p.heading, v, w, dt) for p, v, w in zip(poses, speeds, turns)]
+            self._pos = np.array([(x, y) for x, y, _ in ends])
+            self._heading = np.array([geo.wrap(h) for _, _, h in ends])
             return []
+        v, omega = np.array(speeds), np.array(turns)
         # sagitta of one sub-step's arc: R (1 - cos(dtheta / 2)) <= |v omega| (dt / n)^2 / 8
         bend = float(np.max(np.abs(v * omega))) * dt * dt / 8.0
         n = 1 if bend <= SAGITTA_TOLERANCE else min(_MAX_SUBSTEPS, math.ceil(math.sqrt(bend / SAGITTA_TOLERANCE)))
-        x0, y0, th0 = self._pos[:, 0].copy(), self._pos[:, 1].copy(), self._heading.copy()
         nb = len(v)
         progress = np.zeros(nb)           # fraction of the control step each body has driven
         stopped = np.zeros(nb, dtype=bool)
@@ -210,8 +255,8 @@ class KinematicWorld(World):
         seen: set[tuple[str, str]] = set()
         for j in range(n):
             s1 = (j + 1) / n
-            xe, ye, _ = geo.arc_pose(x0, y0, th0, v, omega, s1 * dt)
-            disp = np.stack([xe, ye], axis=1) - self._pos
+            ends = [geo.arc_pose(p.x, p.y, p.heading, vb, wb, s1 * dt) for p, vb, wb in zip(poses, speeds, turns)]
+            disp = np.array([(x, y) for x, y, _ in ends]) - self._pos
             disp[stopped] = 0.0
             half = np.abs(omega) * dt / n / 2.0
             with np.errstate(divide="ignore", invalid="ignore"):
@@ -263,7 +308,8 @@ class KinematicWorld(World):
                 disp = disp * (1.0 - frac[:, None])
                 disp[stopped] = 0.0
         # headings follow each body's progress along its own arc
-        self._heading = _wrap(th0 + omega * dt * np.where(stopped, progress, 1.0))
+        self._heading = np.array([geo.wrap(p.heading + w * dt * (done if stop else 1.0))
+                                  for p, w, done, stop in zip(poses, turns, progress.tolist(), stopped.tolist())])
         return contacts
 
     @staticmethod
@@ -283,63 +329,85 @@ class KinematicWorld(World):
         An origin inside a disc gives distance 0. One origin may serve every angle.
         """
         o = np.asarray(origins, dtype=float).reshape(-1, 2)
-        ang = np.asarray(angles, dtype=float).reshape(-1, 1)
+        ang = np.asarray(angles, dtype=float).reshape(-1).tolist()
         if len(o) != len(ang):
             if len(o) != 1:
                 raise ValueError(f"ray_distances: {len(o)} origins for {len(ang)} angles")
             o = np.broadcast_to(o, (len(ang), 2))
         if include_robots and exclude and exclude not in self.body_names:
             raise UnknownNameError("body", exclude, self.body_names)
-        if len(o) == 0:
+        if not ang:
             return np.zeros(0)
-        segs, discs = self._candidates(o, max_range, exclude if include_robots else None)
-        best = np.full(len(o), np.inf)
-        if not segs and not discs:
-            return best
-        c, sn = np.cos(ang), np.sin(ang)
-        ox, oy = o[:, 0:1], o[:, 1:2]
-        if segs:
-            # o + dist u = a + t e for a ray (o, u) and a segment (a, a + e), t in [0, 1]
-            a, e = self._seg_a[segs], self._seg_b[segs] - self._seg_a[segs]
-            ex, ey = e[:, 0], e[:, 1]
-            wx, wy = a[:, 0] - ox, a[:, 1] - oy
-            denom = c * ey - sn * ex
-            with np.errstate(all="ignore"):  # parallel rays: inf or nan, rejected below
-                dist = (wx * ey - wy * ex) / denom
-                t = (wx * sn - wy * c) / denom
-            dist[~((dist >= 0.0) & (t >= 0.0) & (t <= 1.0))] = np.inf
-            best = dist.min(axis=1)
-        if discs:
-            d = np.array(discs)
-            qx, qy, rad = ox - d[:, 0], oy - d[:, 1], d[:, 2]
-            b = qx * c + qy * sn
-            cc = qx * qx + qy * qy - rad * rad
-            disc = b * b - cc
-            hit = -b - np.sqrt(np.maximum(disc, 0.0))
-            hit[(disc < 0.0) | (hit < 0.0)] = np.inf
-            hit[cc <= 0.0] = 0.0  # the origin is inside the disc
-            best = np.minimum(best, hit.min(axis=1))
-        return np.where(best <= max_range, best, np.inf)
+        cos, sin = math.cos, math.sin
+        found = self._cast(o[:, 0].tolist(), o[:, 1].tolist(), [cos(a) for a in ang], [sin(a) for a in ang],
+                           [float(max_range)] * len(ang), exclude if include_robots else None)
+        return np.array(found)
 
     def static_ray_distances(self, origins: np.ndarray, angles: np.ndarray, max_range: float) -> np.ndarray:
         """:meth:`ray_distances` against walls and cylinders only (no robot)."""
         return self.ray_distances(origins, angles, max_range, exclude="", include_robots=False)
 
-    def _candidates(self, origins: np.ndarray, max_range: float,
-                    exclude: str | None) -> tuple[list[int], list[tuple[float, float, float]]]:
-        """The segments (indices) and discs whose bounding boxes meet the box that every
-        ray's reach lies in; robots only when ``exclude`` is not ``None`` (then all but the
-        one it names). Any hit within ``max_range`` lies in both boxes."""
-        lo_x, lo_y = origins.min(axis=0).tolist()
-        hi_x, hi_y = origins.max(axis=0).tolist()
-        lx, ly, hx, hy = lo_x - max_range, lo_y - max_range, hi_x + max_range, hi_y + max_range
-        segs = [i for i, box in enumerate(self._seg_boxes) if _boxes_meet(box, lx, hx, ly, hy)]
-        discs = [d for d, box in zip(self._cylinders, self._cyl_boxes) if _boxes_meet(box, lx, hx, ly, hy)]
+    def _cast(self, xs: Sequence[float], ys: Sequence[float], cosines: Sequence[float], sines: Sequence[float],
+              ranges: Sequence[float], exclude: str | None) -> list[float]:
+        """Rays from ``(xs, ys)`` along ``(cosines, sines)``, each reaching its ``ranges``
+        entry, against walls, cylinders and, unless ``exclude`` is ``None``, every robot but
+        the one it names: the distance to the first hit, ``inf`` for none within range.
+
+        Broad phase: the bodies whose bounding boxes meet the box every ray's reach lies
+        in; then each ray against those whose boxes meet its own (grown by
+        :data:`_BOX_MARGIN`, far above rounding). Any hit within range lies in both
+        boxes, so what is skipped could only have been out of range.
+        """
+        inf = math.inf
+        longest = max(ranges)
+        lx, ly = min(xs) - longest, min(ys) - longest
+        hx, hy = max(xs) + longest, max(ys) + longest
+        segs = [t for t in self._seg_rays if t[4] <= hx and t[5] >= lx and t[6] <= hy and t[7] >= ly]
+        discs = [t for t in self._cyl_rays if t[3] <= hx and t[4] >= lx and t[5] <= hy and t[6] >= ly]
         if exclude is not None:
             for name, (x, y), r in zip(self.body_names, self._pos.tolist(), self._radii):
-                if name != exclude and _boxes_meet((x - r, x + r, y - r, y + r), lx, hx, ly, hy):
-                    discs.append((x, y, r))
-        return segs, discs
+                if name != exclude and x - r <= hx and x + r >= lx and y - r <= hy and y + r >= ly:
+                    discs.append((x, y, r, x - r, x + r, y - r, y + r))
+        if not segs and not discs:
+            return [inf] * len(xs)
+        sqrt = math.sqrt
+        m = _BOX_MARGIN
+        out = []
+        for ox, oy, c, sn, reach in zip(xs, ys, cosines, sines, ranges):
+            px, py = ox + reach * c, oy + reach * sn
+            lx, hx = (ox - m, px + m) if ox <= px else (px - m, ox + m)
+            ly, hy = (oy - m, py + m) if oy <= py else (py - m, oy + m)
+            best = inf
+            for ax, ay, ex, ey, x0, x1, y0, y1 in segs:
+                if x0 > hx or x1 < lx or y0 > hy or y1 < ly:
+                    continue
+                # o + dist u = a + t e, for t in [0, 1]
+                denom = c * ey - sn * ex
+                if denom == 0.0:  # parallel to the segment
+                    continue
+                wx, wy = ax - ox, ay - oy
+                dist = (wx * ey - wy * ex) / denom
+                t = (wx * sn - wy * c) / denom
+                if 0.0 <= dist < best and 0.0 <= t <= 1.0:
+                    best = dist
+            for dx, dy, rad, x0, x1, y0, y1 in discs:
+                if x0 > hx or x1 < lx or y0 > hy or y1 < ly:
+                    continue
+                # |o + dist u - centre| = rad: dist^2 + 2 b dist + cc = 0
+                qx, qy = ox - dx, oy - dy
+                b = qx * c + qy * sn
+                cc = qx * qx + qy * qy - rad * rad
+                if cc <= 0.0:  # the origin is inside the disc
+                    best = 0.0
+                    continue
+                disc = b * b - cc
+                if disc < 0.0:
+                    continue
+                hit = -b - sqrt(disc)
+                if 0.0 <= hit < best:
+                    best = hit
+            out.append(best if best <= reach else inf)
+        return out
 
     def light_intensity(self, points: np.ndarray, angles: np.ndarray) -> np.ndarray:
         """Light in ``[0, 1]`` from the goal light at ``points (n, 2)`` for sensors facing

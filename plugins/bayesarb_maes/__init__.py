@@ -1,7 +1,7 @@
 """Built-in behavior-network dynamics: ``maes`` (Maes 1989 as DESIGN §4 writes it, plus
 the paper's bias β) and ``min-cho`` (the paper's equations 1–5 read literally).
 
-The numerical code (numpy, scipy.sparse) is imported only when a network is built, so
+The numerical code (numpy) is imported only when a network is built, so
 loading this plugin at start-up costs nothing.
 """
 

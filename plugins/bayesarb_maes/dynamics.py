@@ -1,8 +1,11 @@
 """Vectorized behavior-network dynamics.
 
-Both dynamics turn the network's :class:`~bayesarb.behaviornet.LinkGraph` into sparse
-matrices once, when the network is built; a tick is then a handful of sparse
-matrix-vector products and gathers over link arrays, whatever the network's size.
+Both dynamics turn the network's :class:`~bayesarb.behaviornet.LinkGraph` and its
+module lists into index arrays once, when the network is built: one entry per (module,
+proposition) a list names and one per link, each with its constant weight. A tick is
+then a handful of gathers and ``numpy.bincount`` sums over those arrays, whatever the
+network's size: linear in the number of entries and links, and only a few dozen numpy
+calls for a network of four modules.
 
 ``maes`` (:class:`MaesNetwork`) follows DESIGN §4 term by term. ``min-cho``
 (:class:`MinChoNetwork`) reads the paper's equations 1–5 literally. Every
@@ -14,11 +17,11 @@ from __future__ import annotations
 
 import math
 import sys
-from collections.abc import Collection, Iterator, Mapping
+from collections.abc import Collection, Iterator, Mapping, Sequence
+from dataclasses import dataclass
 from typing import ClassVar
 
 import numpy as np
-import scipy.sparse as sp
 
 from bayesarb.behaviornet import BehaviorNetworkSpec
 from bayesarb.errors import InputError, UnknownNameError
@@ -33,30 +36,25 @@ TIE_TOLERANCE = 1e-9
 #: θ ← THETA_DECAY · θ at a tick where nothing qualifies (the paper's equation 5).
 THETA_DECAY = 0.9
 
-#: Networks with fewer modules than this step on Python floats (``MaesNetwork``): numpy
-#: sums fewer than eight values in order, so the small path gives the same floats.
-_SMALL = 8
-
 _COMPONENT_KEYS = (
     "previous", "state", "goals", "protected", "backward", "forward", "conflictor",
     "sum", "clipped", "decay_factor", "decayed", "bias", "activation", "carried",
 )
 
 
-def select(
-    activation: np.ndarray, executable: np.ndarray, theta: float, name_rank: np.ndarray
-) -> int | None:
+def select(activation: Sequence[float], executable: Sequence[bool], theta: float,
+           name_rank: Sequence[int]) -> int | None:
     """Index of the selected module, or ``None``: among executable modules with
     ``α ≥ θ`` the highest; ties (within :data:`TIE_TOLERANCE`) go to the first name.
     ``α ≥ θ`` holds within the same tolerance: float sums in another order must not
-    decide whether a module reaches θ."""
-    qualifies = executable & (activation >= theta_floor(theta))
-    if not qualifies.any():
+    decide whether a module reaches θ. (Python floats: one pass over the modules.)"""
+    reach = theta_floor(theta)
+    qualifying = [i for i, (a, e) in enumerate(zip(activation, executable)) if e and a >= reach]
+    if not qualifying:
         return None
-    best = float(activation[qualifies].max())
-    tied = qualifies & (activation >= best - TIE_TOLERANCE * max(1.0, abs(best)))
-    candidates = np.flatnonzero(tied)
-    return int(candidates[np.argmin(name_rank[candidates])])
+    best = max(activation[i] for i in qualifying)
+    floor = best - TIE_TOLERANCE * max(1.0, abs(best))
+    return min((i for i in qualifying if activation[i] >= floor), key=name_rank.__getitem__)
 
 
 def theta_floor(theta: float) -> float:
@@ -100,20 +98,73 @@ def _inverse(counts: np.ndarray) -> np.ndarray:
     return out
 
 
-def _matvec(mat: tuple[tuple[tuple[int, float], ...], ...], x: list[float]) -> list[float]:
-    """A CSR matrix (rows of ``(column, value)`` in stored order) times ``x``, summed as
-    scipy sums: each row from 0, in stored order."""
-    out = []
-    for row in mat:
-        acc = 0.0
-        for j, a in row:
-            acc += a * x[j]
-        out.append(acc)
-    return out
+@dataclass(frozen=True)
+class _Entries:
+    """One module list kind (preconditions, add or delete lists) as index arrays: entry
+    ``k`` says module ``module[k]`` lists proposition ``prop[k]``."""
+
+    module: np.ndarray
+    prop: np.ndarray
+    per_module: np.ndarray   # how many propositions each module lists (#c_i, #a_i, #d_i)
+    per_prop: np.ndarray     # how many modules list each proposition (#M(j), #A(j), #U(j))
+
+    @classmethod
+    def of(cls, lists: Sequence[Sequence[str]], prop_index: Mapping[str, int], n_props: int) -> "_Entries":
+        module = np.array([i for i, lst in enumerate(lists) for _ in lst], dtype=np.int64)
+        prop = np.array([prop_index[j] for lst in lists for j in lst], dtype=np.int64)
+        return cls(module, prop, np.bincount(module, minlength=len(lists)).astype(float),
+                   np.bincount(prop, minlength=n_props).astype(float))
+
+    def sum(self, per_entry: np.ndarray, n_modules: int) -> np.ndarray:
+        """Per module, the sum of ``per_entry`` over its entries."""
+        return np.bincount(self.module, weights=per_entry, minlength=n_modules)
 
 
-class _SparseDynamics(BehaviorNetwork):
-    """Shared set-up (incidence matrices, link arrays), input checks and selection."""
+@dataclass(frozen=True)
+class _Links:
+    """One link kind: link ``k`` goes from ``src[k]`` to ``dst[k]`` through ``prop[k]``."""
+
+    src: np.ndarray
+    dst: np.ndarray
+    prop: np.ndarray
+
+
+@dataclass(frozen=True)
+class _Pairs:
+    """The distinct (source, target) module pairs of one link kind: several propositions
+    may link the same two modules; ``pair_of_link[k]`` is link ``k``'s pair."""
+
+    src: np.ndarray
+    dst: np.ndarray
+    pair_of_link: np.ndarray
+
+    def __len__(self) -> int:
+        return len(self.src)
+
+    def sum(self, per_link: np.ndarray) -> np.ndarray:
+        """Per pair, the sum of ``per_link`` over its links."""
+        return np.bincount(self.pair_of_link, weights=per_link, minlength=len(self.src))
+
+
+@dataclass(frozen=True)
+class _StateTerms:
+    """The parts of a ``maes`` tick that depend on the state alone."""
+
+    executable: np.ndarray
+    state_in: np.ndarray          # input from the state
+    inputs: np.ndarray            # state + goals - protected goals
+    spread_weight: np.ndarray     # per spreading link: its weight while it carries, else 0
+    conflict_strength: np.ndarray  # per conflictor pair: Σ over its true propositions of δ/γ/#U(j)/#d_y
+    mutual: np.ndarray            # per conflictor pair: the reverse pair is active too
+
+
+#: distinct states whose terms a ``maes`` network keeps (then it starts again): a robot's
+#: perception yields a few dozen; a random test network may yield a new one every tick
+_STATES_KEPT = 4096
+
+
+class _NetworkArrays(BehaviorNetwork):
+    """Shared set-up (module lists and links as index arrays), input checks and selection."""
 
     name: ClassVar[str] = ""
 
@@ -127,52 +178,34 @@ class _SparseDynamics(BehaviorNetwork):
         # ties go to the first (behavior, module name): renaming a module never changes
         # which behavior wins, and reordering the file changes nothing at all
         order = sorted(range(self.n), key=lambda i: (spec.modules[i].behavior, self.names[i]))
-        self.name_rank = np.empty(self.n, dtype=np.int64)
-        self.name_rank[order] = np.arange(self.n)
+        rank = [0] * self.n
+        for position, i in enumerate(order):
+            rank[i] = position
+        self.name_rank = rank
         m = len(self.props)
-
-        def incidence(lists: list[tuple[str, ...]]) -> sp.csr_matrix:
-            rows = [i for i, lst in enumerate(lists) for _ in lst]
-            cols = [self.prop_index[j] for lst in lists for j in lst]
-            return sp.csr_matrix((np.ones(len(rows)), (rows, cols)), shape=(self.n, m))
-
-        self.C = incidence([mod.preconditions for mod in spec.modules])
-        self.A = incidence([mod.add for mod in spec.modules])
-        self.Dl = incidence([mod.delete for mod in spec.modules])
-        self.n_pre = np.asarray(self.C.sum(axis=1)).ravel()  # #c_i
-        self.n_add = np.asarray(self.A.sum(axis=1)).ravel()  # #a_i
-        self.n_del = np.asarray(self.Dl.sum(axis=1)).ravel()  # #d_i
-        self.n_M = np.asarray(self.C.sum(axis=0)).ravel()  # #M(j)
-        self.n_A = np.asarray(self.A.sum(axis=0)).ravel()  # #A(j)
-        self.n_U = np.asarray(self.Dl.sum(axis=0)).ravel()  # #U(j)
-        self.goal_vec = np.zeros(m)
+        self.preconditions = _Entries.of([mod.preconditions for mod in spec.modules], self.prop_index, m)
+        self.adds = _Entries.of([mod.add for mod in spec.modules], self.prop_index, m)
+        self.deletes = _Entries.of([mod.delete for mod in spec.modules], self.prop_index, m)
+        self.goal_strength = np.zeros(m)
         for g, strength in spec.goals.items():
-            self.goal_vec[self.prop_index[g]] = strength
-        self.protected_vec = np.zeros(m)
+            self.goal_strength[self.prop_index[g]] = strength
+        self.is_protected = np.zeros(m)
         for r in spec.protected_goals:
-            self.protected_vec[self.prop_index[r]] = 1.0
-        self.links = {kind: self._link_arrays(kind) for kind in ("predecessor", "successor", "conflictor")}
+            self.is_protected[self.prop_index[r]] = 1.0
+        self.links = {kind: self._links(kind) for kind in ("predecessor", "successor", "conflictor")}
         self.reset()
 
-    def _link_arrays(self, kind: str) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    def _links(self, kind: str) -> _Links:
         edges = self.spec.links.links(kind)
-        src = np.array([self.index[u] for u, _, _ in edges], dtype=np.int64)
-        dst = np.array([self.index[v] for _, v, _ in edges], dtype=np.int64)
-        prop = np.array([self.prop_index[j] for _, _, j in edges], dtype=np.int64)
-        return src, dst, prop
+        return _Links(np.array([self.index[u] for u, _, _ in edges], dtype=np.int64),
+                      np.array([self.index[v] for _, v, _ in edges], dtype=np.int64),
+                      np.array([self.prop_index[j] for _, _, j in edges], dtype=np.int64))
 
-    def _pairs(self, kind: str, weight: np.ndarray) -> tuple[np.ndarray, np.ndarray, sp.csr_matrix]:
-        """The distinct ``(source, target)`` pairs of one link kind, and a
-        ``pairs × propositions`` matrix holding ``weight[edge]`` for every proposition
-        that links the pair (several propositions may link the same two modules)."""
-        src, dst, prop = self.links[kind]
-        if len(src) == 0:
-            empty = np.zeros(0, dtype=np.int64)
-            return empty, empty, sp.csr_matrix((0, len(self.props)))
-        key = src * self.n + dst
-        uniq, pair_of_edge = np.unique(key, return_inverse=True)
-        mat = sp.csr_matrix((weight, (pair_of_edge, prop)), shape=(len(uniq), len(self.props)))
-        return uniq // self.n, uniq % self.n, mat
+    def _pairs(self, kind: str) -> _Pairs:
+        links = self.links[kind]
+        key = links.src * self.n + links.dst
+        uniq, pair_of_link = np.unique(key, return_inverse=True)
+        return _Pairs(uniq // self.n, uniq % self.n, pair_of_link.reshape(-1))
 
     # -- inputs --------------------------------------------------------------------
     def _state_vector(self, state: Collection[str]) -> np.ndarray:
@@ -203,7 +236,8 @@ class _SparseDynamics(BehaviorNetwork):
 
     def _executable(self, s: np.ndarray) -> np.ndarray:
         # executable ⟺ every precondition true ⟺ (#true preconditions) == #c_i
-        return (self.C @ s) >= self.n_pre - 0.5
+        pre = self.preconditions
+        return pre.sum(s[pre.prop], self.n) >= pre.per_module - 0.5
 
     # -- the contract --------------------------------------------------------------
     def reset(self) -> None:
@@ -214,8 +248,9 @@ class _SparseDynamics(BehaviorNetwork):
     def _finish(self, arrays: dict[str, np.ndarray], executable: np.ndarray) -> TickRecord:
         """Select on ``arrays['activation']``, update θ and the carried activation."""
         alpha = arrays["activation"]
+        alpha_values, executable_flags = alpha.tolist(), executable.tolist()
         theta = self.theta
-        winner = select(alpha, executable, theta, self.name_rank)
+        winner = select(alpha_values, executable_flags, theta, self.name_rank)
         carried = alpha.copy()
         if winner is None:
             self.theta = THETA_DECAY * theta
@@ -227,15 +262,15 @@ class _SparseDynamics(BehaviorNetwork):
         self.tick += 1
         return TickRecord(
             tick=self.tick,
-            activation=dict(zip(self.names, alpha.tolist())),
+            activation=dict(zip(self.names, alpha_values)),
             components=_LazyComponents(self.names, self.index, arrays),  # type: ignore[arg-type]
-            executable=dict(zip(self.names, executable.tolist())),
+            executable=dict(zip(self.names, executable_flags)),
             theta=theta,
             selected=None if winner is None else self.names[winner],
         )
 
 
-class MaesNetwork(_SparseDynamics):
+class MaesNetwork(_NetworkArrays):
     """Maes 1989 as DESIGN §4 writes it, with β added after the decay.
 
     Per tick, from α(t−1): input from the state, the goals and the protected goals;
@@ -252,217 +287,113 @@ class MaesNetwork(_SparseDynamics):
     def __init__(self, spec: BehaviorNetworkSpec) -> None:
         super().__init__(spec)
         p = spec.parameters
-        # external inputs: constant matrices (state) and constant vectors (goals, protected)
-        self.state_mat = (sp.diags(_inverse(self.n_pre)) @ self.C @ sp.diags(_inverse(self.n_M))).tocsr() * p.phi
-        self.goal_input = p.gamma * _inverse(self.n_add) * (self.A @ (self.goal_vec * _inverse(self.n_A)))
-        self.protected_input = p.delta * _inverse(self.n_del) * (self.Dl @ (self.protected_vec * _inverse(self.n_U)))
-        # backward, x -> y along j: α_x · 1/#A(j) · 1/#a_y while j is false and x not executable
-        src, dst, prop = self.links["predecessor"]
-        self.bw = (src, prop, self._scatter(dst, _inverse(self.n_A)[prop] * _inverse(self.n_add)[dst]))
-        # forward, x -> y along j: α_x · φ/γ · 1/#M(j) · 1/#c_y while j is false and x executable
-        src, dst, prop = self.links["successor"]
-        self.fw = (src, prop, self._scatter(dst, (p.phi / p.gamma) * _inverse(self.n_M)[prop] * _inverse(self.n_pre)[dst]))
-        # conflictor, x takes from y: min(α_y, α_x · δ/γ · Σ_{j true} 1/#U(j) · 1/#d_y)
-        src, dst, prop = self.links["conflictor"]
-        weight = (p.delta / p.gamma) * _inverse(self.n_U)[prop] * _inverse(self.n_del)[dst]
-        self.cf_src, self.cf_dst, self.cf_mat = self._pairs("conflictor", weight)
-        pair_key = {(int(a), int(b)): k for k, (a, b) in enumerate(zip(self.cf_src, self.cf_dst))}
-        self.cf_rev = np.array([pair_key.get((int(b), int(a)), -1) for a, b in zip(self.cf_src, self.cf_dst)],
-                               dtype=np.int64)
-        self.cf_scatter = self._scatter(self.cf_dst, np.ones(len(self.cf_dst)))
-        self._small = self.n < _SMALL and len(self.props) < 64
-        if self._small:
-            self._build_small()
+        pre, adds, deletes = self.preconditions, self.adds, self.deletes
+        # state input per precondition entry (i, j) while j is true: φ · 1/#M(j) · 1/#c_i
+        self.state_weight = p.phi * _inverse(pre.per_prop)[pre.prop] * _inverse(pre.per_module)[pre.module]
+        # constant inputs: γ · Σ_{goals j in a_i} strength_j / #A(j) / #a_i, and δ likewise for
+        # the protected goals in d_i
+        self.goal_input = p.gamma * _inverse(adds.per_module) * adds.sum(
+            (self.goal_strength * _inverse(adds.per_prop))[adds.prop], self.n)
+        self.protected_input = p.delta * _inverse(deletes.per_module) * deletes.sum(
+            (self.is_protected * _inverse(deletes.per_prop))[deletes.prop], self.n)
+        # spreading, x -> y along a false j; backward (predecessor links, x not executable):
+        # α_x · 1/#A(j) · 1/#a_y; forward (successor links, x executable): α_x · φ/γ · 1/#M(j) · 1/#c_y.
+        # Both kinds in one set of arrays: the target index of a forward link is offset by
+        # n, so one bincount gives both sums.
+        back, fore = self.links["predecessor"], self.links["successor"]
+        self.spread_src = np.concatenate([back.src, fore.src])
+        self.spread_prop = np.concatenate([back.prop, fore.prop])
+        self.spread_target = np.concatenate([back.dst, fore.dst + self.n])
+        self.spread_from_executable = np.concatenate([np.zeros(len(back.src), bool), np.ones(len(fore.src), bool)])
+        self.spread_weight = np.concatenate([
+            _inverse(adds.per_prop)[back.prop] * _inverse(adds.per_module)[back.dst],
+            (p.phi / p.gamma) * _inverse(pre.per_prop)[fore.prop] * _inverse(pre.per_module)[fore.dst],
+        ])
+        # conflictor, x takes from y: min(α_y, α_x · Σ_{j true} δ/γ · 1/#U(j) · 1/#d_y)
+        cf = self.links["conflictor"]
+        self.conflict_weight = (p.delta / p.gamma) * _inverse(deletes.per_prop)[cf.prop] \
+            * _inverse(deletes.per_module)[cf.dst]
+        self.conflict_pairs = self._pairs("conflictor")
+        pair_key = {(int(a), int(b)): k for k, (a, b) in enumerate(zip(self.conflict_pairs.src,
+                                                                      self.conflict_pairs.dst))}
+        #: per conflictor pair (x, y), the index of the pair (y, x), or -1
+        self.reverse_pair = np.array([pair_key.get((int(b), int(a)), -1)
+                                      for a, b in zip(self.conflict_pairs.src, self.conflict_pairs.dst)],
+                                     dtype=np.int64)
+        self.has_reverse = self.reverse_pair >= 0
+        self._by_state: dict[frozenset[str], _StateTerms] = {}
 
-    def _build_small(self) -> None:
-        """Python-float copies of the matrices, for :meth:`_step_small`."""
-
-        def rows(m: sp.csr_matrix) -> tuple[tuple[tuple[int, float], ...], ...]:
-            m = m.tocsr()
-            return tuple(tuple(zip(m.indices[m.indptr[i]:m.indptr[i + 1]].tolist(),
-                                   m.data[m.indptr[i]:m.indptr[i + 1]].tolist())) for i in range(m.shape[0]))
-
-        self._sm_state = rows(self.state_mat)
-        self._sm_C = rows(self.C)
-        self._sm_pre = (self.n_pre - 0.5).tolist()
-        self._sm_goal = self.goal_input.tolist()
-        self._sm_protected = self.protected_input.tolist()
-        self._sm_bw = (self.bw[0].tolist(), self.bw[1].tolist(), rows(self.bw[2]))
-        self._sm_fw = (self.fw[0].tolist(), self.fw[1].tolist(), rows(self.fw[2]))
-        # per target, its links' (source, proposition, weight) in the scatter row's order
-        self._sm_bw_rows = tuple(tuple((self._sm_bw[0][k], self._sm_bw[1][k], wt) for k, wt in row)
-                                 for row in self._sm_bw[2])
-        self._sm_fw_rows = tuple(tuple((self._sm_fw[0][k], self._sm_fw[1][k], wt) for k, wt in row)
-                                 for row in self._sm_fw[2])
-        self._sm_cf = (self.cf_src.tolist(), self.cf_dst.tolist(), rows(self.cf_mat), self.cf_rev.tolist(),
-                       rows(self.cf_scatter))
-        self._sm_rank = self.name_rank.tolist()
-
-    def _step_small(self, state: Collection[str], bias: Mapping[str, float] | None) -> TickRecord:
-        """:meth:`step` on Python floats for a network of a few modules: the same
-        operations in the same order as the sparse code (a CSR product sums each row in
-        its stored order from 0; numpy sums fewer than eight values in order), so the
-        same floats, without the fixed cost of a dozen numpy and scipy calls."""
-        if isinstance(state, str):
-            raise InputError(f"state must be a collection of propositions, not the string {state!r}")
-        s = [0.0] * len(self.props)
-        prop_index = self.prop_index
-        for name in state:
-            j = prop_index.get(name)
-            if j is not None:  # a proposition no module uses cannot change anything
-                s[j] = 1.0
-        n = self.n
-        if bias and any(v.__class__ is not float or not v >= 0.0 or v == math.inf for v in bias.values()):
-            beta = self._bias_vector(bias).tolist()  # the checks and their errors
-        elif bias:
-            beta = [0.0] * n
-            index = self.index
-            for name, value in bias.items():
-                i = index.get(name)
-                if i is None:
-                    raise UnknownNameError("module", str(name), self.names, key_path="bias")
-                beta[i] = value
-        else:
-            beta = [0.0] * n
-        false = [1.0 - v for v in s]
-        p = self.spec.parameters
-        matvec = _matvec
-
-        executable = [c >= q for c, q in zip(matvec(self._sm_C, s), self._sm_pre)]
-        prev = self.activation.tolist()
-        state_in = matvec(self._sm_state, s)
-        # spreading: each target's CSR row summed in stored order, the flow of link k
-        # being prev[src_k] * (not) executable[src_k] * false[prop_k], as the sparse code
-        backward = []
-        for row in self._sm_bw_rows:
-            acc = 0.0
-            for a, j, wt in row:
-                acc += wt * (prev[a] * (not executable[a]) * false[j])
-            backward.append(acc)
-        forward = []
-        for row in self._sm_fw_rows:
-            acc = 0.0
-            for a, j, wt in row:
-                acc += wt * (prev[a] * executable[a] * false[j])
-            forward.append(acc)
-        cf_src, cf_dst, cf_mat, cf_rev, cf_scatter = self._sm_cf
-        if cf_src:
-            w = matvec(cf_mat, s)
-            amount = []
-            for k, (a, b) in enumerate(zip(cf_src, cf_dst)):
-                a_src, a_dst = prev[a], prev[b]
-                v = min(a_dst, a_src * w[k])
-                r = cf_rev[k]
-                # of two modules inhibiting each other only the stronger one takes away; within
-                # TIE_TOLERANCE they are equal and both take (float noise must not break the tie)
-                if r >= 0 and w[r] > 0 and a_src < a_dst - TIE_TOLERANCE * max(1.0, a_dst):
-                    v = 0.0
-                amount.append(v)
-            taken = matvec(cf_scatter, amount)
-        else:
-            taken = [0.0] * n
-        goal, protected = self._sm_goal, self._sm_protected
-        total, clipped = [], []
-        mass = 0.0
-        for i in range(n):
-            v = prev[i] + state_in[i] + goal[i] - protected[i] + backward[i] + forward[i] - taken[i]
-            total.append(v)
-            v = 0.0 if v < 0.0 else v  # np.maximum(v, 0.0), NaN and signed zero included
-            clipped.append(v)
-            mass += v
-        if mass > 0:
-            target = n * p.pi
-            decayed = [v / mass * target for v in clipped]  # divide first: no overflow for a tiny mass
-            factor = min(target / mass, sys.float_info.max)
-        else:
-            decayed, factor = clipped, 1.0
-        alpha = [d + b for d, b in zip(decayed, beta)]
-        # selection (see select()): the highest qualifying activation, ties to the first name
-        theta = self.theta
-        winner = None
-        reach = theta_floor(theta)
-        qualifying = [i for i in range(n) if executable[i] and alpha[i] >= reach]
-        if qualifying:
-            best = max(alpha[i] for i in qualifying)
-            floor = best - TIE_TOLERANCE * max(1.0, abs(best))
-            winner = min((i for i in qualifying if alpha[i] >= floor), key=self._sm_rank.__getitem__)
-        carried = list(alpha)
-        if winner is None:
-            self.theta = THETA_DECAY * theta
-        else:
-            carried[winner] = 0.0
-            self.theta = float(p.theta)
-        arrays = {
-            "previous": prev, "state": state_in, "goals": goal, "protected": protected,
-            "backward": backward, "forward": forward, "conflictor": taken, "sum": total,
-            "clipped": clipped, "decay_factor": [factor] * n, "decayed": decayed, "bias": beta,
-            "activation": alpha, "carried": carried,
-        }
-        self.activation = np.array(carried)
-        self.tick += 1
-        return TickRecord(
-            tick=self.tick,
-            activation=dict(zip(self.names, alpha)),
-            components=_LazyComponents(self.names, self.index, arrays),  # type: ignore[arg-type]
-            executable=dict(zip(self.names, executable)),
-            theta=theta,
-            selected=None if winner is None else self.names[winner],
-        )
-
-    def _scatter(self, dst: np.ndarray, weight: np.ndarray) -> sp.csr_matrix:
-        """``modules × links`` matrix summing weighted link flows into their targets."""
-        return sp.csr_matrix((weight, (dst, np.arange(len(dst)))), shape=(self.n, len(dst)))
-
-    def step(self, state: Collection[str], bias: Mapping[str, float] | None = None) -> TickRecord:
-        if self._small:
-            return self._step_small(state, bias)
+    def _state_terms(self, state: Collection[str]) -> _StateTerms:
+        """What a tick takes from the state alone, worked out once per distinct state
+        (a robot's perception yields few): it is the same every time that state recurs."""
+        key = state if isinstance(state, frozenset) else None
+        terms = self._by_state.get(key) if key is not None else None
+        if terms is not None:
+            return terms
         s = self._state_vector(state)
-        beta = self._bias_vector(bias)
         false = 1.0 - s
         executable = self._executable(s)
-        prev = self.activation
-        p = self.spec.parameters
+        pre = self.preconditions
+        state_in = pre.sum(self.state_weight * s[pre.prop], self.n)
+        # a link carries activation while its proposition is false and its source is (for
+        # forward spreading) or is not (backward) executable
+        flowing = executable[self.spread_src] == self.spread_from_executable
+        cf = self.links["conflictor"]
+        strength = self.conflict_pairs.sum(self.conflict_weight * s[cf.prop])
+        terms = _StateTerms(
+            executable=executable,
+            state_in=state_in,
+            inputs=state_in + self.goal_input - self.protected_input,
+            spread_weight=self.spread_weight * flowing * false[self.spread_prop],
+            conflict_strength=strength,
+            mutual=self.has_reverse & (strength[self.reverse_pair] > 0),
+        )
+        if key is not None:
+            if len(self._by_state) >= _STATES_KEPT:
+                self._by_state.clear()
+            self._by_state[key] = terms
+        return terms
 
-        state_in = self.state_mat @ s
-        src, prop, scatter = self.bw
-        backward = scatter @ (prev[src] * ~executable[src] * false[prop])
-        src, prop, scatter = self.fw
-        forward = scatter @ (prev[src] * executable[src] * false[prop])
-        if len(self.cf_src):
-            w = self.cf_mat @ s
-            a_src, a_dst = prev[self.cf_src], prev[self.cf_dst]
-            amount = np.minimum(a_dst, a_src * w)
-            mutual = np.zeros(len(w), dtype=bool)
-            has_rev = self.cf_rev >= 0
-            mutual[has_rev] = w[self.cf_rev[has_rev]] > 0
+    def step(self, state: Collection[str], bias: Mapping[str, float] | None = None) -> TickRecord:
+        terms = self._state_terms(state)
+        beta = self._bias_vector(bias)
+        prev = self.activation
+        n = self.n
+
+        spread = np.bincount(self.spread_target, weights=terms.spread_weight * prev[self.spread_src], minlength=2 * n)
+        backward, forward = spread[:n], spread[n:]
+        pairs = self.conflict_pairs
+        if len(pairs):
+            a_src, a_dst = prev[pairs.src], prev[pairs.dst]
+            amount = np.minimum(a_dst, a_src * terms.conflict_strength)
             # of two modules inhibiting each other only the stronger one takes away; within
             # TIE_TOLERANCE they are equal and both take (float noise must not break the tie)
-            amount[mutual & (a_src < a_dst - TIE_TOLERANCE * np.maximum(1.0, a_dst))] = 0.0
-            taken = self.cf_scatter @ amount
+            amount[terms.mutual & (a_src < a_dst - TIE_TOLERANCE * np.maximum(1.0, a_dst))] = 0.0
+            taken = np.bincount(pairs.dst, weights=amount, minlength=n)
         else:
-            taken = np.zeros(self.n)
+            taken = np.zeros(n)
 
-        total = prev + state_in + self.goal_input - self.protected_input + backward + forward - taken
+        total = prev + terms.inputs + backward + forward - taken
         clipped = np.maximum(total, 0.0)
         mass = float(clipped.sum())
         if mass > 0:
-            target = self.n * p.pi
+            target = n * self.spec.parameters.pi
             decayed = clipped / mass * target  # divide first: no overflow for a tiny mass
             factor = min(target / mass, sys.float_info.max)
         else:
             decayed, factor = clipped, 1.0
         alpha = decayed + beta
         arrays = {
-            "previous": prev, "state": state_in, "goals": self.goal_input,
+            "previous": prev, "state": terms.state_in, "goals": self.goal_input,
             "protected": self.protected_input, "backward": backward, "forward": forward,
             "conflictor": taken, "sum": total, "clipped": clipped,
-            "decay_factor": np.full(self.n, factor), "decayed": decayed, "bias": beta,
+            "decay_factor": np.full(n, factor), "decayed": decayed, "bias": beta,
             "activation": alpha,
         }
-        return self._finish(arrays, executable)
+        return self._finish(arrays, terms.executable)
 
 
-class MinChoNetwork(_SparseDynamics):
+class MinChoNetwork(_NetworkArrays):
     """The paper's equations 1–5 read literally.
 
     α(b_i, t) = D(b_i, t) + β(b_i, t), with D (equation 3) recomputed each tick from
@@ -485,12 +416,11 @@ class MinChoNetwork(_SparseDynamics):
 
     def __init__(self, spec: BehaviorNetworkSpec) -> None:
         super().__init__(spec)
-        self.pairs = {}
-        for kind in ("predecessor", "successor", "conflictor"):
-            n_edges = len(self.links[kind][0])
-            src, dst, mat = self._pairs(kind, np.ones(n_edges))
-            scatter = sp.csr_matrix((np.ones(len(dst)), (dst, np.arange(len(dst)))), shape=(self.n, len(dst)))
-            self.pairs[kind] = (src, mat, scatter)
+        self.pairs = {kind: self._pairs(kind) for kind in ("predecessor", "successor", "conflictor")}
+
+    def _active_pairs(self, kind: str, truth: np.ndarray) -> np.ndarray:
+        """Per linked pair of ``kind``, whether some linking proposition has ``truth`` 1."""
+        return self.pairs[kind].sum(truth[self.links[kind].prop]) > 0
 
     def step(self, state: Collection[str], bias: Mapping[str, float] | None = None) -> TickRecord:
         s = self._state_vector(state)
@@ -498,23 +428,24 @@ class MinChoNetwork(_SparseDynamics):
         false = 1.0 - s
         executable = self._executable(s)
         p = self.spec.parameters
+        n = self.n
 
-        state_in = p.phi * (self.C @ s)
-        goals = p.gamma * (self.A @ self.goal_vec)
-        protected = p.delta * (self.Dl @ self.protected_vec)
-        src, mat, scatter = self.pairs["predecessor"]
-        backward = p.gamma * (scatter @ ((mat @ false) > 0).astype(float))
-        src, mat, scatter = self.pairs["successor"]
-        forward = p.phi * (scatter @ (((mat @ false) > 0) & executable[src]).astype(float))
-        src, mat, scatter = self.pairs["conflictor"]
-        taken = p.delta * (scatter @ ((mat @ s) > 0).astype(float))
+        pre, adds, deletes = self.preconditions, self.adds, self.deletes
+        state_in = p.phi * pre.sum(s[pre.prop], n)
+        goals = p.gamma * adds.sum(self.goal_strength[adds.prop], n)
+        protected = p.delta * deletes.sum(self.is_protected[deletes.prop], n)
+        back, fore, conflict = self.pairs["predecessor"], self.pairs["successor"], self.pairs["conflictor"]
+        backward = p.gamma * np.bincount(back.dst, weights=self._active_pairs("predecessor", false), minlength=n)
+        forward = p.phi * np.bincount(fore.dst, weights=self._active_pairs("successor", false) & executable[fore.src],
+                                      minlength=n)
+        taken = p.delta * np.bincount(conflict.dst, weights=self._active_pairs("conflictor", s), minlength=n)
         total = state_in + goals - protected + backward + forward - taken
         alpha = total + beta
-        zeros = np.zeros(self.n)
+        zeros = np.zeros(n)
         arrays = {
             "previous": zeros, "state": state_in, "goals": goals, "protected": protected,
             "backward": backward, "forward": forward, "conflictor": taken, "sum": total,
-            "clipped": total, "decay_factor": np.ones(self.n), "decayed": total, "bias": beta,
+            "clipped": total, "decay_factor": np.ones(n), "decayed": total, "bias": beta,
             "activation": alpha,
         }
         return self._finish(arrays, executable)
