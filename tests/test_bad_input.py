@@ -107,11 +107,6 @@ CASES[CASES.index(Case("ok/bayes.yaml", "infer", ("distance_of_obstacles", "'nea
     ("--evidence", "distance_of_obstacles=near"))
 
 
-def _needs_command(name: str) -> None:
-    # the sub-commands are written in parallel; a missing one is reported as a skip by name
-    pytest.importorskip(f"bayesarb.commands.{name}", reason=f"`bayesarb {name}` is not implemented yet")
-
-
 def _argv(case: Case) -> list[str]:
     path = str(CORPUS / case.file)
     if case.command == "run":
@@ -134,7 +129,6 @@ def test_the_corpus_is_large_and_every_file_is_used() -> None:
 
 @pytest.mark.parametrize("case", CASES, ids=lambda c: c.id)
 def test_bad_input_exits_2_with_a_clear_message(case: Case, capsys: pytest.CaptureFixture[str]) -> None:
-    _needs_command(case.command)
     code = cli.main(_argv(case))
     out, err = capsys.readouterr()
     message = out + err
@@ -148,7 +142,6 @@ def test_bad_input_exits_2_with_a_clear_message(case: Case, capsys: pytest.Captu
 @pytest.mark.parametrize("name", ["scenario_binary.yaml", "bayes_cycle.yaml", "scenario_unknown_world.yaml"])
 def test_the_real_command_exits_2_without_traceback(name: str) -> None:
     command = "run" if "unknown_world" in name else "validate"
-    _needs_command(command)
     proc = subprocess.run([sys.executable, "-m", "bayesarb", command, str(CORPUS / name)],
                           capture_output=True, text=True, timeout=60)
     message = proc.stdout + proc.stderr
@@ -157,5 +150,4 @@ def test_the_real_command_exits_2_without_traceback(name: str) -> None:
 
 
 def test_the_valid_files_validate() -> None:
-    _needs_command("validate")
     assert cli.main(["validate", str(OK / "scenario.yaml"), str(OK / "bayes.yaml"), str(OK / "bn.yaml")]) == 0

@@ -13,6 +13,7 @@ from bayesarb.behaviornet import (BehaviorNetworkSpec, CompetenceModule, LinkGra
                                   UnachievableGoalWarning, behavior_network_from_dict,
                                   load_behavior_network)
 from bayesarb.errors import ModelError, UnknownNameError
+from bayesarb.testing.behaviornet import three_module_network
 
 ROOT = Path(__file__).resolve().parents[1]
 EXAMPLE = ROOT / "scenarios" / "examples" / "khepera_bn.yaml"
@@ -61,7 +62,7 @@ def test_the_shipped_example_loads_and_has_the_figure_links():
 
 
 def test_links_follow_table_1_brute_force():
-    spec = behavior_network_from_dict(GOOD, behaviors=["a", "bb"])
+    spec = three_module_network()
     expected = set()
     for x in spec.modules:
         for y in spec.modules:
@@ -76,12 +77,12 @@ def test_links_follow_table_1_brute_force():
                     expected.add(("conflictor", x.name, y.name, j))
     got = {(d["kind"], u, v, d["proposition"]) for u, v, d in spec.links.edges(data=True)}
     assert got == expected == {("predecessor", "b", "a", "q"), ("successor", "a", "b", "q"),
-                               ("conflictor", "a", "b", "p")}
-    # active links at a state (Table 1's truth conditions)
-    active = set(spec.links.active_links({"p"}, {"a"}))
-    assert active == {("predecessor", "b", "a", "q"), ("successor", "a", "b", "q"),
-                      ("conflictor", "a", "b", "p")}
-    assert set(spec.links.active_links({"p", "q"}, {"a", "b"})) == {("conflictor", "a", "b", "p")}
+                               ("conflictor", "a", "c", "p")}
+    # active links at a state (Table 1's truth conditions): with p true a and c run and
+    # every link carries; with q true too b runs, q is no longer wanted, and only the
+    # conflictor over p is left
+    assert set(spec.links.active_links({"p"}, {"a", "c"})) == got
+    assert set(spec.links.active_links({"p", "q"}, {"a", "b", "c"})) == {("conflictor", "a", "c", "p")}
 
 
 def test_api_fields_and_defaults(tmp_path):

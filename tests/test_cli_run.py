@@ -34,7 +34,11 @@ def test_json_summary_has_the_contract_keys_and_says_the_seed(short_paper: Path,
     assert main(["run", str(short_paper), "--seed", "7", "--json"]) == 0
     summary = json.loads(capsys.readouterr().out)
     assert SUMMARY_KEYS <= set(summary)
-    assert summary["seed"] == 7 and summary["outcome"] in ("success", "collision", "timeout")
+    assert summary["seed"] == 7
+    # the goal is out of reach within 4 s: from the start region's nearest corner (0.5, 0.5)
+    # the lit area's edge is sqrt(2) * 0.4 - 0.12 = 0.446 m away, 0.4 m at top speed
+    assert summary["outcome"] in ("collision", "timeout")
+    assert (summary["outcome"] == "timeout") == (summary["ticks"] == 40)
     assert sum(summary["behaviors"].values()) <= summary["ticks"]
     assert summary["time_s"] == pytest.approx(summary["ticks"] * 0.1)
     # the plain output names the seed too, and the default seed is the scenario's

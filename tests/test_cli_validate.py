@@ -48,7 +48,6 @@ def test_one_bad_file_gives_exit_2_and_a_message_per_file(capsys, tmp_path):
 
 
 def test_behavior_network_kind(capsys, tmp_path):
-    pytest.importorskip("bayesarb.behaviornet")
     doc = {"name": "tiny", "parameters": {"phi": 20, "gamma": 70, "delta": 50, "pi": 20, "theta": 45, "xi": 30},
            "goals": {"done": 1.0}, "modules": [{"name": "work", "preconditions": [], "add": ["done"]}]}
     good = tmp_path / "bn.yaml"
@@ -76,7 +75,6 @@ def _scenario_copy(tmp_path: Path, **controller: object) -> Path:
 
 
 def test_scenario_kind_and_plugin_names(capsys, tmp_path):
-    pytest.importorskip("bayesarb.behaviornet")
     good = _scenario_copy(tmp_path)
     rc, results = validate_json(capsys, good)
     assert results[0]["kind"] == "scenario"
@@ -88,7 +86,6 @@ def test_scenario_kind_and_plugin_names(capsys, tmp_path):
 
 
 def test_scenario_with_a_broken_network(capsys, tmp_path):
-    pytest.importorskip("bayesarb.behaviornet")
     net = tmp_path / "net.yaml"
     net.write_text("nodes:\n  - name: a\n    states: [x, x]\n    cpt: [0.5, 0.5]\n")
     path = _scenario_copy(tmp_path, bayesian_network=str(net))

@@ -167,7 +167,6 @@ def host() -> PluginHost:
 
 @pytest.fixture
 def scenario(tmp_path: Path):
-    pytest.importorskip("bayesarb.behaviornet")
     (tmp_path / "bn.yaml").write_text(yaml.safe_dump({
         "name": "two",
         "parameters": {"phi": 20, "gamma": 70, "delta": 50, "pi": 20, "theta": 45, "xi": 7},

@@ -247,6 +247,37 @@ def test_light_is_one_in_the_lit_area_and_falls_off_outside():
     assert edge == pytest.approx(1.0, abs=1e-5)
 
 
+def test_light_matches_the_model_worked_by_hand():
+    # goal (0.9, 0.9), lit radius R = 0.15, lamp h = 0.1 above it: (R^2 + h^2) = 0.0325
+    s = empty(goal={"x": 0.9, "y": 0.9, "radius": 0.15, "light_height": 0.1})
+    w = KinematicWorld(s)
+    # d = 0.8, blended in fully (d - R >= R): falloff 0.0325 / (0.64 + 0.01) = 0.05, times
+    # the cardioid (1 + cos phi) / 2: facing the lamp 1, sideways 1/2, away 0
+    far = np.array([[0.1, 0.9]] * 3)
+    np.testing.assert_allclose(w.light_intensity(far, np.array([0.0, math.pi / 2, math.pi])),
+                               [0.05, 0.025, 0.0], rtol=0, atol=1e-12)
+    # d = 0.225, half way through the blend: falloff 0.0325 / (0.050625 + 0.01), facing away
+    # keeps 1 - 0.5 * (1 - 0) = half of it
+    falloff = 0.0325 / 0.060625
+    mid = np.array([[0.9 - 0.225, 0.9]] * 2)
+    np.testing.assert_allclose(w.light_intensity(mid, np.array([0.0, math.pi])), [falloff, falloff / 2],
+                               rtol=0, atol=1e-12)
+
+
+def test_rays_that_skip_robots_see_walls_and_cylinders_only():
+    from bayesarb.interfaces import RobotBlindRays
+
+    s = empty(static_obstacles={"positions": [[0.5, 0.8]], "radius": 0.05},
+              moving_obstacles=[{"name": "parked", "motion": "still", "speed": 0.0,
+                                 "start": {"x": 0.5, "y": 0.65, "heading": 0.0}}])
+    w = KinematicWorld(s)
+    assert isinstance(w, RobotBlindRays)
+    o, up = np.array([[0.5, 0.5]]), np.array([math.pi / 2])
+    assert w.ray_distances(o, up, 1.0, exclude="robot")[0] == pytest.approx(0.15 - R)     # the parked robot
+    assert w.static_ray_distances(o, up, 1.0)[0] == pytest.approx(0.75 - 0.5)            # the cylinder behind it
+    assert np.isinf(w.static_ray_distances(o, up, 0.2)[0])
+
+
 def test_goal_and_timeout_events():
     s = empty(goal={"x": 0.8, "y": 0.5, "radius": 0.05}, time_limit=3.0,
               robot={"start": {"x": 0.5, "y": 0.5, "heading": 0.0}})

@@ -1,7 +1,9 @@
 """Hand-computed activations of a three-module network (DESIGN §4), worked out below
-with the formulas, not copied from the code's output.
+with the formulas, not copied from the code's output; the ``maes`` plugin and the
+plain-loop reference must both give them.
 
-Network: parameters φ=10, γ=20, δ=10, π=10, θ=25; goal g (strength 1); protected goal p.
+Network (``bayesarb.testing.behaviornet.three_module_network``): parameters φ=10, γ=20,
+δ=10, π=10, θ=25; goal g (strength 1); protected goal p.
     a: preconditions [p]   add [q]   delete []
     b: preconditions [q]   add [g]   delete []
     c: preconditions [p]   add [g]   delete [p]
@@ -22,26 +24,14 @@ from __future__ import annotations
 import pytest
 
 from bayesarb.behaviornet import behavior_network_from_dict
+from bayesarb.testing.behaviornet import three_module_network
 from bayesarb_maes import make_maes, make_min_cho
 from bayesarb_maes.reference import ReferenceMaes
 
-DOC = {
-    "name": "three",
-    "parameters": {"phi": 10, "gamma": 20, "delta": 10, "pi": 10, "theta": 25, "xi": 10},
-    "goals": {"g": 1.0},
-    "protected_goals": ["p"],
-    "modules": [
-        {"name": "a", "preconditions": ["p"], "add": ["q"]},
-        {"name": "b", "preconditions": ["q"], "add": ["g"]},
-        {"name": "c", "preconditions": ["p"], "add": ["g"], "delete": ["p"]},
-    ],
-}
-
-
-@pytest.fixture(params=["vectorized", "reference"])
+@pytest.fixture(params=["plugin", "reference"])
 def maes(request):
-    spec = behavior_network_from_dict(DOC, behaviors=["a", "b", "c"])
-    return make_maes(spec) if request.param == "vectorized" else ReferenceMaes(spec)
+    spec = three_module_network()
+    return make_maes(spec) if request.param == "plugin" else ReferenceMaes(spec)
 
 
 def _act(rec):
@@ -85,7 +75,7 @@ def test_three_ticks_by_hand(maes):
 
 
 def test_components_and_reset_after_selection():
-    spec = behavior_network_from_dict(DOC, behaviors=["a", "b", "c"])
+    spec = three_module_network()
     net = make_maes(spec)
     net.step({"p"})
     r2 = net.step({"p"})
@@ -119,7 +109,7 @@ def test_min_cho_by_hand():
     #   SP_FW: successor a→b active (q false, a executable) → b + φ = 10
     #   SP_PG: conflictor a→c active (p true) → c − δ = 10
     # D = a 30, b 30, c 10 → a and c executable, a ≥ θ = 25: a wins; θ stays 25.
-    spec = behavior_network_from_dict(DOC, behaviors=["a", "b", "c"])
+    spec = three_module_network()
     net = make_min_cho(spec)
     for _ in range(2):  # nothing carries over between ticks
         r = net.step({"p"})
@@ -146,12 +136,12 @@ MUTUAL = {
 }
 
 
-@pytest.fixture(params=["vectorized", "reference"])
+@pytest.fixture(params=["plugin", "reference"])
 def mutual_kind(request):
     def build(**params):
         doc = {**MUTUAL, "parameters": {**MUTUAL["parameters"], **params}}
         spec = behavior_network_from_dict(doc, behaviors=["b0", "b1", "b2"])
-        return make_maes(spec) if request.param == "vectorized" else ReferenceMaes(spec)
+        return make_maes(spec) if request.param == "plugin" else ReferenceMaes(spec)
     return build
 
 

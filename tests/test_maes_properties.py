@@ -1,5 +1,5 @@
 """Properties of both dynamics on hypothesis-generated networks, states and biases,
-and agreement of the vectorized plugins with the plain-Python loop references."""
+and agreement of the plugins with the plain-Python loop references."""
 
 from __future__ import annotations
 
@@ -148,7 +148,7 @@ def test_a_large_enough_bias_wins_whenever_executable(dynamics, case, pick):
 
 @pytest.mark.parametrize("dynamics", sorted(FACTORIES))
 @given(case=network_and_inputs())
-def test_vectorized_equals_loop_reference(dynamics, case):
+def test_plugins_equal_the_loop_reference(dynamics, case):
     spec, inputs = case
     fast, slow = FACTORIES[dynamics](spec), REFERENCES[dynamics](spec)
     for state, bias in inputs:
@@ -163,7 +163,7 @@ def test_vectorized_equals_loop_reference(dynamics, case):
 
 
 @pytest.mark.parametrize("dynamics", sorted(FACTORIES))
-def test_vectorized_equals_reference_on_a_larger_random_network(dynamics):
+def test_plugins_equal_the_reference_on_a_larger_random_network(dynamics):
     spec = random_behavior_network(60, seed=3)
     fast, slow = FACTORIES[dynamics](spec), REFERENCES[dynamics](spec)
     rng = np.random.default_rng(1)

@@ -26,7 +26,7 @@ from bayesarb.scenario import load_scenario, sample_layout
 
 pytest.importorskip("pybullet")
 
-from bayesarb_pybullet.world import INNER_WALL_THICKNESS, PybulletWorld, light_model  # noqa: E402
+from bayesarb_pybullet.world import INNER_WALL_THICKNESS, PybulletWorld  # noqa: E402
 
 R = 0.035            # the default robot radius
 TOL = 1e-6           # m: the deepest a body may end inside another
@@ -220,7 +220,8 @@ def test_light_is_the_kinematic_model_and_shadows_are_optional(tmp_path: Path) -
     assert got[0] == 1.0
     assert got[1] == pytest.approx(0.02 / 0.17, rel=1e-12)
     assert got[2] == pytest.approx(0.0, abs=1e-12)
-    np.testing.assert_allclose(got, light_model(s.goal, pts, ang), rtol=0, atol=0)
+    # at (0.5, 0.8), d = 0.5 facing +x: cos phi = 0.4 / 0.5, so 0.02 / 0.26 times (1 + 0.8) / 2
+    assert got[3] == pytest.approx(0.02 / 0.26 * 0.9, rel=1e-12)
     with PybulletWorld(s, shadows=True) as w:
         shaded = w.light_intensity(pts, ang)
     assert shaded[1] == 0.0 and shaded[3] == pytest.approx(got[3]) and shaded[3] > 0

@@ -8,8 +8,9 @@ A plugin author runs it in their own tests::
         check_behavior_network(MyDynamics)       # factory(spec) -> BehaviorNetwork
 
 or passes a network already built (``check_behavior_network(MyDynamics(spec))``), which
-is then checked on its own spec only. With a factory, the check builds networks from a
-three-module network, the paper's four-behavior network and seeded random networks.
+is then checked on its own spec only. With a factory, the check builds networks from
+:func:`three_module_network` (the network ``tests/test_maes_hand.py`` works through by
+hand), the paper's four-behavior network and seeded random networks.
 
 What it checks, over seeded random states and biases:
 
@@ -49,6 +50,8 @@ from ..interfaces import BehaviorNetwork, TickRecord
 __all__ = [
     "check_behavior_network",
     "random_behavior_network",
+    "three_module_document",
+    "three_module_network",
     "example_networks",
     "REQUIRED_COMPONENTS",
     "TIE_TOLERANCE",
@@ -62,17 +65,40 @@ REQUIRED_COMPONENTS = (
 #: Relative tolerance under which two activations count as tied.
 TIE_TOLERANCE = 1e-9
 
-_THREE = {
-    "name": "three",
-    "parameters": {"phi": 20, "gamma": 70, "delta": 50, "pi": 20, "theta": 15, "xi": 30},
-    "goals": {"g": 1.0},
-    "protected_goals": ["q"],
-    "modules": [
-        {"name": "a", "preconditions": ["p"], "add": ["r"], "delete": ["q"]},
-        {"name": "b", "preconditions": ["r"], "add": ["g"], "delete": ["p"]},
-        {"name": "c", "preconditions": ["p", "q"], "add": ["g", "q"], "delete": []},
-    ],
-}
+#: the three-module network's parameters (see :func:`three_module_document`)
+THREE_MODULE_PARAMETERS = {"phi": 10, "gamma": 20, "delta": 10, "pi": 10, "theta": 25, "xi": 10}
+
+
+def three_module_document(**parameters: float) -> dict[str, Any]:
+    """A three-module network small enough to work through by hand, as a document.
+
+    Parameters φ=10, γ=20, δ=10, π=10, θ=25, ξ=10 (``parameters`` override them); goal
+    ``g`` (strength 1); protected goal ``p``; behaviors named as the modules::
+
+        a: preconditions [p]   add [q]
+        b: preconditions [q]   add [g]
+        c: preconditions [p]   add [g]   delete [p]
+
+    Its links: predecessor b→a (q), successor a→b (q), conflictor a→c (p). With ``p``
+    true, ``a`` and ``c`` are executable and every link is active.
+    """
+    return {
+        "name": "three",
+        "parameters": {**THREE_MODULE_PARAMETERS, **parameters},
+        "goals": {"g": 1.0},
+        "protected_goals": ["p"],
+        "modules": [
+            {"name": "a", "preconditions": ["p"], "add": ["q"]},
+            {"name": "b", "preconditions": ["q"], "add": ["g"]},
+            {"name": "c", "preconditions": ["p"], "add": ["g"], "delete": ["p"]},
+        ],
+    }
+
+
+def three_module_network(**parameters: float) -> BehaviorNetworkSpec:
+    """:func:`three_module_document` loaded (behaviors ``a``, ``b``, ``c``)."""
+    return behavior_network_from_dict(three_module_document(**parameters), behaviors=["a", "b", "c"])
+
 
 _KHEPERA = {
     "name": "khepera",
@@ -132,7 +158,7 @@ def random_behavior_network(
 
 def example_networks() -> list[BehaviorNetworkSpec]:
     """The networks :func:`check_behavior_network` uses with a factory."""
-    specs = [behavior_network_from_dict(_THREE, behaviors=["a", "b", "c"]),
+    specs = [three_module_network(),
              behavior_network_from_dict(_KHEPERA, behaviors=[m["name"] for m in _KHEPERA["modules"]])]
     specs += [random_behavior_network(12, 10, seed=s) for s in range(2)]
     return specs
