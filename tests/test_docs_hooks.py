@@ -1,4 +1,5 @@
-"""Every hook is documented in docs/plugins.md and exercised by a test (after datasette's
+"""Every hook is documented in docs/plugins.md and really reaches the host: a plugin
+implementing it alone registers its kind, and a shipped plugin uses it (after datasette's
 ``test_docs.py`` / ``test_plugins.py``): cheap checks that keep hooks and docs together."""
 
 from __future__ import annotations
@@ -17,7 +18,6 @@ from bayesarb.plugins import KINDS, PluginHost, reset_host
 
 ROOT = Path(__file__).resolve().parent.parent
 DOC = (ROOT / "docs" / "plugins.md").read_text(encoding="utf-8")
-TEST_DIRS = [ROOT / "tests", ROOT / "docs" / "examples" / "bayesarb-backoff" / "tests"]
 
 
 def hook_names() -> list[str]:
@@ -43,11 +43,29 @@ def test_hook_is_documented(hook: str) -> None:
 
 
 @pytest.mark.parametrize("hook", hook_names())
-def test_hook_is_used_by_some_test(hook: str) -> None:
-    me = Path(__file__).resolve()
-    users = [p for d in TEST_DIRS if d.is_dir() for p in d.glob("test_*.py")
-             if p.resolve() != me and hook in p.read_text(encoding="utf-8")]
-    assert users, f"no test (besides this one) implements {hook}"
+def test_hook_registers_its_kind_and_nothing_else(hook: str) -> None:
+    # a plugin implementing this one hook: its item reaches the host under the hook's kind
+    kind = KINDS[hook]
+
+    def implementation(self: Any, register: Any) -> None:
+        register(f"only-{kind}", object, description="registered through " + hook)
+
+    plugin = type("OnlyThisHook", (), {hook: bayesarb.hookimpl(implementation)})()
+    host = PluginHost(autoload=False)
+    host.register_plugin(plugin, "only-plugin")
+    assert host.problems == []
+    item = host.get(kind, f"only-{kind}")
+    assert item.plugin == "only-plugin" and item.factory is object
+    assert all(f"only-{kind}" not in host.names(other) for other in KINDS.values() if other != kind)
+
+
+@pytest.mark.parametrize("hook", hook_names())
+def test_hook_is_used_by_a_shipped_plugin(hook: str) -> None:
+    # the installed host calls every hook: some shipped plugin registers an item through it
+    host = PluginHost()
+    kind = KINDS[hook]
+    assert host.names(kind), f"no installed plugin registers a {kind} through {hook}"
+    assert all(host.get(kind, name).plugin for name in host.names(kind))
 
 
 class EveryHook:
