@@ -10,11 +10,11 @@ import yaml
 
 from bayesarb.cli import main
 from bayesarb.plugins import PluginHost, reset_host
-from test_maes_hand import DOC as HAND_DOC
+from bayesarb.testing.behaviornet import three_module_document
 
 EXAMPLE = Path(__file__).resolve().parents[1] / "scenarios" / "examples" / "khepera_bn.yaml"
 # the three-module network whose activations tests/test_maes_hand.py works out by hand
-THREE = HAND_DOC
+THREE = three_module_document()
 
 
 @pytest.fixture(autouse=True)

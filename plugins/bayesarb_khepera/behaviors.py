@@ -108,7 +108,7 @@ class FollowLight(Behavior):
             v = self.speed * max_speed
             return MotorCommand(_clip(v, max_speed), _clip(v, max_speed))
         a = self.bearing(light)
-        forward = self.speed * max_speed * max(0.0, math.cos(a))  # math.cos: the same floats as np.cos
+        forward = self.speed * max_speed * max(0.0, math.cos(a))
         turn = max_speed * max(-1.0, min(1.0, self.gain * a / (np.pi / 2)))
         left, right = forward - turn, forward + turn
         scale = max(1.0, abs(left) / max_speed, abs(right) / max_speed)

@@ -1,4 +1,4 @@
-"""The ``kinematic`` world: a numpy 2D arena with walls, cylinders, disc robots on a
+"""The ``kinematic`` world: a 2D arena with walls, cylinders, disc robots on a
 differential drive, exact swept collision detection and a goal light.
 
 See :mod:`bayesarb_kinematic.world` for the model and ``docs/robot-kit.md`` for how the
@@ -21,6 +21,6 @@ def bayesarb_register_worlds(register: Any) -> None:
     register(
         "kinematic",
         KinematicWorld,
-        description="2D numpy arena: walls, cylinders, disc robots, exact swept collisions, goal light",
+        description="2D arena: walls, cylinders, disc robots, exact swept collisions, goal light",
         ray_keywords="include_robots",
     )
