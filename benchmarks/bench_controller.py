@@ -3,7 +3,7 @@ per-piece breakdown, against the reference implementation, and the wall time of
 ``bayesarb compare`` with one and two workers.
 
     .venv/bin/python benchmarks/bench_controller.py [--scenario scenarios/paper.yaml] [--trials 20]
-        [--reference COMMIT] [--no-reference] [--no-frozen] [--compare-trials 60] [--no-compare]
+        [--rounds 3] [--reference COMMIT] [--no-reference] [--no-frozen] [--compare-trials 60] [--no-compare]
 
 A tick is the whole of DESIGN §3: IR and light reads (16 IR rays, 8 light values),
 perception, exact inference and β (proposed arm), the behavior network step, the
@@ -27,8 +27,11 @@ control loop, ``compute_bias``) replaced, so the exact engine is the same in all
   performance work), read from the git history.
 
 Each runs in a subprocess with its files first on ``sys.path``, on the same scenario and
-seeds. Run on an otherwise idle machine: other processes on the cores show up in the
-figures (the ratios, measured in the same run, suffer less).
+seeds. The trees take turns, ``--rounds`` times (the current tree, then each baseline),
+and per tree and arm the fastest round counts, so that a change in the machine's load
+during the run does not favour whichever tree ran first. Run on an otherwise idle
+machine: other processes on the cores show up in the figures (the ratios, measured in
+the same run, suffer less).
 """
 
 from __future__ import annotations
@@ -163,22 +166,26 @@ def reference_tree(commit: str | None, dest: Path) -> Path:
     return dest
 
 
-def measure_reference(commit: str | None, scenario: str, trials: int, repeats: int) -> dict[str, Any] | None:
-    """:func:`measure` on :func:`reference_tree`, in a subprocess; ``None`` if it cannot run."""
-    with tempfile.TemporaryDirectory(prefix="bayesarb-ref-") as tmp:
-        try:
-            root = reference_tree(commit, Path(tmp))
-        except (subprocess.CalledProcessError, FileNotFoundError) as exc:
-            print(f"(no baseline: cannot read {commit or FROZEN}: {exc})")
-            return None
-        env = dict(os.environ, PYTHONPATH=os.pathsep.join([str(root / "framework"), str(root / "plugins")]))
-        cmd = [sys.executable, __file__, "--measure-only", "--scenario", scenario, "--trials", str(trials),
-               "--repeats", str(repeats), "--expect-root", str(root)]
-        proc = subprocess.run(cmd, cwd=REPO, env=env, capture_output=True, text=True)
-        if proc.returncode != 0:
-            print(f"(reference run failed: {proc.stderr.strip()[-400:]})")
-            return None
-        return json.loads(proc.stdout)
+def measure_tree(root: Path, scenario: str, trials: int, repeats: int) -> dict[str, Any] | None:
+    """:func:`measure` on a :func:`reference_tree`, in a subprocess; ``None`` if it fails."""
+    env = dict(os.environ, PYTHONPATH=os.pathsep.join([str(root / "framework"), str(root / "plugins")]))
+    cmd = [sys.executable, __file__, "--measure-only", "--scenario", scenario, "--trials", str(trials),
+           "--repeats", str(repeats), "--expect-root", str(root)]
+    proc = subprocess.run(cmd, cwd=REPO, env=env, capture_output=True, text=True)
+    if proc.returncode != 0:
+        print(f"(baseline run failed: {proc.stderr.strip()[-400:]})")
+        return None
+    return json.loads(proc.stdout)
+
+
+def _keep_best(best: dict[str, Any] | None, new: dict[str, Any] | None) -> dict[str, Any] | None:
+    """Per arm, the faster of two measurements (with its per-piece figures)."""
+    if best is None or new is None:
+        return new if best is None else best
+    arms = {arm: min(best["arms"][arm], new["arms"][arm], key=lambda m: m["seconds"]) for arm in best["arms"]}
+    ticks = sum(a["ticks"] for a in arms.values())
+    seconds = sum(a["seconds"] for a in arms.values())
+    return {"arms": arms, "both": {"ticks": ticks, "seconds": seconds, "ticks_per_s": ticks / seconds}}
 
 
 def timed_compare(scenario: str, trials: int, jobs: int) -> tuple[float, str]:
@@ -203,7 +210,9 @@ def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--scenario", default="scenarios/paper.yaml")
     ap.add_argument("--trials", type=int, default=20, help="seeds per arm for the tick rate (default 20)")
-    ap.add_argument("--repeats", type=int, default=2, help="timed passes; the best counts (default 2)")
+    ap.add_argument("--repeats", type=int, default=1, help="timed passes per round (default 1)")
+    ap.add_argument("--rounds", type=int, default=3,
+                    help="rounds, each measuring every tree in turn; per tree the best counts (default 3)")
     ap.add_argument("--reference", default=REFERENCE_COMMIT, help="commit of the reference implementation")
     ap.add_argument("--no-reference", action="store_true", help="skip the reference run")
     ap.add_argument("--no-frozen", action="store_true", help="skip the frozen copy's run")
@@ -226,16 +235,25 @@ def main() -> int:
 
     print(f"scenario {args.scenario}, {args.trials} seeds per arm, untraced, one core; numpy {numpy.__version__}, "
           f"python {sys.version.split()[0]}")
-    cur = measure(args.scenario, args.trials, args.repeats)
-    bases: dict[str, dict[str, Any]] = {}
-    if not args.no_frozen:
-        frozen = measure_reference(None, args.scenario, args.trials, args.repeats)
-        if frozen is not None:
-            bases["frozen 02cd873"] = frozen
-    if not args.no_reference:
-        ref = measure_reference(args.reference, args.scenario, args.trials, args.repeats)
-        if ref is not None:
-            bases[f"ref {args.reference[:7]}"] = ref
+    # every tree is measured once per round, in turn, so that a change in the machine's
+    # load during the run hits all of them alike; the best of the rounds counts
+    with tempfile.TemporaryDirectory(prefix="bayesarb-ref-") as tmp:
+        roots: dict[str, Path] = {}
+        wanted = ([] if args.no_frozen else [("frozen 02cd873", None)]) + \
+            ([] if args.no_reference else [(f"ref {args.reference[:7]}", args.reference)])
+        for label, commit in wanted:
+            try:
+                roots[label] = reference_tree(commit, Path(tmp) / label.replace(" ", "-"))
+            except (subprocess.CalledProcessError, FileNotFoundError) as exc:
+                print(f"(no {label} baseline: cannot read {commit or FROZEN}: {exc})")
+        cur: dict[str, Any] | None = None
+        found: dict[str, dict[str, Any] | None] = dict.fromkeys(roots)
+        for _ in range(max(1, args.rounds)):
+            cur = _keep_best(cur, measure(args.scenario, args.trials, args.repeats))
+            for label, root in roots.items():
+                found[label] = _keep_best(found[label], measure_tree(root, args.scenario, args.trials, args.repeats))
+    assert cur is not None
+    bases = {label: base for label, base in found.items() if base is not None}
     for label, base in bases.items():
         for arm in cur["arms"]:
             if cur["arms"][arm]["outcomes"] != base["arms"][arm]["outcomes"] or \
