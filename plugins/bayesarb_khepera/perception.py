@@ -196,16 +196,16 @@ class KheperaPerception(Perception):
                                                     else (0.0, 0.0, 0.0, 0.0))
         was_none = 1.0 - surest
         now_left, now_front, now_right, now_rear = now
-        f = self.floor
+        floor = self.floor
         return {
-            "left_object": [f + now_left * was_front, f + now_left * (was_left + was_none + was_right),
-                            f + now_left * was_rear, f + 1.0 - now_left],
-            "right_object": [f + now_right * was_front, f + now_right * (was_right + was_none + was_left),
-                             f + now_right * was_rear, f + 1.0 - now_right],
-            "front_object": [f + now_front * was_left, f + now_front * (was_front + was_none + was_rear),
-                             f + now_front * was_right, f + 1.0 - now_front],
-            "rear_object": [f + now_rear * was_left, f + now_rear * (was_rear + was_none + was_front),
-                            f + now_rear * was_right, f + 1.0 - now_rear],
+            "left_object": [floor + now_left * was_front, floor + now_left * (was_left + was_none + was_right),
+                            floor + now_left * was_rear, floor + 1.0 - now_left],
+            "right_object": [floor + now_right * was_front, floor + now_right * (was_right + was_none + was_left),
+                             floor + now_right * was_rear, floor + 1.0 - now_right],
+            "front_object": [floor + now_front * was_left, floor + now_front * (was_front + was_none + was_rear),
+                             floor + now_front * was_right, floor + 1.0 - now_front],
+            "rear_object": [floor + now_rear * was_left, floor + now_rear * (was_rear + was_none + was_front),
+                            floor + now_rear * was_right, floor + 1.0 - now_rear],
         }
 
 
