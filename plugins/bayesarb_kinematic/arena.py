@@ -1,6 +1,6 @@
 """The scenario's rules that every world simulating it shares: the goal light, the
-obstacles' motions (built, bound and told of bumps), wheel-speed limits and the goal and
-time-out events.
+obstacles' motions (built, bound, asked for their commands with their rays in one query,
+told of bumps), wheel-speed limits and the goal and time-out events.
 
 The kinematic world is the reference model of a scenario's arena; the pybullet world
 simulates the same arena with Bullet's bodies and is checked against it. What is not a
@@ -13,12 +13,13 @@ core under ``framework/`` never imports it.)
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from typing import Any
 
 import numpy as np
 
-from bayesarb.interfaces import BindableMotion, CollisionAwareMotion, Event, Motion
+from bayesarb.interfaces import (BindableMotion, CollisionAwareMotion, Event, Motion, MotorCommand, Pose,
+                                 RaySensingMotion, World)
 from bayesarb.scenario import Layout, Scenario
 
 __all__ = [
@@ -28,6 +29,7 @@ __all__ = [
     "resolve_motions",
     "build_motions",
     "notify_bump",
+    "obstacle_commands",
     "end_of_step",
 ]
 
@@ -122,3 +124,47 @@ def end_of_step(scenario: Scenario, time: float, robot_x: float, robot_y: float,
     if timeout:
         events.append(Event("timeout", time))
     return events, robot_hit or reached or timeout
+
+
+#: ``cast(xs, ys, cosines, sines, ranges)``: distances along rays that see no robot
+BlindCast = Callable[[list[float], list[float], list[float], list[float], list[float]], Sequence[float]]
+
+
+def obstacle_commands(world: World, motions: Sequence[Motion], poses: Sequence[Pose], radii: Sequence[float],
+                      time: float, cast: BlindCast) -> list[MotorCommand]:
+    """Every moving obstacle's command, its motion at ``poses`` on a body of ``radii``.
+
+    The rays of every :class:`RaySensingMotion` (from its body's rim, at the angles it
+    asks for) go to the world in one ``cast``, blind to robots; any other motion chooses
+    through ``motion.command(pose, world, time)``.
+    """
+    requests = [motion.rim_rays(pose) if isinstance(motion, RaySensingMotion) else None
+                for motion, pose in zip(motions, poses)]
+    xs: list[float] = []
+    ys: list[float] = []
+    cosines: list[float] = []
+    sines: list[float] = []
+    ranges: list[float] = []
+    ends: list[int] = []
+    cos, sin = math.cos, math.sin
+    for pose, radius, request in zip(poses, radii, requests):
+        if request is not None:
+            offsets, max_range = request
+            for offset in np.asarray(offsets, dtype=float).tolist():
+                c, s = cos(pose.heading + offset), sin(pose.heading + offset)
+                xs.append(pose.x + radius * c)
+                ys.append(pose.y + radius * s)
+                cosines.append(c)
+                sines.append(s)
+            ranges += [float(max_range)] * (len(xs) - len(ranges))
+        ends.append(len(xs))
+    found = cast(xs, ys, cosines, sines, ranges) if xs else []
+    commands = []
+    start = 0
+    for motion, pose, request, end in zip(motions, poses, requests, ends):
+        if isinstance(motion, RaySensingMotion):
+            commands.append(motion.command_from_rays(pose, None if request is None else found[start:end], time))
+        else:
+            commands.append(motion.command(pose, world, time))
+        start = end
+    return commands

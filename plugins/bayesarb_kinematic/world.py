@@ -30,7 +30,8 @@ Rays
     one or two), then solves each ray against those of them whose boxes meet its own, in
     closed form. :meth:`KinematicWorld.static_ray_distances` leaves every robot out
     (:class:`~bayesarb.interfaces.RobotBlindRays`). The moving obstacles' rays
-    (:class:`~bayesarb.interfaces.RaySensingMotion`) are cast in one query per step.
+    (:class:`~bayesarb.interfaces.RaySensingMotion`) are cast in one query per step
+    (:func:`bayesarb_kinematic.arena.obstacle_commands`).
 
 Numbers
     A scenario has a handful of bodies: the per-step work (the free arcs, the broad
@@ -52,7 +53,7 @@ from collections.abc import Sequence
 import numpy as np
 
 from bayesarb.errors import UnknownNameError
-from bayesarb.interfaces import Event, MotorCommand, Observation, Pose, RaySensingMotion, World
+from bayesarb.interfaces import Event, MotorCommand, Observation, Pose, World
 from bayesarb.scenario import Layout, Scenario, sample_layout
 
 from . import arena
@@ -132,7 +133,6 @@ class KinematicWorld(World):
         self._radius = np.array(self._radii, dtype=float)
         self._caps = [self.max_speed, *(max(m.speed, self.max_speed) for m in layout.moving)]
         self._motions = arena.build_motions(s, self._motion_items, layout, int(seed), self.wheel_distance, self.dt)
-        self._ray_sensing = [isinstance(m, RaySensingMotion) for m in self._motions]
         self._steps = 0
         self.time = 0.0
         self._done = False
@@ -140,7 +140,8 @@ class KinematicWorld(World):
 
     def step(self, command: MotorCommand) -> tuple[Observation, list[Event]]:
         poses = self._poses()
-        commands = [command, *self._obstacle_commands(poses)]
+        commands = [command, *arena.obstacle_commands(self, self._motions, poses[1:], self._radii[1:], self.time,
+                                                      self._blind_cast)]
         wheels = [(arena.clip_wheel(c.left, cap), arena.clip_wheel(c.right, cap))
                   for c, cap in zip(commands, self._caps)]
         contacts = self._advance(wheels, poses, *self._within_reach(wheels, poses))
@@ -165,42 +166,6 @@ class KinematicWorld(World):
         if self._done:
             obs = Observation(obs.time, obs.robot, obs.obstacles, done=True)
         return obs, events
-
-    def _obstacle_commands(self, poses: list[Pose]) -> list[MotorCommand]:
-        """Every moving obstacle's command at ``poses``; the rays of all the
-        :class:`~bayesarb.interfaces.RaySensingMotion` ones are cast in one query, from
-        each body's rim, blind to robots."""
-        now = self.time
-        requests = [motion.rim_rays(pose) if sensing else None
-                    for motion, pose, sensing in zip(self._motions, poses[1:], self._ray_sensing)]
-        xs: list[float] = []
-        ys: list[float] = []
-        cosines: list[float] = []
-        sines: list[float] = []
-        ranges: list[float] = []
-        ends: list[int] = []
-        cos, sin = math.cos, math.sin
-        for pose, radius, request in zip(poses[1:], self._radii[1:], requests):
-            if request is not None:
-                offsets, max_range = request
-                for offset in offsets.tolist():
-                    c, sn = cos(pose.heading + offset), sin(pose.heading + offset)
-                    xs.append(pose.x + radius * c)
-                    ys.append(pose.y + radius * sn)
-                    cosines.append(c)
-                    sines.append(sn)
-                ranges += [float(max_range)] * len(offsets)
-            ends.append(len(xs))
-        found = self._cast(xs, ys, cosines, sines, ranges, None) if xs else []
-        commands = []
-        start = 0
-        for motion, pose, sensing, request, end in zip(self._motions, poses[1:], self._ray_sensing, requests, ends):
-            if sensing:
-                commands.append(motion.command_from_rays(pose, None if request is None else found[start:end], now))
-            else:
-                commands.append(motion.command(pose, self, now))
-            start = end
-        return commands
 
     # -- integration -----------------------------------------------------------------
     def _within_reach(self, wheels: list[tuple[float, float]], poses: list[Pose]) -> tuple[bool, bool, bool]:
@@ -346,6 +311,11 @@ class KinematicWorld(World):
     def static_ray_distances(self, origins: np.ndarray, angles: np.ndarray, max_range: float) -> np.ndarray:
         """:meth:`ray_distances` against walls and cylinders only (no robot)."""
         return self.ray_distances(origins, angles, max_range, exclude="", include_robots=False)
+
+    def _blind_cast(self, xs: list[float], ys: list[float], cosines: list[float], sines: list[float],
+                    ranges: list[float]) -> list[float]:
+        """:meth:`_cast` with every robot left out (the obstacles' own rays)."""
+        return self._cast(xs, ys, cosines, sines, ranges, None)
 
     def _cast(self, xs: Sequence[float], ys: Sequence[float], cosines: Sequence[float], sines: Sequence[float],
               ranges: Sequence[float], exclude: str | None) -> list[float]:

@@ -23,7 +23,8 @@ Driving
 Steps
     ``physics_step`` (default ``control_step / 10``) is rounded so that a whole number of
     physics steps makes one control step. Obstacles choose their command once per control
-    step (``motion.command(pose, world, time)``), the robot's command is held for the step.
+    step (:func:`bayesarb_kinematic.arena.obstacle_commands`: the rays of the sensing ones in
+    one ``rayTestBatch``), the robot's command is held for the step.
 
 Collisions
     After every physics step, a contact point whose normal force is positive (the solver
@@ -423,10 +424,10 @@ class PybulletWorld(World):
         self._check_open()
         c = self._client
         robot = self._robot
-        wheels = [(command.left, command.right)]
-        for m in self._obstacles:
-            cmd = m.motion.command(Pose(m.x, m.y, m.heading), self, self.time)
-            wheels.append((cmd.left, cmd.right))
+        commands = [command, *arena.obstacle_commands(
+            self, [m.motion for m in self._obstacles], [Pose(m.x, m.y, m.heading) for m in self._obstacles],
+            [m.radius for m in self._obstacles], self.time, self._blind_cast)]
+        wheels = [(cmd.left, cmd.right) for cmd in commands]
         for m, (left, right) in zip(self._movers, wheels):
             m.left = arena.clip_wheel(left, m.cap)
             m.right = arena.clip_wheel(right, m.cap)
@@ -603,19 +604,30 @@ class PybulletWorld(World):
             return np.zeros(0)
         ox, oy = origins[:, 0].tolist(), origins[:, 1].tolist()
         cos, sin = np.cos(angles).tolist(), np.sin(angles).tolist()
-        out = self._cast(ox, oy, cos, sin, float(max_range), mask, RAY_BACKSTEP)
-        # Bullet's ray misses a convex shape it starts inside; the kinematic world says 0
+        out = self._distances(ox, oy, cos, sin, float(max_range), mask, exclude if include_robots else None)
+        return np.array([d if d <= max_range else math.inf for d in out])
+
+    def _blind_cast(self, xs: list[float], ys: list[float], cosines: list[float], sines: list[float],
+                    ranges: list[float]) -> list[float]:
+        """The obstacles' own rays in one ``rayTestBatch``: every robot left out, each ray
+        cut at its own range (the first hit along a ray does not depend on how far it reaches)."""
+        self._check_open()
+        out = self._distances(xs, ys, cosines, sines, max(ranges), _STATIC_GROUP, None)
+        return [d if d <= r else math.inf for d, r in zip(out, ranges)]
+
+    def _distances(self, ox: list[float], oy: list[float], cos: list[float], sin: list[float], max_range: float,
+                   mask: int, exclude: str | None) -> list[float]:
+        """:meth:`_cast`, and 0 for an origin inside a cylinder or (unless ``exclude`` is
+        ``None``) a robot other than the one it names: Bullet's ray misses a convex shape
+        it starts inside; the kinematic world says 0."""
+        out = self._cast(ox, oy, cos, sin, max_range, mask, RAY_BACKSTEP)
         discs = [(c.x, c.y, c.radius * c.radius) for c in self.layout.cylinders]  # type: ignore[union-attr]
-        if include_robots:
+        if exclude is not None:
             discs += [(m.x, m.y, m.radius * m.radius) for m in self._movers if m.name != exclude]
-        for i in range(n):
-            x, y = ox[i], oy[i]
-            for cx, cy, r2 in discs:
-                if (x - cx) ** 2 + (y - cy) ** 2 <= r2:
-                    out[i] = 0.0
-                    break
-        result = np.array(out)
-        return np.where(result <= max_range, result, np.inf)
+        for i, (x, y) in enumerate(zip(ox, oy)):
+            if any((x - cx) ** 2 + (y - cy) ** 2 <= r2 for cx, cy, r2 in discs):
+                out[i] = 0.0
+        return out
 
     def static_ray_distances(self, origins: np.ndarray, angles: np.ndarray, max_range: float) -> np.ndarray:
         """:meth:`ray_distances` against walls and cylinders only (no robot)."""
