@@ -30,6 +30,7 @@ __all__ = [
     "build_motions",
     "notify_bump",
     "obstacle_commands",
+    "ray_sensing",
     "end_of_step",
 ]
 
@@ -130,16 +131,22 @@ def end_of_step(scenario: Scenario, time: float, robot_x: float, robot_y: float,
 BlindCast = Callable[[list[float], list[float], list[float], list[float], list[float]], Sequence[float]]
 
 
-def obstacle_commands(world: World, motions: Sequence[Motion], poses: Sequence[Pose], radii: Sequence[float],
-                      time: float, cast: BlindCast) -> list[MotorCommand]:
+def ray_sensing(motions: Sequence[Motion]) -> list[bool]:
+    """Which of ``motions`` are :class:`RaySensingMotion`: checked once per episode (an
+    ``isinstance`` against a Protocol costs microseconds), for :func:`obstacle_commands`."""
+    return [isinstance(motion, RaySensingMotion) for motion in motions]
+
+
+def obstacle_commands(world: World, motions: Sequence[Motion], sensing: Sequence[bool], poses: Sequence[Pose],
+                      radii: Sequence[float], time: float, cast: BlindCast) -> list[MotorCommand]:
     """Every moving obstacle's command, its motion at ``poses`` on a body of ``radii``.
 
-    The rays of every :class:`RaySensingMotion` (from its body's rim, at the angles it
-    asks for) go to the world in one ``cast``, blind to robots; any other motion chooses
-    through ``motion.command(pose, world, time)``.
+    The rays of every :class:`RaySensingMotion` (``sensing``, from :func:`ray_sensing`:
+    from its body's rim, at the angles it asks for) go to the world in one ``cast``,
+    blind to robots; any other motion chooses through ``motion.command(pose, world, time)``.
     """
-    requests = [motion.rim_rays(pose) if isinstance(motion, RaySensingMotion) else None
-                for motion, pose in zip(motions, poses)]
+    requests = [motion.rim_rays(pose) if senses else None  # type: ignore[attr-defined]
+                for motion, pose, senses in zip(motions, poses, sensing)]
     xs: list[float] = []
     ys: list[float] = []
     cosines: list[float] = []
@@ -161,9 +168,10 @@ def obstacle_commands(world: World, motions: Sequence[Motion], poses: Sequence[P
     found = cast(xs, ys, cosines, sines, ranges) if xs else []
     commands = []
     start = 0
-    for motion, pose, request, end in zip(motions, poses, requests, ends):
-        if isinstance(motion, RaySensingMotion):
-            commands.append(motion.command_from_rays(pose, None if request is None else found[start:end], time))
+    for motion, pose, senses, request, end in zip(motions, poses, sensing, requests, ends):
+        if senses:
+            commands.append(motion.command_from_rays(  # type: ignore[attr-defined]
+                pose, None if request is None else found[start:end], time))
         else:
             commands.append(motion.command(pose, world, time))
         start = end

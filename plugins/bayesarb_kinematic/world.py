@@ -133,6 +133,7 @@ class KinematicWorld(World):
         self._radius = np.array(self._radii, dtype=float)
         self._caps = [self.max_speed, *(max(m.speed, self.max_speed) for m in layout.moving)]
         self._motions = arena.build_motions(s, self._motion_items, layout, int(seed), self.wheel_distance, self.dt)
+        self._ray_sensing = arena.ray_sensing(self._motions)
         self._steps = 0
         self.time = 0.0
         self._done = False
@@ -140,8 +141,8 @@ class KinematicWorld(World):
 
     def step(self, command: MotorCommand) -> tuple[Observation, list[Event]]:
         poses = self._poses()
-        commands = [command, *arena.obstacle_commands(self, self._motions, poses[1:], self._radii[1:], self.time,
-                                                      self._blind_cast)]
+        commands = [command, *arena.obstacle_commands(self, self._motions, self._ray_sensing, poses[1:],
+                                                      self._radii[1:], self.time, self._blind_cast)]
         wheels = [(arena.clip_wheel(c.left, cap), arena.clip_wheel(c.right, cap))
                   for c, cap in zip(commands, self._caps)]
         contacts = self._advance(wheels, poses, *self._within_reach(wheels, poses))

@@ -368,6 +368,8 @@ class PybulletWorld(World):
             mover.motion = motion
             self._obstacles.append(mover)
         self._movers = [self._robot, *self._obstacles]
+        self._motions = motions
+        self._ray_sensing = arena.ray_sensing(motions)
         self._by_body = {m.body: m for m in self._movers}
         self._by_name = {m.name: m for m in self._movers}
         self.body_names = [m.name for m in self._movers]
@@ -425,7 +427,7 @@ class PybulletWorld(World):
         c = self._client
         robot = self._robot
         commands = [command, *arena.obstacle_commands(
-            self, [m.motion for m in self._obstacles], [Pose(m.x, m.y, m.heading) for m in self._obstacles],
+            self, self._motions, self._ray_sensing, [Pose(m.x, m.y, m.heading) for m in self._obstacles],
             [m.radius for m in self._obstacles], self.time, self._blind_cast)]
         wheels = [(cmd.left, cmd.right) for cmd in commands]
         for m, (left, right) in zip(self._movers, wheels):
