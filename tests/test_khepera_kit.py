@@ -11,7 +11,7 @@ from hypothesis import strategies as st
 
 from bayesarb.bayesnet import Evidence
 from bayesarb.errors import InputError, UnknownNameError
-from bayesarb.interfaces import MotorCommand
+from bayesarb.interfaces import MotorCommand, Pose
 from bayesarb.plugins import get_host
 from bayesarb.testing.world import arena_scenario
 from bayesarb_khepera import EVIDENCE_NODES, PROPOSITIONS, SENSOR_ANGLES_DEG, ir_response
@@ -82,6 +82,39 @@ def test_ir_at_contact_reads_about_full_scale():
     ir = sensor("ir", noise=0.0)
     r = ir.read(facing_east_wall(0.0), np.random.default_rng(0))
     assert r[2] > 1000 and r[3] > 1000
+
+
+class _WallAhead:
+    """A bare world (no robot radius, no light): one wall at x = 1, the robot at
+    (0.94, 0.5) facing it. Rays report their distance to the wall."""
+
+    robot_pose = Pose(0.94, 0.5, 0.0)
+
+    def ray_distances(self, origins, angles, max_range, exclude="robot"):
+        out = []
+        for (x, _), a in zip(np.asarray(origins), np.asarray(angles)):
+            d = (1.0 - x) / math.cos(a) if math.cos(a) > 0 else math.inf
+            out.append(d if d <= max_range else math.inf)
+        return np.array(out)
+
+
+def test_sensors_check_what_the_world_offers():
+    from bayesarb.errors import PluginError
+    from bayesarb.interfaces import LightField, RobotBlindRays, RobotBody
+
+    world = _WallAhead()
+    # no RobotBody: the sensors sit on the Khepera II's 35 mm rim, so sensor 2 (10° left)
+    # is 0.06 - 0.035 cos(10°) short of the wall; its two rays point 7.5° either side of
+    # its axis, the nearer at 2.5° from the wall's normal
+    ir = sensor("ir", noise=0.0)
+    nearest = (0.06 - R * math.cos(math.radians(10))) / math.cos(math.radians(10 - 7.5))
+    assert ir.distances(world)[2] == pytest.approx(nearest, rel=1e-9)
+    # no LightField: the light sensor says what is missing, once, when it meets the world
+    with pytest.raises(PluginError, match="LightField"):
+        sensor("light", noise=0.0).read(world, np.random.default_rng(0))
+    kinematic = facing_east_wall(0.01)
+    assert all(isinstance(kinematic, cap) for cap in (RobotBody, RobotBlindRays, LightField))
+    assert not any(isinstance(world, cap) for cap in (RobotBody, RobotBlindRays, LightField))
 
 
 @given(noise=st.floats(0.0, 0.2), seed=st.integers(0, 2**32 - 1), model=st.sampled_from(["uniform", "gaussian"]),
