@@ -28,13 +28,14 @@ import numpy as np
 from bayesarb.interfaces import Motion, MotorCommand, Pose, RobotBlindRays, World
 
 from ._params import build
+from .sensors import KHEPERA_RADIUS
 
 __all__ = ["Wander", "Waypoints", "Straight", "Still", "make_motion"]
 
 
-#: the Khepera II's body radius (m), wheel distance (m) and a 10 Hz control step (s):
+#: the Khepera II's wheel distance (m) and a 10 Hz control step (s): with its radius,
 #: what a motion assumes until a world binds it to its body
-_KHEPERA_RADIUS, _KHEPERA_WHEEL_DISTANCE, _DEFAULT_DT = 0.035, 0.053, 0.1
+_KHEPERA_WHEEL_DISTANCE, _DEFAULT_DT = 0.053, 0.1
 #: rad: a turn in place toward a target heading ends within this of it
 _HEADING_TOLERANCE = 1e-3
 #: m/s: wheel speeds are scaled by the speed limit; below this it counts as standing
@@ -51,7 +52,7 @@ class _Driving(Motion):
             raise ValueError(f"speed must be >= 0, got {speed!r}")
         self.speed = float(speed)
         self.body = ""
-        self.radius = _KHEPERA_RADIUS
+        self.radius = KHEPERA_RADIUS
         self.wheel_distance = _KHEPERA_WHEEL_DISTANCE
         self.dt = _DEFAULT_DT
         self.rng = np.random.default_rng(0)
@@ -67,7 +68,7 @@ class _Driving(Motion):
     def notify_collision(self, other: str) -> None:
         """The world reports a bump; by default nothing changes."""
 
-    def _rays(self, world: World, pose: Pose, offsets: np.ndarray, max_range: float) -> np.ndarray:
+    def _rays(self, world: World, pose: Pose, offsets: np.ndarray, max_range: float) -> list[float]:
         """Distances along rays from the body's rim at ``offsets`` from its heading (each
         ray points the way its origin sits), blind to robots where the world allows it."""
         if world is not self._world:  # check the capability once per world
@@ -77,8 +78,8 @@ class _Driving(Motion):
         origins[:, 0] = pose.x + self.radius * np.cos(angles)
         origins[:, 1] = pose.y + self.radius * np.sin(angles)
         if self._robot_blind:
-            return world.static_ray_distances(origins, angles, max_range)  # type: ignore[attr-defined]
-        return world.ray_distances(origins, angles, max_range, exclude=self.body or "robot")
+            return world.static_ray_distances(origins, angles, max_range).tolist()  # type: ignore[attr-defined]
+        return world.ray_distances(origins, angles, max_range, exclude=self.body or "robot").tolist()
 
     def _spin(self, rate: float) -> MotorCommand:
         """Rotate in place at ``rate`` rad/s, limited to what the wheels allow at ``speed``."""
