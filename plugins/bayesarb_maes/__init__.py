@@ -2,7 +2,7 @@
 the paper's bias β), ``maes-fixed-ties`` (the same with ties always broken the same way,
 for the ``baseline-tiebreak`` arm) and ``min-cho`` (the paper's equations 1–5 read literally).
 
-The numerical code (numpy, scipy.sparse) is imported only when a network is built, so
+The numerical code (numpy) is imported only when a network is built, so
 loading this plugin at start-up costs nothing.
 """
 
