@@ -24,12 +24,19 @@ from bayesarb.bayesnet import BayesianNetwork, Evidence, EvidenceBatch
 from bayesarb.errors import EvidenceError, ImpossibleEvidenceError, InputError, UnknownNameError
 from bayesarb.interfaces import InferenceEngine
 
+from ._circuit import Circuit, TooLarge, compile_circuit
 from ._junction import Program, Structure, build_structure, compile_program
 
-__all__ = ["ExactEngine", "Plan", "TINY"]
+__all__ = ["ExactEngine", "Plan", "TINY", "COMPILED", "JUNCTION_TREE"]
+
+#: The two paths a query can take (``metadata["path"]``).
+COMPILED, JUNCTION_TREE = "compiled circuit", "junction tree"
 
 #: Batches run in chunks of this many rows.
 CHUNK = 1024
+
+#: Default ``circuit_limit``: the most constant-table entries a compiled circuit may hold.
+CIRCUIT_LIMIT = 2**18
 
 #: Below this P(evidence) a row is recomputed in the rescaled (underflow-safe) mode.
 TINY = 1e-250
@@ -77,6 +84,19 @@ def _execute(program: Program, compiled: list[tuple[Any, ...]], lams: list[np.nd
     return vals, zero
 
 
+#: Merge limits of the junction trees a pattern's circuit is compiled on (besides the
+#: engine's own ``merge_limit``): larger cliques mean fewer array operations.
+CIRCUIT_MERGES = (4096, 16384, 65536)
+
+#: One array operation costs about as much as this many table entries (numpy's call
+#: overhead against the arithmetic): the measure by which circuits are compared.
+OP_ENTRIES = 4000
+
+
+def _circuit_cost(circ: Circuit) -> int:
+    return OP_ENTRIES * circ.info["array_ops"] + circ.info["table_entries"]
+
+
 class Plan:
     """Everything fixed for one evidence pattern: which nodes have hard and which soft
     evidence. Built once per engine and pattern, then reused by every query."""
@@ -92,6 +112,26 @@ class Plan:
         self.hard_vars = tuple(idx[n] for n in self.hard_names)
         self.soft_vars = tuple(idx[n] for n in self.soft_names)
         self.program = compile_program(st, self.hard_vars + self.soft_vars)
+        #: the compiled circuit of this pattern, or ``None`` (then the junction tree
+        #: answers every query); ``why_not`` says why there is none
+        self.circuit: Circuit | None = None
+        self.why_not = "disabled (compiled=False)"
+        if engine.compiled:
+            # the cheapest circuit over the junction trees of a few merge limits: an array
+            # operation costs about as much as OP_ENTRIES table entries
+            for tree in engine.circuit_structures():
+                try:
+                    circ = compile_circuit(tree, self.hard_vars + self.soft_vars, engine.circuit_limit,
+                                           self.hard_vars)
+                except TooLarge as exc:
+                    self.why_not = str(exc)
+                    continue
+                if self.circuit is None or _circuit_cost(circ) < _circuit_cost(self.circuit):
+                    self.circuit = circ
+            if self.circuit is not None:
+                self.why_not = ""
+        #: which path answered the last query
+        self.last_path = COMPILED if self.circuit is not None else JUNCTION_TREE
         self.compiled = []
         for s in self.program.steps:
             plain = len(s.refs) == 1 and s.shapes[0][:-1] == tuple(k for k in s.shapes[0][:-1] if k != 1) \
@@ -132,6 +172,23 @@ class Plan:
         for i, k in enumerate(ks):
             groups.setdefault(k, []).append(i)
         self._soft_groups = tuple((len(pos), k, tuple(pos)) for k, pos in groups.items())
+        if self.circuit is not None:
+            circ = self.circuit
+            rows = {v: (a, b) for v, a, b in circ.node_rows}
+            # hard-evidence nodes come out as their one-hot λ, copied from the λ buffer
+            # into rows after the circuit's own
+            dest, src = [], []
+            end = circ.n_rows
+            for v, a, b in circ.lam_rows:
+                if v in self.hard_vars:
+                    rows[v] = (end, end + b - a)
+                    dest += range(end, end + b - a)
+                    src += range(a, b)
+                    end += b - a
+            self._p_rows = end
+            self._hard_dest = np.array(dest, dtype=np.intp)
+            self._hard_src = np.array(src, dtype=np.intp)
+            self._circuit_rows = [(n.name, *rows[i]) for i, n in enumerate(model.nodes)]
 
     @property
     def info(self) -> dict[str, Any]:
@@ -141,10 +198,44 @@ class Plan:
             "soft": list(self.soft_names),
             "flops_per_row": self.program.flops_per_row,
             **self.program.info,
+            "compiled": self.circuit is not None,
+            "circuit": dict(self.circuit.info) if self.circuit is not None else {"refused": self.why_not},
         }
+
+    def _evaluate(self, lams: list[np.ndarray], single: bool = False) -> np.ndarray | None:
+        """The compiled circuit's posteriors stacked ``(rows, n)``, or ``None`` when some
+        row's P(evidence) is below :data:`TINY` (zero or underflowing: the junction tree,
+        with its rescaled mode, answers those)."""
+        assert self.circuit is not None
+        lam = np.concatenate(lams) if len(lams) > 1 else lams[0]
+        if single:
+            lam = lam[:, 0]
+        u, f = self.circuit.run(lam)
+        if not f.min() > TINY:
+            return None
+        if not self._hard_dest.size:
+            return u / f
+        p = np.empty((self._p_rows,) + u.shape[1:])
+        np.divide(u, f, out=p[:u.shape[0]])
+        p[self._hard_dest] = lam[self._hard_src]
+        return p
 
     # -- single query --------------------------------------------------------------
     def single(self, hard: Mapping[str, Any], soft: Mapping[str, Any]) -> dict[str, np.ndarray]:
+        lams = self._single_lams(hard, soft)
+        if self.circuit is not None:
+            q = self._evaluate(lams, True)
+            if q is not None:
+                self.last_path = COMPILED
+                return {name: q[a:b] for name, a, b in self._circuit_rows}
+        self.last_path = JUNCTION_TREE
+        p = self._run(lams, 1)
+        if p is None:
+            raise self._impossible_single(hard, soft)
+        return {name: p[a:b, 0] for name, a, b in self.node_rows}
+
+    def _single_lams(self, hard: Mapping[str, Any], soft: Mapping[str, Any]) -> list[np.ndarray]:
+        """The λ of one query, checked: ``(k, 1)`` per evidence node, hard then soft."""
         lams: list[np.ndarray] = []
         for name, smap, cols in zip(self.hard_names, self._state_maps, self._hard_cols):
             state = hard[name]
@@ -182,10 +273,7 @@ class Plan:
                     for i, lam in zip(pos, (arr / peak)[:, :, None]):
                         scaled[i] = lam
                 lams.extend(scaled)
-        p = self._run(lams, 1)
-        if p is None:
-            raise self._impossible_single(hard, soft)
-        return {name: p[a:b, 0] for name, a, b in self.node_rows}
+        return lams
 
     def _soft_error(self, vecs: Sequence[Any]) -> None:
         for name, vec in zip(self.soft_names, vecs):
@@ -252,6 +340,20 @@ class Plan:
         return (f"the evidence has probability zero under network '{self.model.name}' in "
                 f"{rows.size} of {n} row(s): {shown}; no posterior exists for them")
 
+    def _evaluate_chunked(self, lams: list[np.ndarray], n: int) -> np.ndarray | None:
+        if n <= CHUNK:
+            return self._evaluate(lams)
+        out = None
+        for lo in range(0, n, CHUNK):  # chunks keep the intermediate tables in cache
+            hi = min(n, lo + CHUNK)
+            q = self._evaluate([lam[:, lo:hi] for lam in lams])
+            if q is None:
+                return None
+            if out is None:
+                out = np.empty((q.shape[0], n))
+            out[:, lo:hi] = q
+        return out
+
     # -- batch ---------------------------------------------------------------------
     def batch(self, batch: EvidenceBatch) -> dict[str, np.ndarray]:
         n = int(batch.size)
@@ -291,6 +393,12 @@ class Plan:
                     f"soft evidence on '{name}' is all zero (no state possible) in row(s) "
                     f"{', '.join(map(str, bad[:20].tolist()))}")
             lams.append(np.ascontiguousarray((arr / peak[:, None]).T))
+        if self.circuit is not None:
+            q = self._evaluate_chunked(lams, n)
+            if q is not None:
+                self.last_path = COMPILED
+                return {name: q[a:b].T for name, a, b in self._circuit_rows}
+        self.last_path = JUNCTION_TREE
         if n <= CHUNK:
             p = self._run(lams, n, 0, n)
         else:
@@ -314,12 +422,18 @@ class ExactEngine(InferenceEngine):
             (default 2**24 entries).
         cache: reuse the compiled plan of an evidence pattern (default ``True``;
             ``False`` recompiles on every query, which only benchmarks want).
+        compiled: answer through the pattern's compiled circuit (the network
+            polynomial and its derivatives, :mod:`bayesarb_exact._circuit`) when it
+            has one (default ``True``); ``False`` always uses the junction tree.
+        circuit_limit: a pattern gets a circuit only when its constant tables hold at
+            most this many entries in all (default 2**18); larger ones, and queries
+            whose P(evidence) is below :data:`TINY`, go to the junction tree.
     """
 
     name = "exact"
     exact = True
 
-    _OPTIONS = ("merge_limit", "max_clique", "cache")
+    _OPTIONS = ("merge_limit", "max_clique", "cache", "compiled", "circuit_limit")
 
     def __init__(self, model: BayesianNetwork, **options: Any) -> None:
         unknown = sorted(set(options) - set(self._OPTIONS))
@@ -329,9 +443,26 @@ class ExactEngine(InferenceEngine):
         self.merge_limit = int(options.get("merge_limit", 1024))
         self.max_clique = int(options.get("max_clique", 2**24))
         self.cache = bool(options.get("cache", True))
+        self.compiled = bool(options.get("compiled", True))
+        self.circuit_limit = int(options.get("circuit_limit", CIRCUIT_LIMIT))
+        self._last: Plan | None = None
+        self._trees: list[Structure] | None = None
         self.structure: Structure = build_structure(model, self.merge_limit, self.max_clique)
         self._plans: dict[tuple[frozenset[str], frozenset[str]], Plan] = {}
         self._alias: dict[tuple[tuple[str, ...], tuple[str, ...]], Plan] = {}
+
+    def circuit_structures(self) -> list[Structure]:
+        """The junction trees compiled circuits are built on (the engine's own, and its
+        model's at the larger merge limits of :data:`CIRCUIT_MERGES`), built once."""
+        if self._trees is None:
+            trees = [self.structure]
+            for limit in CIRCUIT_MERGES:
+                if limit > self.merge_limit:
+                    tree = build_structure(self.model, limit, self.max_clique)
+                    if all(tree.cliques != t.cliques for t in trees):
+                        trees.append(tree)
+            self._trees = trees
+        return self._trees
 
     # -- plans ---------------------------------------------------------------------
     def plan(self, hard: Sequence[str] = (), soft: Sequence[str] = ()) -> Plan:
@@ -380,6 +511,7 @@ class ExactEngine(InferenceEngine):
             plan = self.plan(key[0], key[1])
             if self.cache:
                 self._alias[key] = plan
+        self._last = plan
         return plan.single(hard, soft)
 
     def posteriors_batch(self, batch: EvidenceBatch) -> dict[str, np.ndarray]:
@@ -390,4 +522,14 @@ class ExactEngine(InferenceEngine):
         """
         if not isinstance(batch, EvidenceBatch):
             raise InputError(f"posteriors_batch needs an EvidenceBatch, got {type(batch).__name__}")
-        return self.plan_for(batch).batch(batch)
+        plan = self.plan_for(batch)
+        self._last = plan
+        return plan.batch(batch)
+
+    @property
+    def metadata(self) -> dict[str, Any]:
+        """Name, exactness and options, and which path answered the last query:
+        ``"path"`` is ``"compiled circuit"`` or ``"junction tree"`` (``None`` before any)."""
+        last = self._last
+        return {**super().metadata, "compiled": self.compiled, "circuit_limit": self.circuit_limit,
+                "path": None if last is None else last.last_path}

@@ -1,0 +1,445 @@
+"""The compiled path: the network polynomial of one evidence pattern as a jointree
+arithmetic circuit, evaluated forward (the polynomial's value, P(evidence)) and
+backward (its partial derivatives, hence every marginal) in a few dense array
+operations.
+
+The network polynomial (Darwiche 2003) is
+
+    f(λ) = Σ_x  Π_v θ(x_v | x_parents(v))  Π_e λ_e(x_e),
+
+with one indicator vector λ_e per evidence node (one-hot for hard evidence, the
+likelihood for soft evidence; λ ≡ 1 on the other nodes). f is P(evidence), and since f
+is multilinear, λ_e(x) ∂f/∂λ_e(x) = P(e = x, evidence) for an evidence node, and the
+derivative with respect to a hidden node's indicator gives its joint likewise.
+
+The circuit factors f along the engine's junction tree, re-rooted per pattern at a
+clique holding evidence. A clique is *dynamic* when its subtree holds evidence; every
+other clique hangs off a dynamic one in a constant subtree, which is folded at compile
+time into its host's constant tables. A dynamic clique ``c`` with separator ``S`` to
+its parent has a dynamic factor ``D_c`` over ``Q_c`` (the product of the λ of the
+evidence nodes homed there and the messages of its dynamic children), and
+
+* forward:  μ_c = W_c @ D_c,  W_c[S, Q] the clique's constants summed over the rest
+  (at the root, S is empty and W_root @ D_root is f itself);
+* backward: G_c = ∂f/∂D_c = W_cᵀ @ ν_c, with ν_c = ∂f/∂μ_c from the parent; then
+  B_c = G_c ∘ D_c is the joint P(Q_c, evidence), whose 0/1 row sums (one matmul) give
+  the marginals of the nodes of Q_c and, per dynamic child k, μ_k ∘ ν_k, from which
+  ν_k = (μ_k ∘ ν_k) / μ_k (a ratio of zero is zero: μ_k is a factor of B_c);
+* nodes that no Q holds (hidden ones inside a clique or a constant subtree) are read
+  from Z_c = ν_c ⊗ D_c, the clique's joint over S ∪ Q, by one more matmul with their
+  compile-time tables.
+
+Everything is batch-last (``(..., n)`` for n evidence rows), so one plan serves single
+queries and batches alike.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from typing import Any
+
+import numpy as np
+
+from ._junction import Structure, Vars
+
+__all__ = ["Circuit", "compile_circuit"]
+
+#: Largest number of distinct variables in one compile-time contraction (np.einsum's
+#: limit); a pattern that needs more is left to the junction tree.
+_MAX_LABELS = 52
+#: A message entry below this is treated as this when dividing (see ``run``).
+_FLOOR = 1e-300
+#: A dynamic child's separator with at most this many entries is read by the clique's
+#: row matmul; a larger one is summed out of B (one reduction, no table).
+_SEP_ROWS = 8
+#: At most this many cliques are tried as the circuit's root.
+_ROOTS = 40
+
+
+class TooLarge(Exception):
+    """The pattern's circuit exceeds a limit; the junction tree answers instead."""
+
+
+def _contract(factors: Sequence[tuple[np.ndarray, Vars]], out: Sequence[int]) -> np.ndarray:
+    """Multiply constant factors and sum to the axes ``out`` (labels may repeat a
+    variable only through :func:`_matrix`)."""
+    labels: dict[int, int] = {}
+    ops: list[Any] = []
+    for arr, vs in factors:
+        for v in vs:
+            labels.setdefault(v, len(labels))
+        ops += [arr, [labels[v] for v in vs]]
+    for v in out:
+        labels.setdefault(v, len(labels))
+    if len(labels) > _MAX_LABELS:
+        raise TooLarge(f"a contraction over {len(labels)} variables")
+    return np.einsum(*ops, [labels[v] for v in out], optimize="greedy")
+
+
+def _matrix(st: Structure, factors: Sequence[tuple[np.ndarray, Vars]], rows: Vars, cols: Vars) -> np.ndarray:
+    """The ``(|rows|, |cols|)`` matrix of the factors' product summed to rows × cols;
+    a variable in both is matched (zero where the two disagree)."""
+    shared = [v for v in rows if v in cols]
+    prime = {v: -1 - v for v in shared}
+    extra = [(np.eye(st.cards[v]), (v, prime[v])) for v in shared]
+    out = tuple(rows) + tuple(prime.get(v, v) for v in cols)
+    t = _contract(list(factors) + extra, out)
+    return np.ascontiguousarray(t.reshape(st.size(rows), st.size(cols)))
+
+
+def _view_shape(st: Structure, vs: Vars, inside: Vars) -> tuple[int, ...]:
+    """Shape that lines a factor over ``vs`` up with a product over ``inside``."""
+    return tuple(st.cards[v] if v in vs else 1 for v in inside) + (-1,)
+
+
+def _indicator(st: Structure, table: Vars, picks: Sequence[Vars]) -> np.ndarray:
+    """0/1 rows summing a table over ``table`` to the joint of each tuple in ``picks``."""
+    grid = np.indices(tuple(st.cards[v] for v in table)).reshape(len(table), st.size(table))
+    blocks = []
+    for vs in picks:
+        k = st.size(vs)
+        idx = np.zeros(grid.shape[1], dtype=np.intp)
+        for v in vs:
+            idx = idx * st.cards[v] + grid[table.index(v)]
+        block = np.zeros((k, grid.shape[1]))
+        block[idx, np.arange(grid.shape[1])] = 1.0
+        blocks.append(block)
+    return np.vstack(blocks) if blocks else np.zeros((0, grid.shape[1]))
+
+
+class _Clique:
+    """The compiled pieces of one dynamic clique."""
+
+    def __init__(self) -> None:
+        self.id = 0
+        self.home = 0  # the clique of the junction tree
+        self.q: Vars = ()
+        self.s: Vars = ()
+        self.u: Vars = ()
+        self.lam_index: np.ndarray | None = None  # gather rows into the λ buffer
+        self.lam_slice: tuple[int, int] | None = None  # or one λ's rows
+        self.lam_shape: tuple[int, ...] = ()
+        self.children: list[tuple[int, tuple[int, ...]]] = []  # (position, view shape in Q)
+        self.w: np.ndarray = np.zeros(0)
+        self.wt: np.ndarray = np.zeros(0)
+        self.m: np.ndarray = np.zeros(0)  # rows read from B (or, at the root, from D)
+        self.rows: tuple[int, int] = (0, 0)
+        self.k: np.ndarray | None = None  # rows read from Z
+        self.k_rows: tuple[int, int] = (0, 0)
+        self.s_shape: tuple[int, ...] = ()
+        self.q_shape: tuple[int, ...] = ()
+        # per dynamic child: (position, first row, end row, None) when its μ ∘ ν is read
+        # by the matmul, or (position, 0, 0, axes of Q to sum out of B)
+        self.sep_rows: list[tuple[int, int, int, tuple[int, ...] | None]] = []
+        self.q_full: tuple[int, ...] = ()
+        # the root when its λ and its children's messages cover disjoint variables:
+        # f = Λ · W · Y with W over (λ variables, child variables); m2 reads Y ∘ ∂f/∂Y
+        self.split = False
+        self.m2: np.ndarray | None = None
+        self.rows2: tuple[int, int] = (0, 0)
+
+
+class Circuit:
+    """The compiled circuit of one evidence pattern (built by :func:`compile_circuit`)."""
+
+    def __init__(self, cliques: list[_Clique], n_rows: int, node_rows: list[tuple[int, int, int]],
+                 lam_rows: list[tuple[int, int, int]], size: int, info: dict[str, Any]) -> None:
+        self.cliques = cliques
+        self.n_rows = n_rows
+        self.node_rows = node_rows  # (node id, first row, end row) in the output buffer
+        self.lam_rows = lam_rows  # (node id, first row, end row) in the λ buffer (hard nodes)
+        self.size = size
+        self.info = info
+        self._up = list(reversed(cliques))
+
+    def run(self, lam: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Unnormalised marginals ``(n_rows, ...)`` and f = P(evidence) for the λ buffer
+        ``lam``: every evidence node's λ stacked, ``(L,)`` for one query or ``(L, n)``
+        for n rows (the batch axis last throughout)."""
+        tail = lam.shape[1:]
+        flat = (-1,) + tail
+        d: list[Any] = [None] * len(self.cliques)
+        mu: list[Any] = [None] * len(self.cliques)
+        for c in self._up:  # forward: children before parents
+            i = c.id
+            if c.lam_index is not None:
+                x = lam[c.lam_index].prod(axis=0).reshape(c.lam_shape + tail)
+            elif c.lam_slice is not None:
+                x = lam[c.lam_slice[0]:c.lam_slice[1]].reshape(c.lam_shape + tail)
+            else:
+                x = None
+            if c.split:  # the root's D = Λ ⊗ Y: keep the two factors apart
+                y = None
+                for pos, shape in c.children:
+                    t = mu[pos].reshape(shape + tail)
+                    y = t if y is None else y * t
+                d[i] = (x.reshape(flat), y.reshape(flat))
+                continue
+            for pos, shape in c.children:
+                y = mu[pos].reshape(shape + tail)
+                x = y if x is None else x * y
+            dq = x.reshape(flat)
+            d[i] = dq
+            if i:
+                mu[i] = c.w @ dq
+        out = np.empty((self.n_rows,) + tail)
+        nu: list[Any] = [None] * len(self.cliques)
+        for c in self.cliques:  # backward: parents before children
+            i = c.id
+            dq = d[i]
+            a, b = c.rows
+            if c.split:
+                lq, yq = d[i]
+                gl = c.w @ yq  # ∂f/∂Λ
+                bl = lq * gl
+                out[0] = bl.sum(axis=0)
+                np.matmul(c.m, bl, out=out[a:b])
+                bq = yq * (c.wt @ lq)  # Y ∘ ∂f/∂Y
+                np.matmul(c.m2, bq, out=out[c.rows2[0]:c.rows2[1]])
+                if c.k is not None:
+                    z = (lq[:, None] * yq[None]).reshape(flat)
+                    np.matmul(c.k, z, out=out[c.k_rows[0]:c.k_rows[1]])
+                for pos, lo, hi, axes in c.sep_rows:
+                    sigma = out[lo:hi] if axes is None else bq.reshape(c.q_full + tail).sum(axis=axes).reshape(flat)
+                    nu[pos] = sigma / np.maximum(mu[pos], _FLOOR)
+                continue
+            if i == 0:
+                bq = None
+                np.matmul(c.m, dq, out=out[a:b])
+                z = dq
+            else:
+                bq = (c.wt @ nu[i]) * dq
+                np.matmul(c.m, bq, out=out[a:b])
+                z = None
+            if c.k is not None:
+                if z is None:
+                    z = (nu[i].reshape(c.s_shape + tail) * dq.reshape(c.q_shape + tail)).reshape(flat)
+                np.matmul(c.k, z, out=out[c.k_rows[0]:c.k_rows[1]])
+            for pos, lo, hi, axes in c.sep_rows:
+                if axes is None:
+                    sigma = out[lo:hi]
+                else:  # a large separator: summed out of B directly
+                    if bq is None:
+                        bq = dq * c.w.reshape(flat[:1] + (1,) * len(tail))
+                    sigma = bq.reshape(c.q_full + tail).sum(axis=axes).reshape(flat)
+                nu[pos] = sigma / np.maximum(mu[pos], _FLOOR)
+        return out, out[0]
+
+
+def compile_circuit(st: Structure, evidence_vars: Sequence[int], limit: int,
+                    hard: Sequence[int] = ()) -> Circuit:
+    """The circuit for evidence on ``evidence_vars`` (their λ stacked in that order);
+    the marginals of the ``hard`` ones are not computed (they are their one-hot λ).
+
+    Raises :class:`TooLarge` when its constant tables would hold more than ``limit``
+    entries in all (or a compile-time contraction is too wide for numpy).
+    """
+    ev = tuple(evidence_vars)
+    if not ev:
+        raise TooLarge("no evidence")
+    n_cl = len(st.cliques)
+    homed: dict[int, list[int]] = {}
+    for v in ev:
+        homed.setdefault(st.home[v], []).append(v)
+    best = None
+    candidates = sorted(range(n_cl), key=lambda c: (c not in homed, st.size(st.cliques[c]), c))[:_ROOTS]
+    for root in candidates:
+        lay = _layout(st, homed, root, set(hard))
+        if best is None or lay["cost"] < best["cost"]:
+            best = lay
+    assert best is not None
+    if best["cost"] > limit:
+        raise TooLarge(f"{best['cost']} table entries (limit {limit})")
+    return _build(st, ev, homed, best, n_cl)
+
+
+def _layout(st: Structure, homed: dict[int, list[int]], root: int, hard: set[int]) -> dict[str, Any]:
+    """Rooted tree, dynamic cliques and where each node is read, with the cost."""
+    parent = {root: -1}
+    order = [root]
+    for c in order:
+        for k in st.adjacency[c]:
+            if k not in parent:
+                parent[k] = c
+                order.append(k)
+    dynamic: dict[int, bool] = {}
+    for c in reversed(order):
+        dynamic[c] = c in homed or any(dynamic[k] for k in st.adjacency[c] if parent.get(k) == c)
+    dyn = [c for c in order if dynamic[c]]
+    host: dict[int, int] = {}  # constant clique -> the dynamic clique it hangs from
+    for c in order:
+        if not dynamic[c]:
+            p = parent[c]
+            host[c] = p if dynamic[p] else host[p]
+    sep = {c: (tuple(sorted(set(st.cliques[c]) & set(st.cliques[parent[c]]))) if parent[c] >= 0 else ())
+           for c in order}
+    q: dict[int, Vars] = {}
+    for c in dyn:
+        vs = set(homed.get(c, ()))
+        for k in st.adjacency[c]:
+            if parent.get(k) == c and dynamic[k]:
+                vs |= set(sep[k])
+        q[c] = tuple(sorted(vs))
+    # where each node is read: from B of the smallest Q holding it, else from Z of the
+    # dynamic clique holding it (or hosting the constant subtree that does)
+    read_b: dict[int, int] = {}
+    read_z: dict[int, int] = {}
+    for v in range(len(st.cards)):
+        if v in hard:
+            continue
+        inq = [c for c in dyn if v in q[c]]
+        if inq:
+            read_b[v] = min(inq, key=lambda c: (st.size(q[c]), c))
+            continue
+        holders = [c for c in dyn if v in st.cliques[c]]
+        if not holders:
+            holders = [host[c] for c in order if not dynamic[c] and v in st.cliques[c]]
+        read_z[v] = min(holders, key=lambda c: (st.size(tuple(sorted(set(sep[c]) | set(q[c])))), c))
+    cost = 0
+    for c in dyn:
+        u = tuple(sorted(set(sep[c]) | set(q[c])))
+        rows_b = sum(st.cards[v] for v, h in read_b.items() if h == c)
+        seps = [st.size(sep[k]) for k in st.adjacency[c] if parent.get(k) == c and dynamic[k]]
+        rows_b += sum(k for k in seps if k <= _SEP_ROWS)
+        rows_z = sum(st.cards[v] for v, h in read_z.items() if h == c)
+        cost += (2 * st.size(sep[c]) + rows_b + 1 + sum(1 for k in seps if k > _SEP_ROWS)) * st.size(q[c])
+        cost += rows_z * st.size(u)
+    return {"root": root, "parent": parent, "order": order, "dynamic": dynamic, "dyn": dyn, "host": host,
+            "sep": sep, "q": q, "read_b": read_b, "read_z": read_z, "cost": cost}
+
+
+def _build(st: Structure, ev: Vars, homed: dict[int, list[int]], lay: dict[str, Any], n_cl: int) -> Circuit:
+    parent, order, dynamic, dyn, host = lay["parent"], lay["order"], lay["dynamic"], lay["dyn"], lay["host"]
+    sep, q, read_b, read_z = lay["sep"], lay["q"], lay["read_b"], lay["read_z"]
+    lam_at: dict[int, int] = {}
+    row = 0
+    for v in ev:
+        lam_at[v] = row
+        row += st.cards[v]
+    pos = {c: i for i, c in enumerate(dyn)}
+    # the constant factors of each dynamic clique: its potential and every clique of the
+    # constant subtrees hanging from it
+    consts: dict[int, list[tuple[np.ndarray, Vars]]] = {c: [(st.potentials[c], st.cliques[c])] for c in dyn}
+    for c in order:
+        if not dynamic[c]:
+            consts[host[c]].append((st.potentials[c], st.cliques[c]))
+    out_rows = 1  # row 0: f
+    node_rows: list[tuple[int, int, int]] = []
+    cliques: list[_Clique] = []
+    for c in dyn:
+        cl = _Clique()
+        cl.id = pos[c]
+        cl.home = c
+        qv, sv = q[c], sep[c]
+        uv = tuple(sorted(set(qv) | set(sv)))
+        cl.q, cl.s, cl.u = qv, sv, uv
+        lams = sorted(homed.get(c, ()))
+        if len(lams) == 1:
+            cl.lam_slice = (lam_at[lams[0]], lam_at[lams[0]] + st.cards[lams[0]])
+        elif lams:
+            grid = np.indices(tuple(st.cards[v] for v in lams)).reshape(len(lams), st.size(lams))
+            cl.lam_index = np.ascontiguousarray(
+                np.stack([lam_at[v] + grid[j] for j, v in enumerate(lams)]))
+        cl.lam_shape = _view_shape(st, tuple(lams), qv)
+        kids = [k for k in st.adjacency[c] if parent.get(k) == c and dynamic[k]]
+        cl.children = [(pos[k], _view_shape(st, sep[k], qv)) for k in kids]
+        cvars = tuple(sorted(set().union(*[set(sep[k]) for k in kids]))) if kids else ()
+        if c == lay["root"] and lams and kids and not set(lams) & set(cvars):
+            out_rows = _build_split(st, cl, consts[c], tuple(lams), cvars, kids, sep, pos, read_b, read_z,
+                                    node_rows)
+            cliques.append(cl)
+            continue
+        w = _matrix(st, consts[c], sv, qv)
+        cl.w = w
+        cl.wt = np.ascontiguousarray(w.T)
+        # rows read from B: nodes, then each dynamic child's μ ∘ ν
+        b_nodes = [v for v in sorted(read_b) if read_b[v] == c]
+        small = [k for k in kids if st.size(sep[k]) <= _SEP_ROWS]
+        picks: list[Vars] = [(v,) for v in b_nodes] + [sep[k] for k in small]
+        m = _indicator(st, qv, picks)
+        start = out_rows
+        if c == lay["root"]:
+            m = np.vstack([w, m * w])  # at the root B = w ∘ D; row 0 is f = w @ D
+            start = 0
+        cl.m = np.ascontiguousarray(m)
+        cl.rows = (start, start + m.shape[0])
+        r = start + (1 if c == lay["root"] else 0)
+        for v in b_nodes:
+            node_rows.append((v, r, r + st.cards[v]))
+            r += st.cards[v]
+        for k in small:
+            cl.sep_rows.append((pos[k], r, r + st.size(sep[k]), None))
+            r += st.size(sep[k])
+        cl.q_full = tuple(st.cards[v] for v in qv)
+        for k in kids:
+            if k not in small:
+                axes = tuple(j for j, v in enumerate(qv) if v not in sep[k])
+                cl.sep_rows.append((pos[k], 0, 0, axes))
+        out_rows = max(out_rows, start + m.shape[0])
+        z_nodes = [v for v in sorted(read_z) if read_z[v] == c]
+        if z_nodes:
+            blocks = [_matrix(st, consts[c], (v,), uv) for v in z_nodes]
+            cl.k = np.ascontiguousarray(np.vstack(blocks))
+            cl.k_rows = (out_rows, out_rows + cl.k.shape[0])
+            for v in z_nodes:
+                node_rows.append((v, out_rows, out_rows + st.cards[v]))
+                out_rows += st.cards[v]
+            cl.s_shape = _view_shape(st, sv, uv)
+            cl.q_shape = _view_shape(st, qv, uv)
+        cliques.append(cl)
+    for cl in cliques:
+        for arr in (cl.w, cl.wt, cl.m, cl.m2, cl.k):
+            if arr is not None:
+                arr.setflags(write=False)
+    size = sum(cl.w.size * 2 + cl.m.size + sum(0 if t is None else t.size for t in (cl.m2, cl.k))
+               for cl in cliques)
+    ops = 0
+    for cl in cliques:
+        ops += (2 if cl.lam_index is not None else 0) + len(cl.children) + 2 * len(cl.sep_rows)
+        ops += (7 if cl.split else 4) + (2 if cl.k is not None else 0)
+    info = {"cliques": len(cliques), "table_entries": size, "array_ops": ops}
+    lam_rows = [(v, lam_at[v], lam_at[v] + st.cards[v]) for v in ev]
+    return Circuit(cliques, out_rows, node_rows, lam_rows, size, info)
+
+
+def _build_split(st: Structure, cl: _Clique, consts: list[tuple[np.ndarray, Vars]], lams: Vars, cvars: Vars,
+                 kids: list[int], sep: dict[int, Vars], pos: dict[int, int], read_b: dict[int, int],
+                 read_z: dict[int, int], node_rows: list[tuple[int, int, int]]) -> int:
+    """Fill the root ``cl`` whose Λ (over ``lams``) and children (over ``cvars``) do not
+    share a variable; return the number of output rows used."""
+    cl.split = True
+    cl.q, cl.u = lams + cvars, lams + cvars
+    w = _matrix(st, consts, lams, cvars)
+    cl.w, cl.wt = w, np.ascontiguousarray(w.T)
+    cl.lam_shape = (-1,)
+    cl.children = [(pos[k], _view_shape(st, sep[k], cvars)) for k in kids]
+    mine = {v for v, h in read_b.items() if h == cl.home}
+    l_nodes = [v for v in lams if v in mine]
+    c_nodes = [v for v in cvars if v in mine]
+    small = [k for k in kids if st.size(sep[k]) <= _SEP_ROWS]
+    r = 1  # row 0: f
+    cl.m = np.ascontiguousarray(_indicator(st, lams, [(v,) for v in l_nodes]))
+    cl.rows = (r, r + cl.m.shape[0])
+    for v in l_nodes:
+        node_rows.append((v, r, r + st.cards[v]))
+        r += st.cards[v]
+    cl.m2 = np.ascontiguousarray(_indicator(st, cvars, [(v,) for v in c_nodes] + [sep[k] for k in small]))
+    cl.rows2 = (r, r + cl.m2.shape[0])
+    for v in c_nodes:
+        node_rows.append((v, r, r + st.cards[v]))
+        r += st.cards[v]
+    for k in small:
+        cl.sep_rows.append((pos[k], r, r + st.size(sep[k]), None))
+        r += st.size(sep[k])
+    cl.q_full = tuple(st.cards[v] for v in cvars)
+    for k in kids:
+        if k not in small:
+            cl.sep_rows.append((pos[k], 0, 0, tuple(j for j, v in enumerate(cvars) if v not in sep[k])))
+    z_nodes = [v for v in sorted(read_z) if read_z[v] == cl.home]
+    if z_nodes:
+        cl.k = np.ascontiguousarray(np.vstack([_matrix(st, consts, (v,), lams + cvars) for v in z_nodes]))
+        cl.k_rows = (r, r + cl.k.shape[0])
+        for v in z_nodes:
+            node_rows.append((v, r, r + st.cards[v]))
+            r += st.cards[v]
+    return r
