@@ -35,6 +35,7 @@ queries and batches alike.
 
 from __future__ import annotations
 
+import dataclasses
 from collections.abc import Sequence
 from typing import Any
 
@@ -54,6 +55,8 @@ _FLOOR = 1e-300
 _SEP_ROWS = 8
 #: At most this many cliques are tried as the circuit's root.
 _ROOTS = 40
+#: Tables are kept for this many tuples of hard-evidence states per circuit.
+BOUND = 256
 
 
 class TooLarge(Exception):
@@ -76,15 +79,18 @@ def _contract(factors: Sequence[tuple[np.ndarray, Vars]], out: Sequence[int]) ->
     return np.einsum(*ops, [labels[v] for v in out], optimize="greedy")
 
 
-def _matrix(st: Structure, factors: Sequence[tuple[np.ndarray, Vars]], rows: Vars, cols: Vars) -> np.ndarray:
+def _matrix(st: Structure, factors: Sequence[tuple[np.ndarray, Vars]], rows: Vars, cols: Vars,
+            sel: Vars = ()) -> np.ndarray:
     """The ``(|rows|, |cols|)`` matrix of the factors' product summed to rows × cols;
-    a variable in both is matched (zero where the two disagree)."""
+    a variable in both is matched (zero where the two disagree). The hard-evidence
+    variables ``sel`` stay as leading axes, one slice per observed state."""
     shared = [v for v in rows if v in cols]
     prime = {v: -1 - v for v in shared}
     extra = [(np.eye(st.cards[v]), (v, prime[v])) for v in shared]
-    out = tuple(rows) + tuple(prime.get(v, v) for v in cols)
+    out = tuple(sel) + tuple(rows) + tuple(prime.get(v, v) for v in cols)
     t = _contract(list(factors) + extra, out)
-    return np.ascontiguousarray(t.reshape(st.size(rows), st.size(cols)))
+    lead = tuple(st.cards[v] for v in sel)
+    return np.ascontiguousarray(t.reshape(lead + (st.size(rows), st.size(cols))))
 
 
 def _view_shape(st: Structure, vs: Vars, inside: Vars) -> tuple[int, ...]:
@@ -120,11 +126,14 @@ class _Clique:
         self.lam_slice: tuple[int, int] | None = None  # or one λ's rows
         self.lam_shape: tuple[int, ...] = ()
         self.children: list[tuple[int, tuple[int, ...]]] = []  # (position, view shape in Q)
-        self.w: np.ndarray = np.zeros(0)
-        self.wt: np.ndarray = np.zeros(0)
-        self.m: np.ndarray = np.zeros(0)  # rows read from B (or, at the root, from D)
+        # the constant factors (potentials, with their variables) the tables are built
+        # from, and the tables' axes: W over (S, Q); K over the Z-read nodes' states × U
+        self.consts: list[tuple[np.ndarray, Vars]] = []
+        self.w_axes: tuple[Vars, Vars] = ((), ())
+        self.k_axes: tuple[Vars, Vars] | None = None
+        self.fold = False  # the root's rows are [w; m ∘ w] @ D
+        self.m: np.ndarray = np.zeros(0)  # 0/1 rows read from B
         self.rows: tuple[int, int] = (0, 0)
-        self.k: np.ndarray | None = None  # rows read from Z
         self.k_rows: tuple[int, int] = (0, 0)
         self.s_shape: tuple[int, ...] = ()
         self.q_shape: tuple[int, ...] = ()
@@ -140,22 +149,68 @@ class _Clique:
 
 
 class Circuit:
-    """The compiled circuit of one evidence pattern (built by :func:`compile_circuit`)."""
+    """The compiled circuit of one evidence pattern (built by :func:`compile_circuit`).
 
-    def __init__(self, cliques: list[_Clique], n_rows: int, node_rows: list[tuple[int, int, int]],
-                 lam_rows: list[tuple[int, int, int]], size: int, info: dict[str, Any]) -> None:
+    Its constant tables depend on the states of the hard-evidence nodes; :meth:`bind`
+    builds them for one tuple of states (and keeps the last :data:`BOUND` tuples)."""
+
+    def __init__(self, st: Structure, hard: Vars, cliques: list[_Clique], n_rows: int,
+                 node_rows: list[tuple[int, int, int]], lam_rows: list[tuple[int, int, int]]) -> None:
+        self.structure = st
+        self.hard = hard
         self.cliques = cliques
         self.n_rows = n_rows
         self.node_rows = node_rows  # (node id, first row, end row) in the output buffer
-        self.lam_rows = lam_rows  # (node id, first row, end row) in the λ buffer (hard nodes)
-        self.size = size
-        self.info = info
+        self.lam_rows = lam_rows  # (node id, first row, end row) in the λ buffer
         self._up = list(reversed(cliques))
+        self._bound: dict[tuple[int, ...], list[tuple[Any, ...]]] = {}
+        self.info: dict[str, Any] = {}
+        self.size = 0
 
-    def run(self, lam: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    def bind(self, states: tuple[int, ...]) -> list[tuple[Any, ...]]:
+        """Per clique ``(W, Wᵀ, rows matrix, K)`` for the hard-evidence states ``states``."""
+        tables = self._bound.get(states)
+        if tables is not None:
+            return tables
+        st = self.structure
+        fixed = dict(zip(self.hard, states))
+        tables = []
+        size = 0
+        for cl in self.cliques:
+            factors = []
+            for arr, vs in cl.consts:
+                if fixed.keys() & set(vs):
+                    arr = arr[tuple(fixed.get(v, slice(None)) for v in vs)]
+                    vs = tuple(v for v in vs if v not in fixed)
+                factors.append((arr, vs))
+            w = _matrix(st, factors, *cl.w_axes)
+            m = np.vstack([w, cl.m * w]) if cl.fold else cl.m
+            k = None
+            if cl.k_axes is not None:
+                k = np.vstack([_matrix(st, factors, (v,), cl.k_axes[1]) for v in cl.k_axes[0]])
+            entry = (w, np.ascontiguousarray(w.T), m, k)
+            for t in entry:
+                if t is not None:
+                    t.setflags(write=False)
+                    size += t.size
+            tables.append(entry)
+        if len(self._bound) >= BOUND:
+            self._bound.pop(next(iter(self._bound)))
+        self._bound[states] = tables
+        if not self.info:
+            self.size = size + sum(0 if cl.m2 is None else cl.m2.size for cl in self.cliques)
+            ops = 0
+            for cl in self.cliques:
+                ops += (2 if cl.lam_index is not None else 0) + len(cl.children) + 2 * len(cl.sep_rows)
+                ops += (7 if cl.split else 4) + (2 if cl.k_axes is not None else 0)
+            self.info = {"cliques": len(self.cliques), "table_entries": self.size, "array_ops": ops}
+        return tables
+
+    def run(self, lam: np.ndarray, tables: list[tuple[Any, ...]]) -> tuple[np.ndarray, np.ndarray]:
         """Unnormalised marginals ``(n_rows, ...)`` and f = P(evidence) for the λ buffer
-        ``lam``: every evidence node's λ stacked, ``(L,)`` for one query or ``(L, n)``
-        for n rows (the batch axis last throughout)."""
+        ``lam`` (every evidence node's λ stacked, ``(L,)`` for one query or ``(L, n)``
+        for n rows: the batch axis is last throughout) and the :meth:`bind` tables of
+        the rows' hard-evidence states."""
         tail = lam.shape[1:]
         flat = (-1,) + tail
         d: list[Any] = [None] * len(self.cliques)
@@ -181,46 +236,47 @@ class Circuit:
             dq = x.reshape(flat)
             d[i] = dq
             if i:
-                mu[i] = c.w @ dq
+                mu[i] = tables[i][0] @ dq
         out = np.empty((self.n_rows,) + tail)
         nu: list[Any] = [None] * len(self.cliques)
         for c in self.cliques:  # backward: parents before children
             i = c.id
+            w, wt, m, k = tables[i]
             dq = d[i]
             a, b = c.rows
             if c.split:
                 lq, yq = d[i]
-                gl = c.w @ yq  # ∂f/∂Λ
+                gl = w @ yq  # ∂f/∂Λ
                 bl = lq * gl
                 out[0] = bl.sum(axis=0)
-                np.matmul(c.m, bl, out=out[a:b])
-                bq = yq * (c.wt @ lq)  # Y ∘ ∂f/∂Y
+                np.matmul(m, bl, out=out[a:b])
+                bq = yq * (wt @ lq)  # Y ∘ ∂f/∂Y
                 np.matmul(c.m2, bq, out=out[c.rows2[0]:c.rows2[1]])
-                if c.k is not None:
+                if k is not None:
                     z = (lq[:, None] * yq[None]).reshape(flat)
-                    np.matmul(c.k, z, out=out[c.k_rows[0]:c.k_rows[1]])
+                    np.matmul(k, z, out=out[c.k_rows[0]:c.k_rows[1]])
                 for pos, lo, hi, axes in c.sep_rows:
                     sigma = out[lo:hi] if axes is None else bq.reshape(c.q_full + tail).sum(axis=axes).reshape(flat)
                     nu[pos] = sigma / np.maximum(mu[pos], _FLOOR)
                 continue
             if i == 0:
                 bq = None
-                np.matmul(c.m, dq, out=out[a:b])
+                np.matmul(m, dq, out=out[a:b])
                 z = dq
             else:
-                bq = (c.wt @ nu[i]) * dq
-                np.matmul(c.m, bq, out=out[a:b])
+                bq = (wt @ nu[i]) * dq
+                np.matmul(m, bq, out=out[a:b])
                 z = None
-            if c.k is not None:
+            if k is not None:
                 if z is None:
                     z = (nu[i].reshape(c.s_shape + tail) * dq.reshape(c.q_shape + tail)).reshape(flat)
-                np.matmul(c.k, z, out=out[c.k_rows[0]:c.k_rows[1]])
+                np.matmul(k, z, out=out[c.k_rows[0]:c.k_rows[1]])
             for pos, lo, hi, axes in c.sep_rows:
                 if axes is None:
                     sigma = out[lo:hi]
                 else:  # a large separator: summed out of B directly
                     if bq is None:
-                        bq = dq * c.w.reshape(flat[:1] + (1,) * len(tail))
+                        bq = dq * w.reshape(flat[:1] + (1,) * len(tail))
                     sigma = bq.reshape(c.q_full + tail).sum(axis=axes).reshape(flat)
                 nu[pos] = sigma / np.maximum(mu[pos], _FLOOR)
         return out, out[0]
@@ -235,22 +291,30 @@ def compile_circuit(st: Structure, evidence_vars: Sequence[int], limit: int,
     entries in all (or a compile-time contraction is too wide for numpy).
     """
     ev = tuple(evidence_vars)
-    if not ev:
-        raise TooLarge("no evidence")
+    hard_set = set(hard)
+    # hard evidence conditions the network: the observed nodes leave every clique (each
+    # constant table is built for the observed states, see Circuit.bind); soft evidence
+    # enters as λ
+    cst = dataclasses.replace(st, cliques=[tuple(v for v in c if v not in hard_set) for c in st.cliques])
     n_cl = len(st.cliques)
     homed: dict[int, list[int]] = {}
     for v in ev:
-        homed.setdefault(st.home[v], []).append(v)
+        if v not in hard_set:
+            homed.setdefault(st.home[v], []).append(v)
+    if not homed:
+        raise TooLarge("no soft evidence")
     best = None
     candidates = sorted(range(n_cl), key=lambda c: (c not in homed, st.size(st.cliques[c]), c))[:_ROOTS]
     for root in candidates:
-        lay = _layout(st, homed, root, set(hard))
+        lay = _layout(cst, homed, root, hard_set)
         if best is None or lay["cost"] < best["cost"]:
             best = lay
     assert best is not None
     if best["cost"] > limit:
         raise TooLarge(f"{best['cost']} table entries (limit {limit})")
-    return _build(st, ev, homed, best, n_cl)
+    circ = _build(st, ev, tuple(hard), homed, best)
+    circ.bind(tuple(0 for _ in hard))  # builds one set of tables: checks the contractions
+    return circ
 
 
 def _layout(st: Structure, homed: dict[int, list[int]], root: int, hard: set[int]) -> dict[str, Any]:
@@ -308,7 +372,7 @@ def _layout(st: Structure, homed: dict[int, list[int]], root: int, hard: set[int
             "sep": sep, "q": q, "read_b": read_b, "read_z": read_z, "cost": cost}
 
 
-def _build(st: Structure, ev: Vars, homed: dict[int, list[int]], lay: dict[str, Any], n_cl: int) -> Circuit:
+def _build(st: Structure, ev: Vars, hard: Vars, homed: dict[int, list[int]], lay: dict[str, Any]) -> Circuit:
     parent, order, dynamic, dyn, host = lay["parent"], lay["order"], lay["dynamic"], lay["dyn"], lay["host"]
     sep, q, read_b, read_z = lay["sep"], lay["q"], lay["read_b"], lay["read_z"]
     lam_at: dict[int, int] = {}
@@ -349,20 +413,21 @@ def _build(st: Structure, ev: Vars, homed: dict[int, list[int]], lay: dict[str, 
                                     node_rows)
             cliques.append(cl)
             continue
-        w = _matrix(st, consts[c], sv, qv)
-        cl.w = w
-        cl.wt = np.ascontiguousarray(w.T)
+        cl.consts = consts[c]
+        cl.w_axes = (sv, qv)
         # rows read from B: nodes, then each dynamic child's μ ∘ ν
         b_nodes = [v for v in sorted(read_b) if read_b[v] == c]
         small = [k for k in kids if st.size(sep[k]) <= _SEP_ROWS]
         picks: list[Vars] = [(v,) for v in b_nodes] + [sep[k] for k in small]
         m = _indicator(st, qv, picks)
         start = out_rows
+        n_m = m.shape[0]
         if c == lay["root"]:
-            m = np.vstack([w, m * w])  # at the root B = w ∘ D; row 0 is f = w @ D
+            cl.fold = True  # at the root B = w ∘ D: the rows are [w; m ∘ w] @ D, row 0 is f
+            n_m += 1
             start = 0
         cl.m = np.ascontiguousarray(m)
-        cl.rows = (start, start + m.shape[0])
+        cl.rows = (start, start + n_m)
         r = start + (1 if c == lay["root"] else 0)
         for v in b_nodes:
             node_rows.append((v, r, r + st.cards[v]))
@@ -375,12 +440,12 @@ def _build(st: Structure, ev: Vars, homed: dict[int, list[int]], lay: dict[str, 
             if k not in small:
                 axes = tuple(j for j, v in enumerate(qv) if v not in sep[k])
                 cl.sep_rows.append((pos[k], 0, 0, axes))
-        out_rows = max(out_rows, start + m.shape[0])
+        out_rows = max(out_rows, start + n_m)
         z_nodes = [v for v in sorted(read_z) if read_z[v] == c]
         if z_nodes:
-            blocks = [_matrix(st, consts[c], (v,), uv) for v in z_nodes]
-            cl.k = np.ascontiguousarray(np.vstack(blocks))
-            cl.k_rows = (out_rows, out_rows + cl.k.shape[0])
+            cl.k_axes = (tuple(z_nodes), uv)
+            n_k = sum(st.cards[v] for v in z_nodes)
+            cl.k_rows = (out_rows, out_rows + n_k)
             for v in z_nodes:
                 node_rows.append((v, out_rows, out_rows + st.cards[v]))
                 out_rows += st.cards[v]
@@ -388,18 +453,11 @@ def _build(st: Structure, ev: Vars, homed: dict[int, list[int]], lay: dict[str, 
             cl.q_shape = _view_shape(st, qv, uv)
         cliques.append(cl)
     for cl in cliques:
-        for arr in (cl.w, cl.wt, cl.m, cl.m2, cl.k):
+        for arr in (cl.m, cl.m2):
             if arr is not None:
                 arr.setflags(write=False)
-    size = sum(cl.w.size * 2 + cl.m.size + sum(0 if t is None else t.size for t in (cl.m2, cl.k))
-               for cl in cliques)
-    ops = 0
-    for cl in cliques:
-        ops += (2 if cl.lam_index is not None else 0) + len(cl.children) + 2 * len(cl.sep_rows)
-        ops += (7 if cl.split else 4) + (2 if cl.k is not None else 0)
-    info = {"cliques": len(cliques), "table_entries": size, "array_ops": ops}
     lam_rows = [(v, lam_at[v], lam_at[v] + st.cards[v]) for v in ev]
-    return Circuit(cliques, out_rows, node_rows, lam_rows, size, info)
+    return Circuit(st, hard, cliques, out_rows, node_rows, lam_rows)
 
 
 def _build_split(st: Structure, cl: _Clique, consts: list[tuple[np.ndarray, Vars]], lams: Vars, cvars: Vars,
@@ -409,8 +467,8 @@ def _build_split(st: Structure, cl: _Clique, consts: list[tuple[np.ndarray, Vars
     share a variable; return the number of output rows used."""
     cl.split = True
     cl.q, cl.u = lams + cvars, lams + cvars
-    w = _matrix(st, consts, lams, cvars)
-    cl.w, cl.wt = w, np.ascontiguousarray(w.T)
+    cl.consts = consts
+    cl.w_axes = (lams, cvars)
     cl.lam_shape = (-1,)
     cl.children = [(pos[k], _view_shape(st, sep[k], cvars)) for k in kids]
     mine = {v for v, h in read_b.items() if h == cl.home}
@@ -437,8 +495,8 @@ def _build_split(st: Structure, cl: _Clique, consts: list[tuple[np.ndarray, Vars
             cl.sep_rows.append((pos[k], 0, 0, tuple(j for j, v in enumerate(cvars) if v not in sep[k])))
     z_nodes = [v for v in sorted(read_z) if read_z[v] == cl.home]
     if z_nodes:
-        cl.k = np.ascontiguousarray(np.vstack([_matrix(st, consts, (v,), lams + cvars) for v in z_nodes]))
-        cl.k_rows = (r, r + cl.k.shape[0])
+        cl.k_axes = (tuple(z_nodes), lams + cvars)
+        cl.k_rows = (r, r + sum(st.cards[v] for v in z_nodes))
         for v in z_nodes:
             node_rows.append((v, r, r + st.cards[v]))
             r += st.cards[v]

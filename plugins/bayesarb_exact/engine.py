@@ -38,6 +38,10 @@ CHUNK = 1024
 #: Default ``circuit_limit``: the most constant-table entries a compiled circuit may hold.
 CIRCUIT_LIMIT = 2**18
 
+#: A batch goes to the compiled circuit when it has at most one tuple of hard-evidence
+#: states per this many rows (plus one): each tuple costs a set of tables and a pass.
+GROUP_ROWS = 16
+
 #: Below this P(evidence) a row is recomputed in the rescaled (underflow-safe) mode.
 TINY = 1e-250
 
@@ -163,6 +167,7 @@ class Plan:
                 c.setflags(write=False)
             self._hard_cols.append(cols)
         self._eyes = [np.eye(model.node(n).cardinality) for n in self.hard_names]
+        self._hard_cards = tuple(model.node(n).cardinality for n in self.hard_names)
         ks = [model.node(n).cardinality for n in self.soft_names]
         self._soft_cards = tuple(ks)
         self._uniform = bool(ks) and len(set(ks)) == 1
@@ -202,7 +207,7 @@ class Plan:
             "circuit": dict(self.circuit.info) if self.circuit is not None else {"refused": self.why_not},
         }
 
-    def _evaluate(self, lams: list[np.ndarray], single: bool = False) -> np.ndarray | None:
+    def _evaluate(self, lams: list[np.ndarray], tables: list[Any], single: bool = False) -> np.ndarray | None:
         """The compiled circuit's posteriors stacked ``(rows, n)``, or ``None`` when some
         row's P(evidence) is below :data:`TINY` (zero or underflowing: the junction tree,
         with its rescaled mode, answers those)."""
@@ -210,7 +215,7 @@ class Plan:
         lam = np.concatenate(lams) if len(lams) > 1 else lams[0]
         if single:
             lam = lam[:, 0]
-        u, f = self.circuit.run(lam)
+        u, f = self.circuit.run(lam, tables)
         if not f.min() > TINY:
             return None
         if not self._hard_dest.size:
@@ -222,9 +227,9 @@ class Plan:
 
     # -- single query --------------------------------------------------------------
     def single(self, hard: Mapping[str, Any], soft: Mapping[str, Any]) -> dict[str, np.ndarray]:
-        lams = self._single_lams(hard, soft)
+        lams, states = self._single_lams(hard, soft)
         if self.circuit is not None:
-            q = self._evaluate(lams, True)
+            q = self._evaluate(lams, self.circuit.bind(states), True)
             if q is not None:
                 self.last_path = COMPILED
                 return {name: q[a:b] for name, a, b in self._circuit_rows}
@@ -234,17 +239,21 @@ class Plan:
             raise self._impossible_single(hard, soft)
         return {name: p[a:b, 0] for name, a, b in self.node_rows}
 
-    def _single_lams(self, hard: Mapping[str, Any], soft: Mapping[str, Any]) -> list[np.ndarray]:
-        """The λ of one query, checked: ``(k, 1)`` per evidence node, hard then soft."""
+    def _single_lams(self, hard: Mapping[str, Any], soft: Mapping[str, Any]) -> tuple[list[np.ndarray], tuple[int, ...]]:
+        """The λ of one query, checked: ``(k, 1)`` per evidence node, hard then soft; and
+        the hard-evidence nodes' state indices."""
         lams: list[np.ndarray] = []
+        states: list[int] = []
         for name, smap, cols in zip(self.hard_names, self._state_maps, self._hard_cols):
             state = hard[name]
             try:
                 if state.__class__ is bool:
                     raise KeyError(state)
-                lams.append(cols[smap[state]])
+                i = smap[state]
             except (KeyError, TypeError):
-                lams.append(cols[self.model.state_index(name, state)])
+                i = self.model.state_index(name, state)
+            lams.append(cols[i])
+            states.append(i)
         if self.soft_names:
             vecs = [soft[n] for n in self.soft_names]
             if self._uniform:
@@ -273,7 +282,7 @@ class Plan:
                     for i, lam in zip(pos, (arr / peak)[:, :, None]):
                         scaled[i] = lam
                 lams.extend(scaled)
-        return lams
+        return lams, tuple(states)
 
     def _soft_error(self, vecs: Sequence[Any]) -> None:
         for name, vec in zip(self.soft_names, vecs):
@@ -340,18 +349,43 @@ class Plan:
         return (f"the evidence has probability zero under network '{self.model.name}' in "
                 f"{rows.size} of {n} row(s): {shown}; no posterior exists for them")
 
-    def _evaluate_chunked(self, lams: list[np.ndarray], n: int) -> np.ndarray | None:
-        if n <= CHUNK:
-            return self._evaluate(lams)
-        out = None
-        for lo in range(0, n, CHUNK):  # chunks keep the intermediate tables in cache
-            hi = min(n, lo + CHUNK)
-            q = self._evaluate([lam[:, lo:hi] for lam in lams])
-            if q is None:
+    def _evaluate_batch(self, lams: list[np.ndarray], states: list[np.ndarray], n: int) -> np.ndarray | None:
+        """The circuit's posteriors for a batch, the rows grouped by their hard-evidence
+        states (one set of tables per group), in chunks of at most :data:`CHUNK` rows.
+        ``None`` sends the batch to the junction tree: some row's P(evidence) is below
+        :data:`TINY`, or the rows have more than one state tuple per :data:`GROUP_ROWS`."""
+        assert self.circuit is not None
+        bind = self.circuit.bind
+        if not states:
+            groups = [((), None)]
+        else:
+            key = np.ravel_multi_index(states, self._hard_cards)
+            uniq, inverse = np.unique(key, return_inverse=True)
+            if uniq.size > 1 + n // GROUP_ROWS:
                 return None
-            if out is None:
-                out = np.empty((q.shape[0], n))
-            out[:, lo:hi] = q
+            if uniq.size == 1:
+                groups = [(tuple(int(a[0]) for a in states), None)]
+            else:
+                order = np.argsort(inverse, kind="stable")
+                cuts = np.searchsorted(inverse[order], np.arange(uniq.size + 1))
+                groups = [(tuple(int(a) for a in np.unravel_index(int(u), self._hard_cards)), order[lo:hi])
+                          for u, lo, hi in zip(uniq, cuts[:-1], cuts[1:])]
+        out = None
+        for hstates, rows in groups:
+            tables = bind(hstates)
+            part = lams if rows is None else [lam[:, rows] for lam in lams]
+            m = n if rows is None else rows.size
+            for lo in range(0, m, CHUNK):  # chunks keep the intermediate tables in cache
+                hi = min(m, lo + CHUNK)
+                q = self._evaluate(part if m <= CHUNK else [lam[:, lo:hi] for lam in part], tables)
+                if q is None:
+                    return None
+                if out is None:
+                    out = np.empty((q.shape[0], n))
+                if rows is None:
+                    out[:, lo:hi] = q
+                else:
+                    out[:, rows[lo:hi]] = q
         return out
 
     # -- batch ---------------------------------------------------------------------
@@ -360,6 +394,7 @@ class Plan:
         if n == 0:
             return {node.name: np.empty((0, node.cardinality)) for node in self.model.nodes}
         lams: list[np.ndarray] = []
+        hard_states: list[np.ndarray] = []
         for name, eye in zip(self.hard_names, self._eyes):
             raw = np.asarray(batch.hard[name])
             if raw.shape != (n,) or not (np.issubdtype(raw.dtype, np.integer)):
@@ -372,6 +407,7 @@ class Plan:
                     f"hard evidence on '{name}': state index out of range 0..{eye.shape[0] - 1} "
                     f"in row(s) {', '.join(map(str, bad[:20].tolist()))}")
             lams.append(np.ascontiguousarray(eye[:, raw]))
+            hard_states.append(raw)
         for name, k in zip(self.soft_names, self._soft_cards):
             try:
                 arr = np.asarray(batch.soft[name], dtype=float)
@@ -394,7 +430,7 @@ class Plan:
                     f"{', '.join(map(str, bad[:20].tolist()))}")
             lams.append(np.ascontiguousarray((arr / peak[:, None]).T))
         if self.circuit is not None:
-            q = self._evaluate_chunked(lams, n)
+            q = self._evaluate_batch(lams, hard_states, n)
             if q is not None:
                 self.last_path = COMPILED
                 return {name: q[a:b].T for name, a, b in self._circuit_rows}
