@@ -155,17 +155,11 @@ class Plan:
         self._starts = np.array(starts, dtype=np.intp)
         self._repeat = np.diff(np.append(self._starts, row))
         self._state_maps = []
-        self._hard_cols = []
         for name in self.hard_names:
             node = model.node(name)
             smap: dict[Any, int] = {s: i for i, s in enumerate(node.states)}
             smap.update({i: i for i in range(node.cardinality)})
             self._state_maps.append(smap)
-            eye = np.eye(node.cardinality)
-            cols = [np.ascontiguousarray(eye[:, i:i + 1]) for i in range(node.cardinality)]
-            for c in cols:
-                c.setflags(write=False)
-            self._hard_cols.append(cols)
         self._eyes = [np.eye(model.node(n).cardinality) for n in self.hard_names]
         self._hard_cards = tuple(model.node(n).cardinality for n in self.hard_names)
         ks = [model.node(n).cardinality for n in self.soft_names]
@@ -176,23 +170,27 @@ class Plan:
         groups: dict[int, list[int]] = {}
         for i, k in enumerate(ks):
             groups.setdefault(k, []).append(i)
-        self._soft_groups = tuple((len(pos), k, tuple(pos)) for k, pos in groups.items())
+        # where each node's λ sits in a query's λ vector: hard nodes, then soft ones
+        self._lam_bounds = []
+        at = 0
+        for name in self.hard_names + self.soft_names:
+            k = model.node(name).cardinality
+            self._lam_bounds.append((at, at + k))
+            at += k
+        self._lam_size = at
+        self._hard_at = tuple(a for a, _ in self._lam_bounds[:len(self.hard_names)])
+        soft_at = self._lam_bounds[len(self.hard_names):]
+        self._soft_groups = tuple(
+            (len(pos), k, tuple(pos),
+             slice(soft_at[0][0], at) if self._uniform
+             else np.array([j for i in pos for j in range(*soft_at[i])], dtype=np.intp))
+            for k, pos in groups.items())
         if self.circuit is not None:
             circ = self.circuit
-            rows = {v: (a, b) for v, a, b in circ.node_rows}
-            # hard-evidence nodes come out as their one-hot λ, copied from the λ buffer
-            # into rows after the circuit's own
-            dest, src = [], []
-            end = circ.n_rows
-            for v, a, b in circ.lam_rows:
-                if v in self.hard_vars:
-                    rows[v] = (end, end + b - a)
-                    dest += range(end, end + b - a)
-                    src += range(a, b)
-                    end += b - a
-            self._p_rows = end
-            self._hard_dest = np.array(dest, dtype=np.intp)
-            self._hard_src = np.array(src, dtype=np.intp)
+            # every node's rows in the circuit's output, but a hard-evidence node's: its
+            # one-hot λ is its posterior
+            rows = {v: (True, a, b) for v, a, b in circ.node_rows}
+            rows.update({v: (False, a, b) for v, a, b in circ.lam_rows if v in self.hard_vars})
             self._circuit_rows = [(n.name, *rows[i]) for i, n in enumerate(model.nodes)]
 
     @property
@@ -207,44 +205,40 @@ class Plan:
             "circuit": dict(self.circuit.info) if self.circuit is not None else {"refused": self.why_not},
         }
 
-    def _evaluate(self, lams: list[np.ndarray], tables: list[Any], single: bool = False) -> np.ndarray | None:
-        """The compiled circuit's posteriors stacked ``(rows, n)``, or ``None`` when some
-        row's P(evidence) is below :data:`TINY` (zero or underflowing: the junction tree,
-        with its rescaled mode, answers those)."""
+    def _evaluate(self, lam: np.ndarray, tables: list[Any]) -> np.ndarray | None:
+        """The compiled circuit's posteriors stacked ``(rows, ...)`` for the λ vector
+        ``lam`` (``(L,)``, or ``(L, n)`` for n rows) and the tables of their hard states;
+        ``None`` when some row's P(evidence) is below :data:`TINY` (zero or
+        underflowing: the junction tree, with its rescaled mode, answers those)."""
         assert self.circuit is not None
-        lam = np.concatenate(lams) if len(lams) > 1 else lams[0]
-        if single:
-            lam = lam[:, 0]
         u, f = self.circuit.run(lam, tables)
         if not f.min() > TINY:
             return None
-        if not self._hard_dest.size:
-            return u / f
-        p = np.empty((self._p_rows,) + u.shape[1:])
-        np.divide(u, f, out=p[:u.shape[0]])
-        p[self._hard_dest] = lam[self._hard_src]
-        return p
+        u /= f
+        return u
 
     # -- single query --------------------------------------------------------------
     def single(self, hard: Mapping[str, Any], soft: Mapping[str, Any]) -> dict[str, np.ndarray]:
-        lams, states = self._single_lams(hard, soft)
+        lam, states = self._single_buffer(hard, soft)
         if self.circuit is not None:
-            q = self._evaluate(lams, self.circuit.bind(states), True)
+            q = self._evaluate(lam, self.circuit.bind(states))
             if q is not None:
                 self.last_path = COMPILED
-                return {name: q[a:b] for name, a, b in self._circuit_rows}
+                return {name: (q if mine else lam)[a:b] for name, mine, a, b in self._circuit_rows}
         self.last_path = JUNCTION_TREE
+        lams = [lam[a:b, None] for a, b in self._lam_bounds]
         p = self._run(lams, 1)
         if p is None:
             raise self._impossible_single(hard, soft)
         return {name: p[a:b, 0] for name, a, b in self.node_rows}
 
-    def _single_lams(self, hard: Mapping[str, Any], soft: Mapping[str, Any]) -> tuple[list[np.ndarray], tuple[int, ...]]:
-        """The λ of one query, checked: ``(k, 1)`` per evidence node, hard then soft; and
-        the hard-evidence nodes' state indices."""
-        lams: list[np.ndarray] = []
+    def _single_buffer(self, hard: Mapping[str, Any], soft: Mapping[str, Any]) -> tuple[np.ndarray, tuple[int, ...]]:
+        """The λ of one query, checked, stacked in one vector (hard nodes' one-hot
+        vectors, then soft nodes' likelihoods scaled to a maximum of 1), and the hard
+        nodes' state indices."""
+        lam = np.zeros(self._lam_size)
         states: list[int] = []
-        for name, smap, cols in zip(self.hard_names, self._state_maps, self._hard_cols):
+        for name, smap, at in zip(self.hard_names, self._state_maps, self._hard_at):
             state = hard[name]
             try:
                 if state.__class__ is bool:
@@ -252,37 +246,25 @@ class Plan:
                 i = smap[state]
             except (KeyError, TypeError):
                 i = self.model.state_index(name, state)
-            lams.append(cols[i])
+            lam[at + i] = 1.0
             states.append(i)
         if self.soft_names:
             vecs = [soft[n] for n in self.soft_names]
-            if self._uniform:
+            for g, k, pos, where in self._soft_groups:
                 try:
-                    arr = np.array(vecs, dtype=float)
+                    arr = np.array(vecs if self._uniform else [vecs[i] for i in pos], dtype=float)
                 except (TypeError, ValueError):
                     arr = None
-                if arr is None or arr.shape != self._soft_shape:
+                if arr is None or arr.shape != (g, k):
                     self._soft_error(vecs)
                 peak = arr.max(axis=1, keepdims=True)
                 if not (arr.min() >= 0.0 and peak.min() > 0.0 and peak.max() < np.inf):
                     self._soft_error(vecs)
-                lams.extend((arr / peak)[:, :, None])
-            else:
-                scaled: list[Any] = [None] * len(vecs)
-                for g, k, pos in self._soft_groups:
-                    try:
-                        arr = np.array([vecs[i] for i in pos], dtype=float)
-                    except (TypeError, ValueError):
-                        arr = None
-                    if arr is None or arr.shape != (g, k):
-                        self._soft_error(vecs)
-                    peak = arr.max(axis=1, keepdims=True)
-                    if not (arr.min() >= 0.0 and peak.min() > 0.0 and peak.max() < np.inf):
-                        self._soft_error(vecs)
-                    for i, lam in zip(pos, (arr / peak)[:, :, None]):
-                        scaled[i] = lam
-                lams.extend(scaled)
-        return lams, tuple(states)
+                if self._uniform:
+                    np.divide(arr, peak, out=lam[where].reshape(g, k))
+                else:
+                    lam[where] = (arr / peak).reshape(-1)
+        return lam, tuple(states)
 
     def _soft_error(self, vecs: Sequence[Any]) -> None:
         for name, vec in zip(self.soft_names, vecs):
@@ -349,7 +331,7 @@ class Plan:
         return (f"the evidence has probability zero under network '{self.model.name}' in "
                 f"{rows.size} of {n} row(s): {shown}; no posterior exists for them")
 
-    def _evaluate_batch(self, lams: list[np.ndarray], states: list[np.ndarray], n: int) -> np.ndarray | None:
+    def _evaluate_batch(self, lam: np.ndarray, states: list[np.ndarray], n: int) -> np.ndarray | None:
         """The circuit's posteriors for a batch, the rows grouped by their hard-evidence
         states (one set of tables per group), in chunks of at most :data:`CHUNK` rows.
         ``None`` sends the batch to the junction tree: some row's P(evidence) is below
@@ -373,11 +355,11 @@ class Plan:
         out = None
         for hstates, rows in groups:
             tables = bind(hstates)
-            part = lams if rows is None else [lam[:, rows] for lam in lams]
+            part = lam if rows is None else lam[:, rows]
             m = n if rows is None else rows.size
             for lo in range(0, m, CHUNK):  # chunks keep the intermediate tables in cache
                 hi = min(m, lo + CHUNK)
-                q = self._evaluate(part if m <= CHUNK else [lam[:, lo:hi] for lam in part], tables)
+                q = self._evaluate(part if m <= CHUNK else np.ascontiguousarray(part[:, lo:hi]), tables)
                 if q is None:
                     return None
                 if out is None:
@@ -430,10 +412,11 @@ class Plan:
                     f"{', '.join(map(str, bad[:20].tolist()))}")
             lams.append(np.ascontiguousarray((arr / peak[:, None]).T))
         if self.circuit is not None:
-            q = self._evaluate_batch(lams, hard_states, n)
+            lam = np.concatenate(lams)
+            q = self._evaluate_batch(lam, hard_states, n)
             if q is not None:
                 self.last_path = COMPILED
-                return {name: q[a:b].T for name, a, b in self._circuit_rows}
+                return {name: (q if mine else lam)[a:b].T for name, mine, a, b in self._circuit_rows}
         self.last_path = JUNCTION_TREE
         if n <= CHUNK:
             p = self._run(lams, n, 0, n)
