@@ -1,18 +1,23 @@
 """Inference backends side by side, in one run and on the same models.
 
-Engines: our ``exact`` engine (the baseline of every ratio), our ``pomegranate`` engine
-(loopy belief propagation), pgmpy's ``VariableElimination`` and pyAgrum's
-``LazyPropagation``. pgmpy and pyAgrum come with the optional ``bench`` extra::
+Engines: our ``exact`` engine (the baseline of every ratio; it answers through its
+compiled circuit where the evidence pattern has one), the same engine with
+``compiled=False`` (``exact JT``: its junction-tree path, the engine as it was before
+the circuit), our ``pomegranate`` engine (loopy belief propagation), pgmpy's
+``VariableElimination`` and pyAgrum's ``LazyPropagation``. pgmpy and pyAgrum come with the optional ``bench`` extra::
 
     .venv/bin/pip install pgmpy pyagrum        # or: pip install -e '.[bench]'
     .venv/bin/python benchmarks/bench_engines.py [--repeats 200] [--batch 256] [--seed 0]
 
 A missing peer is skipped with a note. Models: the paper-size network
 (``scenarios/models/paper_bayes.yaml`` when present, else one built here: eight
-soft-evidence roots distance0..7 [near, far] and 2-4 states elsewhere) and random
+soft-evidence roots distance0..7 [near, far] and 2-4 states elsewhere), the paper-size
+example ``scenarios/examples/avoid_moving_obstacles.yaml`` ("example") and random
 networks of 20, 50 and 100 nodes (each node has 1-3 parents among the six nodes before
-it, 2-4 states). Evidence rows: soft likelihoods on the roots, hard evidence drawn from
-an ancestral sample (so always possible).
+it, 2-4 states). Evidence rows: on the paper-size networks soft likelihoods on
+distance0..7 and hard evidence on every other root; on the random ones soft
+likelihoods on the roots and hard evidence on two other nodes; hard evidence is drawn
+from an ancestral sample (so always possible).
 
 Printed per model and engine: the median single-query latency (all marginals for one
 evidence row), the batch throughput (rows/s; pgmpy and pyAgrum have no batch call, so
@@ -42,6 +47,7 @@ from bayesarb.testing.engine import sample_assignment
 
 ROOT = Path(__file__).resolve().parents[1]
 PAPER = ROOT / "scenarios" / "models" / "paper_bayes.yaml"
+EXAMPLE = ROOT / "scenarios" / "examples" / "avoid_moving_obstacles.yaml"
 
 Posteriors = dict[str, np.ndarray]
 
@@ -93,12 +99,13 @@ def random_network(rng: np.random.Generator, n_nodes: int) -> BayesianNetwork:
 
 
 def evidence_rows(model: BayesianNetwork, rng: np.random.Generator, n_rows: int) -> list[Evidence]:
-    """Soft evidence on the roots (at most 13), hard on one or two other nodes (or on
-    ``previous_behavior`` in the paper's network)."""
+    """Soft evidence on the roots (at most 13), hard on one or two other nodes; on the
+    paper-size networks soft on distance0..7 and hard on every other root."""
     roots = [n.name for n in model.nodes if not n.parents]
-    if "previous_behavior" in roots:
-        hard_nodes = ["previous_behavior"]
-        roots.remove("previous_behavior")
+    dist = [f"distance{i}" for i in range(8)]
+    if set(dist) <= set(roots):
+        hard_nodes = [r for r in roots if r not in dist]
+        roots = dist
     else:
         others = [n.name for n in model.nodes if n.parents]
         hard_nodes = sorted(rng.choice(others, size=min(2, len(others)), replace=False).tolist())
@@ -130,10 +137,10 @@ class Runner:
 
 
 class OurEngine(Runner):
-    def __init__(self, name: str, model: BayesianNetwork) -> None:
-        self.name = name
+    def __init__(self, name: str, model: BayesianNetwork, label: str = "", **options: Any) -> None:
+        self.name = label or name
         self.model = model
-        self.engine = get_host().create("engine", name, model)
+        self.engine = get_host().create("engine", name, model, **options)
 
     def single(self, row: Evidence) -> Posteriors:
         return self.engine.posteriors(row)
@@ -225,6 +232,8 @@ def make_runners(model: BayesianNetwork, notes: list[str]) -> list[Runner]:
     for name in ("exact", "pomegranate"):
         if name in names:
             runners.append(OurEngine(name, model))
+            if name == "exact":
+                runners.append(OurEngine(name, model, "exact JT", compiled=False))
         else:
             notes.append(f"engine '{name}' is not installed: skipped")
     for label, cls, module in (("pgmpy", PgmpyVE, "pgmpy"), ("pyAgrum", PyAgrumLazy, "pyagrum")):
@@ -334,6 +343,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     models = [("paper", load_bayesnet(PAPER) if PAPER.exists() else built_paper_network(rng))]
     if not PAPER.exists():
         notes.append(f"{PAPER.relative_to(ROOT)} not found: the paper-size network is built in this script")
+    if EXAMPLE.exists():
+        models.append(("example", load_bayesnet(EXAMPLE)))
     models += [(f"random{n}", random_network(rng, int(n))) for n in args.sizes.split(",") if n]
     load = ", ".join(f"{x:.1f}" for x in os.getloadavg()) if hasattr(os, "getloadavg") else "?"
     print(f"python {sys.version.split()[0]}, numpy {np.__version__}, {os.cpu_count()} cores, load average {load}; "
@@ -352,9 +363,13 @@ def main(argv: Sequence[str] | None = None) -> int:
             print(f"paper network: exact is {ratio:.1f}x faster than pgmpy VE on a single query "
                   f"(aim >= 10x: {'met' if ratio >= 10 else 'NOT met'})")
         if "pyAgrum LP" in paper:
-            ratio = paper["pyAgrum LP"]["single_s"] / base
-            print(f"paper network: exact is {ratio:.2f}x the speed of pyAgrum LazyPropagation on a single query "
-                  f"(aim > 1x: {'met' if ratio > 1 else 'NOT met'})")
+            ratio = base / paper["pyAgrum LP"]["single_s"]
+            print(f"paper network: exact takes {ratio:.3f}x pyAgrum LazyPropagation's time on a single query "
+                  f"(aim <= 0.03x: {'met' if ratio <= 0.03 else 'NOT met'})")
+        if "exact JT" in paper:
+            print(f"paper network: the compiled circuit takes {base / paper['exact JT']['single_s']:.2f}x the "
+                  f"junction tree's time on a single query, "
+                  f"{paper['exact']['rows_per_s'] / paper['exact JT']['rows_per_s']:.1f}x its batch rate")
     return 0
 
 

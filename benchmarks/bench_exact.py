@@ -1,16 +1,22 @@
-"""Benchmark of the exact engine (``bayesarb_exact``) on one core.
+"""Benchmark of the exact engine (``bayesarb_exact``) on one core: its compiled circuit
+against its junction tree, side by side in one run.
 
 Networks: the paper-sized example ``scenarios/examples/avoid_moving_obstacles.yaml``
 (soft evidence on distance0..7, with and without hard evidence on previous_behavior),
-the paper's own network ``scenarios/models/paper_bayes.yaml`` when present, and seeded
-random networks of 50 and 100 nodes. For each:
+the paper's own network ``scenarios/models/paper_bayes.yaml`` when present (soft
+evidence on distance0..7, alone and with hard evidence on every other root), and seeded
+random networks of 50 and 100 nodes. For each, two engines on the same rows:
+
+* ``compiled``: the default engine (the pattern's compiled circuit when it has one;
+  the "path" column says which path answered);
+* ``junction tree``: the same engine with ``compiled=False`` (the junction-tree path,
+  the engine as it was before the circuit), the baseline of every ratio;
+
+and per engine:
 
 * single: median wall time of one ``posteriors`` call (every marginal), cycling over
   distinct evidence rows of one pattern;
-* batch: rows per second of ``posteriors_batch``;
-* baselines measured in the same run: the engine with its plan cache disabled (the
-  junction tree is kept, the per-pattern compilation is redone on every query), and a
-  row-by-row loop of cached single queries in place of the vectorized batch.
+* batch: rows per second of ``posteriors_batch``.
 
 Run: ``.venv/bin/python benchmarks/bench_exact.py [--repeats N] [--rows N] [--json]``.
 BLAS is pinned to one thread before numpy loads (``--threads`` changes it).
@@ -116,13 +122,6 @@ def time_batch(engine: ExactEngine, model: BayesianNetwork, rows: list[Evidence]
     return n_rows / statistics.median(runs)
 
 
-def time_loop(engine: ExactEngine, rows: list[Evidence], n_rows: int) -> float:
-    t0 = time.perf_counter()
-    for i in range(n_rows):
-        engine.posteriors(rows[i % len(rows)])
-    return n_rows / (time.perf_counter() - t0)
-
-
 def cases(seed: int) -> list[tuple[str, BayesianNetwork, list[str], list[str]]]:
     out = []
     example = load_bayesnet(ROOT / "scenarios" / "examples" / "avoid_moving_obstacles.yaml")
@@ -146,41 +145,48 @@ def cases(seed: int) -> list[tuple[str, BayesianNetwork, list[str], list[str]]]:
 def main() -> int:
     args = ARGS or _parse()
     results = []
+    load = ", ".join(f"{x:.1f}" for x in os.getloadavg()) if hasattr(os, "getloadavg") else "?"
     for label, model, hard, soft in cases(args.seed):
         rows = sample_rows(model, hard, soft, 200, args.seed)
         engine = ExactEngine(model)
-        uncached = ExactEngine(model, cache=False)
-        st = engine.structure
+        tree = ExactEngine(model, compiled=False)
         single = time_single(engine, rows, args.repeats)
-        single_nc = time_single(uncached, rows, max(40, args.repeats // 30))
+        path = engine.metadata["path"]
+        single_jt = time_single(tree, rows, args.repeats)
         batch = time_batch(engine, model, rows, args.rows)
-        loop = time_loop(engine, rows, min(args.rows, 3000))
+        batch_path = engine.metadata["path"]
+        batch_jt = time_batch(tree, model, rows, args.rows)
         info = engine.plan_for(rows[0]).info
+        circuit = info["circuit"]
         results.append({
-            "network": label, "nodes": len(model), "cliques": len(st.cliques),
-            "largest_clique": st.largest_clique, "dynamic_steps": info["dynamic_steps"],
-            "single_median_us": single, "single_uncached_us": single_nc,
-            "batch_rows_per_s": batch, "loop_rows_per_s": loop,
-            "cache_speedup": single_nc / single, "batch_speedup": batch / loop,
+            "network": label, "nodes": len(model), "path": path, "batch_path": batch_path,
+            "circuit_ops": circuit.get("array_ops"), "circuit_entries": circuit.get("table_entries"),
+            "junction_tree_steps": info["dynamic_steps"],
+            "single_median_us": single, "single_junction_tree_us": single_jt,
+            "batch_rows_per_s": batch, "batch_junction_tree_rows_per_s": batch_jt,
+            "single_speedup": single_jt / single, "batch_speedup": batch / batch_jt,
         })
     if args.json:
-        print(json.dumps({"threads": args.threads, "results": results}, indent=2))
+        print(json.dumps({"threads": args.threads, "load_average": load, "results": results}, indent=2))
         return 0
-    head = ("network", "nodes", "cliques", "max clique", "steps", "single µs", "no-cache µs", "×",
-            "batch rows/s", "loop rows/s", "×")
+    head = ("network", "nodes", "path (single/batch)", "ops", "entries", "single µs", "JT µs", "×",
+            "batch rows/s", "JT rows/s", "×")
     table = [head]
+    short = {"compiled circuit": "circuit", "junction tree": "JT"}
     for r in results:
-        table.append((r["network"], str(r["nodes"]), str(r["cliques"]), str(r["largest_clique"]),
-                      str(r["dynamic_steps"]), f"{r['single_median_us']:.1f}", f"{r['single_uncached_us']:.0f}",
-                      f"{r['cache_speedup']:.0f}", f"{r['batch_rows_per_s']:,.0f}", f"{r['loop_rows_per_s']:,.0f}",
-                      f"{r['batch_speedup']:.0f}"))
+        table.append((r["network"], str(r["nodes"]), f"{short[r['path']]}/{short[r['batch_path']]}",
+                      str(r["circuit_ops"] or "-"), str(r["circuit_entries"] or "-"),
+                      f"{r['single_median_us']:.1f}", f"{r['single_junction_tree_us']:.1f}",
+                      f"{r['single_speedup']:.1f}", f"{r['batch_rows_per_s']:,.0f}",
+                      f"{r['batch_junction_tree_rows_per_s']:,.0f}", f"{r['batch_speedup']:.1f}"))
     widths = [max(len(row[c]) for row in table) for c in range(len(head))]
     for i, row in enumerate(table):
-        print("  ".join(v.ljust(w) if c == 0 else v.rjust(w) for c, (v, w) in enumerate(zip(row, widths))))
+        print("  ".join(v.ljust(w) if c in (0, 2) else v.rjust(w) for c, (v, w) in enumerate(zip(row, widths))))
         if i == 0:
             print("  ".join("-" * w for w in widths))
     print(f"\nBLAS threads: {args.threads}; python {sys.version.split()[0]}, numpy {np.__version__}; "
-          f"aims: single ≤ 50 µs on the paper-size network, batch ≥ 200,000 rows/s")
+          f"load average {load}; JT = the same engine with compiled=False; "
+          f"aims: single ≤ 30 µs on the paper-size networks, batch ≥ 1,000,000 rows/s")
     return 0
 
 

@@ -55,6 +55,11 @@ _FLOOR = 1e-300
 _SEP_ROWS = 8
 #: At most this many cliques are tried as the circuit's root.
 _ROOTS = 40
+#: One array operation costs about as much as this many table entries (numpy's call
+#: overhead against the arithmetic): the measure by which circuits are compared.
+OP_ENTRIES = 4000
+#: One element gathered for a λ product counts as this many table entries.
+_GATHER = 5
 #: Tables are kept for this many tuples of hard-evidence states per circuit.
 BOUND = 256
 
@@ -124,6 +129,7 @@ class _Clique:
         self.u: Vars = ()
         self.lam_index: np.ndarray | None = None  # gather rows into the λ buffer
         self.lam_slice: tuple[int, int] | None = None  # or one λ's rows
+        self.lam_slices: list[tuple[int, int]] = []  # each λ's rows (the batch path)
         self.lam_shape: tuple[int, ...] = ()
         self.children: list[tuple[int, tuple[int, ...]]] = []  # (position, view shape in Q)
         # the constant factors (potentials, with their variables) the tables are built
@@ -217,8 +223,14 @@ class Circuit:
         mu: list[Any] = [None] * len(self.cliques)
         for c in self._up:  # forward: children before parents
             i = c.id
-            if c.lam_index is not None:
-                x = lam[c.lam_index].prod(axis=0).reshape(c.lam_shape + tail)
+            if c.lam_index is not None and not tail:  # one query: one gather
+                x = lam[c.lam_index].prod(axis=0).reshape(c.lam_shape)
+            elif c.lam_index is not None:  # a batch: the Kronecker product, factor by factor
+                x = None
+                for lo, hi in c.lam_slices:
+                    y = lam[lo:hi]
+                    x = y if x is None else (x[:, None] * y[None]).reshape((-1,) + tail)
+                x = x.reshape(c.lam_shape + tail)
             elif c.lam_slice is not None:
                 x = lam[c.lam_slice[0]:c.lam_slice[1]].reshape(c.lam_shape + tail)
             else:
@@ -282,37 +294,43 @@ class Circuit:
         return out, out[0]
 
 
-def compile_circuit(st: Structure, evidence_vars: Sequence[int], limit: int,
+def compile_circuit(trees: Sequence[Structure], evidence_vars: Sequence[int], limit: int,
                     hard: Sequence[int] = ()) -> Circuit:
-    """The circuit for evidence on ``evidence_vars`` (their λ stacked in that order);
-    the marginals of the ``hard`` ones are not computed (they are their one-hot λ).
+    """The circuit for evidence on ``evidence_vars`` (their λ stacked in that order), on
+    whichever of the junction trees ``trees`` (and root) makes it cheapest: an array
+    operation counts as :data:`OP_ENTRIES` table entries. The posteriors of the
+    ``hard`` nodes are not computed (they are their one-hot λ).
 
     Raises :class:`TooLarge` when its constant tables would hold more than ``limit``
     entries in all (or a compile-time contraction is too wide for numpy).
     """
     ev = tuple(evidence_vars)
     hard_set = set(hard)
-    # hard evidence conditions the network: the observed nodes leave every clique (each
-    # constant table is built for the observed states, see Circuit.bind); soft evidence
-    # enters as λ
-    cst = dataclasses.replace(st, cliques=[tuple(v for v in c if v not in hard_set) for c in st.cliques])
-    n_cl = len(st.cliques)
-    homed: dict[int, list[int]] = {}
-    for v in ev:
-        if v not in hard_set:
-            homed.setdefault(st.home[v], []).append(v)
-    if not homed:
-        raise TooLarge("no soft evidence")
     best = None
-    candidates = sorted(range(n_cl), key=lambda c: (c not in homed, st.size(st.cliques[c]), c))[:_ROOTS]
-    for root in candidates:
-        lay = _layout(cst, homed, root, hard_set)
-        if best is None or lay["cost"] < best["cost"]:
-            best = lay
-    assert best is not None
-    if best["cost"] > limit:
-        raise TooLarge(f"{best['cost']} table entries (limit {limit})")
-    circ = _build(st, ev, tuple(hard), homed, best)
+    for st in trees:
+        # hard evidence conditions the network: the observed nodes leave every clique
+        # (each constant table is built for the observed states, see Circuit.bind); soft
+        # evidence enters as λ
+        cst = dataclasses.replace(st, cliques=[tuple(v for v in c if v not in hard_set) for c in st.cliques])
+        n_cl = len(st.cliques)
+        homed: dict[int, list[int]] = {}
+        for v in ev:
+            if v not in hard_set:
+                homed.setdefault(st.home[v], []).append(v)
+        if not homed:
+            raise TooLarge("no soft evidence")
+        candidates = sorted(range(n_cl), key=lambda c: (c not in homed, st.size(st.cliques[c]), c))[:_ROOTS]
+        for root in candidates:
+            lay = _layout(cst, homed, root, hard_set)
+            if lay["cost"] > limit:
+                continue
+            score = OP_ENTRIES * lay["ops"] + lay["cost"]
+            if best is None or score < best[0]:
+                best = (score, st, homed, lay)
+    if best is None:
+        raise TooLarge(f"every circuit holds more than {limit} table entries")
+    _, st, homed, lay = best
+    circ = _build(st, ev, tuple(hard), homed, lay)
     circ.bind(tuple(0 for _ in hard))  # builds one set of tables: checks the contractions
     return circ
 
@@ -360,7 +378,14 @@ def _layout(st: Structure, homed: dict[int, list[int]], root: int, hard: set[int
             holders = [host[c] for c in order if not dynamic[c] and v in st.cliques[c]]
         read_z[v] = min(holders, key=lambda c: (st.size(tuple(sorted(set(sep[c]) | set(q[c])))), c))
     cost = 0
+    ops = 0
     for c in dyn:
+        kids = [k for k in st.adjacency[c] if parent.get(k) == c and dynamic[k]]
+        n_lam = len(homed.get(c, ()))
+        ops += 4 + len(kids) * 3 + (2 if n_lam > 1 else 0)
+        if n_lam > 1:  # the λ product: a gather, dearer per element than a matrix entry
+            cost += _GATHER * n_lam * st.size(tuple(homed[c]))
+        ops += 2 if any(h == c for h in read_z.values()) else 0
         u = tuple(sorted(set(sep[c]) | set(q[c])))
         rows_b = sum(st.cards[v] for v, h in read_b.items() if h == c)
         seps = [st.size(sep[k]) for k in st.adjacency[c] if parent.get(k) == c and dynamic[k]]
@@ -369,7 +394,7 @@ def _layout(st: Structure, homed: dict[int, list[int]], root: int, hard: set[int
         cost += (2 * st.size(sep[c]) + rows_b + 1 + sum(1 for k in seps if k > _SEP_ROWS)) * st.size(q[c])
         cost += rows_z * st.size(u)
     return {"root": root, "parent": parent, "order": order, "dynamic": dynamic, "dyn": dyn, "host": host,
-            "sep": sep, "q": q, "read_b": read_b, "read_z": read_z, "cost": cost}
+            "sep": sep, "q": q, "read_b": read_b, "read_z": read_z, "cost": cost, "ops": ops}
 
 
 def _build(st: Structure, ev: Vars, hard: Vars, homed: dict[int, list[int]], lay: dict[str, Any]) -> Circuit:
@@ -404,6 +429,7 @@ def _build(st: Structure, ev: Vars, hard: Vars, homed: dict[int, list[int]], lay
             grid = np.indices(tuple(st.cards[v] for v in lams)).reshape(len(lams), st.size(lams))
             cl.lam_index = np.ascontiguousarray(
                 np.stack([lam_at[v] + grid[j] for j, v in enumerate(lams)]))
+            cl.lam_slices = [(lam_at[v], lam_at[v] + st.cards[v]) for v in lams]
         cl.lam_shape = _view_shape(st, tuple(lams), qv)
         kids = [k for k in st.adjacency[c] if parent.get(k) == c and dynamic[k]]
         cl.children = [(pos[k], _view_shape(st, sep[k], qv)) for k in kids]

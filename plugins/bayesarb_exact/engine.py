@@ -92,15 +92,6 @@ def _execute(program: Program, compiled: list[tuple[Any, ...]], lams: list[np.nd
 #: engine's own ``merge_limit``): larger cliques mean fewer array operations.
 CIRCUIT_MERGES = (4096, 16384, 65536)
 
-#: One array operation costs about as much as this many table entries (numpy's call
-#: overhead against the arithmetic): the measure by which circuits are compared.
-OP_ENTRIES = 4000
-
-
-def _circuit_cost(circ: Circuit) -> int:
-    return OP_ENTRIES * circ.info["array_ops"] + circ.info["table_entries"]
-
-
 class Plan:
     """Everything fixed for one evidence pattern: which nodes have hard and which soft
     evidence. Built once per engine and pattern, then reused by every query."""
@@ -121,19 +112,12 @@ class Plan:
         self.circuit: Circuit | None = None
         self.why_not = "disabled (compiled=False)"
         if engine.compiled:
-            # the cheapest circuit over the junction trees of a few merge limits: an array
-            # operation costs about as much as OP_ENTRIES table entries
-            for tree in engine.circuit_structures():
-                try:
-                    circ = compile_circuit(tree, self.hard_vars + self.soft_vars, engine.circuit_limit,
-                                           self.hard_vars)
-                except TooLarge as exc:
-                    self.why_not = str(exc)
-                    continue
-                if self.circuit is None or _circuit_cost(circ) < _circuit_cost(self.circuit):
-                    self.circuit = circ
-            if self.circuit is not None:
+            try:
+                self.circuit = compile_circuit(engine.circuit_structures(), self.hard_vars + self.soft_vars,
+                                               engine.circuit_limit, self.hard_vars)
                 self.why_not = ""
+            except TooLarge as exc:
+                self.why_not = str(exc)
         #: which path answered the last query
         self.last_path = COMPILED if self.circuit is not None else JUNCTION_TREE
         self.compiled = []

@@ -1,0 +1,242 @@
+"""The exact engine's compiled path (the network polynomial and its derivatives) against
+brute-force enumeration, against the junction-tree path on every network shipped in
+scenarios/ and tests/, and the rules for when it answers."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from bayesarb.bayesnet import BayesianNetwork, Evidence, EvidenceBatch, bayesnet_from_dict, load_bayesnet
+from bayesarb.errors import BayesarbError, ImpossibleEvidenceError
+from bayesarb_exact.engine import COMPILED, JUNCTION_TREE, ExactEngine
+from test_exact_engine import _fan_network, brute_force, networks, random_evidence
+
+TOL = 1e-12
+ROOT = Path(__file__).resolve().parents[1]
+FORCED = {"circuit_limit": 10**9}  # every pattern with soft evidence gets a circuit
+
+
+def _check(engine: ExactEngine, model: BayesianNetwork, hard: dict, soft: dict) -> None:
+    truth, z = brute_force(model, hard, soft)
+    ev = Evidence(hard=hard, soft=soft)
+    if z == 0.0:
+        with pytest.raises(ImpossibleEvidenceError, match="probability zero"):
+            engine.posteriors(ev)
+        assert engine.metadata["path"] == JUNCTION_TREE  # the junction tree says why
+        return
+    post = engine.posteriors(ev)
+    plan = engine.plan_for(ev)
+    if soft and z > 1e-200:
+        assert plan.circuit is not None, plan.why_not
+        assert engine.metadata["path"] == COMPILED
+    for name in model.node_names:
+        np.testing.assert_allclose(post[name], truth[name], atol=TOL, rtol=0, err_msg=name)
+    for name, state in hard.items():
+        onehot = np.zeros(model.node(name).cardinality)
+        onehot[model.node(name).states.index(state)] = 1.0
+        assert np.array_equal(post[name], onehot)
+
+
+@settings(max_examples=60)
+@given(networks, st.integers(0, 2**31), st.sampled_from([1, 16, 1024]),
+       st.floats(0, 0.5), st.floats(0.05, 0.8), st.sampled_from([0.0, 0.3]))
+def test_compiled_matches_brute_force(net, ev_seed, merge_limit, p_hard, p_soft, soft_zeros):
+    _, model = net
+    engine = ExactEngine(model, merge_limit=merge_limit, **FORCED)
+    rng = np.random.default_rng(ev_seed)
+    for _ in range(3):
+        hard, soft = random_evidence(model, rng, p_hard, min(p_soft, 1 - p_hard), soft_zeros)
+        _check(engine, model, hard, soft)
+
+
+@settings(max_examples=40)
+@given(networks, st.integers(0, 2**31), st.integers(1, 40))
+def test_compiled_batch_matches_brute_force(net, ev_seed, n_rows):
+    """Rows of one pattern with different hard states: the batch is grouped by them."""
+    _, model = net
+    engine = ExactEngine(model, **FORCED)
+    rng = np.random.default_rng(ev_seed)
+    hard0, soft0 = random_evidence(model, rng, 0.25, 0.5, 0.0)
+    if not soft0:
+        soft0 = {model.node_names[0]: [1.0] * model.nodes[0].cardinality}
+        hard0.pop(model.node_names[0], None)
+    rows = []
+    for _ in range(n_rows):
+        hard = {k: model.node(k).states[int(rng.integers(min(2, model.node(k).cardinality)))] for k in hard0}
+        soft = {k: (rng.random(len(v)) + 0.01).tolist() for k, v in soft0.items()}
+        rows.append(Evidence(hard=hard, soft=soft))
+    truths = [brute_force(model, dict(r.hard), dict(r.soft)) for r in rows]
+    if any(z == 0.0 for _, z in truths):
+        with pytest.raises(ImpossibleEvidenceError):
+            engine.posteriors_batch(model.batch(rows))
+        return
+    out = engine.posteriors_batch(model.batch(rows))
+    for i, (truth, _) in enumerate(truths):
+        for name in model.node_names:
+            np.testing.assert_allclose(out[name][i], truth[name], atol=TOL, rtol=0, err_msg=f"row {i} {name}")
+
+
+def _shipped_networks() -> list[Path]:
+    found = []
+    for path in sorted(list((ROOT / "scenarios").rglob("*.yaml")) + list((ROOT / "tests").rglob("*.yaml"))):
+        try:
+            load_bayesnet(path)
+        except (BayesarbError, OSError, ValueError, TypeError, KeyError):
+            continue
+        found.append(path)
+    return found
+
+
+SHIPPED = _shipped_networks()
+
+
+def test_shipped_networks_are_found():
+    names = {p.name for p in SHIPPED}
+    assert {"paper_bayes.yaml", "sprinkler.yaml", "asia.yaml", "avoid_moving_obstacles.yaml"} <= names
+
+
+@pytest.mark.parametrize("path", SHIPPED, ids=lambda p: str(p.relative_to(ROOT)))
+def test_compiled_equals_junction_tree_on_shipped_networks(path):
+    model = load_bayesnet(path)
+    compiled, tree = ExactEngine(model), ExactEngine(model, compiled=False)
+    rng = np.random.default_rng(len(model))
+    roots = [n.name for n in model.nodes if not n.parents]
+    others = [n.name for n in model.nodes if n.parents]
+    patterns = [([], roots), (others[-1:], roots[1:] or roots), ([], [n.name for n in model.nodes])]
+    for hard_nodes, soft_nodes in patterns:
+        soft_nodes = [s for s in soft_nodes if s not in hard_nodes]
+        rows = []
+        for _ in range(12):
+            hard = {n: model.node(n).states[int(rng.integers(model.node(n).cardinality))] for n in hard_nodes}
+            soft = {n: rng.uniform(0.05, 1.0, model.node(n).cardinality).tolist() for n in soft_nodes}
+            rows.append(Evidence(hard=hard, soft=soft))
+        for r in rows:
+            try:
+                want = tree.posteriors(r)
+            except ImpossibleEvidenceError:
+                with pytest.raises(ImpossibleEvidenceError):
+                    compiled.posteriors(r)
+                continue
+            got = compiled.posteriors(r)
+            assert compiled.metadata["path"] == COMPILED
+            for name in model.node_names:
+                np.testing.assert_allclose(got[name], want[name], atol=TOL, rtol=0, err_msg=name)
+        possible = []
+        for r in rows:
+            try:
+                tree.posteriors(r)
+                possible.append(r)
+            except ImpossibleEvidenceError:
+                pass
+        if possible:
+            want_b = tree.posteriors_batch(model.batch(possible))
+            got_b = compiled.posteriors_batch(model.batch(possible))
+            for name in model.node_names:
+                np.testing.assert_allclose(got_b[name], want_b[name], atol=TOL, rtol=0, err_msg=name)
+
+
+def test_the_controller_pattern_is_compiled_and_cached():
+    model = load_bayesnet(ROOT / "scenarios" / "models" / "paper_bayes.yaml")
+    engine = ExactEngine(model)
+    assert engine.metadata["path"] is None
+    off = ExactEngine(model, compiled=False)
+    rng = np.random.default_rng(1)
+    soft_nodes = [f"distance{i}" for i in range(8)] + ["distance_of_obstacles", "left_object", "right_object",
+                                                        "front_object", "rear_object"]
+    states = model.node("previous_behavior").states
+    for t in range(30):
+        ev = Evidence(hard={"previous_behavior": states[t % len(states)]},
+                      soft={n: rng.uniform(0.05, 1, model.node(n).cardinality).tolist() for n in soft_nodes})
+        got = engine.posteriors(ev)
+        assert engine.metadata["path"] == COMPILED
+        want = off.posteriors(ev)  # the joint table would have 36 million entries
+        for name in model.node_names:
+            np.testing.assert_allclose(got[name], want[name], atol=TOL, rtol=0)
+    assert engine.cached_plans == 1
+    plan = engine.plan_for(ev)
+    assert plan.info["compiled"] and plan.info["circuit"]["cliques"] >= 1
+    assert len(plan.circuit._bound) == len(states)  # one set of tables per observed state
+    assert off.metadata["path"] == JUNCTION_TREE and off.metadata["compiled"] is False
+
+
+def test_size_limit_and_hard_only_patterns_use_the_junction_tree():
+    model = load_bayesnet(ROOT / "scenarios" / "models" / "paper_bayes.yaml")
+    small = ExactEngine(model, circuit_limit=10)
+    ev = Evidence(soft={f"distance{i}": [0.3, 0.7] for i in range(8)})
+    want = ExactEngine(model).posteriors(ev)
+    got = small.posteriors(ev)
+    assert small.metadata["path"] == JUNCTION_TREE
+    assert "more than 10 table entries" in small.plan_for(ev).info["circuit"]["refused"]
+    for name in model.node_names:
+        np.testing.assert_allclose(got[name], want[name], atol=TOL, rtol=0)
+    engine = ExactEngine(model)
+    engine.posteriors(Evidence(hard={"previous_behavior": "none"}))
+    assert engine.metadata["path"] == JUNCTION_TREE  # no soft evidence: nothing to compile
+
+
+def test_underflow_and_impossible_evidence_go_to_the_junction_tree():
+    model = _fan_network(40, 2e-12, 1e-12)  # P(evidence) ~ 1e-469
+    engine = ExactEngine(model)
+    ev = Evidence(soft={f"c{i}": [1.0, 0.0] for i in range(40)})
+    post = engine.posteriors(ev)
+    assert engine.metadata["path"] == JUNCTION_TREE
+    ratio = 2.0**40
+    np.testing.assert_allclose(post["cause"], [ratio / (ratio + 1), 1 / (ratio + 1)], rtol=1e-12)
+    out = engine.posteriors_batch(model.batch([ev, ev]))
+    np.testing.assert_allclose(out["cause"][1], post["cause"], rtol=1e-12)
+
+    model = _fan_network(3, 1.0, 0.0)  # c_i = seen  <=>  cause = a
+    engine = ExactEngine(model)
+    ok = Evidence(hard={"c0": "seen"}, soft={"c1": [0.5, 1.0]})
+    engine.posteriors(ok)
+    assert engine.metadata["path"] == COMPILED
+    with pytest.raises(ImpossibleEvidenceError, match=r"evidence c0=seen, c1~\[0.0, 1.0\] has probability zero"):
+        engine.posteriors(Evidence(hard={"c0": "seen"}, soft={"c1": [0.0, 1.0]}))
+    rows = [Evidence(hard={"c0": s}, soft={"c1": [0.0, 1.0]}) for s in ("unseen", "seen", "unseen", "seen")]
+    with pytest.raises(ImpossibleEvidenceError, match=r"2 of 4 row\(s\): 1, 3") as info:
+        engine.posteriors_batch(model.batch(rows))
+    assert info.value.rows == [1, 3]
+
+
+def test_sprinkler_worked_example():
+    """The numbers of docs/engines.md: soft evidence λ = (0.8, 0.2) on wet_grass."""
+    model = load_bayesnet(ROOT / "scenarios" / "examples" / "sprinkler.yaml")
+    engine = ExactEngine(model)
+    ev = Evidence(soft={"wet_grass": [0.8, 0.2]})
+    post = engine.posteriors(ev)
+    assert engine.metadata["path"] == COMPILED
+    # hand-computed: P(w=t) = 0.6471, so f = 0.8 * 0.6471 + 0.2 * 0.3529 = 0.58826
+    # P(r=t, w=t) = 0.4581 and P(r=t, w=f) = 0.0419: P(r=t, e) = 0.8 * 0.4581 + 0.2 * 0.0419
+    f = 0.8 * 0.6471 + 0.2 * 0.3529
+    np.testing.assert_allclose(post["wet_grass"], [0.8 * 0.6471 / f, 0.2 * 0.3529 / f], atol=1e-12)
+    np.testing.assert_allclose(post["rain"][0], (0.8 * 0.4581 + 0.2 * 0.0419) / f, atol=1e-12)
+    hard = engine.posteriors(Evidence(hard={"wet_grass": "true"}, soft={"cloudy": [1.0, 1.0]}))
+    np.testing.assert_allclose(hard["rain"][0], 0.4581 / 0.6471, atol=1e-12)  # the known 0.7079
+    np.testing.assert_allclose(hard["sprinkler"][0], 0.2781 / 0.6471, atol=1e-12)  # the known 0.4298
+
+
+def test_batch_with_many_hard_state_tuples_goes_to_the_junction_tree():
+    doc = {"nodes": [{"name": f"h{i}", "states": ["a", "b", "c"], "cpt": [0.2, 0.3, 0.5]} for i in range(4)]
+           + [{"name": "x", "states": ["u", "v"], "parents": ["h0", "h1", "h2", "h3"],
+               "cpt": np.full((3, 3, 3, 3, 2), 0.5).tolist()}]}
+    model = bayesnet_from_dict(doc)
+    engine = ExactEngine(model)
+    rng = np.random.default_rng(0)
+    n = 40
+    batch = EvidenceBatch({f"h{i}": rng.integers(0, 3, n) for i in range(4)}, {"x": rng.random((n, 2)) + 0.1}, n)
+    out = engine.posteriors_batch(batch)
+    assert engine.metadata["path"] == JUNCTION_TREE  # ~40 distinct tuples in 40 rows
+    same = EvidenceBatch({f"h{i}": np.zeros(n, dtype=int) for i in range(4)}, {"x": batch.soft["x"]}, n)
+    out2 = engine.posteriors_batch(same)
+    assert engine.metadata["path"] == COMPILED
+    for i in (0, n - 1):
+        truth, _ = brute_force(model, {f"h{j}": "a" for j in range(4)}, {"x": batch.soft["x"][i]})
+        np.testing.assert_allclose(out2["x"][i], truth["x"], atol=TOL)
+        hard = {f"h{j}": "abc"[int(batch.hard[f"h{j}"][i])] for j in range(4)}
+        truth, _ = brute_force(model, hard, {"x": batch.soft["x"][i]})
+        np.testing.assert_allclose(out["x"][i], truth["x"], atol=TOL)
