@@ -32,8 +32,9 @@ __all__ = ["ExactEngine", "Plan", "TINY", "COMPILED", "JUNCTION_TREE"]
 #: The two paths a query can take (``metadata["path"]``).
 COMPILED, JUNCTION_TREE = "compiled circuit", "junction tree"
 
-#: Batches run in chunks of this many rows.
+#: Batches run in chunks of this many rows (the circuit's in chunks of CIRCUIT_CHUNK).
 CHUNK = 1024
+CIRCUIT_CHUNK = 512
 
 #: Default ``circuit_limit``: the most constant-table entries a compiled circuit may hold.
 CIRCUIT_LIMIT = 2**18
@@ -341,9 +342,10 @@ class Plan:
             tables = bind(hstates)
             part = lam if rows is None else lam[:, rows]
             m = n if rows is None else rows.size
-            for lo in range(0, m, CHUNK):  # chunks keep the intermediate tables in cache
-                hi = min(m, lo + CHUNK)
-                q = self._evaluate(part if m <= CHUNK else np.ascontiguousarray(part[:, lo:hi]), tables)
+            chunk = CIRCUIT_CHUNK
+            for lo in range(0, m, chunk):  # chunks keep the intermediate tables in cache
+                hi = min(m, lo + chunk)
+                q = self._evaluate(part if m <= chunk else np.ascontiguousarray(part[:, lo:hi]), tables)
                 if q is None:
                     return None
                 if out is None:
@@ -383,8 +385,9 @@ class Plan:
                 raise EvidenceError(
                     f"soft evidence on '{name}' has shape {arr.shape}, expected ({n}, {k}) "
                     f"(the node has {k} states)")
-            peak = arr.max(axis=1)
-            bad = np.flatnonzero(~np.isfinite(peak) | (arr.min(axis=1) < 0) | np.isnan(arr.min(axis=1)))
+            arr = np.ascontiguousarray(arr.T)  # (k, n): the reductions run along the rows
+            peak = arr.max(axis=0)
+            bad = np.flatnonzero(~np.isfinite(peak) | ~(arr.min(axis=0) >= 0))
             if bad.size:
                 raise EvidenceError(
                     f"soft evidence on '{name}' must be finite and non-negative: row(s) "
@@ -394,7 +397,7 @@ class Plan:
                 raise EvidenceError(
                     f"soft evidence on '{name}' is all zero (no state possible) in row(s) "
                     f"{', '.join(map(str, bad[:20].tolist()))}")
-            lams.append(np.ascontiguousarray((arr / peak[:, None]).T))
+            lams.append(arr / peak)
         if self.circuit is not None:
             lam = np.concatenate(lams)
             q = self._evaluate_batch(lam, hard_states, n)
