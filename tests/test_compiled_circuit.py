@@ -29,7 +29,10 @@ def _check(engine: ExactEngine, model: BayesianNetwork, hard: dict, soft: dict) 
             engine.posteriors(ev)
         assert engine.metadata["path"] == JUNCTION_TREE  # the junction tree says why
         return
-    post = engine.posteriors(ev)
+    post = engine.posteriors(ev)  # the first time a tuple of hard states is seen: junction tree
+    for name in model.node_names:
+        np.testing.assert_allclose(post[name], truth[name], atol=TOL, rtol=0, err_msg=name)
+    post = engine.posteriors(ev)  # from the second on: the circuit
     plan = engine.plan_for(ev)
     if soft and z > 1e-200:
         assert plan.circuit is not None, plan.why_not
@@ -122,7 +125,8 @@ def test_compiled_equals_junction_tree_on_shipped_networks(path):
                 with pytest.raises(ImpossibleEvidenceError):
                     compiled.posteriors(r)
                 continue
-            got = compiled.posteriors(r)
+            compiled.posteriors(r)
+            got = compiled.posteriors(r)  # the second time: tables built for its hard states
             assert compiled.metadata["path"] == COMPILED
             for name in model.node_names:
                 np.testing.assert_allclose(got[name], want[name], atol=TOL, rtol=0, err_msg=name)
@@ -153,7 +157,9 @@ def test_the_controller_pattern_is_compiled_and_cached():
         ev = Evidence(hard={"previous_behavior": states[t % len(states)]},
                       soft={n: rng.uniform(0.05, 1, model.node(n).cardinality).tolist() for n in soft_nodes})
         got = engine.posteriors(ev)
-        assert engine.metadata["path"] == COMPILED
+        # each state of previous_behavior: first the junction tree, then its circuit tables
+        # (the first state's are built with the circuit)
+        assert engine.metadata["path"] == (COMPILED if t >= len(states) or t == 0 else JUNCTION_TREE)
         want = off.posteriors(ev)  # the joint table would have 36 million entries
         for name in model.node_names:
             np.testing.assert_allclose(got[name], want[name], atol=TOL, rtol=0)
@@ -193,6 +199,7 @@ def test_underflow_and_impossible_evidence_go_to_the_junction_tree():
     model = _fan_network(3, 1.0, 0.0)  # c_i = seen  <=>  cause = a
     engine = ExactEngine(model)
     ok = Evidence(hard={"c0": "seen"}, soft={"c1": [0.5, 1.0]})
+    engine.posteriors(ok)
     engine.posteriors(ok)
     assert engine.metadata["path"] == COMPILED
     with pytest.raises(ImpossibleEvidenceError, match=r"evidence c0=seen, c1~\[0.0, 1.0\] has probability zero"):

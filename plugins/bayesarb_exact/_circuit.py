@@ -81,7 +81,20 @@ def _contract(factors: Sequence[tuple[np.ndarray, Vars]], out: Sequence[int]) ->
         labels.setdefault(v, len(labels))
     if len(labels) > _MAX_LABELS:
         raise TooLarge(f"a contraction over {len(labels)} variables")
-    return np.einsum(*ops, [labels[v] for v in out], optimize="greedy")
+    ops.append([labels[v] for v in out])
+    # the contraction order depends only on the labels and shapes: found once, reused
+    # for every tuple of hard-evidence states
+    key = tuple(tuple(o) if isinstance(o, list) else o.shape for o in ops)
+    path = _PATHS.get(key)
+    if path is None:
+        path = np.einsum_path(*ops, optimize="greedy")[0]
+        if len(_PATHS) >= 4096:
+            _PATHS.clear()
+        _PATHS[key] = path
+    return np.einsum(*ops, optimize=path)
+
+
+_PATHS: dict[tuple[Any, ...], list[Any]] = {}
 
 
 def _matrix(st: Structure, factors: Sequence[tuple[np.ndarray, Vars]], rows: Vars, cols: Vars,
@@ -170,8 +183,23 @@ class Circuit:
         self.lam_rows = lam_rows  # (node id, first row, end row) in the λ buffer
         self._up = list(reversed(cliques))
         self._bound: dict[tuple[int, ...], list[tuple[Any, ...]]] = {}
+        self._seen: set[tuple[int, ...]] = set()
         self.info: dict[str, Any] = {}
         self.size = 0
+
+    def ready(self, states: tuple[int, ...]) -> list[tuple[Any, ...]] | None:
+        """The tables for ``states`` if built, or built now when ``states`` was asked
+        for before; ``None`` the first time (building the tables costs about as much as
+        ten junction-tree queries, so a tuple seen once is left to the junction tree)."""
+        tables = self._bound.get(states)
+        if tables is not None:
+            return tables
+        if states in self._seen:
+            return self.bind(states)
+        if len(self._seen) >= 4 * BOUND:
+            self._seen.clear()
+        self._seen.add(states)
+        return None
 
     def bind(self, states: tuple[int, ...]) -> list[tuple[Any, ...]]:
         """Per clique ``(W, Wᵀ, rows matrix, K)`` for the hard-evidence states ``states``."""

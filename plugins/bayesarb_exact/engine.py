@@ -205,8 +205,9 @@ class Plan:
     # -- single query --------------------------------------------------------------
     def single(self, hard: Mapping[str, Any], soft: Mapping[str, Any]) -> dict[str, np.ndarray]:
         lam, states = self._single_buffer(hard, soft)
-        if self.circuit is not None:
-            q = self._evaluate(lam, self.circuit.bind(states))
+        tables = None if self.circuit is None else self.circuit.ready(states)
+        if tables is not None:
+            q = self._evaluate(lam, tables)
             if q is not None:
                 self.last_path = COMPILED
                 return {name: (q if mine else lam)[a:b] for name, mine, a, b in self._circuit_rows}
