@@ -12,7 +12,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from bayesarb.bayesnet import BayesianNetwork, Evidence, EvidenceBatch, bayesnet_from_dict, load_bayesnet
-from bayesarb.errors import BayesarbError, ImpossibleEvidenceError
+from bayesarb.errors import BayesarbError, ImpossibleEvidenceError, InputError
 from bayesarb_exact.engine import COMPILED, JUNCTION_TREE, ExactEngine
 from test_exact_engine import _fan_network, brute_force, networks, random_evidence
 
@@ -247,3 +247,15 @@ def test_batch_with_many_hard_state_tuples_goes_to_the_junction_tree():
         hard = {f"h{j}": "abc"[int(batch.hard[f"h{j}"][i])] for j in range(4)}
         truth, _ = brute_force(model, hard, {"x": batch.soft["x"][i]})
         np.testing.assert_allclose(out["x"][i], truth["x"], atol=TOL)
+
+
+@pytest.mark.parametrize("options, message", [
+    ({"compiled": "maybe"}, "option 'compiled' of engine 'exact' must be true or false, got 'maybe'"),
+    ({"circuit_limit": "abc"}, "option 'circuit_limit' .* positive whole number, got 'abc'"),
+    ({"circuit_limit": 0}, "positive whole number, got 0"),
+    ({"merge_limit": True}, "option 'merge_limit'"),
+])
+def test_bad_options_are_reported(options, message):
+    model = load_bayesnet(ROOT / "scenarios" / "examples" / "sprinkler.yaml")
+    with pytest.raises(InputError, match=message):
+        ExactEngine(model, **options)

@@ -1,5 +1,7 @@
-"""The built-in exact inference engine (``exact``): junction-tree message passing,
-hand-written on numpy, compiled once per model and evidence pattern.
+"""The built-in exact inference engine (``exact``): the network polynomial compiled into
+a small arithmetic circuit per evidence pattern (forward for P(evidence), backward for
+every marginal), with junction-tree message passing as its fallback; hand-written on
+numpy, compiled once per model and evidence pattern.
 
 Registered through the ``bayesarb`` entry-point group like any third-party plugin. The
 engine module is imported only when an engine is built, so loading the plugin host
@@ -30,4 +32,4 @@ def make_engine(model: "BayesianNetwork", **options: Any) -> "ExactEngine":
 @bayesarb.hookimpl
 def bayesarb_register_engines(register: Any) -> None:
     register("exact", make_engine, exact=True,
-             description="junction tree on numpy, compiled per evidence pattern")
+             description="compiled network polynomial per evidence pattern, junction tree fallback; numpy")

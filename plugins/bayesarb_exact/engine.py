@@ -1,5 +1,12 @@
-"""The exact inference engine: junction-tree message passing compiled per evidence
-pattern (see :mod:`bayesarb_exact._junction`), on numpy.
+"""The exact inference engine, on numpy, with two paths per evidence pattern:
+
+* the compiled circuit (:mod:`bayesarb_exact._circuit`): the network polynomial,
+  evaluated forward for P(evidence) and backward for every marginal; used for a pattern
+  with soft evidence whose circuit stays within ``circuit_limit`` table entries;
+* junction-tree message passing compiled per pattern (:mod:`bayesarb_exact._junction`):
+  every other pattern and query, and the rescaled, underflow-safe answers.
+
+``metadata["path"]`` says which answered the last query.
 
 Evidence enters as likelihood vectors λ: hard evidence is the one-hot vector of the
 observed state, soft evidence the given vector scaled to a maximum of 1 (a positive
@@ -419,6 +426,20 @@ class Plan:
         return {name: p[a:b].T for name, a, b in self.node_rows}
 
 
+def _count(options: Mapping[str, Any], name: str, default: int) -> int:
+    value = options.get(name, default)
+    if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < 1:
+        raise InputError(f"option '{name}' of engine 'exact' must be a positive whole number, got {value!r}")
+    return int(value)
+
+
+def _flag(options: Mapping[str, Any], name: str, default: bool) -> bool:
+    value = options.get(name, default)
+    if not isinstance(value, (bool, np.bool_)):
+        raise InputError(f"option '{name}' of engine 'exact' must be true or false, got {value!r}")
+    return bool(value)
+
+
 class ExactEngine(InferenceEngine):
     """Exact posterior marginals by a junction tree compiled per evidence pattern.
 
@@ -447,11 +468,11 @@ class ExactEngine(InferenceEngine):
         if unknown:
             raise UnknownNameError("option of engine 'exact'", unknown[0], self._OPTIONS)
         super().__init__(model, **options)
-        self.merge_limit = int(options.get("merge_limit", 1024))
-        self.max_clique = int(options.get("max_clique", 2**24))
-        self.cache = bool(options.get("cache", True))
-        self.compiled = bool(options.get("compiled", True))
-        self.circuit_limit = int(options.get("circuit_limit", CIRCUIT_LIMIT))
+        self.merge_limit = _count(options, "merge_limit", 1024)
+        self.max_clique = _count(options, "max_clique", 2**24)
+        self.cache = _flag(options, "cache", True)
+        self.compiled = _flag(options, "compiled", True)
+        self.circuit_limit = _count(options, "circuit_limit", CIRCUIT_LIMIT)
         self._last: Plan | None = None
         self._trees: list[Structure] | None = None
         self.structure: Structure = build_structure(model, self.merge_limit, self.max_clique)
