@@ -1,5 +1,12 @@
-"""The exact inference engine: junction-tree message passing compiled per evidence
-pattern (see :mod:`bayesarb_exact._junction`), on numpy.
+"""The exact inference engine, on numpy, with two paths per evidence pattern:
+
+* the compiled circuit (:mod:`bayesarb_exact._circuit`): the network polynomial,
+  evaluated forward for P(evidence) and backward for every marginal; used for a pattern
+  with soft evidence whose circuit stays within ``circuit_limit`` table entries;
+* junction-tree message passing compiled per pattern (:mod:`bayesarb_exact._junction`):
+  every other pattern and query, and the rescaled, underflow-safe answers.
+
+``metadata["path"]`` says which answered the last query.
 
 Evidence enters as likelihood vectors λ: hard evidence is the one-hot vector of the
 observed state, soft evidence the given vector scaled to a maximum of 1 (a positive
@@ -24,12 +31,24 @@ from bayesarb.bayesnet import BayesianNetwork, Evidence, EvidenceBatch
 from bayesarb.errors import EvidenceError, ImpossibleEvidenceError, InputError, UnknownNameError
 from bayesarb.interfaces import InferenceEngine
 
+from ._circuit import Circuit, TooLarge, compile_circuit
 from ._junction import Program, Structure, build_structure, compile_program
 
-__all__ = ["ExactEngine", "Plan", "TINY"]
+__all__ = ["ExactEngine", "Plan", "TINY", "COMPILED", "JUNCTION_TREE"]
 
-#: Batches run in chunks of this many rows.
+#: The two paths a query can take (``metadata["path"]``).
+COMPILED, JUNCTION_TREE = "compiled circuit", "junction tree"
+
+#: Batches run in chunks of this many rows (the circuit's in chunks of CIRCUIT_CHUNK).
 CHUNK = 1024
+CIRCUIT_CHUNK = 512
+
+#: Default ``circuit_limit``: the most constant-table entries a compiled circuit may hold.
+CIRCUIT_LIMIT = 2**18
+
+#: A batch goes to the compiled circuit when it has at most one tuple of hard-evidence
+#: states per this many rows (plus one): each tuple costs a set of tables and a pass.
+GROUP_ROWS = 16
 
 #: Below this P(evidence) a row is recomputed in the rescaled (underflow-safe) mode.
 TINY = 1e-250
@@ -77,6 +96,10 @@ def _execute(program: Program, compiled: list[tuple[Any, ...]], lams: list[np.nd
     return vals, zero
 
 
+#: Merge limits of the junction trees a pattern's circuit is compiled on (besides the
+#: engine's own ``merge_limit``): larger cliques mean fewer array operations.
+CIRCUIT_MERGES = (4096, 16384, 65536)
+
 class Plan:
     """Everything fixed for one evidence pattern: which nodes have hard and which soft
     evidence. Built once per engine and pattern, then reused by every query."""
@@ -92,6 +115,19 @@ class Plan:
         self.hard_vars = tuple(idx[n] for n in self.hard_names)
         self.soft_vars = tuple(idx[n] for n in self.soft_names)
         self.program = compile_program(st, self.hard_vars + self.soft_vars)
+        #: the compiled circuit of this pattern, or ``None`` (then the junction tree
+        #: answers every query); ``why_not`` says why there is none
+        self.circuit: Circuit | None = None
+        self.why_not = "disabled (compiled=False)"
+        if engine.compiled:
+            try:
+                self.circuit = compile_circuit(engine.circuit_structures(), self.hard_vars + self.soft_vars,
+                                               engine.circuit_limit, self.hard_vars)
+                self.why_not = ""
+            except TooLarge as exc:
+                self.why_not = str(exc)
+        #: which path answered the last query
+        self.last_path = COMPILED if self.circuit is not None else JUNCTION_TREE
         self.compiled = []
         for s in self.program.steps:
             plain = len(s.refs) == 1 and s.shapes[0][:-1] == tuple(k for k in s.shapes[0][:-1] if k != 1) \
@@ -111,18 +147,13 @@ class Plan:
         self._starts = np.array(starts, dtype=np.intp)
         self._repeat = np.diff(np.append(self._starts, row))
         self._state_maps = []
-        self._hard_cols = []
         for name in self.hard_names:
             node = model.node(name)
             smap: dict[Any, int] = {s: i for i, s in enumerate(node.states)}
             smap.update({i: i for i in range(node.cardinality)})
             self._state_maps.append(smap)
-            eye = np.eye(node.cardinality)
-            cols = [np.ascontiguousarray(eye[:, i:i + 1]) for i in range(node.cardinality)]
-            for c in cols:
-                c.setflags(write=False)
-            self._hard_cols.append(cols)
         self._eyes = [np.eye(model.node(n).cardinality) for n in self.hard_names]
+        self._hard_cards = tuple(model.node(n).cardinality for n in self.hard_names)
         ks = [model.node(n).cardinality for n in self.soft_names]
         self._soft_cards = tuple(ks)
         self._uniform = bool(ks) and len(set(ks)) == 1
@@ -131,7 +162,28 @@ class Plan:
         groups: dict[int, list[int]] = {}
         for i, k in enumerate(ks):
             groups.setdefault(k, []).append(i)
-        self._soft_groups = tuple((len(pos), k, tuple(pos)) for k, pos in groups.items())
+        # where each node's λ sits in a query's λ vector: hard nodes, then soft ones
+        self._lam_bounds = []
+        at = 0
+        for name in self.hard_names + self.soft_names:
+            k = model.node(name).cardinality
+            self._lam_bounds.append((at, at + k))
+            at += k
+        self._lam_size = at
+        self._hard_at = tuple(a for a, _ in self._lam_bounds[:len(self.hard_names)])
+        soft_at = self._lam_bounds[len(self.hard_names):]
+        self._soft_groups = tuple(
+            (len(pos), k, tuple(pos),
+             slice(soft_at[0][0], at) if self._uniform
+             else np.array([j for i in pos for j in range(*soft_at[i])], dtype=np.intp))
+            for k, pos in groups.items())
+        if self.circuit is not None:
+            circ = self.circuit
+            # every node's rows in the circuit's output, but a hard-evidence node's: its
+            # one-hot λ is its posterior
+            rows = {v: (True, a, b) for v, a, b in circ.node_rows}
+            rows.update({v: (False, a, b) for v, a, b in circ.lam_rows if v in self.hard_vars})
+            self._circuit_rows = [(n.name, *rows[i]) for i, n in enumerate(model.nodes)]
 
     @property
     def info(self) -> dict[str, Any]:
@@ -141,51 +193,71 @@ class Plan:
             "soft": list(self.soft_names),
             "flops_per_row": self.program.flops_per_row,
             **self.program.info,
+            "compiled": self.circuit is not None,
+            "circuit": dict(self.circuit.info) if self.circuit is not None else {"refused": self.why_not},
         }
+
+    def _evaluate(self, lam: np.ndarray, tables: list[Any]) -> np.ndarray | None:
+        """The compiled circuit's posteriors stacked ``(rows, ...)`` for the λ vector
+        ``lam`` (``(L,)``, or ``(L, n)`` for n rows) and the tables of their hard states;
+        ``None`` when some row's P(evidence) is below :data:`TINY` (zero or
+        underflowing: the junction tree, with its rescaled mode, answers those)."""
+        assert self.circuit is not None
+        u, f = self.circuit.run(lam, tables)
+        if not f.min() > TINY:
+            return None
+        u /= f
+        return u
 
     # -- single query --------------------------------------------------------------
     def single(self, hard: Mapping[str, Any], soft: Mapping[str, Any]) -> dict[str, np.ndarray]:
-        lams: list[np.ndarray] = []
-        for name, smap, cols in zip(self.hard_names, self._state_maps, self._hard_cols):
-            state = hard[name]
-            try:
-                if state.__class__ is bool:
-                    raise KeyError(state)
-                lams.append(cols[smap[state]])
-            except (KeyError, TypeError):
-                lams.append(cols[self.model.state_index(name, state)])
-        if self.soft_names:
-            vecs = [soft[n] for n in self.soft_names]
-            if self._uniform:
-                try:
-                    arr = np.array(vecs, dtype=float)
-                except (TypeError, ValueError):
-                    arr = None
-                if arr is None or arr.shape != self._soft_shape:
-                    self._soft_error(vecs)
-                peak = arr.max(axis=1, keepdims=True)
-                if not (arr.min() >= 0.0 and peak.min() > 0.0 and peak.max() < np.inf):
-                    self._soft_error(vecs)
-                lams.extend((arr / peak)[:, :, None])
-            else:
-                scaled: list[Any] = [None] * len(vecs)
-                for g, k, pos in self._soft_groups:
-                    try:
-                        arr = np.array([vecs[i] for i in pos], dtype=float)
-                    except (TypeError, ValueError):
-                        arr = None
-                    if arr is None or arr.shape != (g, k):
-                        self._soft_error(vecs)
-                    peak = arr.max(axis=1, keepdims=True)
-                    if not (arr.min() >= 0.0 and peak.min() > 0.0 and peak.max() < np.inf):
-                        self._soft_error(vecs)
-                    for i, lam in zip(pos, (arr / peak)[:, :, None]):
-                        scaled[i] = lam
-                lams.extend(scaled)
+        lam, states = self._single_buffer(hard, soft)
+        tables = None if self.circuit is None else self.circuit.ready(states)
+        if tables is not None:
+            q = self._evaluate(lam, tables)
+            if q is not None:
+                self.last_path = COMPILED
+                return {name: (q if mine else lam)[a:b] for name, mine, a, b in self._circuit_rows}
+        self.last_path = JUNCTION_TREE
+        lams = [lam[a:b, None] for a, b in self._lam_bounds]
         p = self._run(lams, 1)
         if p is None:
             raise self._impossible_single(hard, soft)
         return {name: p[a:b, 0] for name, a, b in self.node_rows}
+
+    def _single_buffer(self, hard: Mapping[str, Any], soft: Mapping[str, Any]) -> tuple[np.ndarray, tuple[int, ...]]:
+        """The λ of one query, checked, stacked in one vector (hard nodes' one-hot
+        vectors, then soft nodes' likelihoods scaled to a maximum of 1), and the hard
+        nodes' state indices."""
+        lam = np.zeros(self._lam_size)
+        states: list[int] = []
+        for name, smap, at in zip(self.hard_names, self._state_maps, self._hard_at):
+            state = hard[name]
+            try:
+                if state.__class__ is bool:
+                    raise KeyError(state)
+                i = smap[state]
+            except (KeyError, TypeError):
+                i = self.model.state_index(name, state)
+            lam[at + i] = 1.0
+            states.append(i)
+        if self.soft_names:
+            vecs = [soft[n] for n in self.soft_names]
+            for g, k, pos, where in self._soft_groups:
+                try:
+                    arr = np.array(vecs if self._uniform else [vecs[i] for i in pos], dtype=float)
+                except (TypeError, ValueError):
+                    arr = None
+                if arr is None or arr.shape != (g, k):
+                    self._soft_error(vecs)
+                peak = arr.max(axis=1, keepdims=True)
+                if not (arr.min() >= 0.0 and peak.min() > 0.0 and peak.max() < np.inf):
+                    self._soft_error(vecs)
+                if self._uniform:
+                    np.divide(arr, peak, out=lam[where].reshape(g, k))
+                else:
+                    lam[where] = (arr / peak).reshape(-1)
+        return lam, tuple(states)
 
     def _soft_error(self, vecs: Sequence[Any]) -> None:
         for name, vec in zip(self.soft_names, vecs):
@@ -252,12 +324,53 @@ class Plan:
         return (f"the evidence has probability zero under network '{self.model.name}' in "
                 f"{rows.size} of {n} row(s): {shown}; no posterior exists for them")
 
+    def _evaluate_batch(self, lam: np.ndarray, states: list[np.ndarray], n: int) -> np.ndarray | None:
+        """The circuit's posteriors for a batch, the rows grouped by their hard-evidence
+        states (one set of tables per group), in chunks of at most :data:`CHUNK` rows.
+        ``None`` sends the batch to the junction tree: some row's P(evidence) is below
+        :data:`TINY`, or the rows have more than one state tuple per :data:`GROUP_ROWS`."""
+        assert self.circuit is not None
+        bind = self.circuit.bind
+        if not states:
+            groups = [((), None)]
+        else:
+            key = np.ravel_multi_index(states, self._hard_cards)
+            uniq, inverse = np.unique(key, return_inverse=True)
+            if uniq.size > 1 + n // GROUP_ROWS:
+                return None
+            if uniq.size == 1:
+                groups = [(tuple(int(a[0]) for a in states), None)]
+            else:
+                order = np.argsort(inverse, kind="stable")
+                cuts = np.searchsorted(inverse[order], np.arange(uniq.size + 1))
+                groups = [(tuple(int(a) for a in np.unravel_index(int(u), self._hard_cards)), order[lo:hi])
+                          for u, lo, hi in zip(uniq, cuts[:-1], cuts[1:])]
+        out = None
+        for hstates, rows in groups:
+            tables = bind(hstates)
+            part = lam if rows is None else lam[:, rows]
+            m = n if rows is None else rows.size
+            chunk = CIRCUIT_CHUNK
+            for lo in range(0, m, chunk):  # chunks keep the intermediate tables in cache
+                hi = min(m, lo + chunk)
+                q = self._evaluate(part if m <= chunk else np.ascontiguousarray(part[:, lo:hi]), tables)
+                if q is None:
+                    return None
+                if out is None:
+                    out = np.empty((q.shape[0], n))
+                if rows is None:
+                    out[:, lo:hi] = q
+                else:
+                    out[:, rows[lo:hi]] = q
+        return out
+
     # -- batch ---------------------------------------------------------------------
     def batch(self, batch: EvidenceBatch) -> dict[str, np.ndarray]:
         n = int(batch.size)
         if n == 0:
             return {node.name: np.empty((0, node.cardinality)) for node in self.model.nodes}
         lams: list[np.ndarray] = []
+        hard_states: list[np.ndarray] = []
         for name, eye in zip(self.hard_names, self._eyes):
             raw = np.asarray(batch.hard[name])
             if raw.shape != (n,) or not (np.issubdtype(raw.dtype, np.integer)):
@@ -270,6 +383,7 @@ class Plan:
                     f"hard evidence on '{name}': state index out of range 0..{eye.shape[0] - 1} "
                     f"in row(s) {', '.join(map(str, bad[:20].tolist()))}")
             lams.append(np.ascontiguousarray(eye[:, raw]))
+            hard_states.append(raw)
         for name, k in zip(self.soft_names, self._soft_cards):
             try:
                 arr = np.asarray(batch.soft[name], dtype=float)
@@ -279,8 +393,9 @@ class Plan:
                 raise EvidenceError(
                     f"soft evidence on '{name}' has shape {arr.shape}, expected ({n}, {k}) "
                     f"(the node has {k} states)")
-            peak = arr.max(axis=1)
-            bad = np.flatnonzero(~np.isfinite(peak) | (arr.min(axis=1) < 0) | np.isnan(arr.min(axis=1)))
+            arr = np.ascontiguousarray(arr.T)  # (k, n): the reductions run along the rows
+            peak = arr.max(axis=0)
+            bad = np.flatnonzero(~np.isfinite(peak) | ~(arr.min(axis=0) >= 0))
             if bad.size:
                 raise EvidenceError(
                     f"soft evidence on '{name}' must be finite and non-negative: row(s) "
@@ -290,7 +405,14 @@ class Plan:
                 raise EvidenceError(
                     f"soft evidence on '{name}' is all zero (no state possible) in row(s) "
                     f"{', '.join(map(str, bad[:20].tolist()))}")
-            lams.append(np.ascontiguousarray((arr / peak[:, None]).T))
+            lams.append(arr / peak)
+        if self.circuit is not None:
+            lam = np.concatenate(lams)
+            q = self._evaluate_batch(lam, hard_states, n)
+            if q is not None:
+                self.last_path = COMPILED
+                return {name: (q if mine else lam)[a:b].T for name, mine, a, b in self._circuit_rows}
+        self.last_path = JUNCTION_TREE
         if n <= CHUNK:
             p = self._run(lams, n, 0, n)
         else:
@@ -304,6 +426,20 @@ class Plan:
         return {name: p[a:b].T for name, a, b in self.node_rows}
 
 
+def _count(options: Mapping[str, Any], name: str, default: int) -> int:
+    value = options.get(name, default)
+    if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < 1:
+        raise InputError(f"option '{name}' of engine 'exact' must be a positive whole number, got {value!r}")
+    return int(value)
+
+
+def _flag(options: Mapping[str, Any], name: str, default: bool) -> bool:
+    value = options.get(name, default)
+    if not isinstance(value, (bool, np.bool_)):
+        raise InputError(f"option '{name}' of engine 'exact' must be true or false, got {value!r}")
+    return bool(value)
+
+
 class ExactEngine(InferenceEngine):
     """Exact posterior marginals by a junction tree compiled per evidence pattern.
 
@@ -314,24 +450,47 @@ class ExactEngine(InferenceEngine):
             (default 2**24 entries).
         cache: reuse the compiled plan of an evidence pattern (default ``True``;
             ``False`` recompiles on every query, which only benchmarks want).
+        compiled: answer through the pattern's compiled circuit (the network
+            polynomial and its derivatives, :mod:`bayesarb_exact._circuit`) when it
+            has one (default ``True``); ``False`` always uses the junction tree.
+        circuit_limit: a pattern gets a circuit only when its constant tables hold at
+            most this many entries in all (default 2**18); larger ones, and queries
+            whose P(evidence) is below :data:`TINY`, go to the junction tree.
     """
 
     name = "exact"
     exact = True
 
-    _OPTIONS = ("merge_limit", "max_clique", "cache")
+    _OPTIONS = ("merge_limit", "max_clique", "cache", "compiled", "circuit_limit")
 
     def __init__(self, model: BayesianNetwork, **options: Any) -> None:
         unknown = sorted(set(options) - set(self._OPTIONS))
         if unknown:
             raise UnknownNameError("option of engine 'exact'", unknown[0], self._OPTIONS)
         super().__init__(model, **options)
-        self.merge_limit = int(options.get("merge_limit", 1024))
-        self.max_clique = int(options.get("max_clique", 2**24))
-        self.cache = bool(options.get("cache", True))
+        self.merge_limit = _count(options, "merge_limit", 1024)
+        self.max_clique = _count(options, "max_clique", 2**24)
+        self.cache = _flag(options, "cache", True)
+        self.compiled = _flag(options, "compiled", True)
+        self.circuit_limit = _count(options, "circuit_limit", CIRCUIT_LIMIT)
+        self._last: Plan | None = None
+        self._trees: list[Structure] | None = None
         self.structure: Structure = build_structure(model, self.merge_limit, self.max_clique)
         self._plans: dict[tuple[frozenset[str], frozenset[str]], Plan] = {}
         self._alias: dict[tuple[tuple[str, ...], tuple[str, ...]], Plan] = {}
+
+    def circuit_structures(self) -> list[Structure]:
+        """The junction trees compiled circuits are built on (the engine's own, and its
+        model's at the larger merge limits of :data:`CIRCUIT_MERGES`), built once."""
+        if self._trees is None:
+            trees = [self.structure]
+            for limit in CIRCUIT_MERGES:
+                if limit > self.merge_limit:
+                    tree = build_structure(self.model, limit, self.max_clique)
+                    if all(tree.cliques != t.cliques for t in trees):
+                        trees.append(tree)
+            self._trees = trees
+        return self._trees
 
     # -- plans ---------------------------------------------------------------------
     def plan(self, hard: Sequence[str] = (), soft: Sequence[str] = ()) -> Plan:
@@ -380,6 +539,7 @@ class ExactEngine(InferenceEngine):
             plan = self.plan(key[0], key[1])
             if self.cache:
                 self._alias[key] = plan
+        self._last = plan
         return plan.single(hard, soft)
 
     def posteriors_batch(self, batch: EvidenceBatch) -> dict[str, np.ndarray]:
@@ -390,4 +550,14 @@ class ExactEngine(InferenceEngine):
         """
         if not isinstance(batch, EvidenceBatch):
             raise InputError(f"posteriors_batch needs an EvidenceBatch, got {type(batch).__name__}")
-        return self.plan_for(batch).batch(batch)
+        plan = self.plan_for(batch)
+        self._last = plan
+        return plan.batch(batch)
+
+    @property
+    def metadata(self) -> dict[str, Any]:
+        """Name, exactness and options, and which path answered the last query:
+        ``"path"`` is ``"compiled circuit"`` or ``"junction tree"`` (``None`` before any)."""
+        last = self._last
+        return {**super().metadata, "compiled": self.compiled, "circuit_limit": self.circuit_limit,
+                "path": None if last is None else last.last_path}
