@@ -20,6 +20,15 @@ def _add_json(p: argparse.ArgumentParser) -> None:
     p.add_argument("--json", action="store_true", help="print machine-readable JSON")
 
 
+def _add_executor(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--jobs", type=int, default=None,
+                   help="worker processes (default: all cores; with --executor dask, LocalCluster workers)")
+    p.add_argument("--executor", choices=["local", "dask"], default="local",
+                   help="local processes (default) or Dask (pip install 'bayesarb[dask]'; docs/scaling.md)")
+    p.add_argument("--scheduler", default=None, metavar="ADDR",
+                   help="with --executor dask: an existing scheduler (tcp://HOST:PORT) instead of a LocalCluster")
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="bayesarb",
@@ -72,6 +81,19 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--engine", default=None, metavar="NAME")
     p.add_argument("--world", default=None, metavar="NAME")
     p.add_argument("--out", default=None, metavar="DIR")
+    p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    _add_json(p)
+
+    p = sub.add_parser(
+        "sweep", help="run arms over a grid or random samples of scenario parameters",
+        description="Run a sweep file (docs/sweeps.md): the scenario's arms at every point of a parameter "
+        "grid or of random samples. Trials go to --out DIR/trials.jsonl as each ends; --resume runs only "
+        "the missing ones.")
+    p.add_argument("sweep", metavar="SWEEP_FILE")
+    p.add_argument("--out", default=None, metavar="DIR", help="results folder (new or empty, or with --resume)")
+    p.add_argument("--resume", action="store_true", help="continue the sweep in --out: run only missing trials")
+    p.add_argument("--dry-run", action="store_true", help="print the points and the trial count, run nothing")
+    _add_executor(p)
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     _add_json(p)
 
