@@ -20,6 +20,7 @@ File format (see ``docs/formats.md``)::
 
 from __future__ import annotations
 
+import functools
 import itertools
 import math
 import os
@@ -41,6 +42,7 @@ __all__ = [
     "Evidence",
     "EvidenceBatch",
     "load_bayesnet",
+    "shared_bayesnet",
     "bayesnet_from_dict",
     "compute_bias",
     "ROW_TOLERANCE",
@@ -249,6 +251,25 @@ def load_bayesnet(path: str | os.PathLike[str]) -> BayesianNetwork:
     """Load and validate a Bayesian network YAML file."""
     doc = load_yaml(path, ModelError)
     return bayesnet_from_dict(doc, file=str(path))
+
+
+@functools.lru_cache(maxsize=16)
+def _load_unchanged(path: str, mtime_ns: int, size: int) -> BayesianNetwork:
+    return load_bayesnet(path)
+
+
+def shared_bayesnet(path: str | os.PathLike[str]) -> BayesianNetwork:
+    """:func:`load_bayesnet`, parsed once per process while the file is unchanged.
+
+    Controllers share the model (nothing modifies a :class:`BayesianNetwork`): a sweep
+    builds controllers for every point, and reading the paper's 57 kB network takes
+    longer than most of its trials. Worker processes forked after the first load inherit it.
+    """
+    try:
+        st = Path(path).stat()
+    except OSError:
+        return load_bayesnet(path)  # the loader's error names the file
+    return _load_unchanged(str(path), st.st_mtime_ns, st.st_size)
 
 
 def _err(msg: str, file: str | None, *key_path: object) -> ModelError:

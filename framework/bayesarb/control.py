@@ -23,7 +23,7 @@ from typing import Any
 
 import numpy as np
 
-from .bayesnet import BayesianNetwork, Evidence, compute_bias, load_bayesnet
+from .bayesnet import BayesianNetwork, Evidence, compute_bias, shared_bayesnet
 from .errors import ScenarioError, UnknownNameError
 from .interfaces import Event, MotorCommand, Observation
 from .plugins import PluginHost, get_host
@@ -106,7 +106,7 @@ class Controller:
         self.model: BayesianNetwork | None = None
         self.engine = None
         if ctrl.bayesian_network is not None:
-            self.model = load_bayesnet(ctrl.bayesian_network)
+            self.model = shared_bayesnet(ctrl.bayesian_network)
             for effect in self.model.effects:
                 for module in effect.behaviors.values():
                     if module is not None and module not in self.behaviors:

@@ -578,11 +578,11 @@ class DaskExecutor(Executor):
                     pass
         self.client = self.cluster = None
 
-    def _check_workers(self, job_future: Any, arms: Sequence[str]) -> None:
+    def _check_workers(self, job: Job, arms: Sequence[str]) -> None:
         hint = ("every worker needs the project, the plugins the scenario names and the scenario's "
                 "files at the same paths (docs/scaling.md)")
         try:
-            problems = self.client.run(_dask_check, job_future, list(arms), on_error="return")
+            problems = self.client.run(_dask_check, job, list(arms), on_error="return")
         except Exception as exc:  # noqa: BLE001 - the message names what the workers lack
             raise InputError(f"the Dask workers cannot run bayesarb: {type(exc).__name__}: {exc}; {hint}") from None
         for address, problem in sorted(problems.items()):
@@ -600,8 +600,8 @@ class DaskExecutor(Executor):
         from distributed import as_completed
 
         client = self.client
+        self._check_workers(job, sorted({t.arm for t in trials}))
         job_future = client.scatter(job, broadcast=True, hash=False)
-        self._check_workers(job_future, sorted({t.arm for t in trials}))
         size = self.task_trials or max(1, min(DASK_TASK_TRIALS, math.ceil(len(trials) / (self.workers * 8))))
         batches = [trials[k:k + size] for k in range(0, len(trials), size)]
         futures = [client.submit(_dask_batch, job_future, b, pure=False, key=f"bayesarb-trials-{job.id}-{k}")
