@@ -77,7 +77,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("scenario", metavar="SCENARIO")
     p.add_argument("--trials", type=int, default=60)
     p.add_argument("--seed", type=int, default=None)
-    p.add_argument("--jobs", type=int, default=None, help="worker processes (default: all cores)")
+    _add_executor(p)
     p.add_argument("--engine", default=None, metavar="NAME")
     p.add_argument("--world", default=None, metavar="NAME")
     p.add_argument("--out", default=None, metavar="DIR")

@@ -125,9 +125,9 @@ def _controller(job: Job, point: int, arm: str) -> Any:
         return controller
     factory = job.factory
     if factory is None:
-        from .experiment import make_controller
+        from . import experiment
 
-        factory = make_controller
+        factory = experiment._default_factory  # looked up now: the seam tests replace
     controller = _CONTROLLERS[key] = factory(job.scenarios[point], arm)
     while len(_CONTROLLERS) > CONTROLLER_CACHE:
         _, old = _CONTROLLERS.popitem(last=False)
@@ -187,9 +187,11 @@ class Executor:
     """Runs trials; subclasses set ``name`` and ``workers`` and implement :meth:`run`.
 
     ``run(job, trials, on_result)`` returns when every trial has been handed to
-    ``on_result`` (in completion order). If ``on_result`` raises, or the run is
-    interrupted, the workers are stopped and the exception propagates; every trial
-    that finished before that has been delivered.
+    ``on_result`` (in completion order). If ``on_result`` returns true, no further
+    trials are started; those already handed to a worker finish and are delivered, then
+    ``run`` returns. If ``on_result`` raises, or the run is interrupted, the workers are
+    stopped and the exception propagates; every trial that finished before that has
+    been delivered.
     """
 
     name = "executor"
@@ -335,7 +337,8 @@ class LocalExecutor(Executor):
         if self.workers == 1:
             try:
                 for trial in trials:
-                    on_result(run_trial(job, trial, "local"))
+                    if on_result(run_trial(job, trial, "local")):
+                        break
             finally:
                 close_controllers(job)
             return
@@ -359,8 +362,8 @@ class LocalExecutor(Executor):
         delivering = True
 
         def deliver(outcome: TrialOutcome) -> None:
-            if delivering:
-                on_result(outcome)
+            if delivering and on_result(outcome):
+                queue.clear()  # stop: what the workers hold finishes, nothing new starts
 
         def start() -> _Worker:
             nonlocal counter
@@ -424,6 +427,7 @@ class LocalExecutor(Executor):
             # an exception from on_result stops delivery; an interruption keeps delivering
             # what the workers already finished
             delivering = isinstance(delivering_error, KeyboardInterrupt)
+            queue.clear()
             self._stop(workers, receive)
             raise
         finally:
@@ -481,10 +485,10 @@ def _prewarm(job: Job) -> None:
     the baseline controller of the first point does it (and reports bad input before any
     worker starts); the proposed arm's engine is built in the workers, so no inference
     library's threads exist in this process when it forks."""
-    from .experiment import make_controller
+    from . import experiment
 
     first = next(iter(job.scenarios.values()))
-    _close(make_controller(first, "baseline"))
+    _close(experiment._default_factory(first, "baseline"))
 
 
 # -- Dask -----------------------------------------------------------------------------------
@@ -607,14 +611,23 @@ class DaskExecutor(Executor):
         futures = [client.submit(_dask_batch, job_future, b, pure=False, key=f"bayesarb-trials-{job.id}-{k}")
                    for k, b in enumerate(batches)]
         try:
+            stopping = False
             for future in as_completed(futures):
+                if stopping and not future.done():
+                    continue
                 try:
                     outcomes = future.result()
                 except Exception as exc:  # noqa: BLE001 - the task itself failed (unpicklable, killed)
+                    if stopping:
+                        continue
                     raise InputError(f"a Dask task failed: {type(exc).__name__}: {exc}; every worker needs the "
                                      "project and the plugins the scenario names (docs/scaling.md)") from None
                 for outcome in outcomes:
-                    on_result(outcome)
+                    if on_result(outcome) and not stopping:
+                        stopping = True
+                        # stop: batches not yet running are cancelled, running ones finish
+                        running = {k for keys in client.processing().values() for k in keys}
+                        client.cancel([f for f in futures if not f.done() and f.key not in running])
         finally:
             client.cancel(futures + [job_future], force=True)
 

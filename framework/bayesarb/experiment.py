@@ -15,11 +15,7 @@ success counts.
 from __future__ import annotations
 
 import math
-import multiprocessing
-import os
-import traceback
 from collections.abc import Callable, Iterable, Mapping, Sequence
-from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
 from dataclasses import dataclass
 from typing import Any
 
@@ -120,10 +116,6 @@ def trial_seeds(base_seed: int, n: int) -> list[int]:
 
 # -- running trials ---------------------------------------------------------------------
 
-Task = tuple[str, int, int, bool]  # (arm, index, seed, with trace)
-
-_WORKER: dict[str, Any] = {}
-
 
 def make_controller(scenario: Scenario, arm: str) -> Any:
     """A :class:`~bayesarb.control.Controller` for one arm (what every trial runs on)."""
@@ -136,88 +128,13 @@ def make_controller(scenario: Scenario, arm: str) -> Any:
 _default_factory = make_controller
 
 
-def _worker_init(scenario: Scenario, factory: Callable[[Scenario, str], Any] | None,
-                 one_thread: bool = False) -> None:
-    if one_thread:
-        # n workers on n cores: a multi-threaded BLAS in every worker would only oversubscribe
-        try:
-            from threadpoolctl import threadpool_limits
-
-            threadpool_limits(1)
-        except ImportError:  # optional: without it the workers keep the BLAS default
-            pass
-    _WORKER.clear()
-    _WORKER.update(scenario=scenario, factory=factory or _default_factory, controllers={})
-    try:
-        from multiprocessing.util import Finalize
-
-        Finalize(None, _close_controllers, exitpriority=10)  # close worlds (a physics client) at worker exit
-    except Exception:  # pragma: no cover - a platform without it just skips the tidy-up
-        pass
-
-
-def _close_controllers() -> None:
-    for c in _WORKER.get("controllers", {}).values():
-        close = getattr(c, "close", None)
-        if close is not None:
-            try:
-                close()
-            except Exception:  # noqa: BLE001 - tidy-up at exit must not mask results
-                pass
-    _WORKER.get("controllers", {}).clear()
-
-
-def _run_chunk(tasks: Sequence[Task]) -> tuple[list[TrialResult], dict[str, Any] | None]:
-    """Run ``tasks`` with this process's controllers; stop at the first error.
-
-    Returns the finished results and, on an error, a picklable description of it (an
-    exception itself may not survive pickling between processes).
-    """
-    results: list[TrialResult] = []
-    controllers = _WORKER["controllers"]
-    for arm, index, seed, want_trace in tasks:
-        try:
-            controller = controllers.get(arm)
-            if controller is None:
-                controller = controllers[arm] = _WORKER["factory"](_WORKER["scenario"], arm)
-            episode = controller.run(seed, trace=want_trace)
-        except Exception as exc:  # noqa: BLE001 - reported with arm and seed by the parent
-            return results, {
-                "arm": arm,
-                "seed": seed,
-                "type": type(exc).__name__,
-                "message": str(exc),
-                "input_error": isinstance(exc, InputError),
-                "traceback": traceback.format_exc(),
-            }
-        results.append(TrialResult(arm, index, int(seed), dict(episode.summary),
-                                   list(episode.trace) if want_trace else None))
-    return results, None
-
-
-def _raise_trial_error(err: Mapping[str, Any]) -> None:
+def _trial_error(err: Mapping[str, Any], arm: str, seed: int, worker: str = "") -> BayesarbError:
     if err["input_error"]:
         # bad input (an unknown engine, a model problem): the message already names the
         # file and key path; it is the same for every trial, so say it plainly (exit 2)
-        raise InputError(err["message"])
-    raise TrialFailed(err["arm"], err["seed"], f"{err['type']}: {err['message']}", err["traceback"])
-
-
-def _prewarm(scenario: Scenario) -> None:
-    """Load the plugins and modules a controller needs once, in this process, before the
-    workers fork: they inherit them instead of importing everything again each. Building
-    the baseline controller does it (and reports bad input before any worker starts); the
-    proposed arm's engine is built in the workers, so no inference library's threads
-    exist in this process when it forks."""
-    _default_factory(scenario, "baseline").close()
-
-
-def _mp_context() -> Any:
-    # fork shares the loaded plugins and models with the workers at no cost; elsewhere
-    # (no fork on the platform) the default start method is used
-    if "fork" in multiprocessing.get_all_start_methods():
-        return multiprocessing.get_context("fork")
-    return multiprocessing.get_context()
+        where = f" (on {worker})" if worker.startswith("tcp://") else ""
+        return InputError(err["message"] + where)
+    return TrialFailed(arm, seed, f"{err['type']}: {err['message']}", err["traceback"])
 
 
 def run_trials(
@@ -230,21 +147,26 @@ def run_trials(
     trace_trials: int = 0,
     on_result: Callable[[TrialResult], None] | None = None,
     controller_factory: Callable[[Scenario, str], Any] | None = None,
+    executor: Any = None,
 ) -> list[TrialResult]:
     """Run ``trials`` seeded trials of every arm; return them ordered by (arm, index).
 
     ``seed`` is the base seed (default: the scenario's); :func:`trial_seeds` derives the
-    trials' seeds, the same for every arm. ``jobs`` worker processes share the trials in
-    chunks (``None`` = every core; ``1`` runs in this process). The first
-    ``trace_trials`` trials of every arm also return their per-tick trace (the same
-    starts in both arms, for plots). ``on_result`` is called in this process with each
-    result as it arrives (completion order), so a caller can save finished trials before
-    a later one fails. ``controller_factory(scenario, arm)`` builds what runs an episode
-    (default: :class:`~bayesarb.control.Controller`); tests pass fakes.
+    trials' seeds, the same for every arm. The trials run on ``executor`` (a
+    :class:`bayesarb.executors.Executor`; default: ``jobs`` local processes, ``None`` =
+    every core, ``1`` = this process). The first ``trace_trials`` trials of every arm
+    also return their per-tick trace (the same starts in both arms, for plots).
+    ``on_result`` is called in this process with each result as it arrives (completion
+    order, one trial at a time), so a caller can save finished trials before a later one
+    fails or the run is interrupted. ``controller_factory(scenario, arm)`` builds what
+    runs an episode (default: :class:`~bayesarb.control.Controller`); tests pass fakes.
 
-    A trial that raises stops the run: bad input becomes :class:`InputError`, anything
-    else :class:`TrialFailed` naming the arm and seed.
+    A trial that raises stops the run (trials already running finish and are delivered):
+    bad input becomes :class:`InputError`, anything else :class:`TrialFailed` naming the
+    arm and seed.
     """
+    from .executors import Job, LocalExecutor, Progress, Trial, TrialOutcome
+
     arms = list(arms)
     for arm in arms:
         if arm not in ARMS:
@@ -257,80 +179,34 @@ def run_trials(
         raise InputError(f"--jobs must be at least 1, got {jobs}", key_path="jobs")
     base = scenario.seed if seed is None else int(seed)
     seeds = trial_seeds(base, int(trials))
-    # interleaved (trial, arm) order: every chunk holds both arms, so the workers stay balanced
-    tasks: list[Task] = [(arm, i, s, i < trace_trials) for i, s in enumerate(seeds) for arm in arms]
-    n_jobs = (os.cpu_count() or 1) if jobs is None else int(jobs)
-    n_jobs = max(1, min(n_jobs, len(tasks)))
-
-    bar = _progress_bar(len(tasks), progress, scenario.name)
+    # interleaved (trial, arm) order: every batch holds both arms, so the workers stay balanced
+    tasks = [Trial(0, arm, i, s, i < trace_trials) for i, s in enumerate(seeds) for arm in arms]
+    runner = executor if executor is not None else LocalExecutor(jobs)
+    bar = Progress(len(tasks), label=scenario.name, enabled=progress)
     done: list[TrialResult] = []
+    failures: list[TrialOutcome] = []
 
-    def deliver(batch: Iterable[TrialResult]) -> None:
-        for r in batch:
-            done.append(r)
-            if on_result is not None:
-                on_result(r)
-            if bar is not None:
-                bar.update(1)
+    def deliver(outcome: TrialOutcome) -> bool:
+        t = outcome.trial
+        if outcome.error is not None:
+            failures.append(outcome)
+            return True  # stop: nothing new starts
+        result = TrialResult(t.arm, t.index, int(t.seed), dict(outcome.summary or {}), outcome.trace)
+        done.append(result)
+        if on_result is not None:
+            on_result(result)
+        bar.update(outcome)
+        return False
 
     try:
-        if n_jobs == 1:
-            _worker_init(scenario, controller_factory)
-            try:
-                for task in tasks:
-                    batch, err = _run_chunk([task])
-                    deliver(batch)
-                    if err is not None:
-                        _raise_trial_error(err)
-            finally:
-                _close_controllers()
-        else:
-            # small chunks (about 8 per worker) keep the load even when episodes differ in length
-            size = max(1, math.ceil(len(tasks) / (n_jobs * 8)))
-            chunks = [tasks[k:k + size] for k in range(0, len(tasks), size)]
-            ctx = _mp_context()
-            if controller_factory is None and ctx.get_start_method() == "fork":
-                _prewarm(scenario)
-            with ProcessPoolExecutor(max_workers=n_jobs, mp_context=ctx, initializer=_worker_init,
-                                     initargs=(scenario, controller_factory, True)) as pool:
-                pending: set[Future] = {pool.submit(_run_chunk, c) for c in chunks}
-                first_error: dict[str, Any] | None = None
-                try:
-                    while pending:
-                        finished, pending = wait(pending, return_when=FIRST_COMPLETED)
-                        for fut in finished:
-                            if fut.cancelled():
-                                continue
-                            batch, err = fut.result()
-                            deliver(batch)
-                            if err is not None and first_error is None:
-                                # stop: queued chunks are dropped, chunks already running
-                                # finish and are delivered, so no finished trial is lost
-                                first_error = err
-                                for other in pending:
-                                    other.cancel()
-                except BaseException:
-                    for fut in pending:
-                        fut.cancel()
-                    raise
-                if first_error is not None:
-                    _raise_trial_error(first_error)
+        runner.run(Job({0: scenario}, controller_factory), tasks, deliver)
     finally:
-        if bar is not None:
-            bar.close()
+        bar.close()
+    if failures:
+        first = failures[0]
+        raise _trial_error(first.error or {}, first.trial.arm, first.trial.seed, first.worker)
     order = {arm: k for k, arm in enumerate(arms)}
     return sorted(done, key=lambda r: (order[r.arm], r.index))
-
-
-def _progress_bar(total: int, enabled: bool, label: str) -> Any:
-    if not enabled:
-        return None
-    import sys
-
-    from tqdm import tqdm
-
-    # disable=None turns the bar off by itself when stderr is not a terminal
-    return tqdm(total=total, desc=f"{label}", unit="trial", file=sys.stderr, disable=None, leave=False)
 
 
 # -- statistics -------------------------------------------------------------------------

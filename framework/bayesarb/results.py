@@ -59,10 +59,13 @@ def is_complete(folder: str | os.PathLike[str]) -> bool:
 def require_complete(folder: str | os.PathLike[str], hint: str = "") -> None:
     """Raise :class:`InputError` (exit 2) unless ``folder`` is a complete results folder."""
     path = Path(folder)
+    if not path.exists():
+        raise InputError("results folder not found", file=path)
     if not path.is_dir():
-        raise InputError("not found" if not path.exists() else "not a directory", file=path)
+        raise InputError("not a folder (give the folder a command's --out wrote)", file=path)
     if (path / MARKER).exists():
         raise InputError("incomplete results: the run writing this folder was interrupted or is still running"
                          + (f"; {hint}" if hint else ""), file=path)
     if not (path / SUMMARY).is_file():
-        raise InputError(f"no {SUMMARY}: not a finished results folder" + (f"; {hint}" if hint else ""), file=path)
+        raise InputError("not found: not a finished results folder" + (f"; {hint}" if hint else ""),
+                         file=path / SUMMARY)

@@ -8,23 +8,26 @@ architecture, on the same seeds (DESIGN §7–§8).
     trials.jsonl              one line per trial: {"arm", "seed", "index", "summary"}
     traces/<arm>-<seed>.jsonl per-tick traces of the first few trials of each arm (same starts)
 
-Every file is written atomically at the end. While the trials run, each finished one
-is appended to ``trials.partial.jsonl``, so a crash keeps what was done; the partial
-file is removed once ``trials.jsonl`` is in place.
+Every file is written atomically at the end. While the trials run, the folder holds an
+``INCOMPLETE`` marker (:mod:`bayesarb.results`; what an earlier comparison left there
+is removed first) and each finished trial is appended to ``trials.partial.jsonl`` the
+moment it ends, so an interruption keeps every finished trial; the partial file and the
+marker go once ``summary.json`` is in place.
 """
 
 from __future__ import annotations
 
 import argparse
 import json
-import os
 import sys
 import time
 from dataclasses import asdict
 from pathlib import Path
 from typing import Any, TextIO
 
-from ..errors import BayesarbError, InputError
+from ..errors import InputError
+from .. import results as results_folder
+from ..executors import make_executor
 from ..experiment import ARMS, TrialResult, compare_statistics, run_trials, trial_seeds
 from ..fileio import atomic_write_json, atomic_write_jsonl
 from ..scenario import Scenario, load_scenario, sample_layout
@@ -52,10 +55,9 @@ def _layout_json(scenario: Scenario, seed: int) -> dict[str, Any]:
 
 
 def _open_partial(out: Path) -> TextIO:
+    # an earlier comparison's summary, trials and traces must not outlive this run's start
+    results_folder.begin(out, "compare", stale=("trials.jsonl", "traces"))
     try:
-        if out.exists() and not out.is_dir():
-            raise InputError("--out must be a directory; a file of that name exists", file=out)
-        out.mkdir(parents=True, exist_ok=True)
         return open(out / "trials.partial.jsonl", "w", encoding="utf-8")
     except OSError as exc:
         raise InputError(f"cannot write results: {exc.strerror or exc}", file=out) from None
@@ -70,7 +72,7 @@ def run(args: argparse.Namespace) -> int:
         raise InputError(f"--trials must be at least 1, got {args.trials}")
     if args.jobs is not None and args.jobs < 1:
         raise InputError(f"--jobs must be at least 1, got {args.jobs}")
-    jobs = args.jobs or os.cpu_count() or 1
+    executor = make_executor(args.executor, args.jobs, args.scheduler)
     out = Path(args.out) if args.out else None
     n_traced = min(TRACE_TRIALS, args.trials) if out is not None else 0
 
@@ -86,15 +88,17 @@ def run(args: argparse.Namespace) -> int:
 
     started = time.perf_counter()
     try:
-        results = run_trials(scenario, ARMS, trials=args.trials, seed=seed, jobs=jobs,
-                             progress=not args.no_progress, trace_trials=n_traced, on_result=on_result)
-    except (BayesarbError, KeyboardInterrupt):
+        with executor:
+            results = run_trials(scenario, ARMS, trials=args.trials, seed=seed, executor=executor,
+                                 progress=not args.no_progress, trace_trials=n_traced, on_result=on_result)
+    except BaseException:
         if partial is not None:
             partial.close()
-            print(f"bayesarb compare: the finished trials are kept in {out / 'trials.partial.jsonl'}",
-                  file=sys.stderr)
+            print(f"bayesarb compare: the finished trials are kept in {out / 'trials.partial.jsonl'}; "
+                  f"the folder is marked incomplete", file=sys.stderr)
         raise
-    wall = time.perf_counter() - started
+    wall = time.perf_counter() - started - executor.startup_s
+    jobs = executor.workers
     doc = comparison_document(scenario, args.trials, seed, results)
 
     if out is not None and partial is not None:
@@ -113,6 +117,7 @@ def run(args: argparse.Namespace) -> int:
             "world": scenario.world,
             "engine": scenario.controller.engine,
             "jobs": jobs,
+            "executor": executor.name,
             "wall_time_s": round(wall, 3),
             "trial_seeds": trial_seeds(seed, args.trials),
             "trace_seeds": traced_seeds,
@@ -124,6 +129,7 @@ def run(args: argparse.Namespace) -> int:
         # the summary last: a summary.json on disk means the whole comparison finished
         atomic_write_json(out / "summary.json", summary)
         (out / "trials.partial.jsonl").unlink(missing_ok=True)
+        results_folder.finish(out)
 
     if args.json:
         print(json.dumps(doc, indent=2))
