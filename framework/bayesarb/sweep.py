@@ -351,8 +351,12 @@ def load_sweep(path: str | os.PathLike[str], known_arms: Sequence[str] | None = 
     try:
         spec = SweepFile.model_validate(dict(doc))
     except ValidationError as exc:
-        err = exc.errors()[0]
-        more = f" (and {len(exc.errors()) - 1} more problem(s))" if len(exc.errors()) > 1 else ""
+        # a mapping given where values or a range may stand: report the range's problem,
+        # not "should be a valid list"
+        errors = [e for e in exc.errors() if not any(isinstance(p, str) and p.startswith("list[") for p in e["loc"])]
+        errors = errors or exc.errors()
+        err = errors[0]
+        more = f" (and {len(errors) - 1} more problem(s))" if len(errors) > 1 else ""
         raise SweepError(_pydantic_problem(err) + more, file=file, key_path=_loc(err["loc"])) from None
 
     scenario_file = spec.scenario if spec.scenario.is_absolute() else file.parent / spec.scenario
