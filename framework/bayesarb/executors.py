@@ -553,7 +553,7 @@ class DaskExecutor(Executor):
 
         if self.scheduler is None:
             options = {"n_workers": self.workers, "threads_per_worker": 1, "processes": True,
-                       "dashboard_address": None, "silence_logs": logging.ERROR}
+                       "dashboard_address": ":0", "silence_logs": logging.ERROR}
             options.update(self.cluster_options)
             self.cluster = distributed.LocalCluster(**options)
             self.client = distributed.Client(self.cluster)
