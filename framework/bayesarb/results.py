@@ -1,27 +1,26 @@
-"""Results folders that do not lie: complete and consistent, or marked incomplete.
+"""Starting a run in a results folder that may hold an earlier run's results.
 
-A command that writes a results folder (``compare --out``, ``sweep --out``) first puts
-an ``INCOMPLETE`` marker in it and removes what an earlier finished run left there
-(its ``summary.json`` and the files derived from it), then writes, and removes the
-marker only after its last file (the summary) is in place. A folder is *complete* when
-it has a ``summary.json`` and no marker; ``bayesarb plot`` draws only complete folders.
-An interruption at any moment therefore leaves either the old complete folder (before
-the marker) or a marked one, never an old summary beside new trials.
+The completeness rule and its marker live in :mod:`bayesarb.fileio`
+(:func:`~bayesarb.fileio.mark_incomplete`, :func:`~bayesarb.fileio.results_incomplete`):
+a folder is complete when it holds ``summary.json`` and no ``INCOMPLETE`` marker.
+:func:`begin` is what every command that writes a results folder does first: create the
+folder, mark it incomplete, and only then remove the files an earlier finished run left
+(its summary and what derives from it). An interruption at any moment therefore leaves
+either the earlier complete folder untouched or a marked one, never an old summary
+beside new trials.
 """
 
 from __future__ import annotations
 
 import os
+import shutil
 from collections.abc import Iterable
 from pathlib import Path
 
 from .errors import InputError
-from .fileio import atomic_write_text
+from .fileio import SUMMARY_FILE, mark_incomplete
 
-__all__ = ["MARKER", "SUMMARY", "begin", "finish", "is_complete", "require_complete"]
-
-MARKER = "INCOMPLETE"
-SUMMARY = "summary.json"
+__all__ = ["begin"]
 
 
 def begin(folder: str | os.PathLike[str], command: str, stale: Iterable[str] = ()) -> Path:
@@ -31,41 +30,13 @@ def begin(folder: str | os.PathLike[str], command: str, stale: Iterable[str] = (
         if path.exists() and not path.is_dir():
             raise InputError("--out must be a directory; a file of that name exists", file=path)
         path.mkdir(parents=True, exist_ok=True)
-        atomic_write_text(path / MARKER, f"written by 'bayesarb {command}' while it runs; removed when the "
-                                         "folder is complete. A folder holding this file is not a finished result.\n")
-        for name in (SUMMARY, *stale):
+        mark_incomplete(path, f"bayesarb {command} started writing here and has not finished")
+        for name in (SUMMARY_FILE, *stale):
             target = path / name
-            if target.is_dir():
-                for child in sorted(target.rglob("*"), reverse=True):
-                    child.rmdir() if child.is_dir() else child.unlink()
-                target.rmdir()
+            if target.is_dir() and not target.is_symlink():
+                shutil.rmtree(target)
             else:
                 target.unlink(missing_ok=True)
     except OSError as exc:
         raise InputError(f"cannot write results: {exc.strerror or exc}", file=path) from None
     return path
-
-
-def finish(folder: str | os.PathLike[str]) -> None:
-    """Mark ``folder`` complete: call after its summary is written."""
-    (Path(folder) / MARKER).unlink(missing_ok=True)
-
-
-def is_complete(folder: str | os.PathLike[str]) -> bool:
-    path = Path(folder)
-    return (path / SUMMARY).is_file() and not (path / MARKER).exists()
-
-
-def require_complete(folder: str | os.PathLike[str], hint: str = "") -> None:
-    """Raise :class:`InputError` (exit 2) unless ``folder`` is a complete results folder."""
-    path = Path(folder)
-    if not path.exists():
-        raise InputError("results folder not found", file=path)
-    if not path.is_dir():
-        raise InputError("not a folder (give the folder a command's --out wrote)", file=path)
-    if (path / MARKER).exists():
-        raise InputError("incomplete results: the run writing this folder was interrupted or is still running"
-                         + (f"; {hint}" if hint else ""), file=path)
-    if not (path / SUMMARY).is_file():
-        raise InputError("not found: not a finished results folder" + (f"; {hint}" if hint else ""),
-                         file=path / SUMMARY)

@@ -52,7 +52,8 @@ from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_valida
 from . import results as results_folder
 from .errors import InputError, format_key_path
 from .executors import Job, Trial, TrialOutcome
-from .fileio import atomic_write_json, load_yaml
+from .fileio import atomic_write_json, load_yaml, mark_complete
+from .limits import limit
 from .scenario import Scenario, scenario_from_dict
 
 __all__ = [
@@ -66,16 +67,12 @@ __all__ = [
     "point_seed",
     "summarize",
     "trial_record",
-    "MAX_POINTS",
-    "MAX_TRIALS",
     "FORMAT",
 ]
 
 FORMAT = "bayesarb-sweep/1"
-#: at most this many points (a grid's product or random samples): larger sweeps are split
-MAX_POINTS = 100_000
-#: at most this many trials in one sweep (points × arms × trials)
-MAX_TRIALS = 2_000_000
+#: at most this many values in one range (the sweep's points are limited by "sweep points")
+MAX_RANGE_VALUES = 1_000_000
 #: trials.jsonl is fsync'ed at most this often (a flush after every trial survives a
 #: killed process; the fsync bounds what a power loss or reboot can take)
 FSYNC_EVERY_S = 1.0
@@ -98,7 +95,7 @@ class RangeSpec(_Strict):
 
     from_: float = Field(alias="from")
     to: float
-    num: int | None = Field(None, ge=1, le=MAX_POINTS)
+    num: int | None = Field(None, ge=1, le=MAX_RANGE_VALUES)
     step: float | None = Field(None, gt=0)
     integer: bool = False
 
@@ -112,8 +109,8 @@ class RangeSpec(_Strict):
             raise ValueError(f"'to' ({self.to}) is below 'from' ({self.from_})")
         if self.num is not None and self.step is not None:
             raise ValueError("give 'num' or 'step', not both")
-        if self.step is not None and (self.to - self.from_) / self.step + 1 > MAX_POINTS:
-            raise ValueError(f"more than {MAX_POINTS} values from 'from' to 'to' by 'step'")
+        if self.step is not None and (self.to - self.from_) / self.step + 1 > MAX_RANGE_VALUES:
+            raise ValueError(f"more than {MAX_RANGE_VALUES} values from 'from' to 'to' by 'step'")
         if self.integer and (self.from_ != int(self.from_) or self.to != int(self.to)):
             raise ValueError("'from' and 'to' must be whole numbers with integer: true")
         return self
@@ -123,7 +120,7 @@ GridValues = list[Any] | RangeSpec
 
 
 class RandomSpec(_Strict):
-    samples: int = Field(ge=1, le=MAX_POINTS)
+    samples: int = Field(ge=1)
     ranges: dict[str, GridValues] = Field(min_length=1)
 
 
@@ -389,18 +386,18 @@ def load_sweep(path: str | os.PathLike[str], known_arms: Sequence[str] | None = 
         for key, values in spec.grid.items():
             columns[key] = _values(values, f"grid.{key}", file)
             count *= len(columns[key])
-            if count > MAX_POINTS:
-                raise SweepError(f"the grid has more than {MAX_POINTS} points (the limit per sweep); "
-                                 "split it into several sweeps", file=file, key_path="grid")
+            limit("sweep points").check(count, what="the number of grid points", file=file, key_path="grid")
         assignments = [dict(zip(columns, combo)) for combo in itertools.product(*columns.values())]
     else:
         section = "random.ranges"
+        limit("sweep points").check(spec.random.samples, what="the number of samples",  # type: ignore[union-attr]
+                                    file=file, key_path="random.samples")
         assignments = _random_points(spec.random, spec.seed, file)  # type: ignore[arg-type]
     total = len(assignments) * len(arms) * spec.trials
-    if total > MAX_TRIALS:
-        raise SweepError(f"{len(assignments)} points x {len(arms)} arms x {spec.trials} trials = {total} trials, "
-                         f"above the limit of {MAX_TRIALS} per sweep; split it into several sweeps",
-                         file=file, key_path="trials")
+    limit("trials per sweep").check(total, what=f"{len(assignments)} points x {len(arms)} arms x {spec.trials} "
+                                    "trials", file=file, key_path="trials")
+    limit("trials per command").check(spec.trials, what="the number of trials per point", file=file,
+                                      key_path="trials")
 
     parsed: dict[str, list[str | int]] = {}
     for key in assignments[0]:
@@ -682,5 +679,5 @@ class SweepFolder:
         summary = summarize(self.plan, ordered)
         summary["cost"] = dict(cost)
         atomic_write_json(self.path / "summary.json", summary)
-        results_folder.finish(self.path)
+        mark_complete(self.path)
         return summary

@@ -9,10 +9,12 @@ architecture, on the same seeds (DESIGN §7–§8).
     traces/<arm>-<seed>.jsonl per-tick traces of the first few trials of each arm (same starts)
 
 Every file is written atomically at the end. While the trials run, the folder holds an
-``INCOMPLETE`` marker (:mod:`bayesarb.results`; what an earlier comparison left there
-is removed first) and each finished trial is appended to ``trials.partial.jsonl`` the
-moment it ends, so an interruption keeps every finished trial; the partial file and the
-marker go once ``summary.json`` is in place.
+``INCOMPLETE`` marker (:func:`bayesarb.fileio.mark_incomplete`; what an earlier comparison
+left there is removed once the marker is in place, :func:`bayesarb.results.begin`) and
+each finished trial is appended to ``trials.partial.jsonl`` the moment it ends, so an
+interruption keeps every finished trial and never leaves a folder that looks finished
+(``bayesarb plot`` refuses it). The partial file and the marker go once ``summary.json``
+is in place.
 """
 
 from __future__ import annotations
@@ -29,7 +31,7 @@ from ..errors import InputError
 from .. import results as results_folder
 from ..executors import make_executor
 from ..experiment import ARMS, TrialResult, compare_statistics, run_trials, trial_seeds
-from ..fileio import atomic_write_json, atomic_write_jsonl
+from ..fileio import atomic_write_json, atomic_write_jsonl, check_output_dir, mark_complete
 from ..scenario import Scenario, load_scenario, sample_layout
 
 __all__ = ["run", "TRACE_TRIALS", "comparison_document"]
@@ -56,7 +58,9 @@ def _layout_json(scenario: Scenario, seed: int) -> dict[str, Any]:
 
 def _open_partial(out: Path) -> TextIO:
     # an earlier comparison's summary, trials and traces must not outlive this run's start
-    results_folder.begin(out, "compare", stale=("trials.jsonl", "traces"))
+    results_folder.begin(out, "compare", stale=("trials.jsonl", "traces", "fig2_success.png",
+                                                "fig3_behaviors_angles.png", "fig4_trajectory.png",
+                                                "fig5_same_direction.png"))
     try:
         return open(out / "trials.partial.jsonl", "w", encoding="utf-8")
     except OSError as exc:
@@ -64,6 +68,8 @@ def _open_partial(out: Path) -> TextIO:
 
 
 def run(args: argparse.Namespace) -> int:
+    if args.out:
+        check_output_dir(args.out)  # before the trials, not after them
     scenario = load_scenario(args.scenario).with_overrides(world=args.world, **{"controller.engine": args.engine})
     seed = scenario.seed if args.seed is None else int(args.seed)
     if seed < 0:
@@ -129,7 +135,7 @@ def run(args: argparse.Namespace) -> int:
         # the summary last: a summary.json on disk means the whole comparison finished
         atomic_write_json(out / "summary.json", summary)
         (out / "trials.partial.jsonl").unlink(missing_ok=True)
-        results_folder.finish(out)
+        mark_complete(out)
 
     if args.json:
         print(json.dumps(doc, indent=2))

@@ -7,18 +7,22 @@ import argparse
 import sys
 from pathlib import Path
 
-from ..results import require_complete
+from ..errors import InputError
+from ..fileio import check_output_dir, results_incomplete
 
 
 def run(args: argparse.Namespace) -> int:
-    folders = [args.results, *(getattr(args, "same_direction", None) or ())]
-    # every folder is checked before anything is drawn: no figures from a half-finished run
-    for folder in folders:
-        require_complete(folder, hint="rerun the command that writes it (a sweep: bayesarb sweep ... --resume)")
-    if (Path(args.results) / "sweep.json").is_file():
+    folder = Path(args.results)
+    if (folder / "sweep.json").is_file():
         from ..sweep_plots import plot_sweep
 
-        written, notes = plot_sweep(args.results, args.out)
+        why = results_incomplete(folder)
+        if why is not None:
+            raise InputError(f"{why}; continue the sweep with: bayesarb sweep SWEEP_FILE --out {folder} --resume",
+                             file=folder)
+        if getattr(args, "same_direction", None):
+            raise InputError("--same-direction takes compare folders, not a sweep", key_path="same-direction")
+        written, notes = plot_sweep(folder, check_output_dir(args.out) if args.out else folder)
     else:
         from ..plotting import plot_results
 
