@@ -199,6 +199,9 @@ class Executor:
     #: seconds spent starting the executor (a Dask cluster), reported apart from the run
     startup_s = 0.0
 
+    def start(self) -> None:
+        """Start what the executor needs (a cluster, a connection); :meth:`run` calls it too."""
+
     def run(self, job: Job, trials: Sequence[Trial], on_result: Callable[[TrialOutcome], None]) -> None:
         raise NotImplementedError
 

@@ -578,7 +578,11 @@ class SweepFolder:
         self._last_sync = 0.0
 
     # -- opening
-    def open(self) -> "SweepFolder":
+    def check(self) -> None:
+        """Refuse a folder this sweep cannot start or resume in (nothing is written)."""
+        self._check()
+
+    def _check(self) -> Path:
         path = self.path
         meta = path / "sweep.json"
         if path.exists() and not path.is_dir():
@@ -603,14 +607,20 @@ class SweepFolder:
                     f"and model files) now hashes to {self.plan.hash[:12]}, the folder was started with "
                     f"{str(stored.get('hash'))[:12]}; refusing to mix results. Start a new folder, or restore "
                     f"the files as they were", file=path)
+        return path
+
+    def open(self) -> "SweepFolder":
+        path = self._check()
         plots = [p.name for p in path.glob("sweep_*.png")] if path.is_dir() else []
         results_folder.begin(path, "sweep", stale=plots)
         if not self.resume:
-            atomic_write_json(meta, {"format": FORMAT, "hash": self.plan.hash, "sweep_file": str(self.plan.file.resolve()),
-                                     "scenario_file": str(self.plan.scenario_file), "sweep": self.plan.normalised,
-                                     "parameters": self.plan.parameters, "total_trials": self.plan.total,
-                                     "points": [{"point": p.index, "values": p.values, "seed": p.seed,
-                                                 "trial_seeds": list(p.seeds)} for p in self.plan.points]})
+            plan = self.plan
+            atomic_write_json(path / "sweep.json", {
+                "format": FORMAT, "hash": plan.hash, "sweep_file": str(plan.file.resolve()),
+                "scenario_file": str(plan.scenario_file), "sweep": plan.normalised, "parameters": plan.parameters,
+                "total_trials": plan.total,
+                "points": [{"point": p.index, "values": p.values, "seed": p.seed, "trial_seeds": list(p.seeds)}
+                           for p in plan.points]})
         self._read()
         try:
             self._fh = open(path / "trials.jsonl", "a", encoding="utf-8")

@@ -82,7 +82,12 @@ def run(args: argparse.Namespace) -> int:
     out = Path(args.out) if args.out else None
     n_traced = min(TRACE_TRIALS, args.trials) if out is not None else 0
 
-    partial = _open_partial(out) if out is not None else None
+    try:
+        executor.start()  # a cluster or scheduler connection first: if it fails, the folder is untouched
+        partial = _open_partial(out) if out is not None else None
+    except BaseException:
+        executor.close()
+        raise
     traces: dict[tuple[str, int], list[dict[str, Any]]] = {}
 
     def on_result(r: TrialResult) -> None:

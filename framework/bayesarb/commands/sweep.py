@@ -36,7 +36,14 @@ def run(args: argparse.Namespace) -> int:
         raise InputError("--out DIR is required (where the trials and the summary go); --dry-run needs none",
                          key_path="out")
     executor = make_executor(args.executor, args.jobs, args.scheduler)
-    folder = SweepFolder(plan, args.out, resume=args.resume).open()
+    folder = SweepFolder(plan, args.out, resume=args.resume)
+    folder.check()  # before a cluster starts: a folder that cannot be used fails at once
+    try:
+        executor.start()  # before the folder is touched: an unreachable scheduler leaves nothing behind
+        folder.open()
+    except BaseException:
+        executor.close()
+        raise
     todo = folder.missing()
     out = Path(args.out)
     if folder.ignored_lines:
