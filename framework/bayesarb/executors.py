@@ -508,8 +508,17 @@ def _dask_batch(job: Job, trials: Sequence[Trial]) -> list[TrialOutcome]:
         name = get_worker().address
     except (ImportError, ValueError):  # pragma: no cover - run outside a worker
         name = "dask"
-    _limit_threads()
     return [run_trial(job, t, name) for t in trials]
+
+
+def _dask_warm() -> None:
+    """Run on every worker at start-up: import the control loop and load the plugins once
+    (a fresh worker process spends seconds on it), so the run does not pay for it."""
+    from . import control  # noqa: F401 - imported for its side effect: the modules are loaded
+    from .plugins import get_host
+
+    get_host()
+    _limit_threads()
 
 
 def _dask_check(job: Job, arms: Sequence[str]) -> dict[str, Any] | None:
@@ -555,6 +564,11 @@ class DaskExecutor(Executor):
         import logging
 
         if self.scheduler is None:
+            import dask
+
+            # the workers' statistical profiler samples every thread's stack 100 times a
+            # second: a cost on every trial, for a dashboard a LocalCluster here never shows
+            dask.config.set({"distributed.worker.profile.enabled": False})
             options = {"n_workers": self.workers, "threads_per_worker": 1, "processes": True,
                        "dashboard_address": ":0", "silence_logs": logging.ERROR}
             options.update(self.cluster_options)
@@ -574,6 +588,10 @@ class DaskExecutor(Executor):
                                  f"{DASK_CONNECT_TIMEOUT_S:.0f} s (start some with: dask worker {self.scheduler})",
                                  key_path="scheduler") from None
             self.workers = len(self.client.scheduler_info().get("workers", {})) or 1
+        try:
+            self.client.run(_dask_warm)
+        except Exception:  # noqa: BLE001 - a worker that cannot import bayesarb is named by the check in run()
+            pass
         self.startup_s = time.perf_counter() - started
 
     def close(self) -> None:
