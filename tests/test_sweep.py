@@ -364,3 +364,21 @@ def test_a_killed_worker_process_is_replaced_and_its_trials_rerun(tmp_path: Path
     assert (tmp_path / "killed-once").exists() and not killed
     assert len(keys) == len(set(keys)) == plan.total
     assert all(o.error is None for o in outcomes)
+
+
+def test_plot_pools_points_sharing_a_value() -> None:
+    from bayesarb.sweep_plots import pooled_rates
+
+    def arm(k: int, n: int) -> dict[str, int]:
+        return {"successes": k, "trials": n}
+
+    summary = {"arms": ["baseline", "proposed"], "points": [
+        {"values": {"a": 1, "b": "x"}, "arms": {"baseline": arm(1, 4), "proposed": arm(3, 4)}},
+        {"values": {"a": 1, "b": "y"}, "arms": {"baseline": arm(2, 4), "proposed": arm(4, 4)}},
+        {"values": {"a": 2, "b": "x"}, "arms": {"baseline": arm(0, 4), "proposed": arm(1, 4)}},
+    ]}
+    by_a = pooled_rates(summary, ["a"])
+    assert by_a["baseline"] == {("1",): (3, 8), ("2",): (0, 4)}
+    assert by_a["proposed"] == {("1",): (7, 8), ("2",): (1, 4)}
+    by_ab = pooled_rates(summary, ["a", "b"])
+    assert by_ab["proposed"][("1", '"y"')] == (4, 4) and len(by_ab["proposed"]) == 3
