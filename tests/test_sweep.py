@@ -382,3 +382,28 @@ def test_plot_pools_points_sharing_a_value() -> None:
     assert by_a["proposed"] == {("1",): (7, 8), ("2",): (1, 4)}
     by_ab = pooled_rates(summary, ["a", "b"])
     assert by_ab["proposed"][("1", '"y"')] == (4, 4) and len(by_ab["proposed"]) == 3
+
+
+def test_a_trial_that_kills_every_worker_is_recorded_as_failed(tmp_path: Path) -> None:
+    from test_experiment_fakes import fake_factory
+
+    from bayesarb.executors import MAX_WORKER_DEATHS
+
+    plan = load_sweep(write_sweep(tmp_path, SMALL))
+    deadly = plan.points[2].seeds[0]
+
+    class Deadly:
+        def __init__(self, scenario: Any, arm: str) -> None:
+            self.inner, self.arm = fake_factory(scenario, arm), arm
+
+        def run(self, seed: int, trace: bool = False) -> Any:
+            if seed == deadly and self.arm == "proposed":
+                os.kill(os.getpid(), signal.SIGKILL)  # as a segfaulting plugin would
+            return self.inner.run(seed, trace)
+
+    outcomes = []
+    LocalExecutor(2).run(Job(plan.scenarios, Deadly), plan.trials(), outcomes.append)
+    failed = [o for o in outcomes if o.error is not None]
+    assert len(outcomes) == len({o.trial.key for o in outcomes}) == plan.total
+    assert [(o.trial.seed, o.trial.arm) for o in failed] == [(deadly, "proposed")]
+    assert failed[0].error["type"] == "WorkerDied" and f"{MAX_WORKER_DEATHS} times" in failed[0].error["message"]
