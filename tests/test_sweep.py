@@ -21,7 +21,7 @@ from bayesarb import experiment
 from bayesarb.cli import main
 from bayesarb.executors import Job, LocalExecutor, Trial
 from bayesarb.experiment import trial_seeds, wilson_interval
-from bayesarb.sweep import _holm, load_sweep, parse_key_path, point_seed, set_key_path
+from bayesarb.sweep import load_sweep, parse_key_path, point_seed, set_key_path
 
 REPO = Path(__file__).resolve().parent.parent
 HEAD_ON = REPO / "scenarios" / "head_on.yaml"
@@ -86,12 +86,6 @@ def test_set_key_path_creates_mappings_and_checks_lists() -> None:
         set_key_path(doc, ["controller", "behavior_network", "x"], 1)
 
 
-def test_holm_by_hand() -> None:
-    # p = (0.01, 0.04, 0.03): sorted 0.01*3 = 0.03, 0.03*2 = 0.06, max(0.06, 0.04*1) = 0.06
-    assert _holm([0.01, 0.04, 0.03]) == pytest.approx([0.03, 0.06, 0.06])
-    assert _holm([0.5]) == [0.5] and _holm([None, 0.2]) == [None, 0.2]
-
-
 # -- points and seeds ------------------------------------------------------------------------
 
 
@@ -118,7 +112,7 @@ grid:
     # both arms of a point run on the same seeds
     t = plan.trials()
     assert [x.seed for x in t if x.arm == "proposed"] == [x.seed for x in t if x.arm == "baseline"]
-    assert plan.reference == "proposed"
+    assert plan.reference == "baseline"  # as compare: baseline when it runs, else the first arm
 
 
 def test_random_points_are_seeded_and_in_range(tmp_path: Path) -> None:
@@ -157,7 +151,7 @@ random:
     ("trials: 0\ngrid: {noise: [0.1]}\n", "trials", "greater than or equal to 1"),
     ("trials: 2\n", "", "exactly one of 'grid'"),
     ("trials: 2\ngrid: {noise: [0.1]}\narms: [baseline, propsed]\n", "arms[1]", "did you mean 'proposed'"),
-    ("trials: 2\ngrid: {noise: [0.1]}\nreference: other\n", "reference", "not one of the arms"),
+    ("trials: 2\ngrid: {noise: [0.1]}\nreference: other\n", "reference", "is not among the arms"),
     ("trials: 2\ngrid: {noise: [0.1]}\ntrails: 3\n", "trails", "unknown key"),
     ("trials: 2\ngrid: {seed: [1, 2]}\n", "grid.seed", "cannot be swept"),
     ("trials: 100000\ngrid: {noise: {from: 0, to: 1, num: 1000}}\n", "trials", "limit"),
@@ -233,10 +227,10 @@ class _FailsOnOdd:
 
         self.inner = fake_factory(scenario, arm)
 
-    def run(self, seed: int, trace: bool = False) -> Any:
+    def run(self, seed: int, trace: bool = False, truth: bool = False) -> Any:
         if seed % 2:
             raise RuntimeError(f"boom on {seed}")
-        return self.inner.run(seed, trace)
+        return self.inner.run(seed, trace, truth=truth)
 
 
 def test_failing_trials_are_recorded_and_the_sweep_goes_on(tmp_path: Path, monkeypatch: pytest.MonkeyPatch,
@@ -351,12 +345,12 @@ def test_a_killed_worker_process_is_replaced_and_its_trials_rerun(tmp_path: Path
         def __init__(self, scenario: Any, arm: str) -> None:
             self.inner = fake_factory(scenario, arm)
 
-        def run(self, seed: int, trace: bool = False) -> Any:
+        def run(self, seed: int, trace: bool = False, truth: bool = False) -> Any:
             marker = tmp_path / "killed-once"
             if seed == plan.points[1].seeds[1] and not marker.exists():
                 marker.write_text("")
                 os.kill(os.getpid(), signal.SIGKILL)  # this worker dies mid-trial, once
-            return self.inner.run(seed, trace)
+            return self.inner.run(seed, trace, truth=truth)
 
     outcomes = []
     LocalExecutor(2).run(Job(plan.scenarios, Killer), plan.trials(), outcomes.append)
@@ -396,10 +390,10 @@ def test_a_trial_that_kills_every_worker_is_recorded_as_failed(tmp_path: Path) -
         def __init__(self, scenario: Any, arm: str) -> None:
             self.inner, self.arm = fake_factory(scenario, arm), arm
 
-        def run(self, seed: int, trace: bool = False) -> Any:
+        def run(self, seed: int, trace: bool = False, truth: bool = False) -> Any:
             if seed == deadly and self.arm == "proposed":
                 os.kill(os.getpid(), signal.SIGKILL)  # as a segfaulting plugin would
-            return self.inner.run(seed, trace)
+            return self.inner.run(seed, trace, truth=truth)
 
     outcomes = []
     LocalExecutor(2).run(Job(plan.scenarios, Deadly), plan.trials(), outcomes.append)

@@ -82,7 +82,7 @@ def test_a_worker_without_the_plugin_is_a_clear_error(tmp_path: Path) -> None:
     import logging
 
     # workers that load only the kinematic world, not the khepera kit the scenario's perception needs
-    env = {"BAYESARB_PLUGINS": "kinematic,maes,exact"}
+    env = {"BAYESARB_PLUGINS": "kinematic,maes,exact,arms"}
     plan = load_sweep(write_sweep(tmp_path, SMALL))
     executor = DaskExecutor(workers=1, cluster_options={"env": env, "silence_logs": logging.ERROR})
     with executor, pytest.raises(InputError) as info:

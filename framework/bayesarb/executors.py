@@ -83,6 +83,7 @@ class Trial:
     index: int
     seed: int
     trace: bool = False
+    truth: bool = False  # the world's ground truth in every trace row (needs trace)
 
     @property
     def key(self) -> tuple[int, str, int]:
@@ -163,7 +164,7 @@ def run_trial(job: Job, trial: Trial, worker: str = "") -> TrialOutcome:
     """Run one trial in this process (every executor's workers call this)."""
     started = time.perf_counter()
     try:
-        episode = _controller(job, trial.point, trial.arm).run(trial.seed, trace=trial.trace)
+        episode = _controller(job, trial.point, trial.arm).run(trial.seed, trace=trial.trace, truth=trial.truth)
     except Exception as exc:  # noqa: BLE001 - recorded with the trial's seed; the caller decides
         return TrialOutcome(trial, None, None, _describe(exc), time.perf_counter() - started, worker)
     return TrialOutcome(trial, dict(episode.summary), list(episode.trace) if trial.trace else None, None,

@@ -3,8 +3,8 @@
 A sweep file (YAML, ``docs/sweeps.md``)::
 
     scenario: ../scenarios/head_on.yaml     # relative to the sweep file
-    arms: [baseline, proposed]              # default: the scenario's arms
-    reference: baseline                     # the arm the others are tested against (default: the first)
+    arms: [baseline, proposed]              # registered or scenario-defined (default: these two)
+    reference: baseline                     # the arm the others are tested against (default: baseline, else the first)
     trials: 20                              # per point and arm
     seed: 7
     grid:                                   # every combination, first key slowest
@@ -337,9 +337,9 @@ def _file_digest(path: Path) -> str:
         return "missing"
 
 
-def load_sweep(path: str | os.PathLike[str], known_arms: Sequence[str] | None = None) -> SweepPlan:
+def load_sweep(path: str | os.PathLike[str]) -> SweepPlan:
     """Read and validate a sweep file and every point's scenario (raises :class:`SweepError`)."""
-    from .experiment import ARMS, trial_seeds
+    from .experiment import trial_seeds
 
     file = Path(path)
     doc = load_yaml(file, SweepError)
@@ -364,19 +364,18 @@ def load_sweep(path: str | os.PathLike[str], known_arms: Sequence[str] | None = 
     base_doc = load_yaml(scenario_file, ScenarioError)
     base = scenario_from_dict(base_doc, file=scenario_file)  # the scenario's own errors name its file
 
-    known = list(known_arms or ARMS)
-    arms = list(spec.arms or known)
-    for i, arm in enumerate(arms):
-        if arm not in known:
-            from .errors import UnknownNameError
+    from .arms import DEFAULT_ARMS, DEFAULT_REFERENCE, check_arms
 
-            raise UnknownNameError("arm", arm, known, file=file, key_path=f"arms[{i}]")
-    if len(set(arms)) != len(arms):
-        raise SweepError("an arm is listed twice", file=file, key_path="arms")
-    reference = spec.reference or arms[0]
-    if reference not in arms:
-        raise SweepError(f"the reference arm '{reference}' is not one of the arms ({', '.join(arms)})",
-                         file=file, key_path="reference")
+    arms = list(spec.arms or DEFAULT_ARMS)
+    reference = spec.reference or (DEFAULT_REFERENCE if DEFAULT_REFERENCE in arms else arms[0])
+    try:
+        check_arms(base, arms, reference=reference, option="arms")
+    except InputError as exc:
+        # the arms and the reference are the sweep file's keys, whatever file defines the arms
+        key = "reference" if exc.key_path == "--reference" else "arms"
+        if key == "arms" and isinstance(getattr(exc, "name", None), str) and exc.name in arms:
+            key = f"arms[{arms.index(exc.name)}]"
+        raise SweepError(exc.problem, file=file, key_path=key) from None
 
     # the points, before any scenario is built (counts first: no huge lists)
     if spec.grid is not None:
@@ -505,48 +504,29 @@ def trial_record(plan: SweepPlan, outcome: TrialOutcome) -> dict[str, Any]:
     return rec
 
 
-def _holm(pvalues: Sequence[float | None]) -> list[float | None]:
-    """Holm's step-down adjustment of a family of p-values (``None`` entries are skipped)."""
-    present = sorted((p, i) for i, p in enumerate(pvalues) if p is not None)
-    m = len(present)
-    out: list[float | None] = [None] * len(pvalues)
-    running = 0.0
-    for rank, (p, i) in enumerate(present):
-        running = max(running, min(1.0, (m - rank) * p))
-        out[i] = round(running, 12)
-    return out
-
-
 def summarize(plan: SweepPlan, records: Iterable[Mapping[str, Any]]) -> dict[str, Any]:
     """``summary.json``: per point and arm the rates with Wilson intervals and the failed
     trials; per point Fisher's exact test of every arm against the reference, Holm-adjusted
-    over the arms of that point."""
-    from .experiment import arm_statistics, fisher_exact_p
+    over the arms of that point (:func:`bayesarb.experiment.compare_statistics`)."""
+    from .experiment import TrialResult, compare_statistics
 
-    by: dict[tuple[int, str], list[dict[str, Any]]] = {}
+    by_point: dict[int, list[TrialResult]] = {}
     failed: dict[tuple[int, str], int] = {}
     for r in records:
-        key = (int(r["point"]), str(r["arm"]))
+        point, arm = int(r["point"]), str(r["arm"])
         if r["outcome"] == "error":
-            failed[key] = failed.get(key, 0) + 1
+            failed[(point, arm)] = failed.get((point, arm), 0) + 1
         else:
-            by.setdefault(key, []).append({"outcome": r["outcome"], **r.get("metrics", {})})
+            summary = {"outcome": r["outcome"], **r.get("metrics", {})}
+            by_point.setdefault(point, []).append(TrialResult(arm, int(r["index"]), int(r["seed"]), summary))
     points = []
     for p in plan.points:
-        moving = plan.scenarios[p.index].moving_obstacle_names()
-        arms = {}
-        for arm in plan.arms:
-            stats = arm_statistics(by.get((p.index, arm), []), moving)
-            stats["failed"] = failed.get((p.index, arm), 0)
-            arms[arm] = stats
-        others = [a for a in plan.arms if a != plan.reference]
-        ref = arms[plan.reference]
-        raw = [fisher_exact_p(arms[a]["successes"], arms[a]["trials"], ref["successes"], ref["trials"])
-               for a in others]
-        adjusted = _holm(raw)
-        tests = [{"arm": a, "reference": plan.reference, "test": "fisher_exact_two_sided", "p": round(raw[k], 12),
-                  "p_holm": adjusted[k]} for k, a in enumerate(others)]
-        points.append({"point": p.index, "values": p.values, "seed": p.seed, "arms": arms, "tests": tests})
+        stats = compare_statistics(by_point.get(p.index, []), plan.arms,
+                                   moving=plan.scenarios[p.index].moving_obstacle_names(), reference=plan.reference)
+        for arm, a in stats["arms"].items():
+            a["failed"] = failed.get((p.index, arm), 0)
+        points.append({"point": p.index, "values": p.values, "seed": p.seed, "arms": stats["arms"],
+                       "tests": stats["pairwise"]})
     n_failed = sum(failed.values())
     return {"format": FORMAT, "sweep": plan.name, "hash": plan.hash, "scenario_file": str(plan.scenario_file),
             "parameters": plan.parameters, "kind": plan.normalised["kind"], "arms": plan.arms,
