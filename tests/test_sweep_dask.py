@@ -89,3 +89,35 @@ def test_a_worker_without_the_plugin_is_a_clear_error(tmp_path: Path) -> None:
         executor.run(plan.job(), plan.trials(), lambda o: None)
     message = str(info.value)
     assert "Dask worker tcp://" in message and "khepera" in message and "plugins the scenario names" in message
+
+
+def test_killed_worker_then_killed_client_then_resume_on_dask(tmp_path: Path) -> None:
+    """The issue's scenario end to end: `sweep --executor dask` loses a worker process
+    mid-sweep (the sweep goes on), then the client itself is killed; `--resume` on Dask
+    finishes it with every trial exactly once."""
+    import psutil
+
+    from test_sweep import BIGGER, _spawn_sweep, _wait_for_lines
+
+    sweep = write_sweep(tmp_path, BIGGER)
+    out = tmp_path / "out"
+    proc = _spawn_sweep([str(sweep), "--out", str(out), "--executor", "dask", "--jobs", "2"])
+    try:
+        _wait_for_lines(out / "trials.jsonl", 6, proc)
+        workers = [c for c in psutil.Process(proc.pid).children(recursive=True)
+                   if "spawn_main" in " ".join(c.cmdline())]
+        assert workers, "no Dask worker process found"
+        workers[0].kill()
+        _wait_for_lines(out / "trials.jsonl", 30, proc)  # the sweep went on without it
+    finally:
+        os.killpg(proc.pid, signal.SIGKILL)  # the client and its cluster, as a crash would
+        proc.communicate(timeout=30)
+    assert (out / "INCOMPLETE").exists() and not (out / "summary.json").exists()
+    resumed = _spawn_sweep([str(sweep), "--out", str(out), "--resume", "--executor", "dask", "--jobs", "2"])
+    _, err = resumed.communicate(timeout=180)
+    assert resumed.returncode == 0, err
+    rows = read_lines(out)
+    assert len(rows) == 96 and len(keyed(rows)) == 96
+    plan = load_sweep(sweep)
+    assert {(r["point"], r["arm"], r["index"], r["seed"]) for r in rows} == {
+        (t.point, t.arm, t.index, t.seed) for t in plan.trials()}
