@@ -359,7 +359,7 @@ class LocalExecutor(Executor):
         queue: deque[list[Trial]] = deque(trials[k:k + size] for k in range(0, len(trials), size))
         ctx = _mp_context()
         if job.factory is None and ctx.get_start_method() == "fork":
-            _prewarm(job)
+            _prewarm(job, trials[0].arm)
         deaths: dict[tuple[int, str, int], int] = {}
         workers: list[_Worker] = []
         counter = 0
@@ -483,16 +483,16 @@ class LocalExecutor(Executor):
             workers.append(w)  # closed by the caller's finally
 
 
-def _prewarm(job: Job) -> None:
+def _prewarm(job: Job, arm: str) -> None:
     """Load the plugins and modules a controller needs once, in this process, before the
     workers fork: they inherit them instead of importing everything again each. Building
-    the baseline controller of the first point does it (and reports bad input before any
-    worker starts); the proposed arm's engine is built in the workers, so no inference
-    library's threads exist in this process when it forks."""
+    one arm's controller for the first point does it (and reports bad input before any
+    worker starts); the other arms' engines are built in the workers, so few inference
+    library threads exist in this process when it forks."""
     from . import experiment
 
     first = next(iter(job.scenarios.values()))
-    _close(experiment._default_factory(first, "baseline"))
+    _close(experiment._default_factory(first, arm))
 
 
 # -- Dask -----------------------------------------------------------------------------------
@@ -626,7 +626,15 @@ class DaskExecutor(Executor):
         from distributed import as_completed
 
         client = self.client
-        self._check_workers(job, sorted({t.arm for t in trials}))
+        arms = sorted({t.arm for t in trials})
+        if job.factory is None:
+            # the scenario's own problems, found here, name its file and key without blaming a worker
+            from . import experiment
+
+            first = next(iter(job.scenarios.values()))
+            for arm in arms:
+                _close(experiment._default_factory(first, arm))
+        self._check_workers(job, arms)
         job_future = client.scatter(job, broadcast=True, hash=False)
         size = self.task_trials or max(1, min(DASK_TASK_TRIALS, math.ceil(len(trials) / (self.workers * 8))))
         batches = [trials[k:k + size] for k in range(0, len(trials), size)]
