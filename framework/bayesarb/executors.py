@@ -499,6 +499,8 @@ def _prewarm(job: Job, arm: str) -> None:
 
 #: seconds to wait for a scheduler connection and for at least one worker
 DASK_CONNECT_TIMEOUT_S = 20.0
+#: seconds the client and a LocalCluster get to close
+DASK_CLOSE_TIMEOUT_S = 2.0
 
 
 def _dask_batch(job: Job, trials: Sequence[Trial]) -> list[TrialOutcome]:
@@ -534,6 +536,16 @@ def _dask_check(job: Job, arms: Sequence[str]) -> dict[str, Any] | None:
     return None
 
 
+def _completed(finished: Any) -> Any:
+    """Futures as they complete, polled: a blocking wait for the next one would hold off
+    Ctrl-C until a batch ends (seconds), a short sleep does not."""
+    while not finished.is_empty():
+        batch = finished.next_batch(block=False)
+        if not batch:
+            time.sleep(0.05)
+        yield from batch
+
+
 class DaskExecutor(Executor):
     """Trials on a Dask cluster: a LocalCluster of ``workers`` processes, or ``scheduler``."""
 
@@ -548,6 +560,7 @@ class DaskExecutor(Executor):
         self.cluster_options = dict(cluster_options or {})
         self.client: Any = None
         self.cluster: Any = None
+        self._worker_pids: list[int] = []  # a LocalCluster's worker processes (ours to kill)
 
     def describe(self) -> str:
         where = self.scheduler or "a LocalCluster"
@@ -573,8 +586,15 @@ class DaskExecutor(Executor):
             options = {"n_workers": self.workers, "threads_per_worker": 1, "processes": True,
                        "dashboard_address": ":0", "silence_logs": logging.ERROR}
             options.update(self.cluster_options)
-            self.cluster = distributed.LocalCluster(**options)
+            # the worker processes start with Ctrl-C ignored (a disposition they inherit):
+            # it is the client's to handle, which stops and closes the cluster
+            previous = signal.signal(signal.SIGINT, signal.SIG_IGN)
+            try:
+                self.cluster = distributed.LocalCluster(**options)
+            finally:
+                signal.signal(signal.SIGINT, previous)
             self.client = distributed.Client(self.cluster)
+            self._worker_pids = list(self.client.run(os.getpid).values())
         else:
             try:
                 self.client = distributed.Client(self.scheduler, timeout=DASK_CONNECT_TIMEOUT_S)
@@ -595,11 +615,21 @@ class DaskExecutor(Executor):
             pass
         self.startup_s = time.perf_counter() - started
 
+    def _stop_local_workers(self) -> None:
+        """Interrupted: kill the LocalCluster's worker processes (a running task cannot be
+        interrupted, and closing would wait for it). An external cluster is left alone."""
+        for pid in self._worker_pids:
+            try:
+                os.kill(pid, signal.SIGKILL)
+            except OSError:
+                pass
+        self._worker_pids = []
+
     def close(self) -> None:
         for thing in (self.client, self.cluster):
             if thing is not None:
                 try:
-                    thing.close()
+                    thing.close(timeout=DASK_CLOSE_TIMEOUT_S)
                 except Exception:  # noqa: BLE001 - shutting down anyway
                     pass
         self.client = self.cluster = None
@@ -642,7 +672,7 @@ class DaskExecutor(Executor):
                    for k, b in enumerate(batches)]
         try:
             stopping = False
-            for future in as_completed(futures):
+            for future in _completed(as_completed(futures)):
                 if stopping and not future.done():
                     continue
                 try:
@@ -658,6 +688,9 @@ class DaskExecutor(Executor):
                         # stop: batches not yet running are cancelled, running ones finish
                         running = {k for keys in client.processing().values() for k in keys}
                         client.cancel([f for f in futures if not f.done() and f.key not in running])
+        except KeyboardInterrupt:
+            self._stop_local_workers()
+            raise
         finally:
             client.cancel(futures + [job_future], force=True)
 
