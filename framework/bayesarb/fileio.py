@@ -26,6 +26,7 @@ from .errors import InputError
 from .limits import limit
 
 __all__ = [
+    "regular_file",
     "read_text",
     "load_yaml",
     "check_output_dir",
@@ -47,6 +48,26 @@ _KIND_OF_MODE = (
 )
 
 
+def regular_file(path: str | os.PathLike[str], error: type[InputError] = InputError) -> os.stat_result:
+    """``os.stat`` of ``path``, which must be a regular file: else ``error`` saying what it is
+    (not found, a directory, a FIFO, a device). Nothing is opened, so nothing blocks."""
+    path = Path(path)
+    try:
+        info = os.stat(path)
+    except FileNotFoundError:
+        raise error("file not found", file=path) from None
+    except NotADirectoryError:
+        raise error("file not found (a part of the path is a file, not a directory)", file=path) from None
+    except OSError as exc:
+        raise error(f"cannot read: {exc.strerror or exc}", file=path) from None
+    if stat.S_ISDIR(info.st_mode):
+        raise error("is a directory, not a file", file=path)
+    if not stat.S_ISREG(info.st_mode):
+        kind = next((name for test, name in _KIND_OF_MODE if test(info.st_mode)), "not a regular file")
+        raise error(f"is {kind}, not a regular file", file=path)
+    return info
+
+
 def read_text(path: str | os.PathLike[str], error: type[InputError] = InputError) -> str:
     """The text of a regular file of at most the ``file size`` limit, decoded as UTF-8.
 
@@ -56,19 +77,7 @@ def read_text(path: str | os.PathLike[str], error: type[InputError] = InputError
     A UTF-8 byte-order mark is dropped.
     """
     path = Path(path)
-    try:
-        info = os.stat(path)
-    except FileNotFoundError:
-        raise error("file not found", file=path) from None
-    except NotADirectoryError:
-        raise error("file not found (a part of the path is a file, not a folder)", file=path) from None
-    except OSError as exc:
-        raise error(f"cannot read: {exc.strerror or exc}", file=path) from None
-    if stat.S_ISDIR(info.st_mode):
-        raise error("is a directory, not a file", file=path)
-    if not stat.S_ISREG(info.st_mode):
-        kind = next((name for test, name in _KIND_OF_MODE if test(info.st_mode)), "not a regular file")
-        raise error(f"is {kind}, not a regular file", file=path)
+    info = regular_file(path, error)
     size_limit = limit("file size")
     size_limit.check(info.st_size, what="the file size", file=path)
     bound = size_limit.value
@@ -285,15 +294,20 @@ def check_output_dir(path: str | os.PathLike[str], option: str = "--out") -> Pat
     parent) that cannot be written. Nothing is created here.
     """
     path = Path(path)
-    probe = _existing_ancestor(path)
-    if probe == path and not path.is_dir():
+    if path.exists() and not path.is_dir():
         raise InputError("must be a directory, but a file of that name exists", file=path, key_path=option)
-    if not probe.is_dir():
-        raise InputError(f"cannot be created: {probe} is a file, not a directory", file=path, key_path=option)
-    if not os.access(probe, os.W_OK | os.X_OK):
-        which = "the folder" if probe == path else f"its parent {probe}"
-        raise InputError(f"cannot be written: {which} is not writable", file=path, key_path=option)
+    _check_writable_folder(path, path, option)
     return path
+
+
+def _check_writable_folder(folder: Path, named: Path, option: str) -> None:
+    """``folder`` exists and can be written, or can be created: else an error naming ``named``."""
+    probe = _existing_ancestor(folder)
+    if not probe.is_dir():
+        raise InputError(f"cannot be created: {probe} is a file, not a directory", file=named, key_path=option)
+    if not os.access(probe, os.W_OK | os.X_OK):
+        which = "the folder" if probe == named else f"the folder {probe}"
+        raise InputError(f"cannot be written: {which} is not writable", file=named, key_path=option)
 
 
 def check_output_file(path: str | os.PathLike[str], option: str = "--out") -> Path:
@@ -305,7 +319,7 @@ def check_output_file(path: str | os.PathLike[str], option: str = "--out") -> Pa
         raise InputError("is not a regular file", file=path, key_path=option)
     if path.exists() and not os.access(path, os.W_OK):
         raise InputError("cannot be written: the file is read-only", file=path, key_path=option)
-    check_output_dir(path.parent if str(path.parent) else Path("."), option)
+    _check_writable_folder(path.parent, path, option)
     return path
 
 
