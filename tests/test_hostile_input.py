@@ -222,7 +222,8 @@ def test_an_interrupted_compare_over_a_finished_one_leaves_a_folder_plot_refuses
     from bayesarb import experiment
 
     class Interrupted(FakeController):
-        def run(self, seed: int, trace: bool = False, on_tick: object = None, truth: bool = False):  # type: ignore[no-untyped-def]
+        def run(self, seed: int, trace: bool = False, on_tick: object = None,  # type: ignore[no-untyped-def]
+                truth: bool = False):
             if self.runs >= 2:
                 raise KeyboardInterrupt
             return super().run(seed, trace, on_tick, truth=truth)
@@ -235,7 +236,9 @@ def test_an_interrupted_compare_over_a_finished_one_leaves_a_folder_plot_refuses
     monkeypatch.setattr(experiment, "_default_factory", lambda sc, arm: Interrupted(sc, arm))
     assert cli.main(["compare", str(path), "--trials", "5", "--jobs", "1", "--no-progress", "--out", str(out)]) == 130
     capsys.readouterr()
-    assert (out / "summary.json").exists() and (out / INCOMPLETE_MARKER).exists()  # the old summary is still there
+    # marked incomplete, and the earlier comparison's summary and trials are gone with it
+    assert (out / INCOMPLETE_MARKER).exists() and not (out / "summary.json").exists()
+    assert not (out / "trials.jsonl").exists() and (out / "trials.partial.jsonl").exists()
     code, message = _cli(capsys, "plot", str(out))
     assert code == 2 and "marked incomplete" in message and not list(out.glob("*.png"))
 

@@ -60,6 +60,8 @@ def _seed(text: str) -> int:
         return _integer(0, maximum=MAX_SEED)(text)
     except argparse.ArgumentTypeError:
         raise argparse.ArgumentTypeError(f"a seed is a non-negative integer below 2**63, got {text!r}") from None
+
+
 def _add_set(p: argparse.ArgumentParser) -> None:
     p.add_argument("--set", action="append", default=[], metavar="KEY.PATH=VALUE", dest="overrides",
                    help="override any scenario key before it is checked, e.g. --set noise=0.1, "
@@ -71,6 +73,15 @@ def _version() -> str:
     from . import __version__
 
     return f"bayesarb {__version__}"
+
+
+def _add_executor(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--jobs", type=_integer(1, "worker processes"), default=None,
+                   help="worker processes (default: all cores; with --executor dask, LocalCluster workers)")
+    p.add_argument("--executor", choices=["local", "dask"], default="local",
+                   help="local processes (default) or Dask (pip install 'bayesarb[dask]'; docs/scaling.md)")
+    p.add_argument("--scheduler", default=None, metavar="ADDR",
+                   help="with --executor dask: an existing scheduler (tcp://HOST:PORT) instead of a LocalCluster")
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -149,14 +160,26 @@ def build_parser() -> argparse.ArgumentParser:
                    help="the arm every other is tested against (default: baseline, else the first)")
     p.add_argument("--trials", type=_integer(1, "trials per command"), default=60)
     p.add_argument("--seed", type=_seed, default=None)
-    p.add_argument("--jobs", type=_integer(1, "worker processes"), default=None,
-                   help="worker processes (default: all cores)")
+    _add_executor(p)
     p.add_argument("--engine", default=None, metavar="NAME")
     p.add_argument("--world", default=None, metavar="NAME")
     p.add_argument("--out", default=None, metavar="DIR")
     p.add_argument("--truth", action="store_true", help="with --out: add the world's true situation (nearest moving and static body) to every trace row")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     _add_set(p)
+    _add_json(p)
+
+    p = sub.add_parser(
+        "sweep", help="run arms over a grid or random samples of scenario parameters",
+        description="Run a sweep file (docs/sweeps.md): the scenario's arms at every point of a parameter "
+        "grid or of random samples. Trials go to --out DIR/trials.jsonl as each ends; --resume runs only "
+        "the missing ones.")
+    p.add_argument("sweep", metavar="SWEEP_FILE")
+    p.add_argument("--out", default=None, metavar="DIR", help="results folder (new or empty, or with --resume)")
+    p.add_argument("--resume", action="store_true", help="continue the sweep in --out: run only missing trials")
+    p.add_argument("--dry-run", action="store_true", help="print the points and the trial count, run nothing")
+    _add_executor(p)
+    p.add_argument("--no-progress", action="store_true", help="no progress bar")
     _add_json(p)
 
     p = sub.add_parser(

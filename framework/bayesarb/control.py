@@ -35,7 +35,7 @@ from typing import Any
 
 import numpy as np
 
-from .bayesnet import BayesianNetwork, Evidence, compute_bias, load_bayesnet
+from .bayesnet import BayesianNetwork, Evidence, compute_bias, shared_bayesnet
 from .errors import InputError, ScenarioError, UnknownNameError
 from .interfaces import NO_BEHAVIOR, Event, MotorCommand, Observation
 from .plugins import PluginHost, get_host
@@ -159,7 +159,7 @@ class Controller:
                                                 key_path=f"controller.behavior_params.{m.behavior}")
         if ctrl.bayesian_network is not None:
             try:
-                self.model = load_bayesnet(ctrl.bayesian_network)
+                self.model = shared_bayesnet(ctrl.bayesian_network)
             except InputError as exc:
                 raise ScenarioError(f"the referenced Bayesian network is invalid: {exc}", file=src,
                                     key_path="controller.bayesian_network") from None

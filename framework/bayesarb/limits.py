@@ -95,6 +95,12 @@ _ALL = (
           "each repeat is one timed query per engine", "BAYESARB_MAX_REPEATS"),
     Limit("worker processes", 256, "worker processes (--jobs)",
           "each worker holds its own copy of the controller", "BAYESARB_MAX_JOBS"),
+    Limit("sweep points", 100_000, "points per sweep",
+          "every point's scenario is built and validated before a trial runs, and kept in memory",
+          "BAYESARB_MAX_SWEEP_POINTS"),
+    Limit("trials per sweep", 2_000_000, "trials per sweep (points x arms x trials)",
+          "every trial's key and seed are listed before the sweep starts, and its record is read back "
+          "on --resume", "BAYESARB_MAX_SWEEP_TRIALS"),
 )
 
 #: every limit by name

@@ -10,28 +10,31 @@ others are tested against (default ``baseline``).
     trials.jsonl              one line per trial: {"arm", "seed", "index", "summary"}
     traces/<arm>-<seed>.jsonl per-tick traces of the first few trials of each arm (same starts)
 
-Every file is written atomically at the end. While the trials run, each finished one
-is appended to ``trials.partial.jsonl``, so a crash keeps what was done; the partial
-file is removed once ``trials.jsonl`` is in place. From the start until the summary is
-written the folder holds an ``INCOMPLETE`` marker (:func:`bayesarb.fileio.mark_incomplete`),
-so an interrupted run never leaves a folder that looks finished (``bayesarb plot`` refuses it).
+Every file is written atomically at the end. While the trials run, the folder holds an
+``INCOMPLETE`` marker (:func:`bayesarb.fileio.mark_incomplete`; what an earlier comparison
+left there is removed once the marker is in place, :func:`bayesarb.results.begin`) and
+each finished trial is appended to ``trials.partial.jsonl`` the moment it ends, so an
+interruption keeps every finished trial and never leaves a folder that looks finished
+(``bayesarb plot`` refuses it). The partial file and the marker go once ``summary.json``
+is in place.
 """
 
 from __future__ import annotations
 
 import argparse
 import json
-import os
 import sys
 import time
 from dataclasses import asdict
 from pathlib import Path
 from typing import Any, TextIO
 
-from ..errors import BayesarbError, InputError
+from .. import results as results_folder
 from ..arms import DEFAULT_ARMS, DEFAULT_REFERENCE, check_arms, describe_arm, parse_arm_list
+from ..errors import InputError
+from ..executors import make_executor
 from ..experiment import TrialResult, compare_statistics, run_trials, trial_seeds
-from ..fileio import atomic_write_json, atomic_write_jsonl, check_output_dir, mark_complete, mark_incomplete
+from ..fileio import atomic_write_json, atomic_write_jsonl, check_output_dir, mark_complete
 from ..scenario import Scenario, load_scenario, sample_layout
 
 __all__ = ["run", "TRACE_TRIALS", "comparison_document", "scene_context"]
@@ -72,12 +75,11 @@ def scene_context(scenario: Scenario, scenario_file: str, seeds: list[int]) -> d
 
 
 def _open_partial(out: Path) -> TextIO:
+    # an earlier comparison's summary, trials and traces must not outlive this run's start
+    results_folder.begin(out, "compare", stale=("trials.jsonl", "traces", "fig2_success.png",
+                                                "fig3_behaviors_angles.png", "fig4_trajectory.png",
+                                                "fig5_same_direction.png"))
     try:
-        if out.exists() and not out.is_dir():
-            raise InputError("--out must be a directory; a file of that name exists", file=out)
-        out.mkdir(parents=True, exist_ok=True)
-        # until the new summary is written the folder is incomplete, whatever an earlier run left
-        mark_incomplete(out, "bayesarb compare started writing here and has not finished")
         return open(out / "trials.partial.jsonl", "w", encoding="utf-8")
     except OSError as exc:
         raise InputError(f"cannot write results: {exc.strerror or exc}", file=out) from None
@@ -99,13 +101,18 @@ def run(args: argparse.Namespace) -> int:
     if reference is None:
         reference = DEFAULT_REFERENCE if DEFAULT_REFERENCE in arms else arms[0]
     check_arms(scenario, arms, reference=reference)
-    jobs = args.jobs or os.cpu_count() or 1
     if args.truth and not args.out:
         raise InputError("--truth records the ground truth in the traces: it needs --out DIR")
+    executor = make_executor(args.executor, args.jobs, args.scheduler)
     out = Path(args.out) if args.out else None
     n_traced = min(TRACE_TRIALS, args.trials) if out is not None else 0
 
-    partial = _open_partial(out) if out is not None else None
+    try:
+        executor.start()  # a cluster or scheduler connection first: if it fails, the folder is untouched
+        partial = _open_partial(out) if out is not None else None
+    except BaseException:
+        executor.close()
+        raise
     traces: dict[tuple[str, int], list[dict[str, Any]]] = {}
 
     def on_result(r: TrialResult) -> None:
@@ -117,16 +124,18 @@ def run(args: argparse.Namespace) -> int:
 
     started = time.perf_counter()
     try:
-        results = run_trials(scenario, arms, trials=args.trials, seed=seed, jobs=jobs,
-                             progress=not args.no_progress, trace_trials=n_traced, on_result=on_result,
-                             truth=args.truth)
-    except (BayesarbError, KeyboardInterrupt):
+        with executor:
+            results = run_trials(scenario, arms, trials=args.trials, seed=seed, executor=executor,
+                                 progress=not args.no_progress, trace_trials=n_traced, on_result=on_result,
+                                 truth=args.truth)
+    except BaseException:
         if partial is not None:
             partial.close()
-            print(f"bayesarb compare: the finished trials are kept in {out / 'trials.partial.jsonl'}",
-                  file=sys.stderr)
+            print(f"bayesarb compare: the finished trials are kept in {out / 'trials.partial.jsonl'}; "
+                  f"the folder is marked incomplete", file=sys.stderr)
         raise
-    wall = time.perf_counter() - started
+    wall = time.perf_counter() - started - executor.startup_s
+    jobs = executor.workers
     doc = comparison_document(scenario, args.trials, seed, results, arms, reference)
 
     if out is not None and partial is not None:
@@ -145,6 +154,7 @@ def run(args: argparse.Namespace) -> int:
             "engine": scenario.controller.engine,
             "arm_descriptions": {a: describe_arm(scenario, a) for a in arms},
             "jobs": jobs,
+            "executor": executor.name,
             "wall_time_s": round(wall, 3),
             "trial_seeds": trial_seeds(seed, args.trials),
             "trace_seeds": traced_seeds,
