@@ -105,6 +105,24 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--dynamics", default="maes", metavar="NAME")
     _add_json(p)
 
+    p = sub.add_parser("learn", help="learn a Bayesian network's CPTs from traces with ground truth")
+    p.add_argument("network", metavar="NETWORK", help="the starting network (structure, states and effects are kept)")
+    p.add_argument("traces", nargs="+", metavar="TRACES",
+                   help="trace files (.jsonl) or run/compare --out folders, recorded with --truth")
+    p.add_argument("--out", required=True, metavar="LEARNED.yaml")
+    p.add_argument("--prior", type=float, default=10.0, metavar="ESS",
+                   help="Dirichlet prior: equivalent sample size in ticks (default 10; 0: maximum likelihood)")
+    p.add_argument("--prior-mean", choices=["network", "uniform"], default="network",
+                   help="the prior's mean: the starting network's CPTs (BDe, default) or uniform (BDeu)")
+    p.add_argument("--learn", default=None, metavar="NODE,...", help="learn only these nodes (default: all)")
+    p.add_argument("--keep", default=None, metavar="NODE,...", help="keep these nodes' CPTs as they are")
+    p.add_argument("--iterations", type=int, default=50, metavar="N", help="most EM iterations (default 50)")
+    p.add_argument("--tolerance", type=float, default=1e-6, metavar="NATS",
+                   help="EM stops when the objective gains less than this per tick (default 1e-6)")
+    p.add_argument("--evaluate", nargs="+", default=None, metavar="HELDOUT",
+                   help="held-out traces: compare the starting and the learned network on them")
+    _add_json(p)
+
     p = sub.add_parser("draw", help="draw a behavior network's links (PNG) or export DOT")
     p.add_argument("network", metavar="NETWORK")
     p.add_argument("--out", required=True, metavar="FILE", help="FILE.png or FILE.dot")

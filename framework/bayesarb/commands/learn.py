@@ -1,0 +1,203 @@
+"""``bayesarb learn``: fit a Bayesian network's CPTs to logged trials (traces with the
+world's ground truth), write the learned network, and optionally compare it with the
+starting network on held-out traces. The method is described in
+:mod:`bayesarb.learning` and ``docs/learning.md``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import yaml
+
+from ..bayesnet import BayesianNetwork, load_bayesnet
+from ..errors import InputError, UnknownNameError
+from ..fileio import atomic_write_text
+from ..learning import Iteration, LearnResult, Prior, learn, log_likelihood
+from ..plugins import get_host
+from ..tracedata import TraceData, read_traces
+
+__all__ = ["run", "evaluate", "network_text"]
+
+ENGINE = "exact"
+
+
+def _engine_factory() -> Any:
+    item = get_host().get("engine", ENGINE)
+    return lambda model: item.factory(model)
+
+
+def _names(model: BayesianNetwork, raw: str | None, flag: str) -> list[str] | None:
+    if raw is None:
+        return None
+    names = [s.strip() for s in raw.split(",") if s.strip()]
+    if not names:
+        raise InputError(f"{flag} needs a comma-separated list of node names")
+    for n in names:
+        if n not in model:
+            raise UnknownNameError(f"node in {flag}", n, model.node_names, file=model.source)
+    return names
+
+
+def network_text(result: LearnResult, start: BayesianNetwork, data: TraceData, prior: Prior) -> str:
+    """The learned network as YAML, with a header saying where it came from."""
+    files = data.files
+    seeds = data.seeds
+    mean = "the starting network's CPTs (BDe)" if prior.mean == "network" else "uniform (BDeu)"
+    if result.em:
+        fit = (f"expectation-maximisation, {len(result.iterations)} iteration(s), "
+               f"{'converged' if result.converged else 'NOT converged (iteration limit)'}")
+    else:
+        fit = "maximum a posteriori counts (every learned family observed)"
+    header = [
+        f"Learned by 'bayesarb learn' from {result.ticks} ticks in {len(files)} trace file(s).",
+        f"starting network: {start.source} ('{start.name}')",
+        "traces: " + ", ".join(files[:20]) + (f" ... and {len(files) - 20} more" if len(files) > 20 else ""),
+        "seeds: " + (", ".join(map(str, seeds[:50])) + (f" ... ({len(seeds)} seeds)" if len(seeds) > 50 else "")
+                     if seeds else "not recorded"),
+        f"prior: Dirichlet, equivalent sample size {prior.ess:g} ticks, mean {mean}",
+        f"fit: {fit}; log-likelihood {result.log_likelihood:.6g} "
+        f"({result.log_likelihood / max(result.ticks, 1):.6g} per tick)",
+        "learned: " + ", ".join(result.learned),
+        "kept: " + (", ".join(result.kept) or "none"),
+    ]
+    doc = result.model.to_dict()
+    desc = (f"Learned from {result.ticks} ticks of {len(files)} trace(s) (seeds "
+            f"{', '.join(map(str, seeds[:10])) + (' ...' if len(seeds) > 10 else '') if seeds else 'not recorded'}), "
+            f"starting from {start.source}; Dirichlet prior ESS {prior.ess:g} ({prior.mean}).")
+    ordered = {"name": doc["name"], "description": desc, "nodes": doc["nodes"]}
+    if "effects" in doc:
+        ordered["effects"] = doc["effects"]
+    body = yaml.safe_dump(ordered, sort_keys=False, default_flow_style=None, width=120)
+    return "".join(f"# {line}\n" for line in header) + body
+
+
+# -- evaluation ------------------------------------------------------------------------
+
+
+def evaluate(model: BayesianNetwork, data: TraceData, factory: Any) -> dict[str, Any]:
+    """Held-out log-likelihood per tick (of truth and evidence) and, per node with
+    truth, how often the most probable state given the perception's evidence is the
+    true one, with the confusion table (rows: true state, columns: most probable)."""
+    engine = factory(model)
+    ll = log_likelihood(model, engine, data.learning, where="held-out traces")
+    nodes = data.truth_nodes
+    confusion = {n: np.zeros((model.node(n).cardinality,) * 2, dtype=np.int64) for n in nodes}
+    for batch, truth in zip(data.perception, data.truth):
+        if not batch.size:
+            continue
+        post = engine.posteriors_batch(batch)
+        for n in nodes:
+            t = truth.get(n)
+            if t is None:
+                continue
+            ok = t >= 0
+            pred = np.argmax(post[n], axis=1)
+            np.add.at(confusion[n], (t[ok], pred[ok]), 1)
+    out: dict[str, Any] = {"log_likelihood": ll, "log_likelihood_per_tick": ll / max(data.ticks, 1),
+                           "accuracy": {}, "confusion": {}}
+    for n in nodes:
+        c = confusion[n]
+        total = int(c.sum())
+        out["accuracy"][n] = None if total == 0 else float(np.trace(c)) / total
+        out["confusion"][n] = {"states": list(model.node(n).states), "rows": "true state", "columns": "most probable",
+                               "matrix": c.tolist()}
+    return out
+
+
+def _format_evaluation(ev: dict[str, Any], names: tuple[str, str]) -> str:
+    a, b = ev["networks"][names[0]], ev["networks"][names[1]]
+    w = max([len(n) for n in a["accuracy"]] + [26])
+    lines = [f"held-out: {ev['ticks']} ticks in {len(ev['files'])} trace file(s)",
+             f"{'':<{w}} {'hand-set':>10} {'learned':>10}",
+             f"{'log-likelihood per tick':<{w}} {a['log_likelihood_per_tick']:>10.4f} {b['log_likelihood_per_tick']:>10.4f}",
+             "most probable state = truth:"]
+    for n in a["accuracy"]:
+        x, y = a["accuracy"][n], b["accuracy"][n]
+        fx = "-" if x is None else f"{100 * x:.1f}%"
+        fy = "-" if y is None else f"{100 * y:.1f}%"
+        lines.append(f"  {n:<{w - 2}} {fx:>10} {fy:>10}")
+    return "\n".join(lines)
+
+
+# -- the command -----------------------------------------------------------------------
+
+
+def run(args: argparse.Namespace) -> int:
+    start = load_bayesnet(args.network)
+    chosen = _names(start, args.learn, "--learn")
+    keep = _names(start, args.keep, "--keep") or []
+    names = [n for n in (chosen or start.node_names) if n not in keep]
+    if not names:
+        raise InputError("--learn/--keep leave no node to learn")
+    if args.iterations < 1:
+        raise InputError(f"--iterations must be at least 1, got {args.iterations}")
+    if not (args.tolerance >= 0):
+        raise InputError(f"--tolerance must be a number >= 0, got {args.tolerance}")
+    prior = Prior(float(args.prior), args.prior_mean)
+    out = Path(args.out)
+    if out.is_dir():
+        raise InputError("--out must be a file name, a folder of that name exists", file=out)
+    data = read_traces(start, args.traces)
+    heldout = read_traces(start, args.evaluate) if args.evaluate else None
+    factory = _engine_factory()
+    quiet = bool(args.json)
+
+    def show(it: Iteration) -> None:
+        if not quiet:
+            print(f"EM iteration {it.index + 1}: log-likelihood {it.log_likelihood:.6f} "
+                  f"({it.log_likelihood / max(data.ticks, 1):.6f} per tick), objective {it.objective:.6f}, "
+                  f"{it.seconds:.2f} s", flush=True)
+
+    if not quiet:
+        print(f"learning {len(names)} node(s) of '{start.name}' from {data.ticks} ticks in {len(data.files)} "
+              f"trace file(s) (ground truth on {', '.join(data.truth_nodes)}); prior: Dirichlet, "
+              f"equivalent sample size {prior.ess:g}, mean {prior.mean}", flush=True)
+    result = learn(start, data.learning, factory, learn_nodes=names, prior=prior,
+                   max_iterations=args.iterations, tolerance=args.tolerance, on_iteration=show)
+    warnings = list(result.warnings)
+    for n, k in result.unseen_rows.items():
+        rows = int(np.prod(start.node(n).cpt.shape[:-1]))
+        carried = "the prior carries them" if prior.ess > 0 else "they keep the starting network's values"
+        warnings.append(f"node '{n}': {k} of {rows} parent configuration(s) never occur in the traces; {carried}")
+    for w in warnings:
+        print(f"bayesarb learn: warning: {w}", file=sys.stderr)
+    text = network_text(result, start, data, prior)
+    try:
+        atomic_write_text(out, text)
+    except OSError as exc:
+        raise InputError(f"cannot write: {exc.strerror or exc}", file=out) from None
+    load_bayesnet(out)  # what we wrote must load
+
+    doc: dict[str, Any] = {
+        "network": str(args.network), "out": str(out), "ticks": data.ticks, "traces": data.files,
+        "seeds": data.seeds, "truth_nodes": data.truth_nodes,
+        "prior": {"ess": prior.ess, "mean": prior.mean},
+        "learned": result.learned, "kept": result.kept,
+        "em": {"used": result.em, "converged": result.converged,
+               "iterations": [{"log_likelihood": i.log_likelihood, "objective": i.objective, "seconds": i.seconds}
+                              for i in result.iterations]},
+        "log_likelihood": result.log_likelihood, "objective": result.objective, "warnings": warnings,
+    }
+    if heldout is not None:
+        names2 = ("hand_set", "learned")
+        doc["evaluation"] = {
+            "ticks": heldout.ticks, "files": heldout.files, "seeds": heldout.seeds,
+            "networks": {names2[0]: evaluate(start, heldout, factory), names2[1]: evaluate(result.model, heldout, factory)},
+        }
+    if args.json:
+        print(json.dumps(doc, indent=2))
+    else:
+        how = (f"EM, {len(result.iterations)} iteration(s)" + ("" if result.converged else ", iteration limit reached")
+               if result.em else "counts (fully observed)")
+        print(f"{how}: log-likelihood {result.log_likelihood:.6f} ({result.log_likelihood / max(data.ticks, 1):.6f} "
+              f"per tick)")
+        print(f"wrote {out}")
+        if heldout is not None:
+            print(_format_evaluation(doc["evaluation"], ("hand_set", "learned")))
+    return 0
