@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import math
 
+import networkx as nx
 import numpy as np
 from hypothesis import given, settings
 from hypothesis import strategies as st
@@ -141,11 +142,15 @@ def test_expected_counts_and_log_likelihood_match_enumeration(seed: int, n_nodes
     rng = np.random.default_rng(seed)
     model = random_network(rng, n_nodes, max_parents=3, floor=0.05)
     groups = random_rows(model, rng, n_rows=4, n_patterns=3)
-    counts, ll = expected_counts(model, ExactEngine(model), groups, model.node_names)
-    want_ll, want = oracle(model, groups)
+    counts, ll = expected_counts(model, ExactEngine, groups, model.node_names)
+    want_ll, _ = oracle(model, groups)
     assert math.isclose(ll, want_ll, rel_tol=1e-9, abs_tol=1e-9)
+    # a node none of whose descendants (itself included) has evidence in a row is barren
+    # there: its CPT does not change P(e), and the learner leaves those rows out
     for name in model.node_names:
-        np.testing.assert_allclose(counts[name], want[name], rtol=1e-9, atol=1e-9)
+        informing = [b for b in groups if (set(b.hard) | set(b.soft)) & ({name} | nx.descendants(model.graph, name))]
+        want = oracle(model, informing)[1][name] if informing else np.zeros(model.node(name).cpt.shape)
+        np.testing.assert_allclose(counts[name], want, rtol=1e-9, atol=1e-9)
 
 
 def test_bde_pseudo_counts_are_the_starting_joint() -> None:

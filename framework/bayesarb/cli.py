@@ -74,6 +74,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--world", default=None, metavar="NAME")
     p.add_argument("--out", default=None, metavar="DIR")
     p.add_argument("--truth", action="store_true", help="with --out: add the world's true situation (nearest moving and static body) to every trace row")
+    p.add_argument("--traces", type=int, default=None, metavar="N",
+                   help="with --out: keep the per-tick traces of the first N trials of each arm (default 3)")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     _add_json(p)
 

@@ -263,7 +263,8 @@ class Controller:
                     "events": [{"kind": e.kind, "body": e.body, "other": e.other} for e in events],
                 }
                 if tracker is not None:
-                    row["truth"] = situation.to_json()
+                    # the raw situation and, for learning, its situation-node states
+                    row["truth"] = {**situation.to_json(), "states": tracker.states(situation)}
                 if trace:
                     rows.append(row)
                 if on_tick is not None:

@@ -57,6 +57,7 @@ __all__ = [
     "family_marginal",
     "with_cpts",
     "relevant_nodes",
+    "relevant_model",
     "forward_sample",
 ]
 
@@ -260,25 +261,45 @@ def _base_posteriors(engine: Any, batch: EvidenceBatch, where: str) -> Mapping[s
         raise InputError(f"{where}: {exc}") from None
 
 
-def expected_counts(model: BayesianNetwork, engine: Any, groups: Sequence[EvidenceBatch],
+def relevant_model(model: BayesianNetwork, relevant: set[str]) -> BayesianNetwork:
+    """The network restricted to ``relevant`` (an ancestral set): exactly the same
+    posteriors and ``P(e)`` for evidence inside it, with the barren nodes removed."""
+    nodes = [n for n in model.nodes if n.name in relevant]
+    return BayesianNetwork(nodes, name=model.name, source=model.source)
+
+
+def expected_counts(model: BayesianNetwork, engine_factory: EngineFactory, groups: Sequence[EvidenceBatch],
                     nodes: Sequence[str], *, where: str = "the data") -> tuple[dict[str, np.ndarray], float]:
-    """Expected family counts of ``nodes`` and the data's log-likelihood under ``model``
-    (``engine`` must be built on ``model``). Groups whose families are all observed need
-    no engine query for the counts."""
+    """Expected family counts of ``nodes`` and the data's log-likelihood under ``model``.
+
+    Each evidence group is answered by an engine built on the part of the network its
+    evidence can reach (the evidence nodes and their ancestors). A node outside that part
+    is barren there: ``P(e)`` does not depend on its CPT, so those rows add nothing to its
+    counts (EM on the pruned network is EM on the same likelihood). Groups whose learned
+    families and relevant nodes are all observed need no engine query at all.
+    """
     counts = {n: np.zeros(model.node(n).cpt.shape) for n in nodes}
     total = 0.0
+    engines: dict[frozenset[str], Any] = {}
     for batch in groups:
         if batch.size == 0:
             continue
-        needs_engine = any(v not in batch.hard for n in nodes for v in family(model, n))
-        observed = set(batch.hard) | set(batch.soft)
-        relevant = relevant_nodes(model, observed)
-        needs_engine = needs_engine or any(n not in batch.hard for n in relevant)
-        base = _base_posteriors(engine, batch, where) if needs_engine else {}
+        relevant = relevant_nodes(model, set(batch.hard) | set(batch.soft))
+        sub = relevant_model(model, relevant) if len(relevant) < len(model) else model
+        mine = [n for n in nodes if n in relevant]
+        needs_engine = any(v not in batch.hard for v in relevant)
+        base: Mapping[str, np.ndarray] = {}
+        engine = None
+        if needs_engine:
+            key = frozenset(relevant)
+            engine = engines.get(key)
+            if engine is None:
+                engine = engines[key] = engine_factory(sub)
+            base = _base_posteriors(engine, batch, where)
         chain = _Chain(engine, batch, base)
-        for n in nodes:
-            counts[n] += family_marginal(model, chain, n)
-        ll = _group_log_likelihood(model, engine, batch, base)
+        for n in mine:
+            counts[n] += family_marginal(sub, chain, n)
+        ll = _group_log_likelihood(sub, engine, batch, base)
         if not np.all(np.isfinite(ll)):
             bad = np.flatnonzero(~np.isfinite(ll))
             raise InputError(f"{where}: {bad.size} row(s) have probability zero under network "
@@ -287,10 +308,10 @@ def expected_counts(model: BayesianNetwork, engine: Any, groups: Sequence[Eviden
     return counts, total
 
 
-def log_likelihood(model: BayesianNetwork, engine: Any, groups: Sequence[EvidenceBatch], *,
+def log_likelihood(model: BayesianNetwork, engine_factory: EngineFactory, groups: Sequence[EvidenceBatch], *,
                    where: str = "the data") -> float:
     """``Σ_rows log P(e_row)`` under ``model``."""
-    return expected_counts(model, engine, groups, [], where=where)[1]
+    return expected_counts(model, engine_factory, groups, [], where=where)[1]
 
 
 def pseudo_counts(start: BayesianNetwork, engine: Any, nodes: Sequence[str], prior: Prior) -> dict[str, np.ndarray]:
@@ -354,13 +375,16 @@ def learn(start: BayesianNetwork, groups: Sequence[EvidenceBatch], engine_factor
             warnings.append(f"node '{n}' is never observed and nothing observed depends on it: "
                             f"the data say nothing about its CPT, which stays as the prior gives it")
 
-    em = any(v not in b.hard for b in groups if b.size for n in names for v in family(start, n))
-    engine = engine_factory(start)
-    alpha = pseudo_counts(start, engine, names, prior)
+    em = False
+    for b in groups:
+        if b.size:
+            rel = relevant_nodes(start, set(b.hard) | set(b.soft))
+            em = em or any(v not in b.hard for n in names if n in rel for v in family(start, n))
+    alpha = pseudo_counts(start, engine_factory(start), names, prior)
     model = start
     iterations: list[Iteration] = []
     converged = True
-    counts, ll = expected_counts(model, engine, groups, names)
+    counts, ll = expected_counts(model, engine_factory, groups, names)
     obj = _objective(model, alpha, ll)
     if em:
         converged = False
@@ -368,8 +392,7 @@ def learn(start: BayesianNetwork, groups: Sequence[EvidenceBatch], engine_factor
             started = time.perf_counter()
             new = _maximise(model, counts, alpha)
             model = with_cpts(model, new)
-            engine = engine_factory(model)
-            counts_new, ll_new = expected_counts(model, engine, groups, names)
+            counts_new, ll_new = expected_counts(model, engine_factory, groups, names)
             obj_new = _objective(model, alpha, ll_new)
             it = Iteration(i, ll, obj, time.perf_counter() - started)
             iterations.append(it)
@@ -382,8 +405,7 @@ def learn(start: BayesianNetwork, groups: Sequence[EvidenceBatch], engine_factor
                 break
     else:
         model = with_cpts(model, _maximise(model, counts, alpha))
-        engine = engine_factory(model)
-        ll = log_likelihood(model, engine, groups)
+        ll = log_likelihood(model, engine_factory, groups)
         obj = _objective(model, alpha, ll)
 
     unseen = {}

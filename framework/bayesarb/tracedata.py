@@ -25,7 +25,8 @@ from .errors import InputError
 
 __all__ = ["TraceData", "read_traces", "trace_files", "TRUTH_KEY"]
 
-#: the key of a trace row holding the ground truth: ``{node: state}``
+#: the key of a trace row holding the ground truth; its ``states`` map situation nodes to
+#: their true states (written by ``run --out DIR --truth``)
 TRUTH_KEY = "truth"
 
 _SEED_NAME = re.compile(r"-(\d+)\.jsonl$")
@@ -222,9 +223,6 @@ def read_traces(model: BayesianNetwork, paths: Sequence[str | os.PathLike[str]],
 
 
 def _truth_states(raw: Mapping[str, Any]) -> dict[str, Any]:
-    """The ``{node: state}`` part of a row's truth record."""
-    nodes = raw.get("nodes")
-    if isinstance(nodes, Mapping):
-        return dict(nodes)
-    return {k: v for k, v in raw.items() if isinstance(v, str) or v is None}
-
+    """The ``{node: state}`` part of a row's truth record (``truth.states``)."""
+    states = raw.get("states")
+    return dict(states) if isinstance(states, Mapping) else {}

@@ -74,7 +74,10 @@ def run(args: argparse.Namespace) -> int:
     if args.truth and not args.out:
         raise InputError("--truth records the ground truth in the traces: it needs --out DIR")
     out = Path(args.out) if args.out else None
-    n_traced = min(TRACE_TRIALS, args.trials) if out is not None else 0
+    traces_wanted = TRACE_TRIALS if getattr(args, "traces", None) is None else int(args.traces)
+    if traces_wanted < 0:
+        raise InputError(f"--traces must be a non-negative integer, got {traces_wanted}")
+    n_traced = min(traces_wanted, args.trials) if out is not None else 0
 
     partial = _open_partial(out) if out is not None else None
     traces: dict[tuple[str, int], list[dict[str, Any]]] = {}

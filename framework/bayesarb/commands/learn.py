@@ -7,8 +7,10 @@ starting network on held-out traces. The method is described in
 from __future__ import annotations
 
 import argparse
+import contextlib
 import json
 import sys
+from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
 
@@ -25,6 +27,19 @@ from ..tracedata import TraceData, read_traces
 __all__ = ["run", "evaluate", "network_text"]
 
 ENGINE = "exact"
+
+
+@contextlib.contextmanager
+def _one_blas_thread() -> Iterator[None]:
+    """The engine's batches run in chunks of about a thousand rows, too small for a
+    multi-threaded BLAS to pay off; on a shared machine its threads only spin."""
+    try:
+        from threadpoolctl import threadpool_limits
+    except ImportError:  # optional: without it the BLAS keeps its default
+        yield
+        return
+    with threadpool_limits(1):
+        yield
 
 
 def _engine_factory() -> Any:
@@ -84,8 +99,8 @@ def evaluate(model: BayesianNetwork, data: TraceData, factory: Any) -> dict[str,
     """Held-out log-likelihood per tick (of truth and evidence) and, per node with
     truth, how often the most probable state given the perception's evidence is the
     true one, with the confusion table (rows: true state, columns: most probable)."""
+    ll = log_likelihood(model, factory, data.learning, where="held-out traces")
     engine = factory(model)
-    ll = log_likelihood(model, engine, data.learning, where="held-out traces")
     nodes = data.truth_nodes
     confusion = {n: np.zeros((model.node(n).cardinality,) * 2, dtype=np.int64) for n in nodes}
     for batch, truth in zip(data.perception, data.truth):
@@ -158,8 +173,13 @@ def run(args: argparse.Namespace) -> int:
         print(f"learning {len(names)} node(s) of '{start.name}' from {data.ticks} ticks in {len(data.files)} "
               f"trace file(s) (ground truth on {', '.join(data.truth_nodes)}); prior: Dirichlet, "
               f"equivalent sample size {prior.ess:g}, mean {prior.mean}", flush=True)
-    result = learn(start, data.learning, factory, learn_nodes=names, prior=prior,
-                   max_iterations=args.iterations, tolerance=args.tolerance, on_iteration=show)
+    with _one_blas_thread():
+        result = learn(start, data.learning, factory, learn_nodes=names, prior=prior,
+                       max_iterations=args.iterations, tolerance=args.tolerance, on_iteration=show)
+        evaluation = None
+        if heldout is not None:
+            evaluation = {"hand_set": evaluate(start, heldout, factory),
+                          "learned": evaluate(result.model, heldout, factory)}
     warnings = list(result.warnings)
     for n, k in result.unseen_rows.items():
         rows = int(np.prod(start.node(n).cpt.shape[:-1]))
@@ -185,11 +205,8 @@ def run(args: argparse.Namespace) -> int:
         "log_likelihood": result.log_likelihood, "objective": result.objective, "warnings": warnings,
     }
     if heldout is not None:
-        names2 = ("hand_set", "learned")
-        doc["evaluation"] = {
-            "ticks": heldout.ticks, "files": heldout.files, "seeds": heldout.seeds,
-            "networks": {names2[0]: evaluate(start, heldout, factory), names2[1]: evaluate(result.model, heldout, factory)},
-        }
+        doc["evaluation"] = {"ticks": heldout.ticks, "files": heldout.files, "seeds": heldout.seeds,
+                             "networks": evaluation}
     if args.json:
         print(json.dumps(doc, indent=2))
     else:
