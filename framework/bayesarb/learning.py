@@ -269,7 +269,8 @@ def relevant_model(model: BayesianNetwork, relevant: set[str]) -> BayesianNetwor
 
 
 def expected_counts(model: BayesianNetwork, engine_factory: EngineFactory, groups: Sequence[EvidenceBatch],
-                    nodes: Sequence[str], *, where: str = "the data") -> tuple[dict[str, np.ndarray], float]:
+                    nodes: Sequence[str], *, where: str = "the data",
+                    likelihood: bool = True) -> tuple[dict[str, np.ndarray], float]:
     """Expected family counts of ``nodes`` and the data's log-likelihood under ``model``.
 
     Each evidence group is answered by an engine built on the part of the network its
@@ -287,7 +288,8 @@ def expected_counts(model: BayesianNetwork, engine_factory: EngineFactory, group
         relevant = relevant_nodes(model, set(batch.hard) | set(batch.soft))
         sub = relevant_model(model, relevant) if len(relevant) < len(model) else model
         mine = [n for n in nodes if n in relevant]
-        needs_engine = any(v not in batch.hard for v in relevant)
+        needs_engine = any(v not in batch.hard for v in relevant) and (
+            likelihood or any(v not in batch.hard for n in mine for v in family(model, n)))
         base: Mapping[str, np.ndarray] = {}
         engine = None
         if needs_engine:
@@ -299,6 +301,8 @@ def expected_counts(model: BayesianNetwork, engine_factory: EngineFactory, group
         chain = _Chain(engine, batch, base)
         for n in mine:
             counts[n] += family_marginal(sub, chain, n)
+        if not likelihood:
+            continue
         ll = _group_log_likelihood(sub, engine, batch, base)
         if not np.all(np.isfinite(ll)):
             bad = np.flatnonzero(~np.isfinite(ll))
@@ -384,7 +388,9 @@ def learn(start: BayesianNetwork, groups: Sequence[EvidenceBatch], engine_factor
     model = start
     iterations: list[Iteration] = []
     converged = True
-    counts, ll = expected_counts(model, engine_factory, groups, names)
+    # fully observed families need only counts; EM needs P(e) > 0 under the start
+    counts, ll = expected_counts(model, engine_factory, groups, names, likelihood=em,
+                                 where="the starting network on the traces (EM starts from it)")
     obj = _objective(model, alpha, ll)
     if em:
         converged = False
@@ -405,7 +411,7 @@ def learn(start: BayesianNetwork, groups: Sequence[EvidenceBatch], engine_factor
                 break
     else:
         model = with_cpts(model, _maximise(model, counts, alpha))
-        ll = log_likelihood(model, engine_factory, groups)
+        ll = log_likelihood(model, engine_factory, groups, where="the learned network on the traces")
         obj = _objective(model, alpha, ll)
 
     unseen = {}

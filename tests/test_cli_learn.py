@@ -1,0 +1,261 @@
+"""``bayesarb learn`` from the command line: learned CPTs against a count done by hand
+on a hand-made data set, EM's printed log-likelihood, the held-out evaluation against
+enumeration, the output file, and every bad input the command must refuse."""
+
+from __future__ import annotations
+
+import itertools
+import json
+import math
+import re
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from bayesarb.bayesnet import load_bayesnet
+from bayesarb.cli import main
+
+ROOT = Path(__file__).resolve().parents[1]
+SPRINKLER = ROOT / "scenarios" / "examples" / "sprinkler.yaml"
+NODES = ("cloudy", "sprinkler", "rain", "wet_grass")
+
+# a hand-made data set: (cloudy, sprinkler, rain, wet_grass), "t"/"f"
+ROWS_A = ["tftt", "tftt", "tfft", "ffff", "fttt", "ftft", "tttt", "ffff"]
+ROWS_B = ["ftff", "tftt", "ffft", "ftft"]
+
+
+def _state(c: str) -> str:
+    return "true" if c == "t" else "false"
+
+
+def write_trace(path: Path, rows: list[str], soft: dict[str, list[float]] | None = None,
+                truth_nodes: tuple[str, ...] = NODES) -> Path:
+    path.parent.mkdir(parents=True, exist_ok=True)
+    with open(path, "w") as fh:
+        for i, r in enumerate(rows):
+            states = {n: _state(c) for n, c in zip(NODES, r) if n in truth_nodes}
+            row = {"tick": i, "evidence": {"hard": {}, "soft": dict(soft or {})},
+                   "truth": {"time": i * 0.1, "moving": None, "static": None, "states": states}}
+            fh.write(json.dumps(row) + "\n")
+    return path
+
+
+def hand_count(rows: list[str], node: str, parents: list[str], alpha) -> dict[tuple[str, ...], list[float]]:
+    """θ[u][x] = (count(u, x) + α(u, x)) / Σ_x (count(u, x) + α(u, x)), counted in plain Python."""
+    col = {n: i for i, n in enumerate(NODES)}
+    out = {}
+    for u in itertools.product("tf", repeat=len(parents)):
+        num = []
+        for x in "tf":
+            c = sum(1 for r in rows if r[col[node]] == x and all(r[col[p]] == s for p, s in zip(parents, u)))
+            num.append(c + alpha(u, x))
+        out[u] = [v / sum(num) for v in num]
+    return out
+
+
+def _cpt_row(model, node: str, u: tuple[str, ...]) -> list[float]:
+    idx = tuple(0 if s == "t" else 1 for s in u)
+    return model.node(node).cpt[idx].tolist()
+
+
+def test_counts_match_a_hand_count_with_uniform_pseudo_counts(tmp_path: Path, capsys) -> None:
+    a = write_trace(tmp_path / "t" / "proposed-7.jsonl", ROWS_A)
+    b = write_trace(tmp_path / "t" / "proposed-9.jsonl", ROWS_B)
+    out = tmp_path / "learned.yaml"
+    assert main(["learn", str(SPRINKLER), str(a), str(b), "--out", str(out), "--prior", "2",
+                 "--prior-mean", "uniform", "--json"]) == 0
+    doc = json.loads(capsys.readouterr().out)
+    assert doc["ticks"] == 12 and doc["em"]["used"] is False and doc["seeds"] == [7, 9]
+    learned = load_bayesnet(out)
+    rows = ROWS_A + ROWS_B
+    start = load_bayesnet(SPRINKLER)
+    for node in NODES:
+        parents = list(start.node(node).parents)
+        cells = 2 ** (len(parents) + 1)
+        want = hand_count(rows, node, parents, lambda u, x: 2.0 / cells)  # BDeu: ESS / (q r)
+        for u, row in want.items():
+            assert _cpt_row(learned, node, u) == pytest.approx(row, abs=1e-12), (node, u)
+    assert main(["validate", str(out)]) == 0
+    text = out.read_text()
+    assert "proposed-7.jsonl" in text and "seeds: 7, 9" in text
+    assert "equivalent sample size 2 ticks, mean uniform (BDeu)" in text
+
+
+def test_counts_match_a_hand_count_with_the_starting_network_as_prior(tmp_path: Path) -> None:
+    a = write_trace(tmp_path / "a.jsonl", ROWS_A)
+    out = tmp_path / "learned.yaml"
+    assert main(["learn", str(SPRINKLER), str(a), "--out", str(out), "--prior", "5"]) == 0
+    start = load_bayesnet(SPRINKLER)
+    learned = load_bayesnet(out)
+    # BDe: α(u, x) = ESS · P_0(u, x), P_0 by enumerating the starting network's joint
+    joint = {}
+    for states in itertools.product("tf", repeat=4):
+        value = {n: 0 if s == "t" else 1 for n, s in zip(NODES, states)}
+        joint["".join(states)] = start.joint_probability(value)
+    col = {n: i for i, n in enumerate(NODES)}
+    for node in NODES:
+        parents = list(start.node(node).parents)
+
+        def alpha(u, x, node=node, parents=parents):
+            return 5.0 * sum(p for k, p in joint.items() if k[col[node]] == x
+                             and all(k[col[q]] == s for q, s in zip(parents, u)))
+
+        for u, row in hand_count(ROWS_A, node, parents, alpha).items():
+            assert _cpt_row(learned, node, u) == pytest.approx(row, abs=1e-12), (node, u)
+
+
+def test_em_prints_a_log_likelihood_that_never_decreases(tmp_path: Path, capsys) -> None:
+    # rain and cloudy are not recorded; wet_grass is seen through a noisy sensor
+    rows = ROWS_A * 5 + ROWS_B * 5
+    t = write_trace(tmp_path / "a.jsonl", rows, soft={"wet_grass": [0.8, 0.3]}, truth_nodes=("sprinkler",))
+    out = tmp_path / "learned.yaml"
+    assert main(["learn", str(SPRINKLER), str(t), "--out", str(out), "--prior", "0", "--keep", "cloudy",
+                 "--iterations", "30"]) == 0
+    text = capsys.readouterr().out
+    values = [float(v) for v in re.findall(r"EM iteration \d+: log-likelihood (-?[\d.]+)", text)]
+    assert len(values) >= 2
+    assert all(b >= a - 1e-9 for a, b in zip(values, values[1:]))
+    assert "cloudy" in out.read_text().split("kept:")[1].splitlines()[0]
+    assert load_bayesnet(out).node("cloudy").cpt.tolist() == [0.5, 0.5]
+
+
+def test_evaluate_matches_enumeration(tmp_path: Path, capsys) -> None:
+    train = write_trace(tmp_path / "train.jsonl", ROWS_A * 3)
+    lam = [0.9, 0.2]
+    held = write_trace(tmp_path / "held.jsonl", ROWS_B, soft={"wet_grass": lam}, truth_nodes=("rain", "cloudy"))
+    out = tmp_path / "learned.yaml"
+    assert main(["learn", str(SPRINKLER), str(train), "--out", str(out), "--evaluate", str(held), "--json"]) == 0
+    ev = json.loads(capsys.readouterr().out)["evaluation"]
+    assert ev["ticks"] == len(ROWS_B)
+    for key, path in (("hand_set", SPRINKLER), ("learned", out)):
+        model = load_bayesnet(path)
+        got = ev["networks"][key]
+        # by enumeration: P(rain | soft wet grass) and P(cloudy | soft wet grass) is the same every row
+        post = {n: np.zeros(2) for n in NODES}
+        p_e = {}
+        for states in itertools.product((0, 1), repeat=4):
+            value = dict(zip(NODES, states))
+            w = model.joint_probability(value) * lam[value["wet_grass"]]
+            for n in NODES:
+                post[n][value[n]] += w
+            key_cr = (value["cloudy"], value["rain"])
+            p_e[key_cr] = p_e.get(key_cr, 0.0) + w
+        col = {n: i for i, n in enumerate(NODES)}
+        ll = sum(math.log(p_e[(0 if r[col["cloudy"]] == "t" else 1, 0 if r[col["rain"]] == "t" else 1)])
+                 for r in ROWS_B)
+        assert got["log_likelihood_per_tick"] == pytest.approx(ll / len(ROWS_B), rel=1e-9)
+        for n in ("rain", "cloudy"):
+            pred = int(np.argmax(post[n]))
+            conf = np.zeros((2, 2), dtype=int)
+            for r in ROWS_B:
+                conf[0 if r[col[n]] == "t" else 1, pred] += 1
+            assert got["confusion"][n]["matrix"] == conf.tolist()
+            assert got["accuracy"][n] == pytest.approx(np.trace(conf) / len(ROWS_B))
+
+
+def test_a_node_that_never_occurs_keeps_its_prior_with_a_warning(tmp_path: Path, capsys) -> None:
+    net = tmp_path / "net.yaml"
+    text = SPRINKLER.read_text() + """  - name: unused
+    states: [a, b, c]
+    parents: [wet_grass]
+    cpt: [[0.2, 0.3, 0.5], [0.6, 0.3, 0.1]]
+"""
+    net.write_text(text)
+    t = write_trace(tmp_path / "a.jsonl", ROWS_A)
+    out = tmp_path / "learned.yaml"
+    assert main(["learn", str(net), str(t), "--out", str(out)]) == 0
+    err = capsys.readouterr().err
+    assert "warning: node 'unused'" in err
+    np.testing.assert_allclose(load_bayesnet(out).node("unused").cpt, load_bayesnet(net).node("unused").cpt,
+                               atol=1e-12)
+
+
+def test_unseen_parent_configurations_are_reported(tmp_path: Path, capsys) -> None:
+    t = write_trace(tmp_path / "a.jsonl", ["tttt", "tftt"])  # cloudy is always true
+    out = tmp_path / "learned.yaml"
+    assert main(["learn", str(SPRINKLER), str(t), "--out", str(out)]) == 0
+    err = capsys.readouterr().err
+    assert "node 'sprinkler': 1 of 2 parent configuration(s) never occur" in err
+    # the unseen row (cloudy = false) is the starting network's: the BDe prior's mean
+    assert load_bayesnet(out).node("sprinkler").cpt[1].tolist() == pytest.approx([0.5, 0.5])
+
+
+# -- bad input -------------------------------------------------------------------------------
+
+
+def _fails(capsys, argv: list[str], *needles: str) -> str:
+    assert main(argv) == 2
+    err = capsys.readouterr().err
+    for n in needles:
+        assert n in err, err
+    assert "Traceback" not in err
+    return err
+
+
+def test_traces_from_another_network_are_refused(tmp_path: Path, capsys) -> None:
+    t = tmp_path / "other.jsonl"
+    t.write_text(json.dumps({"evidence": {"hard": {}, "soft": {}}, "posteriors": {"x": [1.0], "y": [1.0]},
+                             "truth": {"states": {}}}) + "\n")
+    _fails(capsys, ["learn", str(SPRINKLER), str(t), "--out", str(tmp_path / "o.yaml")],
+           "other.jsonl:1", "another network")
+    t.write_text(json.dumps({"evidence": {"hard": {}, "soft": {"rain": [0.5, 0.2, 0.3]}},
+                             "truth": {"states": {"rain": "true"}}}) + "\n")
+    _fails(capsys, ["learn", str(SPRINKLER), str(t), "--out", str(tmp_path / "o.yaml")],
+           "evidence.soft.rain", "expected 2 likelihoods")
+    t.write_text(json.dumps({"evidence": {"hard": {}, "soft": {}}, "truth": {"states": {"rain": "drizzle"}}}) + "\n")
+    _fails(capsys, ["learn", str(SPRINKLER), str(t), "--out", str(tmp_path / "o.yaml")],
+           "truth.rain", "'drizzle'")
+    t.write_text(json.dumps({"evidence": {"hard": {}, "soft": {}}, "truth": {"states": {"position": "left"}}}) + "\n")
+    _fails(capsys, ["learn", str(SPRINKLER), str(t), "--out", str(tmp_path / "o.yaml")],
+           "truth.position", "has no node")
+
+
+def test_traces_without_ground_truth_are_refused(tmp_path: Path, capsys) -> None:
+    t = tmp_path / "plain.jsonl"
+    t.write_text(json.dumps({"evidence": {"hard": {}, "soft": {"rain": [0.5, 0.2]}}}) + "\n")
+    _fails(capsys, ["learn", str(SPRINKLER), str(t), "--out", str(tmp_path / "o.yaml")], "--truth")
+    assert not (tmp_path / "o.yaml").exists()
+
+
+def test_an_empty_trace_set_is_refused(tmp_path: Path, capsys) -> None:
+    empty = tmp_path / "empty.jsonl"
+    empty.write_text("")
+    _fails(capsys, ["learn", str(SPRINKLER), str(empty), "--out", str(tmp_path / "o.yaml")], "no rows")
+    folder = tmp_path / "nothing"
+    folder.mkdir()
+    _fails(capsys, ["learn", str(SPRINKLER), str(folder), "--out", str(tmp_path / "o.yaml")], "no trace")
+    _fails(capsys, ["learn", str(SPRINKLER), str(tmp_path / "missing"), "--out", str(tmp_path / "o.yaml")],
+           "no such trace")
+    bad = tmp_path / "bad.jsonl"
+    bad.write_text("{not json\n")
+    _fails(capsys, ["learn", str(SPRINKLER), str(bad), "--out", str(tmp_path / "o.yaml")], "bad.jsonl:1")
+
+
+def test_bad_options_are_refused(tmp_path: Path, capsys) -> None:
+    t = write_trace(tmp_path / "a.jsonl", ROWS_A)
+    o = str(tmp_path / "o.yaml")
+    _fails(capsys, ["learn", str(SPRINKLER), str(t), "--out", o, "--learn", "rian"], "rian", "did you mean 'rain'")
+    _fails(capsys, ["learn", str(SPRINKLER), str(t), "--out", o, "--keep", "cloudy,sprinkler,rain,wet_grass"],
+           "no node to learn")
+    _fails(capsys, ["learn", str(SPRINKLER), str(t), "--out", o, "--prior", "-1"], "equivalent sample size")
+    _fails(capsys, ["learn", str(SPRINKLER), str(t), "--out", o, "--iterations", "0"], "--iterations")
+
+
+def test_from_a_traced_episode_to_a_learned_network(tmp_path: Path, capsys) -> None:
+    """The whole path on the paper scenario: one episode traced with its ground truth,
+    learned (two EM iterations), evaluated on itself."""
+    scenario = ROOT / "scenarios" / "paper.yaml"
+    run_dir = tmp_path / "run"
+    assert main(["run", str(scenario), "--seed", "3", "--out", str(run_dir), "--truth"]) == 0
+    capsys.readouterr()
+    out = tmp_path / "learned.yaml"
+    net = ROOT / "scenarios" / "models" / "paper_bayes.yaml"
+    assert main(["learn", str(net), str(run_dir), "--out", str(out), "--iterations", "2",
+                 "--evaluate", str(run_dir)]) == 0
+    captured = capsys.readouterr()
+    assert "EM iteration 1: log-likelihood" in captured.out
+    assert "position_of_obstacles" in captured.out and "hand-set" in captured.out
+    assert "warning: node 'left_turn'" in captured.err  # effect nodes: nothing observed depends on them
+    assert "seeds: 3" in out.read_text()
+    assert main(["validate", str(out)]) == 0
