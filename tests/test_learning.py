@@ -156,12 +156,12 @@ def test_expected_counts_and_log_likelihood_match_enumeration(seed: int, n_nodes
 def test_bde_pseudo_counts_are_the_starting_joint() -> None:
     rng = np.random.default_rng(7)
     model = random_network(rng, 5, max_parents=2)
-    alpha = pseudo_counts(model, ExactEngine(model), model.node_names, Prior(ess=3.0, mean="network"))
+    alpha = pseudo_counts(model, ExactEngine, model.node_names, Prior(ess=3.0, mean="network"))
     _, fam = oracle(model, [EvidenceBatch({}, {}, 1)])
     for name in model.node_names:
         np.testing.assert_allclose(alpha[name], 3.0 * fam[name], rtol=1e-12, atol=1e-14)
         assert math.isclose(alpha[name].sum(), 3.0)
-    u = pseudo_counts(model, ExactEngine(model), ["x0"], Prior(ess=4.0, mean="uniform"))["x0"]
+    u = pseudo_counts(model, ExactEngine, ["x0"], Prior(ess=4.0, mean="uniform"))["x0"]
     np.testing.assert_allclose(u, 4.0 / u.size)
 
 

@@ -54,7 +54,6 @@ __all__ = [
     "expected_counts",
     "log_likelihood",
     "pseudo_counts",
-    "family_marginal",
     "with_cpts",
     "relevant_nodes",
     "relevant_model",
@@ -152,113 +151,160 @@ def _subset(batch: EvidenceBatch, rows: np.ndarray, extra_hard: Mapping[str, np.
     return EvidenceBatch(hard, soft, int(rows.size))
 
 
-class _Chain:
-    """The chain-rule expansion of one evidence group over an ordered list of
-    unobserved nodes: level ``j`` holds every (row, assignment of the first ``j``
-    nodes) of positive probability, its weight ``P(w_<j | e)`` and the engine's
-    posteriors given ``e`` and ``w_<j``."""
+class _Engines:
+    """Engines for one parameter setting, one per relevant part of the network (built on
+    first use)."""
 
-    def __init__(self, engine: Any, batch: EvidenceBatch, base: Mapping[str, np.ndarray]) -> None:
-        self.engine = engine
-        self.batch = batch
-        n = batch.size
-        self.levels: dict[tuple[str, ...], tuple[np.ndarray, dict[str, np.ndarray], np.ndarray, Mapping[str, np.ndarray]]] = {
-            (): (np.arange(n), {}, np.ones(n), base)
-        }
+    def __init__(self, model: BayesianNetwork, factory: EngineFactory) -> None:
+        self.model = model
+        self.factory = factory
+        self._built: dict[frozenset[str], tuple[BayesianNetwork, Any]] = {}
 
-    def level(self, prefix: tuple[str, ...]) -> tuple[np.ndarray, dict[str, np.ndarray], np.ndarray, Mapping[str, np.ndarray]]:
-        got = self.levels.get(prefix)
-        if got is not None:
-            return got
-        rows0, assign0, weight0, post0 = self.level(prefix[:-1])
-        node = prefix[-1]
-        p = post0[node]  # (m, k)
-        m, k = p.shape
-        rr, ss = np.nonzero(p > 0)  # exact zeros only: every expanded row stays possible
-        rows = rows0[rr]
-        assign = {a: v[rr] for a, v in assign0.items()}
-        assign[node] = ss.astype(np.int64)
-        weight = weight0[rr] * p[rr, ss]
-        sub = _subset(self.batch, rows, assign)
-        post = self.engine.posteriors_batch(sub) if sub.size else {}
-        got = (rows, assign, weight, post)
-        self.levels[prefix] = got
+    def part(self, relevant: set[str]) -> tuple[BayesianNetwork, Any]:
+        key = frozenset(relevant)
+        got = self._built.get(key)
+        if got is None:
+            sub = relevant_model(self.model, relevant) if len(relevant) < len(self.model) else self.model
+            got = self._built[key] = (sub, self.factory(sub))
         return got
 
 
-def family_marginal(model: BayesianNetwork, chain: _Chain, name: str) -> np.ndarray:
-    """``Σ_rows P(family of name | e_row)`` as a table shaped like the CPT."""
-    batch = chain.batch
-    fam = family(model, name)
-    cards = [model.node(v).cardinality for v in fam]
-    out = np.zeros(int(np.prod(cards)))
-    unobserved = tuple(v for v in sorted(fam, key=model.index.__getitem__) if v not in batch.hard)
-    if not unobserved:
-        idx = _flat_index(model, fam, [batch.hard[v] for v in fam])
-        out += np.bincount(idx, minlength=out.size)
-        return out.reshape(cards)
-    rows, assign, weight, post = chain.level(unobserved[:-1])
-    if rows.size:
-        last = unobserved[-1]
-        p = post[last] * weight[:, None]  # (m, k_last)
-        k = p.shape[1]
-        values = []
-        for v in fam:
-            if v == last:
-                values.append(np.tile(np.arange(k), rows.size))
-            elif v in assign:
-                values.append(np.repeat(assign[v], k))
-            else:
-                values.append(np.repeat(batch.hard[v][rows], k))
-        idx = _flat_index(model, fam, values)
-        out += np.bincount(idx, weights=p.ravel(), minlength=out.size)
-    return out.reshape(cards)
+def _evidence_nodes(batch: EvidenceBatch) -> set[str]:
+    return set(batch.hard) | set(batch.soft)
 
 
 def _complete_log_prob(model: BayesianNetwork, nodes: Sequence[str], z: Mapping[str, np.ndarray],
                        soft: Mapping[str, np.ndarray], n: int) -> np.ndarray:
     """``log Π_{nodes} θ(z_x | z_pa) + Σ_soft log λ(z_s)`` per row."""
-    total = None
+    total = np.zeros(n)
     with np.errstate(divide="ignore"):
         for name in nodes:
             node = model.node(name)
-            idx = tuple(z[v] for v in node.parents + (name,))
-            term = np.log(node.cpt[idx])
-            total = term if total is None else total + term
+            total += np.log(node.cpt[tuple(z[v] for v in node.parents + (name,))])
+        rows = np.arange(n)
         for name, lam in soft.items():
-            if name in z:
-                term = np.log(lam[np.arange(lam.shape[0]), z[name]])
-                total = term if total is None else total + term
-    return np.zeros(n) if total is None else total
+            total += np.log(lam[rows, z[name]])
+    return total
 
 
-def _group_log_likelihood(model: BayesianNetwork, engine: Any, batch: EvidenceBatch,
-                          base: Mapping[str, np.ndarray]) -> np.ndarray:
-    """``log P(e_row)`` per row of one evidence group."""
-    observed = set(batch.hard) | set(batch.soft)
-    relevant = relevant_nodes(model, observed)
-    order = [n for n in model.topological_order if n in relevant]
+def _log_evidence(engines: _Engines, batch: EvidenceBatch, base: Mapping[str, np.ndarray] | None = None,
+                  where: str = "the data") -> np.ndarray:
+    """``log P(e_row)`` per row, as ``log P(z, e) - log P(z_U | e)``: ``z`` completes the
+    evidence with, node after node of the unobserved relevant nodes ``U``, the most
+    probable state given the evidence and the states chosen so far (so every factor of
+    the chain is positive). With nothing unobserved it is a product of CPT entries."""
+    relevant = relevant_nodes(engines.model, _evidence_nodes(batch))
+    if not relevant:
+        return np.zeros(batch.size)
+    sub, engine = engines.part(relevant)
+    order = list(sub.topological_order)
     hidden = [n for n in order if n not in batch.hard]
     z: dict[str, np.ndarray] = {k: np.asarray(v, dtype=np.int64) for k, v in batch.hard.items()}
     log_cond = np.zeros(batch.size)
-    post = base
     rows = np.arange(batch.size)
     for j, name in enumerate(hidden):
-        if j:
-            post = engine.posteriors_batch(_subset(batch, rows, {h: z[h] for h in hidden[:j]}))
+        if j == 0:
+            post = base if base is not None else _posteriors(engine, batch, where)
+        else:
+            post = _posteriors(engine, _subset(batch, rows, {h: z[h] for h in hidden[:j]}), where)
         p = post[name]
-        s = np.argmax(p, axis=1)
-        z[name] = s.astype(np.int64)
-        log_cond += np.log(p[rows, s])
-    return _complete_log_prob(model, order, z, {k: v for k, v in batch.soft.items() if k in relevant},
-                              batch.size) - log_cond
+        state = np.argmax(p, axis=1)
+        z[name] = state.astype(np.int64)
+        log_cond += np.log(p[rows, state])
+    return _complete_log_prob(sub, order, z, batch.soft, batch.size) - log_cond
 
 
-def _base_posteriors(engine: Any, batch: EvidenceBatch, where: str) -> Mapping[str, np.ndarray]:
+def _posteriors(engine: Any, batch: EvidenceBatch, where: str) -> Mapping[str, np.ndarray]:
     try:
         return engine.posteriors_batch(batch)
     except ImpossibleEvidenceError as exc:
         raise InputError(f"{where}: {exc}") from None
+
+
+class _Chain:
+    """The chain rule over an ordered list of unobserved nodes of one evidence group:
+    level ``j`` holds every (row, states of the first ``j`` nodes) of positive
+    probability, its weight ``P(w_<j | e)`` and the engine's posteriors given ``e`` and
+    ``w_<j`` (zero-probability prefixes are dropped, so every query is possible)."""
+
+    Level = tuple[np.ndarray, dict[str, np.ndarray], np.ndarray, Mapping[str, np.ndarray]]
+
+    def __init__(self, engine: Any, batch: EvidenceBatch, base: Mapping[str, np.ndarray]) -> None:
+        self.engine = engine
+        self.batch = batch
+        self.levels: dict[tuple[str, ...], _Chain.Level] = {(): (np.arange(batch.size), {}, np.ones(batch.size), base)}
+
+    def level(self, prefix: tuple[str, ...]) -> "_Chain.Level":
+        got = self.levels.get(prefix)
+        if got is not None:
+            return got
+        rows0, assign0, weight0, post0 = self.level(prefix[:-1])
+        node = prefix[-1]
+        p = post0[node]
+        rr, ss = np.nonzero(p > 0)
+        rows = rows0[rr]
+        assign = {a: v[rr] for a, v in assign0.items()}
+        assign[node] = ss.astype(np.int64)
+        weight = weight0[rr] * p[rr, ss]
+        post = self.engine.posteriors_batch(_subset(self.batch, rows, assign)) if rows.size else {}
+        self.levels[prefix] = got = (rows, assign, weight, post)
+        return got
+
+
+def _chain_table(model: BayesianNetwork, chain: _Chain, name: str, hidden: Sequence[str]) -> np.ndarray:
+    """``Σ_rows P(family | e_row)`` by the chain rule over the unobserved members."""
+    batch = chain.batch
+    fam = family(model, name)
+    cards = [model.node(v).cardinality for v in fam]
+    out = np.zeros(int(np.prod(cards)))
+    order = tuple(sorted(hidden, key=model.index.__getitem__))
+    rows, assign, weight, post = chain.level(order[:-1])
+    if rows.size:
+        last = order[-1]
+        p = post[last] * weight[:, None]
+        k = p.shape[1]
+        values = [np.tile(np.arange(k), rows.size) if v == last else
+                  np.repeat(assign[v] if v in assign else batch.hard[v][rows], k) for v in fam]
+        out += np.bincount(_flat_index(model, fam, values), weights=p.ravel(), minlength=out.size)
+    return out.reshape(cards)
+
+
+#: rows × configurations scored at once when a family's joint is enumerated (bounds memory)
+ENUMERATION_CHUNK = 1 << 18
+
+
+def _enumerated_table(model: BayesianNetwork, batch: EvidenceBatch, name: str,
+                      hidden: Sequence[str]) -> tuple[np.ndarray, np.ndarray]:
+    """When a family's unobserved members are the only unobserved nodes that matter,
+    ``P(e, W = w)`` is a product of CPT entries and likelihoods for every configuration
+    ``w``: no inference. Returns ``Σ_rows P(family | e_row)`` and ``log P(e_row)``."""
+    fam = family(model, name)
+    cards = [model.node(v).cardinality for v in fam]
+    out = np.zeros(int(np.prod(cards)))
+    relevant = relevant_nodes(model, _evidence_nodes(batch))
+    order = [v for v in model.topological_order if v in relevant]
+    hcards = [model.node(v).cardinality for v in hidden]
+    configs = np.array(list(np.ndindex(*hcards)), dtype=np.int64)
+    c = configs.shape[0]
+    n = batch.size
+    log_e = np.empty(n)
+    step = max(1, ENUMERATION_CHUNK // c)
+    for lo in range(0, n, step):
+        rows = np.arange(lo, min(n, lo + step))
+        r = np.repeat(rows, c)
+        z = {k: v[r] for k, v in batch.hard.items()}
+        z.update({v: np.tile(configs[:, j], rows.size) for j, v in enumerate(hidden)})
+        soft = {k: v[r] for k, v in batch.soft.items()}
+        score = _complete_log_prob(model, order, z, soft, r.size).reshape(rows.size, c)
+        top = score.max(axis=1, keepdims=True)
+        safe = np.where(np.isfinite(top), top, 0.0)
+        w = np.exp(score - safe)
+        total = w.sum(axis=1, keepdims=True)
+        with np.errstate(divide="ignore"):
+            log_e[rows] = (np.log(total) + safe)[:, 0]
+        w = w / np.where(total > 0, total, 1.0)
+        out += np.bincount(_flat_index(model, fam, [z[v] for v in fam]), weights=w.ravel(), minlength=out.size)
+    return out.reshape(cards), log_e
 
 
 def relevant_model(model: BayesianNetwork, relevant: set[str]) -> BayesianNetwork:
@@ -281,34 +327,44 @@ def expected_counts(model: BayesianNetwork, engine_factory: EngineFactory, group
     """
     counts = {n: np.zeros(model.node(n).cpt.shape) for n in nodes}
     total = 0.0
-    engines: dict[frozenset[str], Any] = {}
+    engines = _Engines(model, engine_factory)
     for batch in groups:
         if batch.size == 0:
             continue
-        relevant = relevant_nodes(model, set(batch.hard) | set(batch.soft))
-        sub = relevant_model(model, relevant) if len(relevant) < len(model) else model
+        relevant = relevant_nodes(model, _evidence_nodes(batch))
+        unobserved = {v for v in relevant if v not in batch.hard}
         mine = [n for n in nodes if n in relevant]
-        needs_engine = any(v not in batch.hard for v in relevant) and (
-            likelihood or any(v not in batch.hard for n in mine for v in family(model, n)))
-        base: Mapping[str, np.ndarray] = {}
-        engine = None
-        if needs_engine:
-            key = frozenset(relevant)
-            engine = engines.get(key)
-            if engine is None:
-                engine = engines[key] = engine_factory(sub)
-            base = _base_posteriors(engine, batch, where)
-        chain = _Chain(engine, batch, base)
+        hidden_in = {n: [v for v in family(model, n) if v not in batch.hard] for n in mine}
+        log_e = None
         for n in mine:
-            counts[n] += family_marginal(sub, chain, n)
+            if len(hidden_in[n]) > 1 and set(hidden_in[n]) == unobserved:
+                table, log_e = _enumerated_table(model, batch, n, hidden_in[n])
+                counts[n] += table
+        engine_needed = any(h and not (len(h) > 1 and set(h) == unobserved) for h in hidden_in.values())
+        engine_needed = engine_needed or (likelihood and log_e is None and bool(unobserved))
+        base = None
+        chain = None
+        if engine_needed:
+            sub, engine = engines.part(relevant)
+            base = _posteriors(engine, batch, where)
+            chain = _Chain(engine, batch, base)
+        for n in mine:
+            h = hidden_in[n]
+            if not h:
+                idx = _flat_index(model, family(model, n), [batch.hard[v] for v in family(model, n)])
+                counts[n] += np.bincount(idx, minlength=counts[n].size).reshape(counts[n].shape)
+            elif not (len(h) > 1 and set(h) == unobserved):
+                assert chain is not None
+                counts[n] += _chain_table(model, chain, n, h)
         if not likelihood:
             continue
-        ll = _group_log_likelihood(sub, engine, batch, base)
-        if not np.all(np.isfinite(ll)):
-            bad = np.flatnonzero(~np.isfinite(ll))
+        if log_e is None:
+            log_e = _log_evidence(engines, batch, base, where)
+        if not np.all(np.isfinite(log_e)):
+            bad = np.flatnonzero(~np.isfinite(log_e))
             raise InputError(f"{where}: {bad.size} row(s) have probability zero under network "
                              f"'{model.name}' (first: row {int(bad[0])} of its evidence group)")
-        total += float(ll.sum())
+        total += float(log_e.sum())
     return counts, total
 
 
@@ -318,7 +374,8 @@ def log_likelihood(model: BayesianNetwork, engine_factory: EngineFactory, groups
     return expected_counts(model, engine_factory, groups, [], where=where)[1]
 
 
-def pseudo_counts(start: BayesianNetwork, engine: Any, nodes: Sequence[str], prior: Prior) -> dict[str, np.ndarray]:
+def pseudo_counts(start: BayesianNetwork, engine_factory: EngineFactory, nodes: Sequence[str],
+                  prior: Prior) -> dict[str, np.ndarray]:
     """``α = ESS · P_0(u, x)``: the starting network's family joints (BDe) or uniform (BDeu)."""
     out: dict[str, np.ndarray] = {}
     if prior.mean == "uniform":
@@ -328,10 +385,11 @@ def pseudo_counts(start: BayesianNetwork, engine: Any, nodes: Sequence[str], pri
         return out
     if prior.ess == 0:
         return {n: np.zeros(start.node(n).cpt.shape) for n in nodes}
+    engine = engine_factory(start)
     empty = EvidenceBatch({}, {}, 1)
     chain = _Chain(engine, empty, engine.posteriors_batch(empty))
     for n in nodes:
-        out[n] = prior.ess * family_marginal(start, chain, n)
+        out[n] = prior.ess * _chain_table(start, chain, n, family(start, n))
     return out
 
 
@@ -384,7 +442,7 @@ def learn(start: BayesianNetwork, groups: Sequence[EvidenceBatch], engine_factor
         if b.size:
             rel = relevant_nodes(start, set(b.hard) | set(b.soft))
             em = em or any(v not in b.hard for n in names if n in rel for v in family(start, n))
-    alpha = pseudo_counts(start, engine_factory(start), names, prior)
+    alpha = pseudo_counts(start, engine_factory, names, prior)
     model = start
     iterations: list[Iteration] = []
     converged = True

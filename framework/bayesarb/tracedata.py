@@ -176,6 +176,8 @@ def read_traces(model: BayesianNetwork, paths: Sequence[str | os.PathLike[str]],
                         raise InputError(f"{where}: evidence.soft.{name}: expected {cards[name]} likelihoods "
                                          f"(the states {list(model.node(name).states)}), got {vec!r}: "
                                          "traces from another network?")
+                    if min(vec) == max(vec) and vec[0] > 0:
+                        continue  # a constant likelihood is no evidence (the perception's "nothing seen")
                     soft[name] = vec
                 truth_raw = row.get(TRUTH_KEY)
                 truth: dict[str, int] = {}
