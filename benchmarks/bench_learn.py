@@ -5,9 +5,10 @@
 1. Logs ``--episodes`` episodes of ``scenarios/paper.yaml``'s proposed arm with the
    ground truth (one trace file per episode, written as it finishes, into ``--data``;
    an existing folder with enough traces is reused, so a second run skips this step).
-2. **Fully observed**: learns the nodes whose families the recorded truth observes
-   (``left_object`` … ``rear_object``, ``distance_of_obstacles``, ``previous_behavior``:
-   counts only) from every trace, timed from reading the files to the written model, against
+2. **Fully observed**: learns the nodes whose families the traces observe in every row
+   (``previous_behavior`` and the four direction nodes: counts only; not
+   ``distance_of_obstacles``, whose truth is missing while nothing is in range although
+   the perception may still give it evidence) from every trace, timed from reading the files to the written model, against
    the baseline of only reading the files (JSON parsing and checking) in the same run.
 3. **EM**: the hidden ``distance0..7`` make ``position_of_obstacles`` and the distance
    nodes an EM problem; times EM iterations on the first ``--em-ticks`` ticks and reports
@@ -27,8 +28,7 @@ from pathlib import Path
 
 REPO = Path(__file__).resolve().parent.parent
 NETWORK = REPO / "scenarios" / "models" / "paper_bayes.yaml"
-OBSERVED = ["previous_behavior", "left_object", "right_object", "front_object", "rear_object",
-            "distance_of_obstacles"]
+OBSERVED = ["previous_behavior", "left_object", "right_object", "front_object", "rear_object"]
 
 
 def log_episodes(data: Path, episodes: int) -> list[Path]:
@@ -92,7 +92,7 @@ def main() -> None:
     t0 = time.perf_counter()
     traces = read_traces(start, files)
     result = learn(start, traces.learning, ExactEngine, learn_nodes=OBSERVED, prior=Prior(10.0))
-    out = data / "learned.yaml"
+    out = data / "learned.json"
     out.write_text(json.dumps(result.model.to_dict()))
     t_full = time.perf_counter() - t0
     assert not result.em

@@ -97,8 +97,8 @@ class LearnResult:
     iterations: list[Iteration] = field(default_factory=list)
     em: bool = False
     converged: bool = True
-    log_likelihood: float = 0.0
-    objective: float = 0.0
+    log_likelihood: float | None = None  # of the data under the learned CPTs (EM only)
+    objective: float | None = None
     warnings: list[str] = field(default_factory=list)
     unseen_rows: dict[str, int] = field(default_factory=dict)
 
@@ -468,9 +468,9 @@ def learn(start: BayesianNetwork, groups: Sequence[EvidenceBatch], engine_factor
                 converged = True
                 break
     else:
+        # counts only: the fit needs no likelihood (``--evaluate`` computes a held-out one)
         model = with_cpts(model, _maximise(model, counts, alpha))
-        ll = log_likelihood(model, engine_factory, groups, where="the learned network on the traces")
-        obj = _objective(model, alpha, ll)
+        ll = obj = None
 
     unseen = {}
     for n in names:

@@ -76,8 +76,9 @@ def network_text(result: LearnResult, start: BayesianNetwork, data: TraceData, p
         "seeds: " + (", ".join(map(str, seeds[:50])) + (f" ... ({len(seeds)} seeds)" if len(seeds) > 50 else "")
                      if seeds else "not recorded"),
         f"prior: Dirichlet, equivalent sample size {prior.ess:g} ticks, mean {mean}",
-        f"fit: {fit}; log-likelihood {result.log_likelihood:.6g} "
-        f"({result.log_likelihood / max(result.ticks, 1):.6g} per tick)",
+        f"fit: {fit}" + ("" if result.log_likelihood is None else
+                          f"; log-likelihood {result.log_likelihood:.6g} "
+                          f"({result.log_likelihood / max(result.ticks, 1):.6g} per tick)"),
         "learned: " + ", ".join(result.learned),
         "kept: " + (", ".join(result.kept) or "none"),
     ]
@@ -212,8 +213,11 @@ def run(args: argparse.Namespace) -> int:
     else:
         how = (f"EM, {len(result.iterations)} iteration(s)" + ("" if result.converged else ", iteration limit reached")
                if result.em else "counts (fully observed)")
-        print(f"{how}: log-likelihood {result.log_likelihood:.6f} ({result.log_likelihood / max(data.ticks, 1):.6f} "
-              f"per tick)")
+        if result.log_likelihood is None:
+            print(how)
+        else:
+            print(f"{how}: log-likelihood {result.log_likelihood:.6f} "
+                  f"({result.log_likelihood / max(data.ticks, 1):.6f} per tick)")
         print(f"wrote {out}")
         if heldout is not None:
             print(_format_evaluation(doc["evaluation"], ("hand_set", "learned")))
