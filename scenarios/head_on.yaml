@@ -30,7 +30,3 @@ controller:
     near_sensors: [1, 2, 3, 4] # the sensors ahead decide near_obstacle / nothing
     near_light_level: 100      # the goal light is sensed across the pen
     shade_level: 1024          # shade_area holds until the goal (the lit area ends the episode)
-arms:
-  learned:
-    description: the proposed architecture with the Bayesian network learned from logged trials (docs/learning.md)
-    bayesian_network: models/paper_bayes_learned.yaml
