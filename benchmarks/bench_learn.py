@@ -84,20 +84,24 @@ def main() -> None:
     files = log_episodes(data, args.episodes)
     start = load_bayesnet(NETWORK)
 
-    t0 = time.perf_counter()
+    t0, c0 = time.perf_counter(), time.process_time()
     traces = read_traces(start, files)
-    t_read = time.perf_counter() - t0
+    t_read, c_read = time.perf_counter() - t0, time.process_time() - c0
     print(f"{len(files)} episodes, {traces.ticks} ticks, {sum(f.stat().st_size for f in files) / 1e6:.0f} MB of traces")
 
-    t0 = time.perf_counter()
+    t0, c0 = time.perf_counter(), time.process_time()
     traces = read_traces(start, files)
     result = learn(start, traces.learning, ExactEngine, learn_nodes=OBSERVED, prior=Prior(10.0))
     out = data / "learned.json"
     out.write_text(json.dumps(result.model.to_dict()))
-    t_full = time.perf_counter() - t0
+    t_full, c_full = time.perf_counter() - t0, time.process_time() - c0
     assert not result.em
-    print(f"fully observed ({', '.join(OBSERVED)}): {t_full:.1f} s from the files to the model "
-          f"(target <= 60 s); reading alone {t_read:.1f} s: x{t_full / t_read:.2f} of reading")
+    print(f"fully observed ({', '.join(OBSERVED)}): {t_full:.1f} s wall, {c_full:.1f} s CPU from the files to "
+          f"the model (target <= 60 s); reading alone {t_read:.1f} s wall, {c_read:.1f} s CPU: "
+          f"x{c_full / c_read:.2f} of reading (CPU)")
+    import os
+
+    print(f"  load average while measuring: {os.getloadavg()[0]:.1f} on {os.cpu_count()} cores")
 
     # EM on the first em_ticks ticks
     take, groups = args.em_ticks, []
