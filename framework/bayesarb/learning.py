@@ -20,7 +20,14 @@ engine gives node marginals, so the joint of a family's unobserved members is bu
 the chain rule: ``P(w1, w2 | e) = P(w1 | e) · P(w2 | w1, e)``, each factor a batched
 query with the earlier members added as hard evidence (rows of probability zero are
 dropped, so every query is possible). A family with at most one unobserved member needs
-only the one query per row.
+only the one query per row. When a family's unobserved members are all the unobserved
+nodes that matter in a group, ``P(e, W = w)`` is a product of CPT entries and
+likelihoods for every configuration ``w``: the joint is that product normalised, with no
+inference (the paper network's ``position_of_obstacles`` over ``distance0..7``).
+
+**Barren nodes.** Each group is answered by an engine on the evidence nodes and their
+ancestors only; a node outside that part sums out of ``P(e)``, so its rows there add
+nothing to its counts (EM on the pruned network is EM on the same likelihood).
 
 **Log-likelihood.** ``P(e) = P(z, e) / P(z_U | e)`` for any completion ``z`` of the
 evidence with ``P(z_U | e) > 0``: the numerator is a product of CPT entries and
