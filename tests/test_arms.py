@@ -164,26 +164,33 @@ def test_a_scenario_arm_without_bias_is_the_baseline_on_the_same_seeds(tmp_path:
         slow.close()
 
 
+class _FirstTick(Exception):
+    pass
+
+
 def test_every_arm_starts_trial_k_from_the_same_layout_for_any_jobs(tmp_path: Path) -> None:
-    s = load_scenario(_short(tmp_path, time_limit=2))
-    one = run_trials(s, FIVE, trials=3, seed=9, jobs=1)
-    two = run_trials(s, FIVE, trials=3, seed=9, jobs=2)
+    s = load_scenario(_short(tmp_path, time_limit=1.5))
+    one = run_trials(s, FIVE, trials=2, seed=9, jobs=1)
+    two = run_trials(s, FIVE, trials=2, seed=9, jobs=2)
     assert [r.summary for r in one] == [r.summary for r in two]
-    seeds = trial_seeds(9, 3)
+    seeds = trial_seeds(9, 2)
     for arm in FIVE:
         assert [r.seed for r in one if r.arm == arm] == seeds
-    # the same start: every arm's first tick is taken from one pose
-    for k, seed in enumerate(seeds):
-        starts = set()
-        for arm in FIVE:
-            c = build_arm(s, arm)
-            try:
-                rows: list[dict[str, Any]] = []
-                c.run(seed, on_tick=rows.append, truth=True)
-                starts.add(json.dumps(rows[0]["truth"]))
-            finally:
-                c.close()
-        assert len(starts) == 1
+    # the same start: every arm's first tick sees the world in one state
+    starts: dict[int, set[str]] = {seed: set() for seed in seeds}
+    for arm in FIVE:
+        c = build_arm(s, arm)
+        try:
+            for seed in seeds:
+                def first(row: dict[str, Any], seed: int = seed) -> None:
+                    starts[seed].add(json.dumps(row["truth"]))
+                    raise _FirstTick
+
+                with pytest.raises(_FirstTick):
+                    c.run(seed, on_tick=first, truth=True)
+        finally:
+            c.close()
+    assert all(len(v) == 1 for v in starts.values()) and starts[seeds[0]] != starts[seeds[1]]
 
 
 # -- the reference arms -----------------------------------------------------------------
@@ -357,7 +364,7 @@ def test_five_arms_end_to_end_table_and_json(tmp_path: Path, capsys: pytest.Capt
     path = _short(tmp_path, time_limit=3)
     out = tmp_path / "res"
     assert main(["compare", str(path), "--arms", ",".join(FIVE), "--trials", "2", "--jobs", "1", "--no-progress",
-                 "--out", str(out)]) == 0
+                 "--out", str(out), "--truth"]) == 0
     table = capsys.readouterr().out
     for arm in FIVE:
         assert f"\n{arm}" in table
@@ -367,9 +374,23 @@ def test_five_arms_end_to_end_table_and_json(tmp_path: Path, capsys: pytest.Capt
     assert summary["fisher_p"] is not None and summary["reference"] == "baseline"
     assert {json.loads(line)["arm"] for line in (out / "trials.jsonl").read_text().splitlines()} == set(FIVE)
     assert len(summary["traces"]) == 2 * len(FIVE)
+    for name in summary["traces"]:  # --truth: every traced row carries the ground truth
+        rows = [json.loads(line) for line in (out / name).read_text().splitlines()]
+        assert rows and all(r["truth"]["static"] is not None for r in rows)
     # the per-trial figures for any two arms
     assert main(["plot", str(out), "--arms", "reactive,oracle-bias"]) == 0
     assert (out / "fig3_behaviors_angles.png").is_file() and (out / "fig4_trajectory.png").is_file()
     assert main(["plot", str(out), "--arms", "reactive,oracle"]) == 2
     assert "did you mean 'oracle-bias'" in capsys.readouterr().err
     assert list(summary["arm_descriptions"]) == FIVE and all(summary["arm_descriptions"].values())
+
+
+def test_explain_an_arm_without_networks(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    path = _short(tmp_path, time_limit=2)
+    assert main(["explain", str(path), "--arm", "reactive", "--json"]) == 0
+    doc = json.loads(capsys.readouterr().out)
+    assert doc["arm"] == "reactive" and doc["modules"] == [] and doc["running"] == "reactive"
+    assert "no behavior network" in doc["reason"]
+    assert main(["explain", str(path), "--arm", "oracle-bias", "--tick", "3"]) == 0
+    out = capsys.readouterr().out
+    assert "oracle-bias arm, tick 3" in out and "effect nodes (Bayesian posteriors)" in out
