@@ -446,7 +446,6 @@ def test_end_to_end_on_a_real_regression_scenario(pytester: pytest.Pytester) -> 
     a subprocess: loading every plugin inside an in-process run would leave pytester to
     unload compiled modules that cannot be imported twice."""
     src = (ROOT / "scenarios" / "regression" / "empty_pen_network_alone.yaml").read_text()
-    src = src.replace("../models/", str(ROOT / "scenarios" / "models") + "/")
     head, _ = src.split("expect:", 1)
     pytester.makefile(".toml", pyproject='[tool.pytest.ini_options]\nbayesarb_scenarios = ["scen"]\n')
     (pytester.path / "scen").mkdir()

@@ -105,7 +105,10 @@ def run(args: argparse.Namespace) -> int:
         raise InputError("--truth records the ground truth in the traces: it needs --out DIR")
     executor = make_executor(args.executor, args.jobs, args.scheduler)
     out = Path(args.out) if args.out else None
-    n_traced = min(TRACE_TRIALS, args.trials) if out is not None else 0
+    traces_wanted = TRACE_TRIALS if getattr(args, "traces", None) is None else int(args.traces)
+    if traces_wanted < 0:
+        raise InputError(f"--traces must be a non-negative integer, got {traces_wanted}")
+    n_traced = min(traces_wanted, args.trials) if out is not None else 0
 
     try:
         executor.start()  # a cluster or scheduler connection first: if it fails, the folder is untouched

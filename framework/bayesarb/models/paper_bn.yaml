@@ -1,5 +1,5 @@
 # The behavior network of the paper's Figure 1(b) (Min & Cho, section 3.1).
-# Links it produces (bayesarb draw scenarios/models/paper_bn.yaml --out bn.png):
+# Links it produces (bayesarb draw bayesarb:paper_bn --out bn.png):
 #   follow_light <- go_straight (near_light), the sensor near_light;      -> goal reach_goal
 #   go_straight  <- the sensor nothing, turn_left and turn_right (nothing); -> goals reach_goal,
 #                   avoid_obstacle, and follow_light (near_light)
