@@ -418,3 +418,18 @@ def test_fixed_starts_are_refused_exactly_when_the_bodies_overlap(x: float, y: f
     assert bool(refused) == overlap, refused
     if overlap:
         assert "moving_obstacles[0].start" in refused and "overlaps the robot's start" in refused
+
+
+@pytest.mark.parametrize("argv, needle", [
+    (["engines", "compare", "bayesarb:paper_bayes", "--budget", "nan"], "--budget: must be a finite number"),
+    (["engines", "compare", "bayesarb:paper_bayes", "--budget", "0"], "--budget: must be above 0"),
+    (["learn", "bayesarb:paper_bayes", "nowhere", "--out", "x.yaml", "--tolerance", "inf"], "--tolerance: must be a finite"),
+    (["learn", "bayesarb:paper_bayes", "nowhere", "--out", "x.yaml", "--prior", "-1"], "--prior: must be at least 0"),
+    (["learn", "bayesarb:paper_bayes", "nowhere", "--out", "x.yaml", "--iterations", "0"], "--iterations: must be at least 1"),
+    (["replay", "nowhere", "--every", "-2"], "--every: must be at least 1"),
+    (["compare", str(OK / "scenario.yaml"), "--traces", "-1"], "--traces: must be at least 0"),
+])
+def test_numeric_options_are_finite_and_in_range_before_any_work(argv: list[str], needle: str,
+                                                                  capsys: pytest.CaptureFixture[str]) -> None:
+    code, message = _cli(capsys, *argv)
+    assert code == 2 and needle in message and "Traceback" not in message

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import argparse
 import importlib
+import math
 import os
 import sys
 from collections.abc import Callable, Sequence
@@ -52,6 +53,25 @@ def _integer(minimum: int, limit_name: str | None = None, maximum: int | None = 
         return value
 
     parse.__name__ = "integer"
+    return parse
+
+
+def _number(minimum: float, *, above: bool = False) -> Callable[[str], float]:
+    """An argparse type: a finite number >= ``minimum`` (> with ``above``), so that NaN,
+    infinities and out-of-range values are refused (exit 2) before any work starts."""
+
+    def parse(text: str) -> float:
+        try:
+            value = float(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"must be a number, got {text!r}") from None
+        if not math.isfinite(value):
+            raise argparse.ArgumentTypeError(f"must be a finite number, got {text!r}")
+        if value < minimum or (above and value == minimum):
+            raise argparse.ArgumentTypeError(f"must be {'above' if above else 'at least'} {minimum:g}, got {text!r}")
+        return value
+
+    parse.__name__ = "number"
     return parse
 
 
@@ -133,7 +153,7 @@ def build_parser() -> argparse.ArgumentParser:
     pc.add_argument("--engines", default=None, metavar="A,B,...", help="the engines to compare (default: all installed)")
     pc.add_argument("--engine-option", action="append", default=[], metavar="NAME.KEY=VALUE",
                     help="an option for one engine's factory, e.g. pomegranate.max_iter=50 (VALUE read as YAML)")
-    pc.add_argument("--budget", type=float, default=60.0, metavar="SECONDS",
+    pc.add_argument("--budget", type=_number(0, above=True), default=60.0, metavar="SECONDS",
                     help="time budget per engine; an engine over it skips the rest of its measurements (default 60)")
     pc.add_argument("--no-progress", action="store_true", help="no progress bar")
     _add_json(pc)
@@ -165,7 +185,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--world", default=None, metavar="NAME")
     p.add_argument("--out", default=None, metavar="DIR")
     p.add_argument("--truth", action="store_true", help="with --out: add the world's true situation (nearest moving and static body) to every trace row")
-    p.add_argument("--traces", type=int, default=None, metavar="N",
+    p.add_argument("--traces", type=_integer(0, "trials per command"), default=None, metavar="N",
                    help="with --out: keep the per-tick traces of the first N trials of each arm (default 3)")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     _add_set(p)
@@ -222,7 +242,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--arms", default=None, metavar="A,B", help="arms to show (default: every arm traced)")
     p.add_argument("--out", default=None, metavar="PAGE.html")
     p.add_argument("--gif", default=None, metavar="ANIM.gif", help="an animation: .gif, or .mp4 with ffmpeg")
-    p.add_argument("--every", type=int, default=None, metavar="N",
+    p.add_argument("--every", type=_integer(1), default=None, metavar="N",
                    help="animation: one frame every N ticks (default: at most 150 frames)")
 
     p = sub.add_parser("spread", help="run a behavior network alone on fixed propositions")
@@ -238,14 +258,14 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("traces", nargs="+", metavar="TRACES",
                    help="trace files (.jsonl) or run/compare --out folders, recorded with --truth")
     p.add_argument("--out", required=True, metavar="LEARNED.yaml")
-    p.add_argument("--prior", type=float, default=10.0, metavar="ESS",
+    p.add_argument("--prior", type=_number(0), default=10.0, metavar="ESS",
                    help="Dirichlet prior: equivalent sample size in ticks (default 10; 0: maximum likelihood)")
     p.add_argument("--prior-mean", choices=["network", "uniform"], default="network",
                    help="the prior's mean: the starting network's CPTs (BDe, default) or uniform (BDeu)")
     p.add_argument("--learn", default=None, metavar="NODE,...", help="learn only these nodes (default: all)")
     p.add_argument("--keep", default=None, metavar="NODE,...", help="keep these nodes' CPTs as they are")
-    p.add_argument("--iterations", type=int, default=50, metavar="N", help="most EM iterations (default 50)")
-    p.add_argument("--tolerance", type=float, default=1e-6, metavar="NATS",
+    p.add_argument("--iterations", type=_integer(1), default=50, metavar="N", help="most EM iterations (default 50)")
+    p.add_argument("--tolerance", type=_number(0), default=1e-6, metavar="NATS",
                    help="EM stops when the objective gains less than this per tick (default 1e-6)")
     p.add_argument("--evaluate", nargs="+", default=None, metavar="HELDOUT",
                    help="held-out traces: compare the starting and the learned network on them")
