@@ -238,7 +238,7 @@ def test_bad_options_are_refused(tmp_path: Path, capsys) -> None:
     _fails(capsys, ["learn", str(SPRINKLER), str(t), "--out", o, "--learn", "rian"], "rian", "did you mean 'rain'")
     _fails(capsys, ["learn", str(SPRINKLER), str(t), "--out", o, "--keep", "cloudy,sprinkler,rain,wet_grass"],
            "no node to learn")
-    _fails(capsys, ["learn", str(SPRINKLER), str(t), "--out", o, "--prior", "-1"], "equivalent sample size")
+    _fails(capsys, ["learn", str(SPRINKLER), str(t), "--out", o, "--prior", "-1"], "--prior: must be at least 0")
     _fails(capsys, ["learn", str(SPRINKLER), str(t), "--out", o, "--iterations", "0"], "--iterations")
 
 
