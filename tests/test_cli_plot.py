@@ -11,7 +11,9 @@ from test_experiment_fakes import fake_factory, write_fake_scenario
 
 from bayesarb import experiment
 from bayesarb.cli import main
+from bayesarb.kit import RobotTerms
 from bayesarb.plotting import avoidance_events, behavior_series, load_results
+from bayesarb.plugins import get_host
 
 PNG = b"\x89PNG\r\n\x1a\n"
 
@@ -86,8 +88,14 @@ def test_series_and_avoidances_from_rows(results: Path) -> None:
 def test_an_unknown_module_gets_its_own_code() -> None:
     rows = [{"time": 0.1, "pose": [0, 0, 0], "running": None}, {"time": 0.2, "pose": [0, 0, 0], "running": "dance"},
             {"time": 0.3, "pose": [0, 0, 0], "running": "go_straight"}]
-    _, y, table = behavior_series(rows)
+    # the Khepera kit declares the paper's order: go_straight 1 ... follow_light 4
+    codes = RobotTerms.from_metadata(get_host().get("perception", "khepera").metadata).behavior_codes()
+    assert codes == {"go_straight": 1, "turn_left": 2, "turn_right": 3, "follow_light": 4}
+    _, y, table = behavior_series(rows, codes)
     assert table["dance"] == 5 and y[1] == 5 and y[2] == 1 and y[0] != y[0]  # NaN before any selection
+    # a kit that declares no order: codes in order of first appearance
+    _, y, table = behavior_series(rows)
+    assert table == {"dance": 1, "go_straight": 2} and y[1] == 1 and y[2] == 2
 
 
 @pytest.mark.parametrize("setup, needle", [

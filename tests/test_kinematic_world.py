@@ -9,6 +9,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+from bayesarb.episode import EpisodeRules
 from bayesarb.errors import UnknownNameError
 from bayesarb.interfaces import MotorCommand
 from bayesarb.testing.world import arena_scenario
@@ -278,22 +279,28 @@ def test_rays_that_skip_robots_see_walls_and_cylinders_only():
     assert np.isinf(w.static_ray_distances(o, up, 0.2)[0])
 
 
-def test_goal_and_timeout_events():
+def test_goal_and_timeout_are_the_episode_rules_not_the_worlds():
     s = empty(goal={"x": 0.8, "y": 0.5, "radius": 0.05}, time_limit=3.0,
               robot={"start": {"x": 0.5, "y": 0.5, "heading": 0.0}})
     w = KinematicWorld(s)
-    kinds = []
-    for _ in range(40):
+    rules = EpisodeRules(s)
+    verdicts = []
+    for tick in range(1, 41):
         obs, ev = w.step(MotorCommand(0.1, 0.1))
-        kinds.append(sorted(e.kind for e in ev))
-        if ev:
+        assert ev == [] and not obs.done  # the world reports contacts only
+        verdicts.append(rules.judge(tick, obs, ev))
+        if verdicts[-1].outcome is not None:
             break
     # the centre enters the goal area after 0.25 m, i.e. 25 steps of 10 mm
-    assert len(kinds) == 25 and kinds[-1] == ["goal"] and obs.done
+    assert len(verdicts) == 25 and verdicts[-1].outcome == "success"
+    assert [e.kind for e in verdicts[-1].events] == ["goal"]
+    assert verdicts[-1].events[0].detail["distance"] == pytest.approx(0.05, abs=1e-9)
     w.reset(0)
-    for k in range(30):
+    for tick in range(1, 31):
         obs, ev = w.step(MotorCommand(0.0, 0.0))
-    assert [e.kind for e in ev] == ["timeout"] and obs.time == pytest.approx(3.0)
+        verdict = rules.judge(tick, obs, ev)
+        assert (verdict.outcome is None) == (tick < 30)
+    assert [e.kind for e in verdict.events] == ["timeout"] and obs.time == pytest.approx(3.0)
 
 
 def test_same_seed_same_run_and_seeds_differ():

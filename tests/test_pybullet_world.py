@@ -19,6 +19,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 import bayesarb
+from bayesarb.episode import EpisodeRules
 from bayesarb.errors import ScenarioError, UnknownNameError
 from bayesarb.interfaces import MotorCommand, Motion, Pose
 from bayesarb.plugins import get_host
@@ -290,23 +291,26 @@ def test_obstacle_contacts_are_its_own_events(tmp_path: Path) -> None:
         assert "wall:east" in motion_c.hits
 
 
-def test_goal_and_timeout_events(tmp_path: Path) -> None:
+def test_goal_and_timeout_are_the_episode_rules_not_the_worlds(tmp_path: Path) -> None:
     s = write_scenario(tmp_path, goal={"x": 0.7, "y": 0.5, "radius": 0.05}, time_limit=3.0)
+    rules = EpisodeRules(s)
     with PybulletWorld(s) as w:
-        kinds = []
-        for _ in range(40):
+        for tick in range(1, 41):
             obs, events = w.step(MotorCommand(0.1, 0.1))
-            kinds = [e.kind for e in events]
-            if kinds:
+            assert events == [] and not obs.done  # the world reports contacts only
+            verdict = rules.judge(tick, obs, events)
+            if verdict.outcome is not None:
                 break
         # the centre enters the lit area (x >= 0.65) after 1.5 s
-        assert kinds == ["goal"] and obs.done and obs.time == pytest.approx(1.5)
+        assert verdict.outcome == "success" and [e.kind for e in verdict.events] == ["goal"]
+        assert obs.time == pytest.approx(1.5)
         w.reset(0)
-        for tick in range(40):
+        for tick in range(1, 41):
             obs, events = w.step(MotorCommand(0.0, 0.0))
-            if events:
+            verdict = rules.judge(tick, obs, events)
+            if verdict.outcome is not None:
                 break
-        assert [e.kind for e in events] == ["timeout"] and tick == 29 and obs.time == pytest.approx(3.0)
+        assert [e.kind for e in verdict.events] == ["timeout"] and tick == 30 and obs.time == pytest.approx(3.0)
 
 
 # -- determinism, steps, options ------------------------------------------------------------

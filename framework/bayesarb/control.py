@@ -28,34 +28,31 @@ and the perception's contract with both networks (:meth:`Controller.check_contra
 from __future__ import annotations
 
 import math
-from collections import Counter
-from collections.abc import Callable, Collection, Iterator
+from collections import Counter, defaultdict
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
 
-from .bayesnet import BayesianNetwork, Evidence, compute_bias, shared_bayesnet
-from .errors import InputError, ScenarioError, UnknownNameError
-from .interfaces import NO_BEHAVIOR, Event, MotorCommand, Observation
+from .bayesnet import BayesianNetwork, Evidence, shared_bayesnet
+from .bias import compute_bias
+from .episode import EpisodeRules
+from .errors import InputError, PluginError, ScenarioError, UnknownNameError
+from .interfaces import (NO_BEHAVIOR, Event, MotorCommand, Observation, Percept, Pose, Sensor, TickRecord,
+                         missing_capabilities)
+from .kit import RobotTerms
 from .plugins import PluginHost, get_host
-from .scenario import Scenario
+from .scenario import Scenario, sample_layout
 
-__all__ = ["ARMS", "BIAS_MODES", "Controller", "EpisodeResult", "run_episode", "starts_avoidance"]
+__all__ = ["ARMS", "BIAS_MODES", "Controller", "Episode", "EpisodeResult", "MetricsCollector", "StepResult",
+           "TraceWriter", "run_episode"]
 
 #: the paper's two arms (``bayesarb.arms`` registers them with every other arm)
 ARMS = ("baseline", "proposed")
 #: where β comes from: the Bayesian network on the perception's evidence, nowhere (β ≡ 0),
 #: or the same network on the world's ground truth (the perception kit's ``truth``)
 BIAS_MODES = ("bayes", "off", "oracle")
-TURNS = ("turn_left", "turn_right")
-
-
-def starts_avoidance(selected: str | None, running: str | None, propositions: Collection[str]) -> bool:
-    """Whether a tick starts an avoidance manoeuvre: a turn is selected that was not
-    already running, while ``near_obstacle`` holds (the episode summary counts these,
-    the plots mark them)."""
-    return selected in TURNS and selected != running and "near_obstacle" in propositions
 
 
 @dataclass
@@ -104,6 +101,11 @@ class Controller:
         # the ground truth in the perception's own terms, when its kit declares one
         # (``truth`` metadata: ``factory(scenario)`` with reset/update/states)
         self.truth_factory = perception_item.metadata.get("truth")
+        # the kit's words for an avoidance (which behaviors turn away, which proposition
+        # means an obstacle is near), declared when it registered its perception
+        self.robot_terms = RobotTerms.from_metadata(perception_item.metadata)
+        self.rules = EpisodeRules(scenario)
+        self.max_speed = scenario.robot.max_speed
         self.sensors = {}
         # the perception's sensors, then any other sensor the scenario configures (its
         # readings reach the behaviors and the trace)
@@ -130,9 +132,10 @@ class Controller:
             self.behaviors[drive] = host.get("behavior", drive, key_path=f"arms.{arm}.drive", **where).build(
                 options=ctrl.behavior_params.get(drive, {}), file=src, key_path=f"controller.behavior_params.{drive}")
             self.spec = None
-            self.xi, self.module_names, self._behavior_of = 0.0, [drive], {drive: drive}
+            self.xi, self.module_names, self.behavior_of = 0.0, [drive], {drive: drive}
             self._evidence_nodes: set[str] = set()
             self._world = None
+            self.avoidance = self._avoidance_rule()
             return
         try:
             spec = load_behavior_network(ctrl.behavior_network, behaviors=host.names("behavior") or None)
@@ -181,8 +184,16 @@ class Controller:
         self._evidence_nodes = set(self.model.node_names) if self.model is not None else set()
         self.xi = float(spec.parameters.xi)
         self.module_names = [m.name for m in spec.modules]
-        self._behavior_of = {m.name: m.behavior for m in spec.modules}
+        self.behavior_of = {m.name: m.behavior for m in spec.modules}
         self._world = None
+        self.avoidance = self._avoidance_rule()
+
+    def _avoidance_rule(self) -> RobotTerms:
+        """The kit's avoidance rule in this controller's module names (a module starts an
+        avoidance when the behavior it runs is one of the kit's avoidance behaviors)."""
+        terms = self.robot_terms
+        modules = frozenset(m for m, b in self.behavior_of.items() if b in terms.avoidance_behaviors)
+        return RobotTerms(modules, terms.obstacle_near, terms.behavior_order)
 
     # -- the perception's contract ---------------------------------------------------
     def check_contract(self) -> None:
@@ -248,8 +259,18 @@ class Controller:
 
     # -- helpers -------------------------------------------------------------------
     def make_world(self) -> Any:
+        """The scenario's world, built once (with this controller's host, for the motions
+        of its moving obstacles) and checked for every capability the sensors require."""
         if self._world is None:
-            self._world = self.world_item.factory(self.scenario)
+            item = self.world_item
+            world = item.build(self.scenario, fixed={"host": self.host} if item.accepts("host") else None)
+            for name, sensor in self.sensors.items():
+                missing = missing_capabilities(world, sensor.requires if isinstance(sensor, Sensor) else ())
+                if missing:
+                    world.close()
+                    raise PluginError(f"sensor '{name}' needs a world with {', '.join(missing)}; world "
+                                      f"'{self.scenario.world}' ({type(world).__name__}) has not")
+            self._world = world
         return self._world
 
     def close(self) -> None:
@@ -257,7 +278,8 @@ class Controller:
             self._world.close()
             self._world = None
 
-    def _filter_evidence(self, ev: Evidence) -> Evidence:
+    def filter_evidence(self, ev: Evidence) -> Evidence:
+        """``ev`` without the nodes the Bayesian network lacks."""
         # the perception may observe more than a given network models; evidence on nodes the
         # network lacks is dropped (documented in docs/format-scenario.md)
         keep = self._evidence_nodes
@@ -277,166 +299,258 @@ class Controller:
                                 key_path="controller.perception")
         return self.truth_factory(self.scenario)
 
+    def start(self, seed: int, truth: bool = False) -> Episode:
+        """A new episode from ``seed``, reset and ready for its first :meth:`Episode.step`;
+        ``truth`` tracks the world's true situation (always tracked with bias "oracle")."""
+        return Episode(self, int(seed), truth)
+
     def run(self, seed: int, trace: bool = False, on_tick: Callable[[dict[str, Any]], None] | None = None,
             truth: bool = False) -> EpisodeResult:
         """One episode from ``seed``. ``trace`` keeps the per-tick rows; ``truth`` adds to
         each row the world's true situation when the tick's readings were taken (the
-        perception kit's ground truth, ``row["truth"]``)."""
-        s = self.scenario
-        world = self.make_world()
-        obs: Observation = world.reset(int(seed))
-        if self.network is not None:
-            self.network.reset()
-        self.perception.reset()
-        for behavior in self.behaviors.values():
-            behavior.reset()
-        rng = np.random.default_rng(np.random.SeedSequence([int(seed), 1]))
-        layout = getattr(world, "layout", None)
-        tracker = None
-        oracle = self.bias == "oracle"
-        if truth or oracle:
-            from .scenario import sample_layout
-
-            tracker = self.make_truth()
-            situation = tracker.reset(layout if layout is not None else sample_layout(s, int(seed)), obs)
-        radii = {m.name: m.diameter / 2 for m in layout.moving} if layout is not None else {}
-        r_robot = s.robot.diameter / 2
-        running: str | None = None  # module whose behavior is running
-        previous_behavior: str | None = None
-        command = MotorCommand(0.0, 0.0)
-        counts: Counter[str] = Counter()
-        selections: list[str | None] = []
-        rows: list[dict[str, Any]] = []
-        events_all: list[Event] = []
-        path = 0.0
-        min_clear = math.inf
-        avoidances = 0
-        outcome = "timeout"
-        collided_with = None
-        tick = 0
-        max_ticks = int(math.ceil(s.time_limit / s.control_step)) + 1
-        # per-episode constants, bound once (the loop below runs thousands of times)
-        sensors = list(self.sensors.items())
-        perceive = self.perception.perceive
-        engine, model = self.engine, self.model
-        infer = engine.posteriors if engine is not None and model is not None else None
-        filter_evidence = self._filter_evidence
-        xi, module_names = self.xi, self.module_names
-        network_step = self.network.step if self.network is not None else None
-        behaviors = self.behaviors
-        behavior_of = self._behavior_of
-        drive = self.drive
-        max_speed = s.robot.max_speed
-        world_step = world.step
-        time_limit = s.time_limit - 1e-9
-        hypot = math.hypot
-        no_bias: dict[str, float] = {}
+        perception kit's ground truth, ``row["truth"]``); ``on_tick`` receives each row
+        as it is made."""
+        episode = self.start(seed, truth)
+        metrics = MetricsCollector(episode)
+        writer = TraceWriter(keep=trace, on_row=on_tick, truth=truth) if trace or on_tick is not None else None
+        step, collect = episode.step, metrics.collect
+        result = step()
         while True:
-            readings = {name: sensor.read(world, rng) for name, sensor in sensors}
-            percept = perceive(readings, previous_behavior)
-            posteriors = None
-            bias: dict[str, float] = no_bias
-            bias_report: list[dict[str, Any]] = []
-            if infer is not None:
-                if oracle:
-                    # the true situation as hard evidence; the perception's hard evidence
-                    # (the previous behavior) is exact already, its soft evidence is dropped
-                    evidence = Evidence(hard={**percept.evidence.hard, **tracker.states(situation)})
-                else:
-                    evidence = percept.evidence
-                posteriors = infer(filter_evidence(evidence))
-                bias, bias_report = compute_bias(model, posteriors, xi, module_names)  # type: ignore[arg-type]
-            if network_step is not None:
-                record = network_step(percept.propositions, bias)
-                selected = record.selected
-            else:
-                record, selected = None, drive
-            if selected is not None:
-                if starts_avoidance(selected, running, percept.propositions):
-                    avoidances += 1
-                if selected != running:
-                    if running is not None:
-                        behaviors[running].on_deselected()
-                    behaviors[selected].on_selected()
-                running = selected
-            if running is not None:
-                command = behaviors[running].command(readings, max_speed)
-                previous_behavior = behavior_of[running]
-                counts[running] += 1
-            selections.append(selected)
-            before = obs.robot
-            obs, events = world_step(command)
-            tick += 1
-            robot = obs.robot
-            rx, ry = robot.x, robot.y
-            path += hypot(rx - before.x, ry - before.y)
-            for name, pose in obs.obstacles.items():
-                d = hypot(rx - pose.x, ry - pose.y) - r_robot - radii.get(name, 0.035)
-                if d < min_clear:
-                    min_clear = d
-            if events:
-                robot_events = [e for e in events if e.body == "robot"]
-                events_all.extend(events)
-            else:
-                robot_events = events
-            if trace or on_tick is not None:
-                row = {
-                    "tick": tick - 1,
-                    "time": obs.time,
-                    "pose": [obs.robot.x, obs.robot.y, obs.robot.heading],
-                    "obstacles": {n: [p.x, p.y, p.heading] for n, p in obs.obstacles.items()},
-                    "readings": {n: _vec(r) for n, r in readings.items()},
-                    "propositions": sorted(percept.propositions),
-                    "evidence": {
-                        "hard": dict(percept.evidence.hard),
-                        "soft": {k: _vec(v) for k, v in percept.evidence.soft.items()},
-                    },
-                    "posteriors": None if posteriors is None else {k: _vec(v) for k, v in posteriors.items()},
-                    "bias": bias,
-                    "effects": bias_report,
-                    "record": None if record is None else record.to_json(),
-                    "selected": selected,
-                    "running": running,
-                    "command": [command.left, command.right],
-                    "events": [{"kind": e.kind, "body": e.body, "other": e.other} for e in events],
-                }
-                if truth:
-                    # the raw situation and, for learning, its situation-node states
-                    row["truth"] = {**situation.to_json(), "states": tracker.states(situation)}
-                if trace:
-                    rows.append(row)
-                if on_tick is not None:
-                    on_tick(row)
-            if tracker is not None:
-                situation = tracker.update(obs)
-            done = False
-            for e in robot_events:
-                if e.kind == "collision":
-                    outcome, collided_with, done = "collision", e.other, True
-                    break
-            if not done and any(e.kind == "goal" for e in robot_events):
-                outcome, done = "success", True
-            if not done and (any(e.kind == "timeout" for e in robot_events) or obs.time >= time_limit
-                             or tick >= max_ticks):
-                outcome, done = "timeout", True
-            if done:
+            collect(result)
+            if writer is not None:
+                writer.write(result)
+            if result.outcome is not None:
                 break
-        summary = {
+            result = step()
+        return EpisodeResult(metrics.summary(result), writer.rows if writer is not None else [], metrics.events)
+
+
+@dataclass(slots=True)
+class StepResult:
+    """One tick, as the observers see it (:class:`TraceWriter`, :class:`MetricsCollector`).
+
+    ``readings``, ``percept``, ``posteriors``, ``bias``/``effects`` (the β report of
+    :func:`~bayesarb.bias.compute_bias`), the network's ``record`` and ``selected`` are
+    what the tick decided on; ``running`` is the module whose behavior sent ``command``;
+    ``before`` is the robot's pose when the readings were taken, ``observation`` and
+    ``events`` what the world step gave (with the episode rules' goal and time-out
+    events). ``situation`` is the ground truth when the readings were taken (``None``
+    unless tracked). ``outcome`` is ``None`` while the episode goes on.
+    """
+
+    tick: int
+    readings: dict[str, np.ndarray]
+    percept: Percept
+    posteriors: dict[str, np.ndarray] | None
+    bias: dict[str, float]
+    effects: list[dict[str, Any]]
+    record: TickRecord | None
+    selected: str | None
+    running: str | None
+    command: MotorCommand
+    before: Pose
+    observation: Observation
+    events: list[Event]
+    starts_avoidance: bool
+    situation: Any = None
+    truth_states: dict[str, str] | None = None
+    outcome: str | None = None
+    collided_with: str | None = None
+
+
+class Episode:
+    """One episode of a :class:`Controller`: the world, the perception, the networks and
+    the behaviors reset from one seed; :meth:`step` runs one tick (DESIGN §3)."""
+
+    def __init__(self, controller: Controller, seed: int, truth: bool = False) -> None:
+        c = controller
+        s = c.scenario
+        self.controller = c
+        self.seed = seed
+        self.world = world = c.make_world()
+        self.observation: Observation = world.reset(seed)
+        if c.network is not None:
+            c.network.reset()
+        c.perception.reset()
+        for behavior in c.behaviors.values():
+            behavior.reset()
+        self.rng = np.random.default_rng(np.random.SeedSequence([seed, 1]))
+        # the layout every world builds from the scenario and the seed (where each
+        # obstacle starts, and how big it is)
+        self.layout = sample_layout(s, seed)
+        self.oracle = c.bias == "oracle"
+        self.tracker = None
+        self.situation = None
+        self.track_states = truth
+        if truth or self.oracle:
+            self.tracker = c.make_truth()
+            self.situation = self.tracker.reset(self.layout, self.observation)
+        self.rules = c.rules
+        self.ticks = 0
+        self.running: str | None = None  # the module whose behavior is running
+        self.previous_behavior: str | None = None
+        self.command = MotorCommand(0.0, 0.0)
+        # per-episode constants, bound once (step runs thousands of times)
+        self._sensors = list(c.sensors.items())
+        self._perceive = c.perception.perceive
+        self._perceive_with_command = c.perception.receives_command
+        self._infer = c.engine.posteriors if c.engine is not None and c.model is not None else None
+        self._network_step = c.network.step if c.network is not None else None
+        self._world_step = world.step
+
+    def step(self) -> StepResult:
+        """One tick: sense, perceive, infer β, select, command, step the world, judge."""
+        c = self.controller
+        readings = {name: sensor.read(self.world, self.rng) for name, sensor in self._sensors}
+        if self._perceive_with_command:
+            percept = self._perceive(readings, self.previous_behavior, command=self.command)
+        else:
+            percept = self._perceive(readings, self.previous_behavior)
+        posteriors = None
+        bias: dict[str, float] = _NO_BIAS
+        effects: list[dict[str, Any]] = []
+        situation = self.situation
+        if self._infer is not None:
+            if self.oracle:
+                # the true situation as hard evidence; the perception's hard evidence
+                # (the previous behavior) is exact already, its soft evidence is dropped
+                evidence = Evidence(hard={**percept.evidence.hard, **self.tracker.states(situation)})
+            else:
+                evidence = percept.evidence
+            posteriors = self._infer(c.filter_evidence(evidence))
+            bias, effects = compute_bias(c.model, posteriors, c.xi, c.module_names)  # type: ignore[arg-type]
+        if self._network_step is not None:
+            record = self._network_step(percept.propositions, bias)
+            selected = record.selected
+        else:
+            record, selected = None, c.drive
+        running = self.running
+        avoids = False
+        if selected is not None:
+            avoids = c.avoidance.starts_avoidance(selected, running, percept.propositions)
+            if selected != running:
+                behaviors = c.behaviors
+                if running is not None:
+                    behaviors[running].on_deselected()
+                behaviors[selected].on_selected()
+                self.running = running = selected
+        if running is not None:
+            self.command = c.behaviors[running].command(readings, c.max_speed)
+            self.previous_behavior = c.behavior_of[running]
+        before = self.observation.robot
+        obs, world_events = self._world_step(self.command)
+        self.observation = obs
+        self.ticks += 1
+        verdict = self.rules.judge(self.ticks, obs, world_events)
+        states = self.tracker.states(situation) if self.track_states else None
+        if self.tracker is not None:
+            self.situation = self.tracker.update(obs)
+        return StepResult(self.ticks - 1, readings, percept, posteriors, bias, effects, record, selected, running,
+                          self.command, before, obs, verdict.events, avoids, situation, states,
+                          verdict.outcome, verdict.collided_with)
+
+
+class MetricsCollector:
+    """Observes an episode's ticks and makes its summary: path length, the smallest
+    clearance to a moving obstacle, avoidances, ticks per module, every event."""
+
+    def __init__(self, episode: Episode) -> None:
+        self.controller = episode.controller
+        self.seed = episode.seed
+        self.robot_radius = self.controller.scenario.robot.diameter / 2
+        # every moving obstacle's radius; a body the world reports that the scenario does
+        # not list counts as a robot of the controlled robot's size
+        self.radius_of: defaultdict[str, float] = defaultdict(lambda: self.robot_radius)
+        self.radius_of.update((m.name, m.diameter / 2) for m in episode.layout.moving)
+        self.path = 0.0
+        self.min_clearance = math.inf
+        self.avoidances = 0
+        self.counts: Counter[str] = Counter()
+        self.events: list[Event] = []
+
+    def collect(self, step: StepResult) -> None:
+        if step.starts_avoidance:
+            self.avoidances += 1
+        if step.running is not None:
+            self.counts[step.running] += 1
+        robot, before = step.observation.robot, step.before
+        rx, ry = robot.x, robot.y
+        self.path += math.hypot(rx - before.x, ry - before.y)
+        clearance = self.min_clearance
+        r_robot, radius_of = self.robot_radius, self.radius_of
+        for name, pose in step.observation.obstacles.items():
+            d = math.hypot(rx - pose.x, ry - pose.y) - r_robot - radius_of[name]
+            if d < clearance:
+                clearance = d
+        self.min_clearance = clearance
+        if step.events:
+            self.events.extend(step.events)
+
+    def summary(self, last: StepResult) -> dict[str, Any]:
+        c = self.controller
+        s = c.scenario
+        return {
             "scenario": s.name,
-            "seed": int(seed),
-            "arm": self.arm,
+            "seed": self.seed,
+            "arm": c.arm,
             "world": s.world,
-            "engine": s.controller.engine if self.engine is not None else None,
-            "outcome": outcome,
-            "collided_with": collided_with,
-            "ticks": tick,
-            "time_s": round(float(obs.time), 6),
-            "path_length_m": round(path, 6),
-            "min_clearance_m": None if math.isinf(min_clear) else round(min_clear, 6),
-            "avoidances": avoidances,
-            "behaviors": dict(sorted(counts.items())),
+            "engine": s.controller.engine if c.engine is not None else None,
+            "outcome": last.outcome,
+            "collided_with": last.collided_with,
+            "ticks": last.tick + 1,
+            "time_s": round(float(last.observation.time), 6),
+            "path_length_m": round(self.path, 6),
+            "min_clearance_m": None if math.isinf(self.min_clearance) else round(self.min_clearance, 6),
+            "avoidances": self.avoidances,
+            "behaviors": dict(sorted(self.counts.items())),
         }
-        return EpisodeResult(summary, rows, events_all)
+
+
+class TraceWriter:
+    """Observes an episode's ticks and writes one JSON-ready trace row per tick
+    (``docs/format-trace.md``): kept (``keep``) and/or handed to ``on_row``; with
+    ``truth`` each row has the ground truth too (``row["truth"]``)."""
+
+    def __init__(self, keep: bool = True, on_row: Callable[[dict[str, Any]], None] | None = None,
+                 truth: bool = False) -> None:
+        self.rows: list[dict[str, Any]] = []
+        self.keep = keep
+        self.on_row = on_row
+        self.truth = truth
+
+    def write(self, step: StepResult) -> dict[str, Any]:
+        obs, percept, posteriors = step.observation, step.percept, step.posteriors
+        row = {
+            "tick": step.tick,
+            "time": obs.time,
+            "pose": [obs.robot.x, obs.robot.y, obs.robot.heading],
+            "obstacles": {n: [p.x, p.y, p.heading] for n, p in obs.obstacles.items()},
+            "readings": {n: _vec(r) for n, r in step.readings.items()},
+            "propositions": sorted(percept.propositions),
+            "evidence": {
+                "hard": dict(percept.evidence.hard),
+                "soft": {k: _vec(v) for k, v in percept.evidence.soft.items()},
+            },
+            "posteriors": None if posteriors is None else {k: _vec(v) for k, v in posteriors.items()},
+            "bias": step.bias,
+            "effects": step.effects,
+            "record": None if step.record is None else step.record.to_json(),
+            "selected": step.selected,
+            "running": step.running,
+            "command": [step.command.left, step.command.right],
+            "events": [{"kind": e.kind, "body": e.body, "other": e.other} for e in step.events],
+        }
+        if self.truth:
+            # the raw situation and, for learning, its situation-node states
+            row["truth"] = {**step.situation.to_json(), "states": step.truth_states}
+        if self.keep:
+            self.rows.append(row)
+        if self.on_row is not None:
+            self.on_row(row)
+        return row
+
+
+_NO_BIAS: dict[str, float] = {}
 
 
 def _check_expected_modules(scenario: Scenario, spec: Any) -> None:

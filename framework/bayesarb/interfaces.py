@@ -350,10 +350,15 @@ class Perception(ABC):
             would be reported as :data:`NO_BEHAVIOR`). When the Bayesian network has the
             node, every behavior a module runs must be reported and be a state of the
             node: a mismatch is an error when the run is built, never a silent ``none``.
+        receives_command: ``True`` for a perception that wants the robot's own motion:
+            the control loop then calls ``perceive(readings, previous_behavior,
+            command=...)`` with the motor command sent the tick before (standing still,
+            ``MotorCommand(0, 0)``, at an episode's first tick).
     """
 
     name: ClassVar[str] = ""
     sensors: ClassVar[Sequence[str]] = ()
+    receives_command: ClassVar[bool] = False
     propositions: Sequence[str] | None = None
     evidence_nodes: Mapping[str, Sequence[str]] | None = None
     previous_behavior_node: str | None = None

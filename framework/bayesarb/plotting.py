@@ -25,12 +25,11 @@ from typing import Any
 import numpy as np
 
 from .errors import InputError
-from .control import starts_avoidance
+from .kit import NO_TERMS, RobotTerms, terms_of
 from .fileio import check_output_dir, read_text, regular_file, results_incomplete
 from .scenario import segment_distance
 
 __all__ = [
-    "BEHAVIOR_CODES",
     "PAPER_REFERENCE",
     "ResultsFolder",
     "Scene",
@@ -45,8 +44,6 @@ __all__ = [
     "plot_results",
 ]
 
-#: the y-axis codes of the paper's behavior plots (its Figures 3 and 5), plus follow_light
-BEHAVIOR_CODES: dict[str, int] = {"go_straight": 1, "turn_left": 2, "turn_right": 3, "follow_light": 4}
 
 #: the paper's result (60 trials per arm), drawn as markers on Figure 2 for the paper scenario
 PAPER_REFERENCE: dict[str, float] = {"baseline": 0.52, "proposed": 0.90}
@@ -69,7 +66,10 @@ class Scene:
     walls: list[tuple[tuple[float, float], tuple[float, float]]]
     cylinders: list[tuple[float, float, float]]
     goal: tuple[float, float, float]
-    obstacle_radius: float = 0.035
+    #: m: the moving obstacles' radius (0 with none)
+    obstacle_radius: float = 0.0
+    #: the robot kit's terms: what starts an avoidance, the behavior axis's order
+    terms: RobotTerms = NO_TERMS
 
 
 @dataclass
@@ -93,10 +93,24 @@ class ResultsFolder:
             return _scene_from_scenario(self, seed)
         cyl = [(float(c["x"]), float(c["y"]), float(c["radius"])) for c in layout.get("cylinders", [])]
         moving = layout.get("moving") or []
-        r_obst = float(moving[0]["diameter"]) / 2 if moving and "diameter" in moving[0] else 0.035
+        r_obst = float(moving[0]["diameter"]) / 2 if moving and "diameter" in moving[0] else 0.0
         walls = [((float(a[0]), float(a[1])), (float(b[0]), float(b[1]))) for a, b in arena.get("walls", [])]
         return Scene(float(arena["width"]), float(arena["height"]), walls, cyl,
-                     (float(goal["x"]), float(goal["y"]), float(goal["radius"])), r_obst)
+                     (float(goal["x"]), float(goal["y"]), float(goal["radius"])), r_obst, self.terms)
+
+    @property
+    def terms(self) -> RobotTerms:
+        """The robot kit's terms: from summary.json (``robot_terms``), else from the
+        perception of the scenario file it names, else none."""
+        doc = self.summary.get("robot_terms")
+        if isinstance(doc, dict):
+            return RobotTerms.from_json(doc)
+        file = self.summary.get("scenario_file")
+        if not file or not Path(str(file)).is_file():
+            return NO_TERMS
+        from .scenario import load_scenario
+
+        return terms_of(load_scenario(file))
 
     def trace_seeds(self, arm: str) -> list[int]:
         order = [int(x) for x in self.summary.get("trace_seeds") or []]
@@ -113,10 +127,10 @@ def _scene_from_scenario(res: ResultsFolder, seed: int) -> Scene:
                              file=res.path / "summary.json")
     sc = load_scenario(file)
     lay = sample_layout(sc, int(seed))
-    r_obst = lay.moving[0].diameter / 2 if lay.moving else 0.035
+    r_obst = lay.moving[0].diameter / 2 if lay.moving else 0.0
     walls = [((float(a[0]), float(a[1])), (float(b[0]), float(b[1]))) for a, b in sc.arena.walls]
     return Scene(sc.arena.width, sc.arena.height, walls, [(c.x, c.y, c.radius) for c in lay.cylinders],
-                 (sc.goal.x, sc.goal.y, sc.goal.radius), r_obst)
+                 (sc.goal.x, sc.goal.y, sc.goal.radius), r_obst, terms_of(sc))
 
 
 def _read_json(path: Path) -> Any:
@@ -186,10 +200,11 @@ def behavior_series(rows: Sequence[Mapping[str, Any]], codes: dict[str, int] | N
         np.ndarray, np.ndarray, dict[str, int]]:
     """Time and the code of the running behavior per tick (NaN before the first selection).
 
-    Modules outside :data:`BEHAVIOR_CODES` get the next free codes, in order of appearance.
-    Returns (times, codes, the code table used).
+    Modules outside ``codes`` (e.g. the kit's order, :meth:`RobotTerms.behavior_codes`)
+    get the next free codes, in order of appearance. Returns (times, codes, the code
+    table used).
     """
-    table = dict(BEHAVIOR_CODES if codes is None else codes)
+    table = dict(codes or {})
     t = np.array([float(r["time"]) for r in rows])
     y = np.full(len(rows), np.nan)
     for k, r in enumerate(rows):
@@ -220,18 +235,20 @@ def nearest_obstacle(x: float, y: float, obstacles: Mapping[str, Sequence[float]
     return min(cands)
 
 
-def avoidance_events(rows: Sequence[Mapping[str, Any]], scene: Scene | None = None) -> list[dict[str, Any]]:
-    """The ticks where an avoidance starts, as the control loop counts them: a turn is
-    selected that was not already running while ``near_obstacle`` holds.
+def avoidance_events(rows: Sequence[Mapping[str, Any]], scene: Scene | None = None,
+                     terms: RobotTerms | None = None) -> list[dict[str, Any]]:
+    """The ticks where an avoidance starts, as the control loop counts them
+    (:meth:`RobotTerms.starts_avoidance` of ``terms``, by default the scene's).
 
     With a ``scene``, each event says what was nearest the robot then: ``moving`` (an
     obstacle robot), ``cylinder`` or ``wall`` (the paper's Figure 4 marks all three).
     """
+    rule = terms if terms is not None else (scene.terms if scene is not None else NO_TERMS)
     out = []
     running = None
     for r in rows:
         sel = r.get("selected")
-        if starts_avoidance(sel, running, r.get("propositions") or ()):
+        if rule.starts_avoidance(sel, running, r.get("propositions") or ()):
             x, y = float(r["pose"][0]), float(r["pose"][1])
             what = None if scene is None else nearest_obstacle(x, y, r.get("obstacles") or {}, scene)[1]
             out.append({"tick": r.get("tick"), "time": float(r["time"]), "x": x, "y": y, "behavior": sel,
@@ -305,12 +322,13 @@ def _behavior_axis(ax: Any, table: Mapping[str, int]) -> None:
 
 def plot_behaviors_angles(baseline: Sequence[Mapping[str, Any]], proposed: Sequence[Mapping[str, Any]],
                           path: str | Path, title: str = "",
-                          labels: tuple[str, str] = ("behavior network (β ≡ 0)", "proposed")) -> Path:
+                          labels: tuple[str, str] = ("behavior network (β ≡ 0)", "proposed"),
+                          codes: Mapping[str, int] | None = None) -> Path:
     """Figure 3: (a) behavior sequence, (b) heading angle over time of two arms from the
     same start; solid = the first (by default the baseline), dashed = the second."""
     fig = _figure(7.0, 5.2)
     ax1, ax2 = fig.subplots(2, 1, sharex=True)
-    _, _, table = behavior_series(list(baseline) + list(proposed))
+    _, _, table = behavior_series(list(baseline) + list(proposed), dict(codes or {}))
     for rows, style, label in ((baseline, "-", labels[0]), (proposed, "--", labels[1])):
         t, y, _ = behavior_series(rows, table)
         ax1.step(t, y, style, where="post", color="black" if style == "-" else "tab:blue", label=label, lw=1.3)
@@ -363,8 +381,9 @@ def _draw_trajectory(ax: Any, rows: Sequence[Mapping[str, Any]], scene: Scene, e
         ax.legend(fontsize=7, loc="best", frameon=True, framealpha=0.8)
 
 
-def _draw_behaviors(ax: Any, rows: Sequence[Mapping[str, Any]], events: Sequence[Mapping[str, Any]]) -> None:
-    t, y, table = behavior_series(rows)
+def _draw_behaviors(ax: Any, rows: Sequence[Mapping[str, Any]], events: Sequence[Mapping[str, Any]],
+                    scene: Scene) -> None:
+    t, y, table = behavior_series(rows, scene.terms.behavior_codes())
     ax.step(t, y, where="post", color="tab:blue", lw=1.3)
     shown: set[str] = set()
     for e in events:
@@ -400,7 +419,7 @@ def plot_trajectory(rows: Sequence[Mapping[str, Any]], scene: Scene, path: str |
     ax1, ax2 = fig.subplots(1, 2, width_ratios=[1, 1.25])
     _draw_trajectory(ax1, rows, scene, events)
     ax1.set_title("(a) trajectories", fontsize=9, loc="left")
-    _draw_behaviors(ax2, rows, events)
+    _draw_behaviors(ax2, rows, events, scene)
     ax2.set_title("(b) behavior over time, avoidances circled", fontsize=9, loc="left")
     fig.suptitle((title + ": " if title else "") + _outcome_text(rows), fontsize=10)
     return _save(fig, Path(path))
@@ -417,7 +436,7 @@ def plot_same_direction(cases: Sequence[tuple[str, Sequence[Mapping[str, Any]], 
         events = avoidance_events(rows, scene)
         _draw_trajectory(axes[0][k], rows, scene, events, legend=(k == 0))
         axes[0][k].set_title(f"({letters[k]}) {label}\n{_outcome_text(rows)}", fontsize=9, loc="left")
-        _draw_behaviors(axes[1][k], rows, events)
+        _draw_behaviors(axes[1][k], rows, events, scene)
         axes[1][k].set_title(f"({letters[len(cases) + k]}) behaviors in ({letters[k]})", fontsize=9, loc="left")
     return _save(fig, Path(path))
 
@@ -425,8 +444,8 @@ def plot_same_direction(cases: Sequence[tuple[str, Sequence[Mapping[str, Any]], 
 # -- the whole folder -----------------------------------------------------------------------
 
 
-def _has_avoidance(rows: Sequence[Mapping[str, Any]]) -> bool:
-    return bool(avoidance_events(rows))
+def _has_avoidance(rows: Sequence[Mapping[str, Any]], terms: RobotTerms) -> bool:
+    return bool(avoidance_events(rows, terms=terms))
 
 
 def _succeeded(rows: Sequence[Mapping[str, Any]]) -> bool:
@@ -437,8 +456,9 @@ def pick_pair_seed(res: ResultsFolder, first: str = "baseline", second: str = "p
     """Figure 3's start: the first traced seed where both arms turn to avoid something,
     else the first seed traced in both arms."""
     both = [s for s in res.trace_seeds(first) if (second, s) in res.traces]
+    terms = res.terms
     for s in both:
-        if _has_avoidance(res.traces[(first, s)]) and _has_avoidance(res.traces[(second, s)]):
+        if _has_avoidance(res.traces[(first, s)], terms) and _has_avoidance(res.traces[(second, s)], terms):
             return s
     return both[0] if both else None
 
@@ -447,7 +467,8 @@ def pick_trajectory_seed(res: ResultsFolder, arm: str = "proposed") -> int | Non
     """Figure 4's trial: the first traced seed of ``arm`` that reaches the goal after at
     least one avoidance, else the first that reaches the goal, else the first traced."""
     seeds = res.trace_seeds(arm)
-    for test in (lambda r: _succeeded(r) and _has_avoidance(r), _succeeded):
+    terms = res.terms
+    for test in (lambda r: _succeeded(r) and _has_avoidance(r, terms), _succeeded):
         for s in seeds:
             if test(res.traces[(arm, s)]):
                 return s
@@ -495,7 +516,8 @@ def plot_results(folder: str | Path, out: str | Path | None = None,
         written.append(plot_behaviors_angles(res.traces[(first, seed)], res.traces[(second, seed)],
                                              out_dir / "fig3_behaviors_angles.png",
                                              f"{res.name}, seed {seed}: solid {names.get(first, first)}, "
-                                             f"dashed {names.get(second, second)}", labels))
+                                             f"dashed {names.get(second, second)}", labels,
+                                             res.terms.behavior_codes()))
     seed4 = pick_trajectory_seed(res, second)
     if seed4 is None:
         notes.append(f"fig4 skipped: {res.path / 'traces'} holds no trace of the {second} arm")

@@ -69,6 +69,16 @@ class RegisteredItem:
         return [p.name for p in params
                 if p.kind in (p.POSITIONAL_OR_KEYWORD, p.KEYWORD_ONLY) and p.name not in consumed]
 
+    def accepts(self, keyword: str) -> bool:
+        """Whether the factory has a parameter named ``keyword`` (the host passes some
+        context, such as itself, only to factories that ask for it)."""
+        try:
+            params = inspect.signature(self.factory).parameters
+        except (TypeError, ValueError):
+            return False
+        p = params.get(keyword)
+        return p is not None and p.kind in (p.POSITIONAL_OR_KEYWORD, p.KEYWORD_ONLY)
+
     def build(self, *args: Any, options: Mapping[str, Any] | None = None, file: object | None = None,
               key_path: str = "", fixed: Mapping[str, Any] | None = None) -> Any:
         """Call the factory with ``args``, the host's own keywords ``fixed`` and the user's

@@ -24,7 +24,8 @@ from pathlib import Path
 from typing import Any
 
 from .errors import InputError
-from .plotting import BEHAVIOR_CODES, ResultsFolder, Scene, avoidance_events, nearest_obstacle, headings_deg
+from .kit import NO_TERMS, RobotTerms, registered_terms
+from .plotting import ResultsFolder, Scene, avoidance_events, nearest_obstacle, headings_deg
 
 __all__ = ["ReplayInputError", "Holdings", "discover", "read_trace", "replay_document", "load_replay"]
 
@@ -270,7 +271,8 @@ def _outcome(rows: Sequence[Mapping[str, Any]]) -> str:
     return f"stopped at {float(rows[-1]['time']):.1f} s (timeout)"
 
 
-def _episode(arm: str, rows: list[dict[str, Any]], scene: Scene | None, r_robot: float) -> dict[str, Any]:
+def _episode(arm: str, rows: list[dict[str, Any]], scene: Scene | None, r_robot: float,
+             terms: RobotTerms) -> dict[str, Any]:
     """One arm's episode as columns (one value per tick), with notes for what is missing."""
     n = len(rows)
     notes: dict[str, str] = {}
@@ -372,7 +374,7 @@ def _episode(arm: str, rows: list[dict[str, Any]], scene: Scene | None, r_robot:
         notes["propositions"] = "this trace records no propositions"
     # events: avoidance starts (with what was nearest), collisions, the goal
     events = []
-    for e in avoidance_events(rows, scene):
+    for e in avoidance_events(rows, scene, terms):
         what = f" ({e['nearest']} nearest)" if e.get("nearest") else ""
         events.append({"tick": int(e["tick"]) if e.get("tick") is not None else None, "kind": "avoidance",
                        "text": f"avoidance starts: {e['behavior']}{what}"})
@@ -434,7 +436,9 @@ def replay_document(held: Holdings, seed: int | None = None, arms: Sequence[str]
     scene, scene_note = _scene(held, seed_used)
     summary = held.summary or {}
     r_robot = _robot_radius(summary)
-    episodes = [_episode(a, read_trace(held.traces[(a, seed_used)]), scene, r_robot) for a in chosen]
+    # the robot kit's terms: the scenario's, else those the installed kits declare
+    terms = scene.terms if scene is not None and scene.terms != NO_TERMS else registered_terms()
+    episodes = [_episode(a, read_trace(held.traces[(a, seed_used)]), scene, r_robot, terms) for a in chosen]
     sensor_names = sorted({n for ep in episodes for n in ep["readings"]})
     doc: dict[str, Any] = {
         "format": 1,
@@ -451,7 +455,7 @@ def replay_document(held: Holdings, seed: int | None = None, arms: Sequence[str]
         },
         "scene_note": scene_note,
         "sensors": _sensor_geometry(sensor_names),
-        "behavior_codes": dict(BEHAVIOR_CODES),
+        "behavior_codes": terms.behavior_codes(),
         "episodes": episodes,
     }
     return doc
@@ -501,8 +505,9 @@ def write_animation(doc: Mapping[str, Any], path: str | Path, every: int | None 
     grid = fig.add_gridspec(2, len(eps), height_ratios=[1.6, 1])
     scene = doc.get("scene")
     r = float(doc["robot_radius"])
-    # the paper's behavior codes (Figure 3), then the next free codes for any other module
-    table = dict(doc.get("behavior_codes") or BEHAVIOR_CODES)
+    # the robot kit's behavior codes (the paper's Figure 3 with the Khepera kit), then the
+    # next free codes for any other module
+    table = dict(doc.get("behavior_codes") or {})
     for ep in eps:
         for m in ep["modules"]:
             if m not in table:

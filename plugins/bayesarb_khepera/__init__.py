@@ -90,6 +90,9 @@ def bayesarb_register_motions(register: Any) -> None:
 @hookimpl
 def bayesarb_register_perceptions(register: Any) -> None:
     register("khepera", make_perception, sensors="ir,light", truth=TruthTracker,
+             # what the core reports on in the kit's terms (bayesarb.kit.RobotTerms)
+             avoidance_behaviors="turn_left,turn_right", obstacle_near_proposition="near_obstacle",
+             behavior_codes="go_straight,turn_left,turn_right,follow_light",
              description="IR/light to propositions and Bayesian evidence (EVIDENCE_NODES)")
 
 

@@ -1,10 +1,12 @@
 """The scenario's rules that every world simulating it shares: the goal light, the
 obstacles' motions (built, bound, asked for their commands with their rays in one query,
-told of bumps), wheel-speed limits and the goal and time-out events.
+told of bumps) and wheel-speed limits. When an episode ends (goal, collision, time-out)
+is not a world's matter: the control loop's rules decide (:mod:`bayesarb.episode`); a
+world reports contacts.
 
 The kinematic world is the reference model of a scenario's arena; the pybullet world
 simulates the same arena with Bullet's bodies and is checked against it. What is not a
-matter of the simulator — how the lamp lights the floor, when an episode ends, how an
+matter of the simulator — how the lamp lights the floor, how an
 obstacle's motion is set up — lives here, once, and both worlds import it. (It lives in
 the kinematic plugin because that plugin defines the model and needs numpy only; the
 core under ``framework/`` never imports it.)
@@ -18,6 +20,9 @@ from typing import Any
 
 import numpy as np
 
+# s: within this of the time limit a clock of summed control steps has reached it (the
+# control loop's episode rules; re-exported for the worlds' own clocks)
+from bayesarb.episode import TIME_TOLERANCE
 from bayesarb.interfaces import (BindableMotion, CollisionAwareMotion, Event, Motion, MotorCommand, Pose,
                                  RaySensingMotion, World)
 from bayesarb.scenario import Layout, Scenario
@@ -31,12 +36,8 @@ __all__ = [
     "notify_bump",
     "obstacle_commands",
     "ray_sensing",
-    "end_of_step",
 ]
 
-#: s: episode time is ``steps * control_step``; a step within this of the time limit has
-#: reached it (the product's rounding must not add a tick)
-TIME_TOLERANCE = 1e-9
 #: m: the facing term divides by the distance to the lamp's foot; below this (the sensor
 #: on the goal's centre, deep inside the lit area where facing has no weight) it divides
 #: by this instead of by zero
@@ -80,7 +81,8 @@ def clip_wheel(value: float, cap: float) -> float:
 
 def resolve_motions(scenario: Scenario, host: Any = None) -> list[Any]:
     """The registered motion item of every ``moving_obstacles`` entry, resolved when the
-    world is built so that a typo fails then, with its key path, not mid-run."""
+    world is built so that a typo fails then, with its key path, not mid-run: on ``host``,
+    the plugin host the world was built with (the process's default host without one)."""
     if host is None:
         from bayesarb.plugins import get_host
 
@@ -110,21 +112,6 @@ def notify_bump(motion: Motion, other: str) -> None:
     if isinstance(motion, CollisionAwareMotion):
         motion.notify_collision(other)
 
-
-def end_of_step(scenario: Scenario, time: float, robot_x: float, robot_y: float,
-                robot_hit: bool) -> tuple[list[Event], bool]:
-    """The goal and time-out events after a step, and whether the episode is over
-    (the robot hit something, its centre is in the lit area, or time is up)."""
-    goal = scenario.goal
-    events: list[Event] = []
-    distance = math.hypot(robot_x - goal.x, robot_y - goal.y)
-    reached = distance <= goal.radius
-    if reached:
-        events.append(Event("goal", time, detail={"distance": distance}))
-    timeout = time >= scenario.time_limit - TIME_TOLERANCE
-    if timeout:
-        events.append(Event("timeout", time))
-    return events, robot_hit or reached or timeout
 
 
 #: ``cast(xs, ys, cosines, sines, ranges)``: distances along rays that see no robot

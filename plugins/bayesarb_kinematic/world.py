@@ -18,8 +18,8 @@ Motion
 
 Collisions
     The controlled robot hitting anything, or being hit by a moving obstacle, gives an
-    event ``Event("collision", body="robot", other=...)`` and ends the episode
-    (``Observation.done``). A moving obstacle hitting a wall, a cylinder or another
+    event ``Event("collision", body="robot", other=...)`` (``Observation.done`` from then on);
+    the control loop's rules (:mod:`bayesarb.episode`) end the episode. A moving obstacle hitting a wall, a cylinder or another
     obstacle is not a failure: it is reported with ``body=<obstacle name>``, the obstacle
     stops at the contact and its motion is told (``notify_collision(other)`` when the
     motion is a :class:`~bayesarb.interfaces.CollisionAwareMotion`) so that it turns away.
@@ -48,6 +48,7 @@ Light
 from __future__ import annotations
 
 import math
+from typing import Any
 from collections.abc import Sequence
 
 import numpy as np
@@ -91,7 +92,7 @@ class KinematicWorld(World):
 
     name = "kinematic"
 
-    def __init__(self, scenario: Scenario) -> None:
+    def __init__(self, scenario: Scenario, host: Any = None) -> None:
         self.scenario = scenario
         self.dt = float(scenario.control_step)
         self.robot_radius = scenario.robot.diameter / 2.0
@@ -109,7 +110,7 @@ class KinematicWorld(World):
         #: per segment, for the rays: its start (ax, ay), direction (ex, ey) and box
         self._seg_rays = [(ax, ay, bx - ax, by - ay, *box) for (ax, ay), (bx, by), box
                           in zip(self._seg_a.tolist(), self._seg_b.tolist(), self._seg_boxes)]
-        self._motion_items = arena.resolve_motions(scenario)
+        self._motion_items = arena.resolve_motions(scenario, host)
         self.layout: Layout | None = None
         self.time = 0.0
         self._steps = 0
@@ -159,14 +160,9 @@ class KinematicWorld(World):
                 arena.notify_bump(self._motions[i - 1], other)
             if other.startswith("robot:"):
                 arena.notify_bump(self._motions[self.body_names.index(other[6:]) - 1], "robot:" + body)
-        obs = self._observation()
-        robot_hit = any(e.body == "robot" for e in events)
-        ends, over = arena.end_of_step(self.scenario, self.time, obs.robot.x, obs.robot.y, robot_hit)
-        events += ends
-        self._done = self._done or over
-        if self._done:
-            obs = Observation(obs.time, obs.robot, obs.obstacles, done=True)
-        return obs, events
+        if not self._done and any(e.body == "robot" for e in events):
+            self._done = True  # the robot touched something (the control loop's rules end the episode)
+        return self._observation(), events
 
     # -- integration -----------------------------------------------------------------
     def _within_reach(self, wheels: list[tuple[float, float]], poses: list[Pose]) -> tuple[bool, bool, bool]:

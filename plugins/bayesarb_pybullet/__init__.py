@@ -22,11 +22,12 @@ __all__ = ["create_world", "GUI_ENV"]
 GUI_ENV = "BAYESARB_PYBULLET_GUI"
 
 
-def create_world(scenario: "Scenario", gui: bool | None = None, **options: Any) -> "PybulletWorld":
-    """Build a :class:`~bayesarb_pybullet.world.PybulletWorld` (imports pybullet now)."""
+def create_world(scenario: "Scenario", gui: bool | None = None, host: Any = None, **options: Any) -> "PybulletWorld":
+    """Build a :class:`~bayesarb_pybullet.world.PybulletWorld` (imports pybullet now);
+    ``host`` is the plugin host its moving obstacles' motions come from."""
     from .world import PybulletWorld
 
-    return PybulletWorld(scenario, gui=gui, **options)
+    return PybulletWorld(scenario, gui=gui, host=host, **options)
 
 
 @bayesarb.hookimpl

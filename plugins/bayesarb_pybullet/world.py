@@ -165,7 +165,8 @@ class PybulletWorld(World):
 
     name = "pybullet"
 
-    def __init__(self, scenario: Scenario, gui: bool | None = None, shadows: bool = False) -> None:
+    def __init__(self, scenario: Scenario, gui: bool | None = None, shadows: bool = False,
+                 host: Any = None) -> None:
         self.scenario = scenario
         self.dt = float(scenario.control_step)
         physics = scenario.physics_step if scenario.physics_step is not None else self.dt / 10
@@ -184,7 +185,7 @@ class PybulletWorld(World):
         self._client = -1
         self._closed = False
         self.gui = False
-        self._motion_items = arena.resolve_motions(scenario)
+        self._motion_items = arena.resolve_motions(scenario, host)
         self._fastest = max([self.max_speed, *(m.speed for m in scenario.moving_obstacles)])
         self._connect(_want_gui(gui))
         self.layout: Layout | None = None
@@ -467,10 +468,9 @@ class PybulletWorld(World):
             events.append(Event("collision", self.time, body=body, other=other, detail={"x": m.x, "y": m.y}))
             if m is not robot:
                 arena.notify_bump(m.motion, other)
-        robot_hit = any(e.body == "robot" for e in events)
-        ends, over = arena.end_of_step(self.scenario, self.time, robot.x, robot.y, robot_hit)
-        self._done = self._done or over
-        return self._observation(), events + ends
+        if not self._done and any(e.body == "robot" for e in events):
+            self._done = True  # the robot touched something (the control loop's rules end the episode)
+        return self._observation(), events
 
     def _after_physics_step(self, touched: dict[int, set[int]], contacts: list[tuple[str, str]],
                             seen: set[tuple[str, str]]) -> None:

@@ -32,6 +32,7 @@ from typing import Any, TextIO
 from .. import results as results_folder
 from ..arms import DEFAULT_ARMS, DEFAULT_REFERENCE, check_arms, describe_arm, parse_arm_list
 from ..errors import InputError
+from ..kit import terms_of
 from ..executors import make_executor
 from ..experiment import TrialResult, compare_statistics, run_trials, trial_seeds
 from ..fileio import atomic_write_json, atomic_write_jsonl, check_output_dir, mark_complete
@@ -71,6 +72,7 @@ def scene_context(scenario: Scenario, scenario_file: str, seeds: list[int]) -> d
         "robot": scenario.robot.model_dump(mode="json"),
         "control_step": scenario.control_step,
         "layouts": {str(s): _layout_json(scenario, s) for s in seeds},
+        "robot_terms": terms_of(scenario).to_json(),
     }
 
 

@@ -3,8 +3,9 @@
 Runs the episode (scenario, seed, arm) up to tick T and prints that tick's record: each
 module's activation components, executability, β and whether it reaches θ; the winner
 and the reason; the Bayesian posteriors of the effect nodes with their gates; the true
-propositions. Without ``--tick`` it stops at the first tick where a turn is selected
-while ``near_obstacle`` holds (an avoidance), else at the episode's last tick.
+propositions. Without ``--tick`` it stops at the first tick that starts an avoidance (the
+robot kit's rule, :meth:`bayesarb.kit.RobotTerms.starts_avoidance`: with the Khepera kit
+a turn selected while ``near_obstacle`` holds), else at the episode's last tick.
 """
 
 from __future__ import annotations
@@ -16,21 +17,25 @@ from collections.abc import Mapping, Sequence
 from typing import Any
 
 from .. import experiment
+from ..control import Controller
 from ..errors import InputError
+from ..kit import RobotTerms
+from ..plugins import get_host
 from ..scenario import load_scenario
 
-__all__ = ["run", "explain_row", "format_explanation", "is_avoidance"]
-
-TURNS = ("turn_left", "turn_right")
+__all__ = ["run", "explain_row", "format_explanation", "avoidance_rule"]
 
 
 class _Reached(Exception):
     """Raised from the tick callback to stop the episode at the tick asked for."""
 
 
-def is_avoidance(row: Mapping[str, Any]) -> bool:
-    """A turn is selected while an obstacle is near (the default tick to explain)."""
-    return row.get("selected") in TURNS and "near_obstacle" in (row.get("propositions") or [])
+def avoidance_rule(controller: Any, scenario: Any) -> RobotTerms:
+    """The avoidance rule of the run: the controller's (in its module names) or, for
+    another kind of arm, the one its perception's kit declares."""
+    if isinstance(controller, Controller):
+        return controller.avoidance
+    return RobotTerms.from_metadata(get_host().get("perception", scenario.controller.perception).metadata)
 
 
 def _num(x: Any) -> float:
@@ -192,6 +197,10 @@ def format_explanation(doc: Mapping[str, Any]) -> str:
     return "\n".join(lines)
 
 
+def _describe(rule: RobotTerms) -> str:
+    return f"{' or '.join(sorted(rule.avoidance_behaviors))} selected with {rule.obstacle_near}"
+
+
 def run(args: argparse.Namespace) -> int:
     scenario = load_scenario(args.scenario, args.overrides).with_overrides(**{"controller.engine": args.engine})
     seed = scenario.seed if args.seed is None else int(args.seed)
@@ -204,10 +213,16 @@ def run(args: argparse.Namespace) -> int:
     check_arms(scenario, [args.arm], option="--arm")
     controller = experiment._default_factory(scenario, args.arm)  # the seam tests replace
     last: dict[str, Any] = {}
+    rule = avoidance_rule(controller, scenario)
 
     def on_tick(row: dict[str, Any]) -> None:
+        previous = last.get("row")
         last["row"] = row
-        if (args.tick is not None and row["tick"] >= args.tick) or (args.tick is None and is_avoidance(row)):
+        if args.tick is not None:
+            if row["tick"] >= args.tick:
+                raise _Reached
+        elif rule.starts_avoidance(row.get("selected"), previous and previous.get("running"),
+                                   row.get("propositions") or ()):
             raise _Reached
 
     reached = False
@@ -228,7 +243,7 @@ def run(args: argparse.Namespace) -> int:
                          f"({summary['outcome'] if summary else 'ended'} at {_fmt(_num(row.get('time')))} s)",
                          key_path="--tick")
     chosen = "as asked" if args.tick is not None else (
-        "the first avoidance: a turn selected with near_obstacle" if reached
+        "the first avoidance: " + _describe(rule) if reached
         else "no avoidance in this episode: its last tick")
     doc = {"scenario": scenario.name, "seed": seed, "arm": args.arm, "chosen_by": chosen, **explain_row(row)}
     if args.json:
