@@ -395,13 +395,19 @@ class Episode:
         self._perceive = c.perception.perceive
         self._perceive_with_command = c.perception.receives_command
         self._infer = c.engine.posteriors if c.engine is not None and c.model is not None else None
+        self._filter_evidence = c.filter_evidence
+        self._model, self._xi, self._module_names = c.model, c.xi, c.module_names
         self._network_step = c.network.step if c.network is not None else None
+        self._drive = c.drive
+        self._starts_avoidance = c.avoidance.starts_avoidance
+        self._behaviors, self._behavior_of, self._max_speed = c.behaviors, c.behavior_of, c.max_speed
         self._world_step = world.step
+        self._judge = c.rules.judge
 
     def step(self) -> StepResult:
         """One tick: sense, perceive, infer β, select, command, step the world, judge."""
-        c = self.controller
-        readings = {name: sensor.read(self.world, self.rng) for name, sensor in self._sensors}
+        world, rng = self.world, self.rng
+        readings = {name: sensor.read(world, rng) for name, sensor in self._sensors}
         if self._perceive_with_command:
             percept = self._perceive(readings, self.previous_behavior, command=self.command)
         else:
@@ -417,35 +423,36 @@ class Episode:
                 evidence = Evidence(hard={**percept.evidence.hard, **self.tracker.states(situation)})
             else:
                 evidence = percept.evidence
-            posteriors = self._infer(c.filter_evidence(evidence))
-            bias, effects = compute_bias(c.model, posteriors, c.xi, c.module_names)  # type: ignore[arg-type]
+            posteriors = self._infer(self._filter_evidence(evidence))
+            bias, effects = compute_bias(self._model, posteriors, self._xi, self._module_names)  # type: ignore[arg-type]
         if self._network_step is not None:
             record = self._network_step(percept.propositions, bias)
             selected = record.selected
         else:
-            record, selected = None, c.drive
+            record, selected = None, self._drive
         running = self.running
         avoids = False
         if selected is not None:
-            avoids = c.avoidance.starts_avoidance(selected, running, percept.propositions)
+            avoids = self._starts_avoidance(selected, running, percept.propositions)
             if selected != running:
-                behaviors = c.behaviors
                 if running is not None:
-                    behaviors[running].on_deselected()
-                behaviors[selected].on_selected()
+                    self._behaviors[running].on_deselected()
+                self._behaviors[selected].on_selected()
                 self.running = running = selected
         if running is not None:
-            self.command = c.behaviors[running].command(readings, c.max_speed)
-            self.previous_behavior = c.behavior_of[running]
+            self.command = self._behaviors[running].command(readings, self._max_speed)
+            self.previous_behavior = self._behavior_of[running]
         before = self.observation.robot
         obs, world_events = self._world_step(self.command)
         self.observation = obs
-        self.ticks += 1
-        verdict = self.rules.judge(self.ticks, obs, world_events)
-        states = self.tracker.states(situation) if self.track_states else None
+        self.ticks = ticks = self.ticks + 1
+        verdict = self._judge(ticks, obs, world_events)
+        states = None
         if self.tracker is not None:
+            if self.track_states:
+                states = self.tracker.states(situation)
             self.situation = self.tracker.update(obs)
-        return StepResult(self.ticks - 1, readings, percept, posteriors, bias, effects, record, selected, running,
+        return StepResult(ticks - 1, readings, percept, posteriors, bias, effects, record, selected, running,
                           self.command, before, obs, verdict.events, avoids, situation, states,
                           verdict.outcome, verdict.collided_with)
 

@@ -53,16 +53,15 @@ class EpisodeRules:
 
     def judge(self, ticks: int, obs: Observation, world_events: list[Event]) -> Verdict:
         """The verdict after ``ticks`` steps ended in ``obs`` with ``world_events``."""
-        if world_events:
-            events = [e for e in world_events if e.kind not in _RULED]
-        else:
-            events = []
         robot, time = obs.robot, obs.time
         distance = math.hypot(robot.x - self.goal_x, robot.y - self.goal_y)
         reached = distance <= self.goal_radius
+        timed_out = time >= self.time_limit - TIME_TOLERANCE
+        if not (world_events or reached or timed_out or ticks >= self.max_ticks):
+            return _GOES_ON  # most ticks: nothing happened
+        events = [e for e in world_events if e.kind not in _RULED]
         if reached:
             events.append(Event("goal", time, detail={"distance": distance}))
-        timed_out = time >= self.time_limit - TIME_TOLERANCE
         if timed_out:
             events.append(Event("timeout", time))
         for e in events:
@@ -73,3 +72,7 @@ class EpisodeRules:
         if timed_out or ticks >= self.max_ticks:
             return Verdict(events, "timeout")
         return Verdict(events)
+
+
+#: the verdict of a tick in which nothing happened (shared: its events are never changed)
+_GOES_ON = Verdict([])

@@ -65,6 +65,9 @@ __all__ = [
 class WorldRegister(Protocol):
     """``register(name, factory, **metadata)`` for worlds: ``factory(scenario) -> World``."""
 
+    # a factory with a parameter named ``host`` is called ``factory(scenario, host=host)``
+    # with the plugin host the run was built with (where it resolves the motions)
+
     def __call__(self, name: str, factory: Callable[[Scenario], World], /, **metadata: Any) -> None: ...
 
 
@@ -117,7 +120,9 @@ def bayesarb_register_worlds(register: WorldRegister) -> None:
     """Register World factories.
 
     Called once when the plugin host loads. ``factory(scenario)`` receives a validated
-    :class:`bayesarb.scenario.Scenario` and returns a :class:`bayesarb.interfaces.World`.
+    :class:`bayesarb.scenario.Scenario` (and ``host=``, the run's plugin host, when it has
+    a ``host`` parameter) and returns a :class:`bayesarb.interfaces.World`, which reports
+    contacts; :mod:`bayesarb.episode` decides when the episode ends.
     """
 
 

@@ -6,7 +6,8 @@ from typing import Any
 
 import numpy as np
 
-from bayesarb.interfaces import Sensor, World
+from bayesarb.errors import PluginError
+from bayesarb.interfaces import RobotBody, Sensor, World
 
 __all__ = ["BumperSensor"]
 
@@ -34,10 +35,14 @@ class BumperSensor(Sensor):
         self.body_radius = body_radius
 
     def _radius(self, world: World) -> float:
+        """Where the switches sit: ``body_radius`` when given, else the rim of the world's
+        robot (a world that tells its robot's radius is a :class:`RobotBody`)."""
         if self.body_radius is not None:
             return float(self.body_radius)
-        scenario = getattr(world, "scenario", None)
-        return float(scenario.robot.diameter) / 2.0 if scenario is not None else 0.035
+        if isinstance(world, RobotBody):
+            return float(world.robot_radius)
+        raise PluginError(f"sensor '{self.name}' needs body_radius, or a world that tells its robot's radius "
+                          f"(RobotBody); {type(world).__name__} does not")
 
     def read(self, world: World, rng: np.random.Generator) -> np.ndarray:
         pose = world.robot_pose
