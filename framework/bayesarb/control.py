@@ -1,6 +1,12 @@
-"""The control loop of DESIGN §3, world-agnostic.
+"""The control loop of DESIGN §3, world-agnostic, in three parts.
 
-One tick::
+* **Building a run** — :class:`Controller` (like ``gymnasium.make``): every plugin the
+  scenario names is resolved on the controller's host and built with its options, the
+  perception's contract with both networks is checked (:meth:`Controller.check_contract`),
+  and the world, when built, is checked for the capabilities its sensors require. So
+  ``bayesarb validate`` can build one and report what ``run`` would.
+* **One tick** — :meth:`Episode.step` (an :class:`Episode` comes from
+  :meth:`Controller.start`) returns a typed :class:`StepResult`::
 
     readings = {sensor: sensor.read(world, rng)}
     percept  = perception.perceive(readings, previous behavior)      -> propositions P, evidence E
@@ -8,7 +14,13 @@ One tick::
                                                                        bias "oracle" infers from the ground truth)
     record   = behavior_network.step(P, beta)                        -> the selected module, or none
     command  = the running behavior's motor command on the current readings
-    world.step(command)                                              -> observation, events
+    world.step(command)                                              -> observation, contacts
+    rules.judge(...)                                                 -> goal / time-out events, outcome
+
+  The episode rules (:mod:`bayesarb.episode`) alone decide when an episode ends.
+* **Observers** — :class:`MetricsCollector` (the episode summary) and
+  :class:`TraceWriter` (the trace rows) read each :class:`StepResult`;
+  :meth:`Controller.run` runs the steps with both.
 
 When no module is selected (θ is being lowered), the behavior that ran last keeps
 running; before any selection the robot stands still. A controller built with ``drive``
@@ -19,10 +31,9 @@ Behavior lifecycle (see :class:`bayesarb.interfaces.Behavior`): every behavior's
 running (it was not running the tick before) and ``on_deselected()`` when another
 module takes over, both before that tick's ``command``.
 
-Everything a run needs is resolved and cross-checked when the controller is built (so
-``bayesarb validate`` can build one and report what ``run`` would): plugin names and
-their options, the behavior network's behaviors, the Bayesian network's effect modules,
-and the perception's contract with both networks (:meth:`Controller.check_contract`).
+A perception with ``receives_command`` gets the motor command sent the tick before
+(``perceive(readings, previous_behavior, command=...)``). What counts as an avoidance is
+the robot kit's (:mod:`bayesarb.kit`); the core names no robot.
 """
 
 from __future__ import annotations
@@ -39,7 +50,7 @@ from .bayesnet import BayesianNetwork, Evidence, shared_bayesnet
 from .bias import compute_bias
 from .episode import EpisodeRules
 from .errors import InputError, PluginError, ScenarioError, UnknownNameError
-from .interfaces import (NO_BEHAVIOR, Event, MotorCommand, Observation, Percept, Pose, Sensor, TickRecord,
+from .interfaces import (NO_BEHAVIOR, Event, KnowsLayout, MotorCommand, Observation, Percept, Pose, Sensor, TickRecord,
                          missing_capabilities)
 from .kit import RobotTerms
 from .plugins import PluginHost, get_host
@@ -376,8 +387,9 @@ class Episode:
             behavior.reset()
         self.rng = np.random.default_rng(np.random.SeedSequence([seed, 1]))
         # the layout every world builds from the scenario and the seed (where each
-        # obstacle starts, and how big it is)
-        self.layout = sample_layout(s, seed)
+        # obstacle starts, and how big it is); the world's own when it keeps it
+        kept = world.layout if isinstance(world, KnowsLayout) else None
+        self.layout = kept if kept is not None else sample_layout(s, seed)
         self.oracle = c.bias == "oracle"
         self.tracker = None
         self.situation = None

@@ -41,6 +41,7 @@ __all__ = [
     "CollisionAwareMotion",
     "RaySensingMotion",
     "missing_capabilities",
+    "KnowsLayout",
 ]
 
 
@@ -404,6 +405,14 @@ class RobotBody(Protocol):
     """A world that tells the controlled robot's radius (m): where a kit's sensors sit."""
 
     robot_radius: float
+
+
+@runtime_checkable
+class KnowsLayout(Protocol):
+    """A world that keeps the layout it reset to (``sample_layout(scenario, seed)``), so
+    the control loop need not sample it again."""
+
+    layout: Any
 
 
 @runtime_checkable
