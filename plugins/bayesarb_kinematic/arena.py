@@ -23,7 +23,7 @@ import numpy as np
 # s: within this of the time limit a clock of summed control steps has reached it (the
 # control loop's episode rules; re-exported for the worlds' own clocks)
 from bayesarb.episode import TIME_TOLERANCE
-from bayesarb.interfaces import (BindableMotion, CollisionAwareMotion, Event, Motion, MotorCommand, Pose,
+from bayesarb.interfaces import (BindableMotion, CollisionAwareMotion, Motion, MotorCommand, Pose,
                                  RaySensingMotion, World)
 from bayesarb.scenario import Layout, Scenario
 

@@ -6,10 +6,13 @@ from typing import Any
 
 import numpy as np
 
-from bayesarb.errors import PluginError
 from bayesarb.interfaces import RobotBody, Sensor, World
 
-__all__ = ["BumperSensor"]
+__all__ = ["BumperSensor", "DEFAULT_BODY_RADIUS"]
+
+#: m: where the switches sit on a world that does not tell its robot's radius (the
+#: Khepera II's body, the robot this example's scenarios drive)
+DEFAULT_BODY_RADIUS = 0.035
 
 
 class BumperSensor(Sensor):
@@ -36,13 +39,13 @@ class BumperSensor(Sensor):
 
     def _radius(self, world: World) -> float:
         """Where the switches sit: ``body_radius`` when given, else the rim of the world's
-        robot (a world that tells its robot's radius is a :class:`RobotBody`)."""
+        robot (a world that tells its robot's radius is a :class:`RobotBody`), else
+        :data:`DEFAULT_BODY_RADIUS`."""
         if self.body_radius is not None:
             return float(self.body_radius)
         if isinstance(world, RobotBody):
             return float(world.robot_radius)
-        raise PluginError(f"sensor '{self.name}' needs body_radius, or a world that tells its robot's radius "
-                          f"(RobotBody); {type(world).__name__} does not")
+        return DEFAULT_BODY_RADIUS
 
     def read(self, world: World, rng: np.random.Generator) -> np.ndarray:
         pose = world.robot_pose
