@@ -14,12 +14,12 @@ import yaml
 import bayesarb
 from bayesarb.bayesnet import Evidence
 from bayesarb.control import Controller, run_episode
-from bayesarb.errors import UnknownNameError
+from bayesarb.errors import PluginError, UnknownNameError
 from bayesarb.interfaces import (Behavior, BehaviorNetwork, Event, InferenceEngine, MotorCommand, Observation,
-                                 Percept, Perception, Pose, Sensor, TickRecord, World)
+                                 Percept, Perception, Pose, RobotBlindRays, Sensor, TickRecord, World)
 import bayesarb_arms
 from bayesarb.plugins import PluginHost
-from bayesarb.scenario import load_scenario
+from bayesarb.scenario import SensorSpec, load_scenario
 
 
 class LineWorld(World):
@@ -245,3 +245,67 @@ def test_unknown_dynamics_is_reported_with_a_suggestion(host, scenario) -> None:
     assert "did you mean 'argmax'" in str(info.value)
     assert "controller.dynamics" in str(info.value)
 
+
+
+class Sonar(Sensor):
+    """A sensor that needs rays blind to robots (a capability LineWorld lacks)."""
+
+    name = "sonar"
+    size = 1
+    requires = (RobotBlindRays,)
+
+    def __init__(self, noise: float = 0.0) -> None:
+        self.noise = noise
+
+    def read(self, world, rng):
+        return np.array([float(world.static_ray_distances(np.zeros((1, 2)), np.zeros(1), 0.1)[0])])
+
+
+class MotionAwarePerception(FakePerception):
+    """Records the command it is handed each tick (``receives_command``)."""
+
+    name = "motion-aware"
+    receives_command = True
+
+    def reset(self) -> None:
+        self.commands = []
+
+    def perceive(self, readings, previous_behavior, command=None):
+        self.commands.append(command)
+        return super().perceive(readings, previous_behavior)
+
+
+class MorePlugin:
+    @bayesarb.hookimpl
+    def bayesarb_register_sensors(self, register):
+        register("sonar", Sonar)
+
+    @bayesarb.hookimpl
+    def bayesarb_register_perceptions(self, register):
+        register("motion-aware", MotionAwarePerception)
+
+
+def test_a_world_without_a_capability_a_sensor_requires_is_refused_when_built(host, scenario) -> None:
+    host.register_plugin(MorePlugin(), "more")
+    s = scenario.model_copy(update={"sensors": {"sonar": SensorSpec()}})
+    c = Controller(s, arm="baseline", host=host)
+    try:
+        with pytest.raises(PluginError, match="sensor 'sonar' needs a world with RobotBlindRays; world 'line'"):
+            c.run(0)
+    finally:
+        c.close()
+
+
+def test_a_perception_that_asks_gets_the_previous_motor_command(host, scenario) -> None:
+    host.register_plugin(MorePlugin(), "more")
+    s = scenario.with_overrides(**{"controller.perception": "motion-aware"})
+    c = Controller(s, arm="baseline", host=host)
+    try:
+        res = c.run(0, trace=True)
+        commands = c.perception.commands
+        # standing still before the first command; then each tick the command sent the tick before
+        assert commands[0] == MotorCommand(0.0, 0.0)
+        assert [[m.left, m.right] for m in commands[1:]] == [r["command"] for r in res.trace[:-1]]
+        assert commands[1] == MotorCommand(0.02, 0.02)  # "slow" runs from tick 0
+    finally:
+        c.close()
