@@ -14,7 +14,7 @@ import yaml
 import bayesarb
 from bayesarb.bayesnet import Evidence
 from bayesarb.control import Controller, run_episode
-from bayesarb.errors import PluginError, UnknownNameError
+from bayesarb.errors import ScenarioError, UnknownNameError
 from bayesarb.interfaces import (Behavior, BehaviorNetwork, Event, InferenceEngine, MotorCommand, Observation,
                                  Percept, Perception, Pose, RobotBlindRays, Sensor, TickRecord, World)
 import bayesarb_arms
@@ -290,8 +290,9 @@ def test_a_world_without_a_capability_a_sensor_requires_is_refused_when_built(ho
     s = scenario.model_copy(update={"sensors": {"sonar": SensorSpec()}})
     c = Controller(s, arm="baseline", host=host)
     try:
-        with pytest.raises(PluginError, match="sensor 'sonar' needs a world with RobotBlindRays; world 'line'"):
+        with pytest.raises(ScenarioError, match="sensor 'sonar' needs a world with RobotBlindRays; world 'line'") as info:
             c.run(0)
+        assert info.value.key_path == "world" and info.value.exit_code == 2
     finally:
         c.close()
 

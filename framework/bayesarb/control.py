@@ -49,7 +49,7 @@ import numpy as np
 from .bayesnet import BayesianNetwork, Evidence, shared_bayesnet
 from .bias import compute_bias
 from .episode import EpisodeRules
-from .errors import InputError, PluginError, ScenarioError, UnknownNameError
+from .errors import InputError, ScenarioError, UnknownNameError
 from .interfaces import (NO_BEHAVIOR, Event, KnowsLayout, MotorCommand, Observation, Percept, Pose, Sensor, TickRecord,
                          missing_capabilities)
 from .kit import RobotTerms
@@ -277,10 +277,11 @@ class Controller:
             world = item.build(self.scenario, fixed={"host": self.host} if item.accepts("host") else None)
             for name, sensor in self.sensors.items():
                 missing = missing_capabilities(world, sensor.requires if isinstance(sensor, Sensor) else ())
-                if missing:
+                if missing:  # the scenario pairs a sensor with a world that cannot serve it
                     world.close()
-                    raise PluginError(f"sensor '{name}' needs a world with {', '.join(missing)}; world "
-                                      f"'{self.scenario.world}' ({type(world).__name__}) has not")
+                    raise ScenarioError(f"sensor '{name}' needs a world with {', '.join(missing)}; world "
+                                        f"'{self.scenario.world}' ({type(world).__name__}) has not",
+                                        file=self.scenario.source, key_path="world")
             self._world = world
         return self._world
 

@@ -69,7 +69,11 @@ def _check_scenario(path: Path) -> None:
 
     scenario = load_scenario(path)
     arm = "proposed" if scenario.controller.bayesian_network is not None else "baseline"
-    Controller(scenario, arm=arm).close()  # builds and cross-checks everything; runs nothing
+    controller = Controller(scenario, arm=arm)  # builds and cross-checks everything; runs nothing
+    try:
+        controller.make_world()  # and the world, against the capabilities the sensors require
+    finally:
+        controller.close()
     # every arm the scenario defines is a change of that controller: built and checked too
     check_arms(scenario, list(scenario.arms), option="arms")
     for name in scenario.arms:
