@@ -121,8 +121,8 @@ class Controller:
         # the perception's sensors, then any other sensor the scenario configures (its
         # readings reach the behaviors and the trace)
         for name in [*self.perception.sensors, *(n for n in scenario.sensors if n not in self.perception.sensors)]:
-            spec = scenario.sensors.get(name)
-            params = dict(spec.params) if spec is not None else {}
+            sensor_spec = scenario.sensors.get(name)
+            params = dict(sensor_spec.params) if sensor_spec is not None else {}
             if "noise" in params:  # the control loop passes the noise itself
                 raise ScenarioError(f"the noise is set by sensors.{name}.noise (or the scenario's noise), "
                                     "not among the sensor's params", file=src, key_path=f"sensors.{name}.params.noise")
@@ -222,6 +222,8 @@ class Controller:
           the network as "none", the same as nothing selected.
         """
         p, spec, model = self.perception, self.spec, self.model
+        if spec is None:
+            return  # a controller that drives one behavior has no networks to check against
         src = self.scenario.source
         name = self.scenario.controller.perception
         if p.propositions is not None:
@@ -392,8 +394,8 @@ class Episode:
         kept = world.layout if isinstance(world, KnowsLayout) else None
         self.layout = kept if kept is not None else sample_layout(s, seed)
         self.oracle = c.bias == "oracle"
-        self.tracker = None
-        self.situation = None
+        self.tracker: Any = None
+        self.situation: Any = None
         self.track_states = truth
         if truth or self.oracle:
             self.tracker = c.make_truth()
