@@ -149,7 +149,8 @@ class Controller:
             self.avoidance = self._avoidance_rule()
             return
         try:
-            spec = load_behavior_network(ctrl.behavior_network, behaviors=host.names("behavior") or None)
+            # the behaviors this run can use are its own host's (never the process's default host)
+            spec = load_behavior_network(ctrl.behavior_network, behaviors=host.names("behavior"))
         except InputError as exc:
             raise ScenarioError(f"the referenced behavior network is invalid: {exc}", file=src,
                                 key_path="controller.behavior_network") from None
