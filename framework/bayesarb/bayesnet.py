@@ -41,6 +41,7 @@ from .extends import BAYESNET_EXTEND_KEYS, EXTENDS_KEY, extend_bayesnet_doc
 from .fileio import load_yaml
 from .limits import limit
 from .resources import resolve_model_path
+from .temporal import PREV_SUFFIX, Temporal, build_slice, is_prev, parse_temporal
 
 __all__ = [
     "Node",
@@ -142,8 +143,12 @@ class BayesianNetwork:
         name: str = "network",
         effects: Sequence[Effect] = (),
         source: str | None = None,
+        temporal: "Temporal | None" = None,
     ) -> None:
         self.name = name
+        #: a temporal (two-slice) network's carried nodes and slice as written
+        #: (:mod:`bayesarb.temporal`); ``None`` for a static network
+        self.temporal = temporal
         self.source = source
         self.nodes: tuple[Node, ...] = tuple(nodes)
         self._by_name = {n.name: n for n in self.nodes}
@@ -241,9 +246,19 @@ class BayesianNetwork:
             p *= float(n.cpt[idx])
         return p
 
+    @property
+    def slice_nodes(self) -> tuple[Node, ...]:
+        """The nodes as the file writes them: without a temporal network's virtual
+        ``@prev`` and ``@next`` (and with its ``NODE@prev`` parents)."""
+        return self.nodes if self.temporal is None else self.temporal.slice_nodes
+
     def to_dict(self) -> dict[str, Any]:
         out: dict[str, Any] = {"name": self.name, "nodes": []}
-        for n in self.nodes:
+        if self.temporal is not None:
+            t = self.temporal
+            out["temporal"] = {"carried": list(t.carried),
+                               "initial": {c: np.asarray(t.initial[c]).tolist() for c in t.carried}}
+        for n in self.slice_nodes:
             entry: dict[str, Any] = {"name": n.name, "states": list(n.states)}
             if n.parents:
                 entry["parents"] = list(n.parents)
@@ -292,11 +307,12 @@ def bayesnet_from_dict(doc: Any, file: str | None = None) -> BayesianNetwork:
     if not isinstance(doc, Mapping):
         raise _err(f"a network file must be a mapping with 'nodes', got {type(doc).__name__}", file)
     if EXTENDS_KEY in doc:
-        unknown = set(doc) - {"name", "nodes", "effects", "description", EXTENDS_KEY, *BAYESNET_EXTEND_KEYS}
+        unknown = set(doc) - {"name", "nodes", "effects", "description", "temporal", EXTENDS_KEY,
+                              *BAYESNET_EXTEND_KEYS}
         if unknown:
             raise _err(f"unknown key(s) {sorted(map(str, unknown))}", file)
         doc = extend_bayesnet_doc(doc, file, load_bayesnet)
-    unknown_top = set(doc) - {"name", "nodes", "effects", "description"}
+    unknown_top = set(doc) - {"name", "nodes", "effects", "description", "temporal"}
     if unknown_top:
         raise _err(f"unknown key(s) {sorted(map(str, unknown_top))}", file)
     name = doc.get("name", Path(file).stem if file else "network")
@@ -317,6 +333,9 @@ def bayesnet_from_dict(doc: Any, file: str | None = None) -> BayesianNetwork:
             raise _err(f"unknown key(s) {sorted(map(str, extra))}", file, _node_key(i))
         nname = _name(raw.get("name"), file, _node_key(i), "name")
         where = _node_key(i, nname)
+        if "@" in nname:
+            raise _err(f"a node name may not contain '@' (NAME@prev names a carried node's previous tick), "
+                       f"got '{nname}'", file, where, "name")
         if nname in seen:
             raise _err(f"duplicate node '{nname}' (first at nodes[{seen[nname]}])", file, where, "name")
         seen[nname] = i
@@ -342,8 +361,21 @@ def bayesnet_from_dict(doc: Any, file: str | None = None) -> BayesianNetwork:
             raise _err(f"node '{nname}' has no cpt", file, where)
         specs.append({"i": i, "name": nname, "states": tuple(states), "parents": tuple(parents), "cpt": raw["cpt"]})
 
+    temporal_raw = doc.get("temporal")
+    carried: tuple[str, ...] = ()
+    initial: dict[str, np.ndarray] = {}
+    if temporal_raw is not None:
+        carried, initial = parse_temporal(temporal_raw, {s["name"]: s["states"] for s in specs}, file)
     for spec in specs:
         for j, p in enumerate(spec["parents"]):
+            if is_prev(p):
+                base = p[: -len(PREV_SUFFIX)]
+                if base not in carried:
+                    why = ("the network has no 'temporal:' section" if temporal_raw is None
+                           else f"'{base}' is not in temporal.carried {list(carried)}")
+                    raise _err(f"parent '{p}' of node '{spec['name']}' is the previous tick of '{base}', but {why}",
+                               file, _node_key(spec["i"], spec["name"]), "parents", j)
+                continue
             if p not in seen:
                 raise UnknownNameError(
                     f"parent of node '{spec['name']}'", p, seen, file=file,
@@ -355,7 +387,7 @@ def bayesnet_from_dict(doc: Any, file: str | None = None) -> BayesianNetwork:
     graph = nx.DiGraph()
     graph.add_nodes_from(seen)
     for spec in specs:
-        graph.add_edges_from((p, spec["name"]) for p in spec["parents"])
+        graph.add_edges_from((p, spec["name"]) for p in spec["parents"] if not is_prev(p))
     try:
         cycle = nx.find_cycle(graph)
     except nx.NetworkXNoCycle:
@@ -365,6 +397,7 @@ def bayesnet_from_dict(doc: Any, file: str | None = None) -> BayesianNetwork:
         raise _err("the network has a cycle: " + " -> ".join(names), file, "nodes")
 
     states_of = {s["name"]: s["states"] for s in specs}
+    states_of.update({c + PREV_SUFFIX: states_of[c] for c in carried})
     cells_limit = limit("CPT cells")
     cells = 0
     for spec in specs:
@@ -374,8 +407,11 @@ def bayesnet_from_dict(doc: Any, file: str | None = None) -> BayesianNetwork:
     nodes = [
         Node(s["name"], s["states"], s["parents"], _check_cpt(s, states_of, file)) for s in specs
     ]
-    model_effects = _parse_effects(doc.get("effects", []), states_of, file)
-    return BayesianNetwork(nodes, name=name, effects=model_effects, source=file)
+    model_effects = _parse_effects(doc.get("effects", []), {s["name"]: s["states"] for s in specs}, file)
+    if temporal_raw is None:
+        return BayesianNetwork(nodes, name=name, effects=model_effects, source=file)
+    slice_nodes, temporal = build_slice(nodes, carried, initial, Node)
+    return BayesianNetwork(slice_nodes, name=name, effects=model_effects, source=file, temporal=temporal)
 
 
 def _check_cpt(spec: dict[str, Any], states_of: Mapping[str, tuple[str, ...]], file: str | None) -> np.ndarray:

@@ -104,6 +104,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("network", metavar="NETWORK")
     p.add_argument("--evidence", action="append", default=[], metavar="NODE=STATE", help="hard evidence")
     p.add_argument("--soft", action="append", default=[], metavar="NODE=p,q,...", help="soft evidence (likelihoods)")
+    p.add_argument("--sequence", default=None, metavar="FILE",
+                   help="a YAML list of evidence rows, one per tick (NODE: STATE hard, NODE: [p, q, ...] soft); "
+                        "a temporal network is filtered through them")
     p.add_argument("--engine", default="exact", metavar="NAME")
     _add_json(p)
 

@@ -288,6 +288,8 @@ class Controller:
         if self.network is not None:
             self.network.reset()
         self.perception.reset()
+        if self.engine is not None:
+            self.engine.reset()  # a temporal network's filter starts the episode afresh
         for behavior in self.behaviors.values():
             behavior.reset()
         rng = np.random.default_rng(np.random.SeedSequence([int(seed), 1]))

@@ -149,6 +149,9 @@ def extend_bayesnet_doc(doc: Mapping[str, Any], file: str | None, load: Callable
     out: dict[str, Any] = {"name": doc.get("name", base["name"]), "nodes": nodes}
     if "description" in doc:
         out["description"] = doc["description"]
+    temporal = doc.get("temporal", base.get("temporal"))
+    if temporal is not None:
+        out["temporal"] = temporal
     if effects:
         out["effects"] = effects
     return out

@@ -228,16 +228,31 @@ class InferenceEngine(ABC):
         name: registered name (``"exact"``, ``"pomegranate"``).
         exact: whether answers are exact; an approximate engine (loopy belief
             propagation) must set ``False``.
+        temporal: whether the engine filters temporal (two-slice) networks
+            (:mod:`bayesarb.temporal`): then ``posteriors`` is one tick and ``reset``
+            starts an episode. An engine that does not must refuse such a model.
 
     Built as ``factory(model, **options)``; the model is fixed for the engine's life.
     """
 
     name: ClassVar[str] = ""
     exact: ClassVar[bool] = True
+    temporal: ClassVar[bool] = False
 
     def __init__(self, model: "BayesianNetwork", **options: Any) -> None:
+        if getattr(model, "temporal", None) is not None and not type(self).temporal:
+            from .errors import ModelError
+
+            raise ModelError(
+                f"network '{model.name}' is temporal (it carries {', '.join(model.temporal.carried)} from tick to "
+                f"tick) and engine '{self.name or type(self).__name__}' does not filter temporal networks: "
+                "use the exact engine", file=model.source)
         self.model = model
         self.options = options
+
+    def reset(self) -> None:
+        """Start an episode (called by the control loop before its first tick): a
+        temporal engine forgets the past; a static one has nothing to do."""
 
     @abstractmethod
     def posteriors(self, evidence: "Evidence | None" = None) -> dict[str, np.ndarray]:

@@ -30,6 +30,7 @@ import numpy as np
 from bayesarb.bayesnet import BayesianNetwork, Evidence, EvidenceBatch
 from bayesarb.errors import EvidenceError, ImpossibleEvidenceError, InputError, UnknownNameError
 from bayesarb.interfaces import InferenceEngine
+from bayesarb.temporal import TemporalFilter
 
 from ._circuit import Circuit, TooLarge, compile_circuit
 from ._junction import Program, Structure, build_structure, compile_program
@@ -440,8 +441,12 @@ def _flag(options: Mapping[str, Any], name: str, default: bool) -> bool:
     return bool(value)
 
 
-class ExactEngine(InferenceEngine):
+class ExactEngine(TemporalFilter, InferenceEngine):
     """Exact posterior marginals by a junction tree compiled per evidence pattern.
+
+    A temporal network (:mod:`bayesarb.temporal`) is filtered: each ``posteriors``
+    call is one tick, one static query on the slice whose ``@prev`` soft evidence is
+    the last tick's joint over the carried nodes; ``reset()`` starts an episode.
 
     Options:
         merge_limit: neighbouring cliques whose union table has at most this many
@@ -460,6 +465,7 @@ class ExactEngine(InferenceEngine):
 
     name = "exact"
     exact = True
+    temporal = True
 
     _OPTIONS = ("merge_limit", "max_clique", "cache", "compiled", "circuit_limit")
 
@@ -527,7 +533,13 @@ class ExactEngine(InferenceEngine):
 
     # -- queries -------------------------------------------------------------------
     def posteriors(self, evidence: Evidence | None = None) -> dict[str, np.ndarray]:
-        """Posterior marginal of every node; hard-evidence nodes come out one-hot."""
+        """Posterior marginal of every node; hard-evidence nodes come out one-hot. On a
+        temporal network, one tick of the filter (the slice's nodes)."""
+        if self.model.temporal is not None:
+            return self.filter_tick(evidence)
+        return self._static_posteriors(evidence)
+
+    def _static_posteriors(self, evidence: Evidence | None = None) -> dict[str, np.ndarray]:
         if evidence is None:
             hard: Mapping[str, Any] = {}
             soft: Mapping[str, Any] = {}
@@ -550,6 +562,9 @@ class ExactEngine(InferenceEngine):
         """
         if not isinstance(batch, EvidenceBatch):
             raise InputError(f"posteriors_batch needs an EvidenceBatch, got {type(batch).__name__}")
+        if self.model.temporal is not None:
+            raise InputError(f"network '{self.model.name}' is temporal: its ticks depend on each other, so it "
+                             "is filtered one tick at a time (posteriors() per tick, `infer --sequence`)")
         plan = self.plan_for(batch)
         self._last = plan
         return plan.batch(batch)

@@ -41,7 +41,7 @@ import networkx as nx
 import numpy as np
 
 from bayesarb.bayesnet import BayesianNetwork, Evidence, EvidenceBatch
-from bayesarb.errors import EvidenceError, ImpossibleEvidenceError, InputError, did_you_mean
+from bayesarb.errors import EvidenceError, ImpossibleEvidenceError, InputError, ModelError, did_you_mean
 from bayesarb.interfaces import InferenceEngine
 
 __all__ = ["PomegranateEngine", "OPTIONS"]
@@ -95,6 +95,12 @@ class PomegranateEngine(InferenceEngine):
     exact = False
 
     def __init__(self, model: BayesianNetwork, **options: Any) -> None:
+        if model.temporal is not None:
+            raise ModelError(
+                f"network '{model.name}' is temporal (temporal.carried: {', '.join(model.temporal.carried)}); "
+                "the pomegranate engine is loopy belief propagation, not exact, and does not filter "
+                "temporal networks (its marginals are not the joint over the carried nodes a tick must "
+                "pass on): use the exact engine", file=model.source)
         unknown = sorted(set(options) - set(OPTIONS))
         if unknown:
             raise InputError(

@@ -20,7 +20,12 @@ What it checks, on seeded random networks (small enough to enumerate the joint):
   approximate one has its largest error measured and *reported* (not judged);
 * ``posteriors_batch`` gives the same rows as ``posteriors`` called row by row;
 * evidence of probability zero raises :class:`~bayesarb.errors.ImpossibleEvidenceError`,
-  an unknown node or state an :class:`~bayesarb.errors.InputError`.
+  an unknown node or state an :class:`~bayesarb.errors.InputError`;
+* temporal (two-slice) networks: an engine that declares ``temporal = True`` must filter
+  them — every tick's marginals equal brute-force enumeration of the network unrolled
+  over the ticks so far (:func:`brute_force_filter`), and ``reset()`` starts afresh; an
+  engine that does not must refuse such a model with an :class:`~bayesarb.errors.InputError`
+  (``InferenceEngine.__init__`` does, for an engine that calls it).
 
 A failure raises ``AssertionError`` with a message naming the network, the evidence and
 the node. The returned :class:`EngineReport` carries the measured errors.
@@ -48,6 +53,9 @@ __all__ = [
     "random_loopy_network",
     "impossible_evidence_network",
     "sample_assignment",
+    "random_temporal_network",
+    "brute_force_filter",
+    "check_temporal",
 ]
 
 EngineFactory = Callable[..., InferenceEngine]
@@ -200,6 +208,105 @@ def sample_assignment(model: BayesianNetwork, rng: np.random.Generator) -> dict[
     return out
 
 
+def random_temporal_network(
+    rng: np.random.Generator, n_carried: int = 2, n_observed: int = 1, max_states: int = 3,
+    name: str = "temporal",
+) -> BayesianNetwork:
+    """A random two-slice network: ``n_carried`` carried nodes ``c0..`` (each with its own
+    previous tick, maybe another's, and maybe an earlier carried node of the same tick
+    as parents) and ``n_observed`` nodes ``o0..`` with carried parents of the same tick."""
+    cards = {f"c{i}": int(rng.integers(2, max_states + 1)) for i in range(n_carried)}
+    cards.update({f"o{j}": int(rng.integers(2, max_states + 1)) for j in range(n_observed)})
+    nodes: list[dict[str, Any]] = []
+    for i in range(n_carried):
+        ps = [f"c{i}@prev"]
+        ps += [f"c{k}@prev" for k in range(n_carried) if k != i and rng.random() < 0.5]
+        ps += [f"c{k}" for k in range(i) if rng.random() < 0.5]
+        pcards = [cards[p.split("@")[0]] for p in ps]
+        nodes.append({"name": f"c{i}", "states": [f"s{j}" for j in range(cards[f"c{i}"])], "parents": ps,
+                      "cpt": _random_cpt(rng, pcards, cards[f"c{i}"])})
+    for j in range(n_observed):
+        ps = [f"c{k}" for k in range(n_carried) if rng.random() < 0.7] or ["c0"]
+        nodes.append({"name": f"o{j}", "states": [f"s{k}" for k in range(cards[f"o{j}"])], "parents": ps,
+                      "cpt": _random_cpt(rng, [cards[p] for p in ps], cards[f"o{j}"])})
+    initial = {f"c{i}": _random_cpt(rng, [], cards[f"c{i}"]) for i in range(n_carried) if rng.random() < 0.7}
+    return bayesnet_from_dict({"name": name, "temporal": {"carried": [f"c{i}" for i in range(n_carried)],
+                                                          "initial": initial}, "nodes": nodes})
+
+
+def brute_force_filter(model: BayesianNetwork, rows: Sequence[Evidence | None]) -> list[dict[str, np.ndarray]]:
+    """Per tick t, the marginals of the slice's nodes given the evidence of ticks 0..t:
+    brute-force enumeration of the network unrolled over t+1 ticks
+    (:func:`bayesarb.temporal.unroll`). Shares no code with any engine."""
+    from ..temporal import unroll
+
+    out = []
+    for t in range(len(rows)):
+        hard: dict[str, Any] = {}
+        soft: dict[str, Any] = {}
+        for k, ev in enumerate(rows[: t + 1]):
+            if ev is None:
+                continue
+            hard.update({f"{n}#{k}": v for n, v in ev.hard.items()})
+            soft.update({f"{n}#{k}": v for n, v in ev.soft.items()})
+        post = brute_force_posteriors(unroll(model, t + 1), Evidence(hard=hard, soft=soft))
+        out.append({n.name: post[f"{n.name}#{t}"] for n in model.slice_nodes})
+    return out
+
+
+def _temporal_rows(model: BayesianNetwork, rng: np.random.Generator, ticks: int) -> list[Evidence | None]:
+    """Evidence per tick: soft on the observed nodes, now and then hard on a node (a
+    state of positive probability: random CPTs have no zeros), now and then none."""
+    rows: list[Evidence | None] = []
+    names = [n.name for n in model.slice_nodes]
+    for _ in range(ticks):
+        r = rng.random()
+        if r < 0.1:
+            rows.append(None)
+            continue
+        soft = {n: rng.uniform(0.05, 1.0, size=model.node(n).cardinality).tolist()
+                for n in names if n.startswith("o") and rng.random() < 0.8}
+        hard = {}
+        if r > 0.8:
+            n = str(rng.choice([x for x in names if x not in soft]))
+            hard[n] = model.node(n).states[int(rng.integers(model.node(n).cardinality))]
+        rows.append(Evidence(hard=hard, soft=soft))
+    return rows
+
+
+def check_temporal(
+    engine_factory: EngineFactory, *, seed: int = 0, n_networks: int = 3, ticks: int = 6,
+    tolerance: float = 1e-9, networks: Iterable[BayesianNetwork] = (),
+) -> float:
+    """Filter random temporal networks for ``ticks`` ticks, twice (the second after
+    ``reset()``), against :func:`brute_force_filter`; return the largest |error|.
+    Raises ``AssertionError`` naming the network, the tick and the node."""
+    rng = np.random.default_rng(seed)
+    # slices of at most 8 joint states keep the unrolled joint enumerable over 6 ticks
+    shapes = [(2, 1, 2), (1, 1, 3), (1, 2, 2)]
+    models = [random_temporal_network(rng, *shapes[i % len(shapes)], name=f"temporal{i}")
+              for i in range(n_networks)]
+    models.extend(networks)
+    worst = 0.0
+    for model in models:
+        engine = engine_factory(model)
+        rows = _temporal_rows(model, rng, ticks)
+        want = brute_force_filter(model, rows)
+        for attempt in ("first run", "after reset()"):
+            engine.reset()
+            for t, ev in enumerate(rows):
+                got = engine.posteriors(ev)
+                missing = [n.name for n in model.slice_nodes if n.name not in got]
+                assert not missing, f"temporal network '{model.name}' tick {t}: no marginal for {missing}"
+                err, node = _max_diff({k: got[k] for k in want[t]}, want[t])
+                worst = max(worst, err)
+                assert err <= tolerance, (
+                    f"temporal network '{model.name}', {attempt}, tick {t}: marginal of '{node}' differs from "
+                    f"brute-force enumeration of the unrolled network by {err:.3g} (> {tolerance:g}) with "
+                    f"{_describe(ev)}: got {np.asarray(got[node]).tolist()}, want {want[t][node].tolist()}")
+    return worst
+
+
 # -- the report -------------------------------------------------------------------------------
 
 
@@ -217,6 +324,8 @@ class EngineReport:
     max_error_polytree: float = 0.0
     max_error_loopy: float = 0.0
     max_batch_difference: float = 0.0
+    #: largest |error| of a temporal engine's filtered marginals (``None``: not temporal)
+    max_error_temporal: float | None = None
     networks: int = 0
     queries: int = 0
     checks: list[str] = field(default_factory=list)
@@ -422,4 +531,21 @@ def check_engine(
             continue
         raise AssertionError(f"engine '{report.engine}': bad evidence ({_describe(bad)}) did not raise an InputError")
     report.checks += ["impossible evidence raises", "unknown names raise"]
+
+    # Temporal networks: filtered exactly by an engine that claims it, refused otherwise.
+    claims = bool(getattr(engine, "temporal", False))
+    if claims:
+        report.max_error_temporal = check_temporal(engine_factory, seed=seed,
+                                                   tolerance=1e-9 if report.exact else tolerance)
+        report.checks.append("temporal networks filtered as the unrolled network")
+    else:
+        probe = random_temporal_network(np.random.default_rng(seed), name="temporal-probe")
+        try:
+            engine_factory(probe)
+        except InputError:
+            report.checks.append("temporal networks refused")
+        else:
+            raise AssertionError(
+                f"engine '{report.engine}' does not declare temporal = True but accepted the temporal network "
+                f"'{probe.name}': it must refuse it (an InputError) rather than answer one tick without the past")
     return report
