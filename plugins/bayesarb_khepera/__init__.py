@@ -25,9 +25,12 @@ from bayesarb.hookspecs import hookimpl
 
 from ._params import build
 from .behaviors import FollowLight, GoStraight, Reactive, TurnLeft, TurnRight
+from .motion_perception import MotionPerception, make_motion_perception
 from .motions import Still, Straight, Waypoints, Wander, make_motion
 from .perception import EVIDENCE_NODES, PROPOSITIONS, KheperaPerception, make_perception
+from .odometry import ODOMETRY_FULL_SCALE, OdometrySensor, make_odometry
 from .sensors import SENSOR_ANGLES_DEG, IRSensor, LightSensor, ir_response, make_ir, make_light
+from .yielding import BackOff, Wait, make_motion_arm
 from .truth import Situation, TruthTracker, situation, situation_states
 
 __all__ = [
@@ -63,6 +66,8 @@ __all__ = [
 def bayesarb_register_sensors(register: Any) -> None:
     register("ir", make_ir, size=8, full_scale=1023.0, description="Khepera II IR proximity, 0..1023, 50 mm")
     register("light", make_light, size=8, full_scale=1023.0, description="ambient light, 0..1023, larger = brighter")
+    register("odometry", make_odometry, size=3, full_scale=ODOMETRY_FULL_SCALE,
+             description="the robot's pose from its wheel encoders, [x, y, heading]")
 
 
 def _behavior_factory(cls: type) -> Any:
@@ -77,7 +82,7 @@ def _behavior_factory(cls: type) -> Any:
 
 @hookimpl
 def bayesarb_register_behaviors(register: Any) -> None:
-    for cls in (GoStraight, TurnLeft, TurnRight, FollowLight, Reactive):
+    for cls in (GoStraight, TurnLeft, TurnRight, FollowLight, Reactive, Wait, BackOff):
         register(cls.name, _behavior_factory(cls), description=(cls.__doc__ or "").strip().splitlines()[0])
 
 
@@ -91,6 +96,8 @@ def bayesarb_register_motions(register: Any) -> None:
 def bayesarb_register_perceptions(register: Any) -> None:
     register("khepera", make_perception, sensors="ir,light", truth=TruthTracker,
              description="IR/light to propositions and Bayesian evidence (EVIDENCE_NODES)")
+    register("khepera-motion", make_motion_perception, sensors="ir,light,odometry", truth=TruthTracker,
+             description="khepera plus motion_seen: IR sightings placed in the world by odometry")
 
 
 def make_reactive_arm(scenario: Any, host: Any) -> Any:
@@ -105,3 +112,5 @@ def make_reactive_arm(scenario: Any, host: Any) -> Any:
 def bayesarb_register_arms(register: Any) -> None:
     register("reactive", make_reactive_arm,
              description="Braitenberg avoidance plus light following, no networks")
+    register("motion", make_motion_arm,
+             description="motion-aware model: khepera-motion perception, temporal network, back_off (docs/models.md)")

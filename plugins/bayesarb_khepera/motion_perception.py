@@ -1,0 +1,189 @@
+"""The ``khepera-motion`` perception: the paper's perception plus the robot's own motion.
+
+The paper's perception (``khepera``) judges where an obstacle moves by which sectors see
+it now and a few ticks ago, in the robot's frame: when the robot turns, a static
+obstacle sweeps from sector to sector and reads as moving. This perception adds the
+``odometry`` sensor (the robot's pose from its wheel encoders) and places what the IR
+sensors see in the *world*: each sensor that sees something (reading above
+``presence_threshold``) gives a point at its inverted IR distance
+(:data:`~bayesarb_khepera.sensors.IR_TABLE_MM`) plus ``obstacle_radius`` along its
+axis — an estimate of the obstacle's centre — weighted by its reading; the weighted mean
+is moved to the world frame with the odometry pose. A static obstacle's centre stays put
+however the robot turns or drives; a moving one's moves. The least-squares slope of the
+centre over the last ``motion_window`` ticks in which it was seen is the obstacle's own
+velocity, and, turned into the robot frame, its course.
+
+It gives everything the ``khepera`` perception gives (the same parameters, unchanged
+defaults) plus soft evidence on ``motion_seen`` (:data:`MOTION_STATES`):
+
+* ``none``: no sensor sees anything;
+* ``static``: seen, and its centre holds still in the world;
+* ``crossing``: moving across the robot's heading (the lateral part dominates);
+* ``oncoming``: moving against the robot's heading;
+* ``same_way``: moving along the robot's heading.
+
+Likelihood: with ``p`` the probability that the obstacle moves (a logistic in its speed
+per tick, centred on ``moving_step``, width ``moving_step / 2``) and its course φ in the
+robot frame, ``static`` gets ``1 - p`` and the three courses share ``p`` as ``sin²φ``,
+``max(0, -cos φ)²`` and ``max(0, cos φ)²``; every state has the ``floor``. Before two
+sightings the motion is uninformative (all seen states 1, ``none`` the floor).
+"""
+
+from __future__ import annotations
+
+import math
+from collections import deque
+from collections.abc import Mapping
+from typing import Any
+
+import numpy as np
+
+from bayesarb.bayesnet import Evidence
+from bayesarb.interfaces import Percept
+
+from ._params import build, in_range
+from .perception import MAX_WINDOW, KheperaPerception
+from .sensors import IR_TABLE_MM, IR_TABLE_VALUES, KHEPERA_RADIUS, SENSOR_ANGLES_DEG
+
+__all__ = ["MOTION_STATES", "MOTION_NODE", "MotionPerception", "make_motion_perception", "ir_distance",
+           "motion_class"]
+
+MOTION_NODE = "motion_seen"
+MOTION_STATES = ("none", "static", "crossing", "oncoming", "same_way")
+
+_ANGLES = np.radians(SENSOR_ANGLES_DEG)
+_COS, _SIN = np.cos(_ANGLES), np.sin(_ANGLES)
+# the IR table inverted: value -> distance (metres); the table falls strictly
+_VALUES_UP = IR_TABLE_VALUES[::-1]
+_MM_UP = IR_TABLE_MM[::-1]
+
+
+def ir_distance(value: np.ndarray) -> np.ndarray:
+    """Distance (metres) from the sensor at which the noiseless IR response is ``value``."""
+    return np.interp(np.asarray(value, dtype=float), _VALUES_UP, _MM_UP) / 1000.0
+
+
+def motion_class(state: str) -> str:
+    """``none``, ``static`` or ``moving`` for a :data:`MOTION_STATES` state."""
+    return state if state in ("none", "static") else "moving"
+
+
+class MotionPerception(KheperaPerception):
+    """``khepera`` plus ``motion_seen`` from IR and odometry (see the module docstring).
+
+    Args (besides the ``khepera`` perception's):
+        motion_window: ticks of sightings the velocity is fitted over (default 4).
+        moving_step: metres per tick at which the obstacle is as likely moving as not
+            (default 0.002: 2 cm/s at the usual 0.1 s control step; the obstacles of the
+            shipped scenarios move 0.5 cm per tick).
+        obstacle_radius: metres from the seen surface to the centre estimate (0.035:
+            a Khepera-sized disc).
+        body_radius: where the sensors sit (default the Khepera II's 0.035 m).
+    """
+
+    name = "khepera-motion"
+    sensors = ("ir", "light", "odometry")
+
+    def __init__(self, *, motion_window: int = 4, moving_step: float = 0.002, obstacle_radius: float = 0.035,
+                 body_radius: float = KHEPERA_RADIUS, **params: Any) -> None:
+        super().__init__(**params)
+        self.motion_window = int(in_range("motion_window", motion_window, 1, MAX_WINDOW))
+        self.moving_step = float(in_range("moving_step", moving_step, 0, 1, lo_open=True))
+        self.obstacle_radius = float(in_range("obstacle_radius", obstacle_radius, 0, 1))
+        self.body_radius = float(in_range("body_radius", body_radius, 0, 1, lo_open=True))
+        self.evidence_nodes = {**self.evidence_nodes, MOTION_NODE: MOTION_STATES}
+        self._track: deque[tuple[int, float, float]] = deque(maxlen=self.motion_window + 1)
+        self._tick = 0
+        #: the last tick's estimate, for reports: (speed per tick, course in the robot frame, radians) or None
+        self.last_motion: tuple[float, float] | None = None
+
+    def reset(self) -> None:
+        super().reset()
+        self._track.clear()
+        self._tick = 0
+        self.last_motion = None
+
+    def perceive(self, readings: Mapping[str, np.ndarray], previous_behavior: str | None) -> Percept:
+        percept = super().perceive(readings, previous_behavior)
+        soft = dict(percept.evidence.soft)
+        soft[MOTION_NODE] = self.motion_likelihood(np.asarray(readings["ir"], dtype=float),
+                                                   np.asarray(readings["odometry"], dtype=float))
+        return Percept(percept.propositions, Evidence(hard=dict(percept.evidence.hard), soft=soft))
+
+    def motion_likelihood(self, ir: np.ndarray, odometry: np.ndarray) -> list[float]:
+        """The ``motion_seen`` likelihood of this tick (updates the track)."""
+        tick = self._tick
+        self._tick += 1
+        f = self.floor
+        seen = ir > self.presence_threshold
+        if not seen.any():
+            self._track.clear()
+            self.last_motion = None
+            return [1.0, f, f, f, f]
+        w = ir[seen]
+        reach = self.body_radius + ir_distance(w) + self.obstacle_radius
+        cx = float(np.dot(w, reach * _COS[seen]) / w.sum())
+        cy = float(np.dot(w, reach * _SIN[seen]) / w.sum())
+        x, y, heading = (float(v) for v in odometry)
+        c, s = math.cos(heading), math.sin(heading)
+        if self._track and tick - self._track[-1][0] > 2:
+            self._track.clear()  # lost for more than a tick: a new sighting
+        self._track.append((tick, x + c * cx - s * cy, y + s * cx + c * cy))
+        if len(self._track) < 2:
+            self.last_motion = None
+            return [f, 1.0, 1.0, 1.0, 1.0]
+        t = np.array([p[0] for p in self._track], dtype=float)
+        t -= t.mean()
+        norm = float(np.dot(t, t))
+        vx = float(np.dot(t, [p[1] for p in self._track]) / norm)
+        vy = float(np.dot(t, [p[2] for p in self._track]) / norm)
+        speed = math.hypot(vx, vy)
+        # the velocity in the robot frame
+        course = math.atan2(-s * vx + c * vy, c * vx + s * vy)
+        self.last_motion = (speed, course)
+        z = (speed - self.moving_step) / (0.5 * self.moving_step)
+        p = 1.0 / (1.0 + math.exp(-max(min(z, 50.0), -50.0)))
+        cos_c, sin_c = math.cos(course), math.sin(course)
+        return [f, f + (1.0 - p), f + p * sin_c * sin_c, f + p * max(0.0, -cos_c) ** 2,
+                f + p * max(0.0, cos_c) ** 2]
+
+
+_OWN = ("motion_window", "moving_step", "obstacle_radius", "body_radius")
+
+
+class _OwnParams:
+    """The signature ``build`` checks this perception's own parameters against."""
+
+    def __init__(self, motion_window: int = 4, moving_step: float = 0.002, obstacle_radius: float = 0.035,
+                 body_radius: float = KHEPERA_RADIUS) -> None:
+        pass
+
+
+def make_motion_perception(**params: Any) -> MotionPerception:
+    """The registered ``khepera-motion`` factory: checks parameter names and values
+    (the ``khepera`` perception's through its own factory)."""
+    import inspect
+
+    base_keys = set(inspect.signature(KheperaPerception).parameters)
+    own = {k: v for k, v in params.items() if k in _OWN}
+    base = {k: v for k, v in params.items() if k not in _OWN}
+    unknown = [k for k in base if k not in base_keys]
+    if unknown:
+        from bayesarb.errors import UnknownNameError
+
+        raise UnknownNameError("parameter of perception 'khepera-motion'", str(unknown[0]),
+                               sorted(base_keys | set(_OWN)), key_path=[str(unknown[0])])
+    build(KheperaPerception, "perception", "khepera-motion", base)
+    build(_OwnParams, "perception", "khepera-motion", own)
+    return _construct(own, base)
+
+
+def _construct(own: dict[str, Any], base: dict[str, Any]) -> MotionPerception:
+    from bayesarb.errors import InputError
+
+    try:
+        return MotionPerception(**own, **base)
+    except InputError as exc:
+        raise InputError(f"perception 'khepera-motion': {exc.problem}", key_path=exc.key_path or None) from None
+    except (TypeError, ValueError) as exc:
+        raise InputError(f"perception 'khepera-motion': {exc}") from None
