@@ -84,15 +84,24 @@ class MotionPerception(KheperaPerception):
     name = "khepera-motion"
     sensors = ("ir", "light", "odometry")
 
-    def __init__(self, *, motion_window: int = 4, moving_step: float = 0.002, obstacle_radius: float = 0.035,
-                 body_radius: float = KHEPERA_RADIUS, **params: Any) -> None:
+    def __init__(self, *, motion_window: int = 6, moving_step: float = 0.002, obstacle_radius: float = 0.035,
+                 body_radius: float = KHEPERA_RADIUS, turn_limit: float = math.pi,
+                 bearing_spread: tuple[float, float] | list[float] = (0.08, 0.25), range_sigma: float = 0.003,
+                 **params: Any) -> None:
         super().__init__(**params)
         self.motion_window = int(in_range("motion_window", motion_window, 1, MAX_WINDOW))
         self.moving_step = float(in_range("moving_step", moving_step, 0, 1, lo_open=True))
         self.obstacle_radius = float(in_range("obstacle_radius", obstacle_radius, 0, 1))
         self.body_radius = float(in_range("body_radius", body_radius, 0, 1, lo_open=True))
+        self.turn_limit = float(in_range("turn_limit", turn_limit, 0, math.pi, lo_open=True))
+        spread = [float(v) for v in bearing_spread]
+        if len(spread) != 2 or not all(0.0 <= v <= math.pi for v in spread):
+            raise ValueError(f"bearing_spread must be two angles in [0, pi] (radians), got {bearing_spread!r}")
+        self.bearing_spread = (spread[0], spread[1])
+        self.range_sigma = float(in_range("range_sigma", range_sigma, 0, 1, lo_open=True))
+        self._last_heading: float | None = None
         self.evidence_nodes = {**self.evidence_nodes, MOTION_NODE: MOTION_STATES}
-        self._track: deque[tuple[int, float, float]] = deque(maxlen=self.motion_window + 1)
+        self._track: deque[tuple[int, float, float, float, float, float]] = deque(maxlen=self.motion_window + 1)
         self._tick = 0
         #: the last tick's estimate, for reports: (speed per tick, course in the robot frame, radians) or None
         self.last_motion: tuple[float, float] | None = None
@@ -101,6 +110,7 @@ class MotionPerception(KheperaPerception):
         super().reset()
         self._track.clear()
         self._tick = 0
+        self._last_heading = None
         self.last_motion = None
 
     def perceive(self, readings: Mapping[str, np.ndarray], previous_behavior: str | None) -> Percept:
@@ -110,52 +120,94 @@ class MotionPerception(KheperaPerception):
                                                    np.asarray(readings["odometry"], dtype=float))
         return Percept(percept.propositions, Evidence(hard=dict(percept.evidence.hard), soft=soft))
 
+    def _fit(self) -> tuple[float, float, np.ndarray]:
+        """Weighted least squares for a constant velocity through the track: each
+        sighting weighs along its line of sight by the range precision and across it by
+        its spread. Returns the velocity (metres per tick) and its covariance."""
+        t0 = sum(p[0] for p in self._track) / len(self._track)
+        a = np.zeros((4, 4))
+        b = np.zeros(4)
+        inv_r = 1.0 / self.range_sigma ** 2
+        for tick, px, py, ux, uy, across in self._track:
+            t = tick - t0
+            inv_t = 1.0 / max(across, 1e-6) ** 2
+            w = inv_r * np.array([[ux * ux, ux * uy], [ux * uy, uy * uy]]) + \
+                inv_t * np.array([[uy * uy, -ux * uy], [-ux * uy, ux * ux]])
+            a[:2, :2] += w
+            a[:2, 2:] += w * t
+            a[2:, :2] += w * t
+            a[2:, 2:] += w * t * t
+            wp = w @ np.array([px, py])
+            b[:2] += wp
+            b[2:] += wp * t
+        cov = np.linalg.pinv(a)
+        theta = cov @ b
+        return float(theta[2]), float(theta[3]), cov[2:, 2:]
+
     def motion_likelihood(self, ir: np.ndarray, odometry: np.ndarray) -> list[float]:
         """The ``motion_seen`` likelihood of this tick (updates the track)."""
         tick = self._tick
         self._tick += 1
         f = self.floor
+        x, y, heading = (float(v) for v in odometry)
+        turned = 0.0 if self._last_heading is None else abs(math.remainder(heading - self._last_heading, 2 * math.pi))
+        self._last_heading = heading
         seen = ir > self.presence_threshold
         if not seen.any():
             self._track.clear()
             self.last_motion = None
             return [1.0, f, f, f, f]
+        if turned > self.turn_limit:
+            # while the robot turns, a sighting's bearing is its sensor's (eight sensors,
+            # 35-70 degrees apart) and sweeps with the robot: no evidence about motion, and
+            # the track restarts once it drives straight again
+            self._track.clear()
+            self.last_motion = None
+            return [f, 1.0, 1.0, 1.0, 1.0]
         w = ir[seen]
         reach = self.body_radius + ir_distance(w) + self.obstacle_radius
         cx = float(np.dot(w, reach * _COS[seen]) / w.sum())
         cy = float(np.dot(w, reach * _SIN[seen]) / w.sum())
-        x, y, heading = (float(v) for v in odometry)
+        # how well the sighting fixes the centre: along the line of sight to the IR
+        # distance's precision; across it, one sensor leaves it anywhere in that sensor's
+        # share of the ring
         c, s = math.cos(heading), math.sin(heading)
+        rng = math.hypot(cx, cy)
+        ux, uy = (c * cx - s * cy) / rng, (s * cx + c * cy) / rng   # the line of sight, world frame
+        across = self.bearing_spread[1 if int(seen.sum()) == 1 else 0] * rng
         if self._track and tick - self._track[-1][0] > 2:
             self._track.clear()  # lost for more than a tick: a new sighting
-        self._track.append((tick, x + c * cx - s * cy, y + s * cx + c * cy))
-        if len(self._track) < 2:
+        self._track.append((tick, x + rng * ux, y + rng * uy, ux, uy, across))
+        if len(self._track) < 3:
             self.last_motion = None
             return [f, 1.0, 1.0, 1.0, 1.0]
-        t = np.array([p[0] for p in self._track], dtype=float)
-        t -= t.mean()
-        norm = float(np.dot(t, t))
-        vx = float(np.dot(t, [p[1] for p in self._track]) / norm)
-        vy = float(np.dot(t, [p[2] for p in self._track]) / norm)
+        vx, vy, cov = self._fit()
         speed = math.hypot(vx, vy)
+        if speed > 0.0:
+            dx, dy = vx / speed, vy / speed
+            se = math.sqrt(max(dx * dx * cov[0, 0] + 2 * dx * dy * cov[0, 1] + dy * dy * cov[1, 1], 0.0))
+        else:
+            se = math.sqrt(max(cov[0, 0], cov[1, 1]))
         # the velocity in the robot frame
         course = math.atan2(-s * vx + c * vy, c * vx + s * vy)
         self.last_motion = (speed, course)
-        z = (speed - self.moving_step) / (0.5 * self.moving_step)
+        z = (speed - self.moving_step) / (0.5 * self.moving_step + se)
         p = 1.0 / (1.0 + math.exp(-max(min(z, 50.0), -50.0)))
         cos_c, sin_c = math.cos(course), math.sin(course)
         return [f, f + (1.0 - p), f + p * sin_c * sin_c, f + p * max(0.0, -cos_c) ** 2,
                 f + p * max(0.0, cos_c) ** 2]
 
 
-_OWN = ("motion_window", "moving_step", "obstacle_radius", "body_radius")
+_OWN = ("motion_window", "moving_step", "obstacle_radius", "body_radius", "turn_limit", "bearing_spread", "range_sigma")
 
 
 class _OwnParams:
     """The signature ``build`` checks this perception's own parameters against."""
 
-    def __init__(self, motion_window: int = 4, moving_step: float = 0.002, obstacle_radius: float = 0.035,
-                 body_radius: float = KHEPERA_RADIUS) -> None:
+    def __init__(self, motion_window: int = 6, moving_step: float = 0.002, obstacle_radius: float = 0.035,
+                 body_radius: float = KHEPERA_RADIUS, turn_limit: float = math.pi,
+                 bearing_spread: tuple[float, float] | list[float] = (0.08, 0.25),
+                 range_sigma: float = 0.003) -> None:
         pass
 
 

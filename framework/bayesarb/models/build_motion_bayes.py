@@ -12,7 +12,7 @@ import yaml
 
 MOTION = ["none", "static", "crossing", "oncoming", "same_way"]
 POSITION = ["left", "front_left", "front", "front_right", "right", "rear", "none"]
-YIELD = ["no", "back_off", "go"]
+YIELD = ["no", "back_off", "go", "hold"]
 
 #: P(obstacle_t | obstacle_t-1): an obstacle keeps its motion class; one that appears
 #: comes from none; a class is left mostly to none (the obstacle goes out of range)
@@ -57,7 +57,7 @@ def sensor_model() -> list[list[float]]:
 def yield_choice(motion: str, position: str) -> str:
     """What to do about the nearest obstacle (docs/models.md)."""
     if motion == "crossing" and position in ("front_left", "front", "front_right"):
-        return "back_off"   # it will pass ahead: make room rather than turn into its way
+        return "hold"       # it will pass ahead: no turn toward a side rather than the other
     if motion == "crossing" and position in ("left", "right"):
         return "go"         # it comes at the flank: drive on out of its way
     if motion == "oncoming" and position == "front":
@@ -68,7 +68,7 @@ def yield_choice(motion: str, position: str) -> str:
 def yield_cpt() -> list[list[list[float]]]:
     out = []
     for m in MOTION:
-        out.append([[0.9 if y == yield_choice(m, p) else 0.05 for y in YIELD] for p in POSITION])
+        out.append([[0.85 if y == yield_choice(m, p) else 0.05 for y in YIELD] for p in POSITION])
     return out
 
 
@@ -90,7 +90,12 @@ def build() -> dict:
         "effects": [
             {"node": "yield_to", "gate": {}, "behaviors": {"back_off": "back_off", "go": "go_straight"},
              "weight": 2},
-            {"node": "yield_to", "gate": {}, "behaviors": {"no": "back_off"}, "weight": -2},
+            {"node": "yield_to", "gate": {}, "behaviors": {"no": "back_off", "go": "back_off", "hold": "back_off"},
+             "weight": -2},
+            # holding: the paper's turn effects (+ξ to one turn) are cancelled, so the
+            # turns tie and alternate as the behavior network alone would have them
+            {"node": "yield_to", "gate": {}, "behaviors": {"hold": "turn_left"}, "weight": -1},
+            {"node": "yield_to", "gate": {}, "behaviors": {"hold": "turn_right"}, "weight": -1},
         ],
     }
 

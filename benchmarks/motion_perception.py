@@ -1,0 +1,160 @@
+"""How often the inferred motion class of the nearest obstacle is right, against the
+world's ground truth (``bayesarb_khepera.truth``), for the paper's perception and for
+``khepera-motion``.
+
+Episodes are driven by the ``motion`` arm with ``--truth`` rows; on every logged tick
+where the nearest body (moving robot or static cylinder/wall) is near enough for a
+sensor facing it to read above the presence threshold (about 36 mm), the
+same readings are given to three readers, each judging static against moving:
+
+* ``paper``: the ``khepera`` perception with the scenario's parameters and the paper's
+  network ``bayesarb:paper_bayes`` (exact engine): *moving* when any direction node
+  (``left_object`` ... ``rear_object``) has a change of sector ("front2left", ...) as its
+  most probable state — how the paper's model reads motion;
+* ``motion-raw``: the ``khepera-motion`` perception's ``motion_seen`` likelihood, its
+  largest state;
+* ``motion-filtered``: the motion model's ``obstacle`` node, filtered by the temporal
+  network ``bayesarb:motion_bayes`` over the episode.
+
+A reading of ``none`` on such a tick counts as wrong. Printed per scenario and in all:
+accuracy on the static ticks, on the moving ticks and their mean (balanced accuracy),
+with the paper's as the baseline of the ratio.
+
+Run: ``.venv/bin/python benchmarks/motion_perception.py [--episodes N] [--seed S] [--json]``.
+Seeds: episode k of a scenario uses the scenario's seed + k (``--seed`` offsets them).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from collections import Counter
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parents[1]
+SCENARIOS = ("crossing", "head_on", "head_on_slow", "same_direction_left", "same_direction_right", "paper",
+             "static_only")
+CHANGE = {"left_object": (0, 2), "right_object": (0, 2), "front_object": (0, 2), "rear_object": (0, 2)}
+
+
+def truth_class(row: dict[str, Any], sensing_range: float) -> str | None:
+    t = row.get("truth") or {}
+    bodies = [b for b in (t.get("moving"), t.get("static")) if b is not None]
+    if not bodies:
+        return None
+    near = min(bodies, key=lambda b: b["distance"])
+    if near["distance"] >= sensing_range:
+        return None
+    return "moving" if near["kind"] == "moving" else "static"
+
+
+def evaluate(name: str, episodes: int, seed_offset: int, extra: dict[str, Any] | None = None) -> dict[str, Counter]:
+    from bayesarb.arms import build_arm
+    from bayesarb.bayesnet import Evidence, load_bayesnet
+    from bayesarb.plugins import get_host
+    from bayesarb.scenario import load_scenario
+    from bayesarb_exact.engine import ExactEngine
+    from bayesarb_khepera.motion_perception import MOTION_NODE, MOTION_STATES, MotionPerception, motion_class
+    from bayesarb_khepera.perception import KheperaPerception
+    from bayesarb_khepera.sensors import IR_TABLE_MM, IR_TABLE_VALUES
+
+    scenario = load_scenario(ROOT / "scenarios" / f"{name}.yaml")
+    host = get_host()
+    ctrl = build_arm(scenario, "motion", host)
+    params = dict(scenario.controller.perception_params or {})
+    paper_net = load_bayesnet("bayesarb:paper_bayes")
+    motion_net = load_bayesnet("bayesarb:motion_bayes")
+    paper_engine, motion_engine = ExactEngine(paper_net), ExactEngine(motion_net)
+    paper_keep = set(paper_net.node_names)
+    scores = {k: Counter() for k in ("paper", "motion-raw", "motion-filtered")}
+    # the distance (m) at which the noiseless IR reading falls to the presence threshold:
+    # nearer, a sensor facing the body sees it
+    threshold = float(params.get("presence_threshold", 100.0))
+    seeing = float(np.interp(threshold, IR_TABLE_VALUES[::-1], IR_TABLE_MM[::-1])) / 1000.0
+    for k in range(episodes):
+        result = ctrl.run(int(scenario.seed) + seed_offset + k, trace=True, truth=True)
+        paper_p = KheperaPerception(**params)
+        motion_p = MotionPerception(**{**params, "behaviors": ["back_off"], **(extra or {})})
+        motion_engine.reset()
+        prev = None
+        for row in result.trace:
+            readings = {n: np.asarray(v, dtype=float) for n, v in row["readings"].items()}
+            pp = paper_p.perceive(readings, prev if prev in paper_p.reported_behaviors else None)
+            mp = motion_p.perceive(readings, prev)
+            prev = row["running"]
+            post_m = motion_engine.posteriors(Evidence(soft={MOTION_NODE: mp.evidence.soft[MOTION_NODE]}))
+            want = truth_class(row, seeing)
+            if want is None:
+                continue
+            ev = pp.evidence
+            post_p = paper_engine.posteriors(Evidence(hard={k2: v for k2, v in ev.hard.items() if k2 in paper_keep},
+                                                      soft={k2: v for k2, v in ev.soft.items() if k2 in paper_keep}))
+            moving = any(int(np.argmax(post_p[n])) in idx for n, idx in CHANGE.items())
+            present = any(int(np.argmax(post_p[n])) != 3 for n in CHANGE)
+            got = {"paper": ("moving" if moving else "static") if present else "none",
+                   "motion-raw": motion_class(MOTION_STATES[int(np.argmax(mp.evidence.soft[MOTION_NODE]))]),
+                   "motion-filtered": motion_class(MOTION_STATES[int(np.argmax(post_m["obstacle"]))])}
+            for reader, cls in got.items():
+                scores[reader][(want, cls == want)] += 1
+    return scores
+
+
+def summarise(scores: dict[str, Counter]) -> dict[str, dict[str, float | int]]:
+    out = {}
+    for reader, c in scores.items():
+        row: dict[str, float | int] = {}
+        accs = []
+        for cls in ("static", "moving"):
+            n = c[(cls, True)] + c[(cls, False)]
+            row[f"{cls}_ticks"] = n
+            row[f"{cls}_accuracy"] = c[(cls, True)] / n if n else float("nan")
+            if n:
+                accs.append(c[(cls, True)] / n)
+        row["balanced_accuracy"] = float(np.mean(accs)) if accs else float("nan")
+        out[reader] = row
+    return out
+
+
+def main() -> int:
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument("--episodes", type=int, default=10)
+    p.add_argument("--seed", type=int, default=0, help="offset added to each scenario's seed")
+    p.add_argument("--scenarios", default=",".join(SCENARIOS))
+    p.add_argument("--param", action="append", default=[], metavar="KEY=YAML",
+                   help="a khepera-motion parameter for the offline readers (repeatable)")
+    p.add_argument("--json", action="store_true")
+    args = p.parse_args()
+    import yaml
+
+    extra = {k: yaml.safe_load(v) for k, v in (item.split("=", 1) for item in args.param)}
+    total = {k: Counter() for k in ("paper", "motion-raw", "motion-filtered")}
+    report: dict[str, Any] = {"episodes": args.episodes, "seed_offset": args.seed, "scenarios": {}}
+    for name in args.scenarios.split(","):
+        scores = evaluate(name, args.episodes, args.seed, extra)
+        for k, c in scores.items():
+            total[k].update(c)
+        report["scenarios"][name] = summarise(scores)
+    report["all"] = summarise(total)
+    if args.json:
+        print(json.dumps(report, indent=2))
+        return 0
+    print(f"motion class of the nearest obstacle in IR range vs ground truth; {args.episodes} episodes per "
+          f"scenario driven by the motion arm, seeds = scenario seed + {args.seed} + k")
+    print(f"{'scenario':<22}{'reader':<17}{'static ticks':>13}{'static acc':>11}{'moving ticks':>13}"
+          f"{'moving acc':>11}{'balanced':>10}{'vs paper':>9}")
+    for name, rows in [*report["scenarios"].items(), ("ALL", report["all"])]:
+        base = rows["paper"]["balanced_accuracy"]
+        for reader, r in rows.items():
+            ratio = r["balanced_accuracy"] / base if base == base and base > 0 else float("nan")
+            print(f"{name:<22}{reader:<17}{r['static_ticks']:>13}{r['static_accuracy']:>11.3f}"
+                  f"{r['moving_ticks']:>13}{r['moving_accuracy']:>11.3f}{r['balanced_accuracy']:>10.3f}"
+                  f"{ratio:>8.2f}x")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
