@@ -87,7 +87,7 @@ class MotionPerception(KheperaPerception):
     def __init__(self, *, motion_window: int = 6, moving_step: float = 0.002, obstacle_radius: float = 0.035,
                  body_radius: float = KHEPERA_RADIUS, turn_limit: float = math.pi,
                  bearing_spread: tuple[float, float] | list[float] = (0.08, 0.25), range_sigma: float = 0.003,
-                 **params: Any) -> None:
+                 turn_spread: float = 3.0, **params: Any) -> None:
         super().__init__(**params)
         self.motion_window = int(in_range("motion_window", motion_window, 1, MAX_WINDOW))
         self.moving_step = float(in_range("moving_step", moving_step, 0, 1, lo_open=True))
@@ -99,6 +99,7 @@ class MotionPerception(KheperaPerception):
             raise ValueError(f"bearing_spread must be two angles in [0, pi] (radians), got {bearing_spread!r}")
         self.bearing_spread = (spread[0], spread[1])
         self.range_sigma = float(in_range("range_sigma", range_sigma, 0, 1, lo_open=True))
+        self.turn_spread = float(in_range("turn_spread", turn_spread, 0, 100))
         self._last_heading: float | None = None
         self.evidence_nodes = {**self.evidence_nodes, MOTION_NODE: MOTION_STATES}
         self._track: deque[tuple[int, float, float, float, float, float]] = deque(maxlen=self.motion_window + 1)
@@ -174,7 +175,9 @@ class MotionPerception(KheperaPerception):
         c, s = math.cos(heading), math.sin(heading)
         rng = math.hypot(cx, cy)
         ux, uy = (c * cx - s * cy) / rng, (s * cx + c * cy) / rng   # the line of sight, world frame
-        across = self.bearing_spread[1 if int(seen.sum()) == 1 else 0] * rng
+        # a turn sweeps the sensors over the obstacle: the bearing is as uncertain again
+        # as the angle turned over the tick
+        across = (self.bearing_spread[1 if int(seen.sum()) == 1 else 0] + self.turn_spread * turned) * rng
         if self._track and tick - self._track[-1][0] > 2:
             self._track.clear()  # lost for more than a tick: a new sighting
         self._track.append((tick, x + rng * ux, y + rng * uy, ux, uy, across))
@@ -198,7 +201,7 @@ class MotionPerception(KheperaPerception):
                 f + p * max(0.0, cos_c) ** 2]
 
 
-_OWN = ("motion_window", "moving_step", "obstacle_radius", "body_radius", "turn_limit", "bearing_spread", "range_sigma")
+_OWN = ("motion_window", "moving_step", "obstacle_radius", "body_radius", "turn_limit", "bearing_spread", "range_sigma", "turn_spread")
 
 
 class _OwnParams:
@@ -207,7 +210,7 @@ class _OwnParams:
     def __init__(self, motion_window: int = 6, moving_step: float = 0.002, obstacle_radius: float = 0.035,
                  body_radius: float = KHEPERA_RADIUS, turn_limit: float = math.pi,
                  bearing_spread: tuple[float, float] | list[float] = (0.08, 0.25),
-                 range_sigma: float = 0.003) -> None:
+                 range_sigma: float = 0.003, turn_spread: float = 3.0) -> None:
         pass
 
 

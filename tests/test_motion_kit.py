@@ -1,0 +1,173 @@
+"""The Khepera kit's motion additions: the odometry sensor, the khepera-motion perception
+(synthetic sightings with known geometry, and its accuracy against the world's ground
+truth), the back_off and wait behaviors, and the motion arm end to end."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from bayesarb.bayesnet import load_bayesnet
+from bayesarb.errors import InputError
+from bayesarb_khepera import make_motion_perception
+from bayesarb_khepera.motion_perception import MOTION_STATES, ir_distance
+from bayesarb_khepera.odometry import OdometrySensor
+from bayesarb_khepera.sensors import KHEPERA_RADIUS, SENSOR_ANGLES_DEG, ir_response
+from bayesarb_khepera.yielding import BackOff, Wait
+
+RHO = 0.035  # the obstacle radius the perception assumes
+
+
+def _reading(bearing: float, surface: float, cone_deg: float = 20.0) -> np.ndarray:
+    """IR readings of an obstacle at ``bearing`` (robot frame, radians), ``surface``
+    metres from the rim: every sensor within ``cone_deg`` of it reads it."""
+    ir = np.zeros(8)
+    for i, a in enumerate(SENSOR_ANGLES_DEG):
+        off = abs(math.degrees(math.remainder(bearing - math.radians(a), 2 * math.pi)))
+        if off <= cone_deg:
+            ir[i] = float(ir_response(surface))
+    return ir
+
+
+def _state(lik) -> str:
+    return MOTION_STATES[int(np.argmax(lik))]
+
+
+def test_ir_distance_inverts_the_response():
+    for d in (0.004, 0.012, 0.02, 0.03, 0.04):
+        assert ir_distance(ir_response(d)) == pytest.approx(d, abs=1e-9)
+
+
+def test_static_obstacle_while_driving_straight_at_it_is_static():
+    p = make_motion_perception(floor=0.05)
+    target = 0.2  # obstacle centre at x = 0.2 on the robot's line
+    states = []
+    for k in range(8):
+        x = 0.1 + 0.005 * k
+        surface = target - x - KHEPERA_RADIUS - RHO
+        lik = p.motion_likelihood(_reading(0.0, surface), np.array([x, 0.5, 0.0]))
+        states.append(_state(lik))
+    assert states[3:] == ["static"] * 5
+
+
+def test_obstacle_keeping_its_distance_ahead_while_the_robot_drives_moves_the_same_way():
+    p = make_motion_perception()
+    states = [_state(p.motion_likelihood(_reading(0.0, 0.02), np.array([0.1 + 0.01 * k, 0.5, 0.0])))
+              for k in range(8)]
+    assert states[3:] == ["same_way"] * 5
+
+
+def test_obstacle_closing_on_a_standing_robot_is_oncoming():
+    p = make_motion_perception()
+    states = [_state(p.motion_likelihood(_reading(0.0, 0.035 - 0.005 * k), np.array([0.3, 0.5, 0.0])))
+              for k in range(6)]
+    assert states[3:] == ["oncoming"] * 3
+
+
+def test_static_obstacle_seen_while_turning_on_the_spot_is_not_read_as_moving():
+    """The robot turns 0.1 rad per tick; a static obstacle sweeps across its sensors (the
+    paper's perception sees it change sector every few ticks). Its range holds, and the
+    turn widens the bearing's uncertainty, so at least two thirds of the informative ticks
+    read it static (measured: 7 of 9), and never oncoming."""
+    p = make_motion_perception()
+    states = []
+    for k in range(12):
+        heading = 0.1 * k
+        lik = p.motion_likelihood(_reading(-heading, 0.02), np.array([0.5, 0.5, heading % (2 * math.pi)]))
+        if len(set(lik[1:])) > 1:  # informative: the track is long enough for a velocity
+            states.append(_state(lik))
+    assert len(states) >= 8
+    assert states.count("static") >= 2 * len(states) / 3 and "oncoming" not in states, states
+
+
+def test_nothing_seen_is_none_and_parameters_are_checked():
+    p = make_motion_perception()
+    assert _state(p.motion_likelihood(np.zeros(8), np.array([0.5, 0.5, 0.0]))) == "none"
+    with pytest.raises(InputError, match="did you mean 'motion_window'"):
+        make_motion_perception(motion_windw=3)
+    with pytest.raises(InputError, match="moving_step"):
+        make_motion_perception(moving_step=0)
+    # the paper's parameters pass through with their meaning
+    assert make_motion_perception(near_threshold=120).near_threshold == 120.0
+
+
+def test_the_paper_perception_is_unchanged_by_the_motion_one():
+    from bayesarb.bayesnet import Evidence  # noqa: F401
+    from bayesarb_khepera.perception import KheperaPerception
+
+    base, motion = KheperaPerception(), make_motion_perception()
+    rng = np.random.default_rng(0)
+    for k in range(10):
+        ir = rng.uniform(0, 400, 8)
+        light = rng.uniform(0, 1023, 8)
+        a = base.perceive({"ir": ir, "light": light}, "go_straight")
+        b = motion.perceive({"ir": ir, "light": light, "odometry": np.array([0.5, 0.5, 0.1 * k])}, "go_straight")
+        assert a.propositions == b.propositions
+        for node, lik in a.evidence.soft.items():
+            assert np.allclose(lik, b.evidence.soft[node])
+        assert "motion_seen" in b.evidence.soft and "motion_seen" not in a.evidence.soft
+
+
+class _World:
+    def __init__(self, x, y, h):
+        from bayesarb.interfaces import Pose
+        self.robot_pose = Pose(x, y, h)
+
+
+def test_odometry_reads_the_pose_within_its_error_bound():
+    sensor = OdometrySensor(noise=0.05)
+    rng = np.random.default_rng(1)
+    for _ in range(50):
+        r = sensor.read(_World(0.3, 0.4, -0.5), rng)
+        assert abs(r[0] - 0.3) <= 0.05 * 0.01 + 1e-12 and abs(r[1] - 0.4) <= 0.05 * 0.01 + 1e-12
+        assert abs(math.remainder(r[2] - (-0.5), 2 * math.pi)) <= 0.05 * 0.02 + 1e-12
+    exact = OdometrySensor(noise=0.0).read(_World(0.3, 0.4, -0.5), rng)
+    assert exact.tolist() == pytest.approx([0.3, 0.4, 2 * math.pi - 0.5])
+
+
+def test_back_off_and_wait_commands():
+    assert (BackOff(speed=0.5).command({}, 0.1).left, BackOff(speed=0.5).command({}, 0.1).right) == (-0.05, -0.05)
+    w = Wait().command({}, 0.1)
+    assert (w.left, w.right) == (0.0, 0.0)
+
+
+def test_motion_model_is_temporal_and_keeps_the_paper_nodes():
+    motion, paper = load_bayesnet("bayesarb:motion_bayes"), load_bayesnet("bayesarb:paper_bayes")
+    assert motion.temporal is not None and motion.temporal.carried == ("obstacle",)
+    prev = motion.node("previous_behavior").states
+    assert prev[: len(paper.node("previous_behavior").states)] == paper.node("previous_behavior").states
+    assert "back_off" in prev
+    for node in paper.nodes:
+        if node.name == "previous_behavior":
+            continue
+        got = motion.node(node.name).cpt
+        if "previous_behavior" in node.parents:  # the paper's states of it: the paper's rows
+            axis = node.parents.index("previous_behavior")
+            got = np.take(got, range(node.cpt.shape[axis]), axis=axis)
+        assert np.array_equal(got, node.cpt), node.name
+
+
+def test_motion_perception_beats_the_paper_on_moving_obstacles_against_ground_truth():
+    """On ticks where a moving robot is near enough to be seen (crossing, head_on_slow;
+    3 episodes each), the filtered motion class must be right at least 15 points more
+    often than the paper model's reading of its direction nodes (measured: about 35 %
+    against 4 %, benchmarks/motion_perception.py)."""
+    import sys
+    from pathlib import Path
+
+    sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "benchmarks"))
+    try:
+        from motion_perception import evaluate, summarise
+    finally:
+        sys.path.pop(0)
+    from collections import Counter
+
+    total = {k: Counter() for k in ("paper", "motion-raw", "motion-filtered")}
+    for name in ("crossing", "head_on_slow"):
+        for k, c in evaluate(name, 3, 0).items():
+            total[k].update(c)
+    s = summarise(total)
+    assert s["paper"]["moving_ticks"] > 50
+    assert s["motion-filtered"]["moving_accuracy"] >= s["paper"]["moving_accuracy"] + 0.15, s
