@@ -78,7 +78,7 @@ def evaluate(name: str, episodes: int, seed_offset: int, extra: dict[str, Any] |
     for k in range(episodes):
         result = ctrl.run(int(scenario.seed) + seed_offset + k, trace=True, truth=True)
         paper_p = KheperaPerception(**params)
-        motion_p = MotionPerception(**{**params, "behaviors": ["back_off"], **(extra or {})})
+        motion_p = MotionPerception(**{**params, "behaviors": ["back_away"], **(extra or {})})
         motion_engine.reset()
         prev = None
         for row in result.trace:

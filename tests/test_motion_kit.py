@@ -1,6 +1,6 @@
 """The Khepera kit's motion additions: the odometry sensor, the khepera-motion perception
 (synthetic sightings with known geometry, and its accuracy against the world's ground
-truth), the back_off and wait behaviors, and the motion arm end to end."""
+truth), the back_away and wait behaviors, and the motion arm end to end."""
 
 from __future__ import annotations
 
@@ -15,7 +15,7 @@ from bayesarb_khepera import make_motion_perception
 from bayesarb_khepera.motion_perception import MOTION_STATES, ir_distance
 from bayesarb_khepera.odometry import OdometrySensor
 from bayesarb_khepera.sensors import KHEPERA_RADIUS, SENSOR_ANGLES_DEG, ir_response
-from bayesarb_khepera.yielding import BackOff, Wait
+from bayesarb_khepera.yielding import BackAway, Wait
 
 RHO = 0.035  # the obstacle radius the perception assumes
 
@@ -127,8 +127,8 @@ def test_odometry_reads_the_pose_within_its_error_bound():
     assert exact.tolist() == pytest.approx([0.3, 0.4, 2 * math.pi - 0.5])
 
 
-def test_back_off_and_wait_commands():
-    assert (BackOff(speed=0.5).command({}, 0.1).left, BackOff(speed=0.5).command({}, 0.1).right) == (-0.05, -0.05)
+def test_back_away_and_wait_commands():
+    assert (BackAway(speed=0.5).command({}, 0.1).left, BackAway(speed=0.5).command({}, 0.1).right) == (-0.05, -0.05)
     w = Wait().command({}, 0.1)
     assert (w.left, w.right) == (0.0, 0.0)
 
@@ -138,7 +138,7 @@ def test_motion_model_is_temporal_and_keeps_the_paper_nodes():
     assert motion.temporal is not None and motion.temporal.carried == ("obstacle",)
     prev = motion.node("previous_behavior").states
     assert prev[: len(paper.node("previous_behavior").states)] == paper.node("previous_behavior").states
-    assert "back_off" in prev
+    assert "back_away" in prev
     for node in paper.nodes:
         if node.name == "previous_behavior":
             continue

@@ -30,7 +30,7 @@ from .motions import Still, Straight, Waypoints, Wander, make_motion
 from .perception import EVIDENCE_NODES, PROPOSITIONS, KheperaPerception, make_perception
 from .odometry import ODOMETRY_FULL_SCALE, OdometrySensor, make_odometry
 from .sensors import SENSOR_ANGLES_DEG, IRSensor, LightSensor, ir_response, make_ir, make_light
-from .yielding import BackOff, Wait, make_motion_arm
+from .yielding import BackAway, Wait, make_motion_arm
 from .truth import Situation, TruthTracker, situation, situation_states
 
 __all__ = [
@@ -82,7 +82,7 @@ def _behavior_factory(cls: type) -> Any:
 
 @hookimpl
 def bayesarb_register_behaviors(register: Any) -> None:
-    for cls in (GoStraight, TurnLeft, TurnRight, FollowLight, Reactive, Wait, BackOff):
+    for cls in (GoStraight, TurnLeft, TurnRight, FollowLight, Reactive, Wait, BackAway):
         register(cls.name, _behavior_factory(cls), description=(cls.__doc__ or "").strip().splitlines()[0])
 
 
@@ -113,4 +113,4 @@ def bayesarb_register_arms(register: Any) -> None:
     register("reactive", make_reactive_arm,
              description="Braitenberg avoidance plus light following, no networks")
     register("motion", make_motion_arm,
-             description="motion-aware model: khepera-motion perception, temporal network, back_off (docs/models.md)")
+             description="motion-aware model: khepera-motion perception, temporal network, back_away (docs/models.md)")

@@ -1,7 +1,7 @@
-"""Behaviors for moving obstacles, which the paper's four lack: Wait and Back Off.
+"""Behaviors for moving obstacles, which the paper's four lack: Wait and Back Away.
 
 * ``wait`` stops the robot (both wheels 0): an obstacle crossing ahead passes by;
-* ``back_off`` drives straight backwards at ``speed * max_speed`` (default half speed):
+* ``back_away`` drives straight backwards at ``speed * max_speed`` (default half speed):
   it opens the gap to an obstacle crossing close ahead or coming head-on.
 
 Both run while their module is selected (their preconditions and add lists are the
@@ -21,7 +21,7 @@ from bayesarb.interfaces import Behavior, MotorCommand
 
 from ._params import in_range
 
-__all__ = ["Wait", "BackOff", "make_motion_arm", "MOTION_BAYES", "MOTION_BN"]
+__all__ = ["Wait", "BackAway", "make_motion_arm", "MOTION_BAYES", "MOTION_BN"]
 
 
 class Wait(Behavior):
@@ -36,10 +36,10 @@ class Wait(Behavior):
         return MotorCommand(0.0, 0.0)
 
 
-class BackOff(Behavior):
+class BackAway(Behavior):
     """Reverse straight: both wheels at ``-speed * max_speed`` (default half speed)."""
 
-    name = "back_off"
+    name = "back_away"
     preconditions = ("near_obstacle",)
     add = ("avoid_obstacle",)
     delete = ()
@@ -60,12 +60,12 @@ def make_motion_arm(scenario: Any, host: Any) -> Any:
     """The ``motion`` arm: the scenario with the motion-aware model — the
     ``khepera-motion`` perception (the scenario's perception parameters kept), the
     temporal network ``bayesarb:motion_bayes`` on the exact engine and the behavior
-    network ``bayesarb:motion_bn`` (the paper's plus ``back_off``)."""
+    network ``bayesarb:motion_bn`` (the paper's plus ``back_away``)."""
     from bayesarb.control import Controller
 
     ctrl = scenario.controller
     params = dict(ctrl.perception_params or {})
-    params["behaviors"] = [*params.get("behaviors", []), *(b for b in ("back_off",) if b not in params.get("behaviors", []))]
+    params["behaviors"] = [*params.get("behaviors", []), *(b for b in ("back_away",) if b not in params.get("behaviors", []))]
     variant = scenario.with_overrides(**{
         "controller.behavior_network": MOTION_BN,
         "controller.bayesian_network": MOTION_BAYES,

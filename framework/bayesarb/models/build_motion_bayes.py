@@ -12,7 +12,7 @@ import yaml
 
 MOTION = ["none", "static", "crossing", "oncoming", "same_way"]
 POSITION = ["left", "front_left", "front", "front_right", "right", "rear", "none"]
-YIELD = ["no", "back_off", "go", "hold"]
+YIELD = ["no", "back_away", "go", "hold"]
 
 #: P(obstacle_t | obstacle_t-1): an obstacle keeps its motion class; one that appears
 #: comes from none; a class is left mostly to none (the obstacle goes out of range)
@@ -61,7 +61,7 @@ def yield_choice(motion: str, position: str) -> str:
     if motion == "crossing" and position in ("left", "right"):
         return "go"         # it comes at the flank: drive on out of its way
     if motion == "oncoming" and position == "front":
-        return "back_off"   # gain time for the turn
+        return "back_away"   # gain time for the turn
     return "no"             # static, same way, behind, nothing: the paper's effects decide
 
 
@@ -77,7 +77,7 @@ def build() -> dict:
         "extends": "bayesarb:paper_bayes",
         "name": "khepera-motion",
         "description": "the paper's network plus a filtered motion class of the nearest obstacle and what to do about it",
-        "add_states": {"previous_behavior": {"back_off": "none"}},
+        "add_states": {"previous_behavior": {"back_away": "none"}},
         "temporal": {"carried": ["obstacle"], "initial": {"obstacle": [0.96, 0.01, 0.01, 0.01, 0.01]}},
         "nodes": [
             {"name": "obstacle", "states": MOTION, "parents": ["obstacle@prev"], "cpt": transition(),
@@ -88,9 +88,9 @@ def build() -> dict:
              "cpt": yield_cpt(), "description": "make room for a moving obstacle: back off, or drive on"},
         ],
         "effects": [
-            {"node": "yield_to", "gate": {}, "behaviors": {"back_off": "back_off", "go": "go_straight"},
+            {"node": "yield_to", "gate": {}, "behaviors": {"back_away": "back_away", "go": "go_straight"},
              "weight": 2},
-            {"node": "yield_to", "gate": {}, "behaviors": {"no": "back_off", "go": "back_off", "hold": "back_off"},
+            {"node": "yield_to", "gate": {}, "behaviors": {"no": "back_away", "go": "back_away", "hold": "back_away"},
              "weight": -2},
             # holding: the paper's turn effects (+ξ to one turn) are cancelled, so the
             # turns tie and alternate as the behavior network alone would have them

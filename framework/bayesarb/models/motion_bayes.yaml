@@ -3,7 +3,7 @@ extends: bayesarb:paper_bayes
 name: khepera-motion
 description: the paper's network plus a filtered motion class of the nearest obstacle and what to do about it
 add_states:
-  previous_behavior: {back_off: none}
+  previous_behavior: {back_away: none}
 temporal:
   carried: [obstacle]
   initial:
@@ -30,7 +30,7 @@ nodes:
   - [0.05, 0.08333333333333333, 0.08333333333333333, 0.08333333333333333, 0.7]
   description: the khepera-motion perception's reading of it (soft evidence)
 - name: yield_to
-  states: ['no', back_off, go, hold]
+  states: ['no', back_away, go, hold]
   parents: [obstacle, position_of_obstacles]
   cpt:
   - - [0.85, 0.05, 0.05, 0.05]
@@ -72,11 +72,11 @@ nodes:
 effects:
 - node: yield_to
   gate: {}
-  behaviors: {back_off: back_off, go: go_straight}
+  behaviors: {back_away: back_away, go: go_straight}
   weight: 2
 - node: yield_to
   gate: {}
-  behaviors: {'no': back_off, go: back_off, hold: back_off}
+  behaviors: {'no': back_away, go: back_away, hold: back_away}
   weight: -2
 - node: yield_to
   gate: {}
