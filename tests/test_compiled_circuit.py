@@ -107,6 +107,10 @@ def test_shipped_networks_are_found():
 def test_compiled_equals_junction_tree_on_shipped_networks(path):
     model = load_bayesnet(path)
     compiled, tree = ExactEngine(model), ExactEngine(model, compiled=False)
+    if model.temporal is not None:
+        # a temporal network's tick is one static query on its slice (virtual nodes
+        # included): compare those, the filter's state aside (tests/test_temporal.py)
+        compiled.posteriors, tree.posteriors = compiled._static_posteriors, tree._static_posteriors
     rng = np.random.default_rng(len(model))
     roots = [n.name for n in model.nodes if not n.parents]
     others = [n.name for n in model.nodes if n.parents]
@@ -137,7 +141,7 @@ def test_compiled_equals_junction_tree_on_shipped_networks(path):
                 possible.append(r)
             except ImpossibleEvidenceError:
                 pass
-        if possible:
+        if possible and model.temporal is None:  # a temporal network has no batches
             want_b = tree.posteriors_batch(model.batch(possible))
             got_b = compiled.posteriors_batch(model.batch(possible))
             for name in model.node_names:
