@@ -5,6 +5,7 @@ truth), the back_away and wait behaviors, and the motion arm end to end."""
 from __future__ import annotations
 
 import math
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -171,3 +172,20 @@ def test_motion_perception_beats_the_paper_on_moving_obstacles_against_ground_tr
     s = summarise(total)
     assert s["paper"]["moving_ticks"] > 50
     assert s["motion-filtered"]["moving_accuracy"] >= s["paper"]["moving_accuracy"] + 0.15, s
+
+
+FAMILIES = sorted((Path(__file__).resolve().parents[1] / "scenarios" / "families").glob("*.yaml"))
+
+
+@pytest.mark.parametrize("path", FAMILIES, ids=lambda p: p.stem)
+def test_scenario_families_build_every_arm_and_draw_new_layouts(path):
+    from bayesarb.arms import build_arm
+    from bayesarb.plugins import get_host
+    from bayesarb.scenario import load_scenario, sample_layout
+
+    scenario = load_scenario(path)
+    host = get_host()
+    for arm in ("baseline", "proposed", "motion"):
+        build_arm(scenario, arm, host)
+    a, b = sample_layout(scenario, 1), sample_layout(scenario, 2)
+    assert a != b  # a family: each seed draws its own starts (and cylinders)
