@@ -387,6 +387,8 @@ class Episode:
         if c.network is not None:
             c.network.reset()
         c.perception.reset()
+        if c.engine is not None:
+            c.engine.reset()  # a temporal network's filter starts the episode afresh
         for behavior in c.behaviors.values():
             behavior.reset()
         self.rng = np.random.default_rng(np.random.SeedSequence([seed, 1]))

@@ -1,0 +1,244 @@
+"""The ``khepera-motion`` perception: the paper's perception plus the robot's own motion.
+
+The paper's perception (``khepera``) judges where an obstacle moves by which sectors see
+it now and a few ticks ago, in the robot's frame: when the robot turns, a static
+obstacle sweeps from sector to sector and reads as moving. This perception adds the
+``odometry`` sensor (the robot's pose from its wheel encoders) and places what the IR
+sensors see in the *world*: each sensor that sees something (reading above
+``presence_threshold``) gives a point at its inverted IR distance
+(:data:`~bayesarb_khepera.sensors.IR_TABLE_MM`) plus ``obstacle_radius`` along its
+axis — an estimate of the obstacle's centre — weighted by its reading; the weighted mean
+is moved to the world frame with the odometry pose. A static obstacle's centre stays put
+however the robot turns or drives; a moving one's moves. The least-squares slope of the
+centre over the last ``motion_window`` ticks in which it was seen is the obstacle's own
+velocity, and, turned into the robot frame, its course.
+
+It gives everything the ``khepera`` perception gives (the same parameters, unchanged
+defaults) plus soft evidence on ``motion_seen`` (:data:`MOTION_STATES`):
+
+* ``none``: no sensor sees anything;
+* ``static``: seen, and its centre holds still in the world;
+* ``crossing``: moving across the robot's heading (the lateral part dominates);
+* ``oncoming``: moving against the robot's heading;
+* ``same_way``: moving along the robot's heading.
+
+Likelihood: with ``p`` the probability that the obstacle moves (a logistic in its speed
+per tick, centred on ``moving_step``, width ``moving_step / 2``) and its course φ in the
+robot frame, ``static`` gets ``1 - p`` and the three courses share ``p`` as ``sin²φ``,
+``max(0, -cos φ)²`` and ``max(0, cos φ)²``; every state has the ``floor``. Before two
+sightings the motion is uninformative (all seen states 1, ``none`` the floor).
+"""
+
+from __future__ import annotations
+
+import math
+from collections import deque
+from collections.abc import Mapping
+from typing import Any
+
+import numpy as np
+
+from bayesarb.bayesnet import Evidence
+from bayesarb.interfaces import Percept
+
+from ._params import build, in_range
+from .perception import MAX_WINDOW, KheperaPerception
+from .sensors import IR_TABLE_MM, IR_TABLE_VALUES, KHEPERA_RADIUS, SENSOR_ANGLES_DEG
+
+__all__ = ["MOTION_STATES", "MOTION_NODE", "MotionPerception", "make_motion_perception", "ir_distance",
+           "motion_class"]
+
+MOTION_NODE = "motion_seen"
+MOTION_STATES = ("none", "static", "crossing", "oncoming", "same_way")
+
+_ANGLES = np.radians(SENSOR_ANGLES_DEG)
+_COS, _SIN = np.cos(_ANGLES), np.sin(_ANGLES)
+# the IR table inverted: value -> distance (metres); the table falls strictly
+_VALUES_UP = IR_TABLE_VALUES[::-1]
+_MM_UP = IR_TABLE_MM[::-1]
+
+
+def ir_distance(value: np.ndarray) -> np.ndarray:
+    """Distance (metres) from the sensor at which the noiseless IR response is ``value``."""
+    return np.interp(np.asarray(value, dtype=float), _VALUES_UP, _MM_UP) / 1000.0
+
+
+def motion_class(state: str) -> str:
+    """``none``, ``static`` or ``moving`` for a :data:`MOTION_STATES` state."""
+    return state if state in ("none", "static") else "moving"
+
+
+class MotionPerception(KheperaPerception):
+    """``khepera`` plus ``motion_seen`` from IR and odometry (see the module docstring).
+
+    Args (besides the ``khepera`` perception's):
+        motion_window: ticks of sightings the velocity is fitted over (default 4).
+        moving_step: metres per tick at which the obstacle is as likely moving as not
+            (default 0.002: 2 cm/s at the usual 0.1 s control step; the obstacles of the
+            shipped scenarios move 0.5 cm per tick).
+        obstacle_radius: metres from the seen surface to the centre estimate (0.035:
+            a Khepera-sized disc).
+        body_radius: where the sensors sit (default the Khepera II's 0.035 m).
+    """
+
+    name = "khepera-motion"
+    sensors = ("ir", "light", "odometry")
+
+    def __init__(self, *, motion_window: int = 6, moving_step: float = 0.002, obstacle_radius: float = 0.035,
+                 body_radius: float = KHEPERA_RADIUS, turn_limit: float = math.pi,
+                 bearing_spread: tuple[float, float] | list[float] = (0.08, 0.25), range_sigma: float = 0.003,
+                 turn_spread: float = 3.0, **params: Any) -> None:
+        super().__init__(**params)
+        self.motion_window = int(in_range("motion_window", motion_window, 1, MAX_WINDOW))
+        self.moving_step = float(in_range("moving_step", moving_step, 0, 1, lo_open=True))
+        self.obstacle_radius = float(in_range("obstacle_radius", obstacle_radius, 0, 1))
+        self.body_radius = float(in_range("body_radius", body_radius, 0, 1, lo_open=True))
+        self.turn_limit = float(in_range("turn_limit", turn_limit, 0, math.pi, lo_open=True))
+        spread = [float(v) for v in bearing_spread]
+        if len(spread) != 2 or not all(0.0 <= v <= math.pi for v in spread):
+            raise ValueError(f"bearing_spread must be two angles in [0, pi] (radians), got {bearing_spread!r}")
+        self.bearing_spread = (spread[0], spread[1])
+        self.range_sigma = float(in_range("range_sigma", range_sigma, 0, 1, lo_open=True))
+        self.turn_spread = float(in_range("turn_spread", turn_spread, 0, 100))
+        self._last_heading: float | None = None
+        self.evidence_nodes = {**self.evidence_nodes, MOTION_NODE: MOTION_STATES}
+        self._track: deque[tuple[int, float, float, float, float, float]] = deque(maxlen=self.motion_window + 1)
+        self._tick = 0
+        #: the last tick's estimate, for reports: (speed per tick, course in the robot frame, radians) or None
+        self.last_motion: tuple[float, float] | None = None
+
+    def reset(self) -> None:
+        super().reset()
+        self._track.clear()
+        self._tick = 0
+        self._last_heading = None
+        self.last_motion = None
+
+    def perceive(self, readings: Mapping[str, np.ndarray], previous_behavior: str | None) -> Percept:
+        percept = super().perceive(readings, previous_behavior)
+        soft = dict(percept.evidence.soft)
+        soft[MOTION_NODE] = self.motion_likelihood(np.asarray(readings["ir"], dtype=float),
+                                                   np.asarray(readings["odometry"], dtype=float))
+        return Percept(percept.propositions, Evidence(hard=dict(percept.evidence.hard), soft=soft))
+
+    def _fit(self) -> tuple[float, float, np.ndarray]:
+        """Weighted least squares for a constant velocity through the track: each
+        sighting weighs along its line of sight by the range precision and across it by
+        its spread. Returns the velocity (metres per tick) and its covariance."""
+        t0 = sum(p[0] for p in self._track) / len(self._track)
+        a = np.zeros((4, 4))
+        b = np.zeros(4)
+        inv_r = 1.0 / self.range_sigma ** 2
+        for tick, px, py, ux, uy, across in self._track:
+            t = tick - t0
+            inv_t = 1.0 / max(across, 1e-6) ** 2
+            w = inv_r * np.array([[ux * ux, ux * uy], [ux * uy, uy * uy]]) + \
+                inv_t * np.array([[uy * uy, -ux * uy], [-ux * uy, ux * ux]])
+            a[:2, :2] += w
+            a[:2, 2:] += w * t
+            a[2:, :2] += w * t
+            a[2:, 2:] += w * t * t
+            wp = w @ np.array([px, py])
+            b[:2] += wp
+            b[2:] += wp * t
+        cov = np.linalg.pinv(a)
+        theta = cov @ b
+        return float(theta[2]), float(theta[3]), cov[2:, 2:]
+
+    def motion_likelihood(self, ir: np.ndarray, odometry: np.ndarray) -> list[float]:
+        """The ``motion_seen`` likelihood of this tick (updates the track)."""
+        tick = self._tick
+        self._tick += 1
+        f = self.floor
+        x, y, heading = (float(v) for v in odometry)
+        turned = 0.0 if self._last_heading is None else abs(math.remainder(heading - self._last_heading, 2 * math.pi))
+        self._last_heading = heading
+        seen = ir > self.presence_threshold
+        if not seen.any():
+            self._track.clear()
+            self.last_motion = None
+            return [1.0, f, f, f, f]
+        if turned > self.turn_limit:
+            # while the robot turns, a sighting's bearing is its sensor's (eight sensors,
+            # 35-70 degrees apart) and sweeps with the robot: no evidence about motion, and
+            # the track restarts once it drives straight again
+            self._track.clear()
+            self.last_motion = None
+            return [f, 1.0, 1.0, 1.0, 1.0]
+        w = ir[seen]
+        reach = self.body_radius + ir_distance(w) + self.obstacle_radius
+        cx = float(np.dot(w, reach * _COS[seen]) / w.sum())
+        cy = float(np.dot(w, reach * _SIN[seen]) / w.sum())
+        # how well the sighting fixes the centre: along the line of sight to the IR
+        # distance's precision; across it, one sensor leaves it anywhere in that sensor's
+        # share of the ring
+        c, s = math.cos(heading), math.sin(heading)
+        rng = math.hypot(cx, cy)
+        ux, uy = (c * cx - s * cy) / rng, (s * cx + c * cy) / rng   # the line of sight, world frame
+        # a turn sweeps the sensors over the obstacle: the bearing is as uncertain again
+        # as the angle turned over the tick
+        across = (self.bearing_spread[1 if int(seen.sum()) == 1 else 0] + self.turn_spread * turned) * rng
+        if self._track and tick - self._track[-1][0] > 2:
+            self._track.clear()  # lost for more than a tick: a new sighting
+        self._track.append((tick, x + rng * ux, y + rng * uy, ux, uy, across))
+        if len(self._track) < 3:
+            self.last_motion = None
+            return [f, 1.0, 1.0, 1.0, 1.0]
+        vx, vy, cov = self._fit()
+        speed = math.hypot(vx, vy)
+        if speed > 0.0:
+            dx, dy = vx / speed, vy / speed
+            se = math.sqrt(max(dx * dx * cov[0, 0] + 2 * dx * dy * cov[0, 1] + dy * dy * cov[1, 1], 0.0))
+        else:
+            se = math.sqrt(max(cov[0, 0], cov[1, 1]))
+        # the velocity in the robot frame
+        course = math.atan2(-s * vx + c * vy, c * vx + s * vy)
+        self.last_motion = (speed, course)
+        z = (speed - self.moving_step) / (0.5 * self.moving_step + se)
+        p = 1.0 / (1.0 + math.exp(-max(min(z, 50.0), -50.0)))
+        cos_c, sin_c = math.cos(course), math.sin(course)
+        return [f, f + (1.0 - p), f + p * sin_c * sin_c, f + p * max(0.0, -cos_c) ** 2,
+                f + p * max(0.0, cos_c) ** 2]
+
+
+_OWN = ("motion_window", "moving_step", "obstacle_radius", "body_radius", "turn_limit", "bearing_spread", "range_sigma", "turn_spread")
+
+
+class _OwnParams:
+    """The signature ``build`` checks this perception's own parameters against."""
+
+    def __init__(self, motion_window: int = 6, moving_step: float = 0.002, obstacle_radius: float = 0.035,
+                 body_radius: float = KHEPERA_RADIUS, turn_limit: float = math.pi,
+                 bearing_spread: tuple[float, float] | list[float] = (0.08, 0.25),
+                 range_sigma: float = 0.003, turn_spread: float = 3.0) -> None:
+        pass
+
+
+def make_motion_perception(**params: Any) -> MotionPerception:
+    """The registered ``khepera-motion`` factory: checks parameter names and values
+    (the ``khepera`` perception's through its own factory)."""
+    import inspect
+
+    base_keys = set(inspect.signature(KheperaPerception).parameters)
+    own = {k: v for k, v in params.items() if k in _OWN}
+    base = {k: v for k, v in params.items() if k not in _OWN}
+    unknown = [k for k in base if k not in base_keys]
+    if unknown:
+        from bayesarb.errors import UnknownNameError
+
+        raise UnknownNameError("parameter of perception 'khepera-motion'", str(unknown[0]),
+                               sorted(base_keys | set(_OWN)), key_path=[str(unknown[0])])
+    build(KheperaPerception, "perception", "khepera-motion", base)
+    build(_OwnParams, "perception", "khepera-motion", own)
+    return _construct(own, base)
+
+
+def _construct(own: dict[str, Any], base: dict[str, Any]) -> MotionPerception:
+    from bayesarb.errors import InputError
+
+    try:
+        return MotionPerception(**own, **base)
+    except InputError as exc:
+        raise InputError(f"perception 'khepera-motion': {exc.problem}", key_path=exc.key_path or None) from None
+    except (TypeError, ValueError) as exc:
+        raise InputError(f"perception 'khepera-motion': {exc}") from None
