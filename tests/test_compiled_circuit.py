@@ -157,17 +157,82 @@ def test_the_controller_pattern_is_compiled_and_cached():
         ev = Evidence(hard={"previous_behavior": states[t % len(states)]},
                       soft={n: rng.uniform(0.05, 1, model.node(n).cardinality).tolist() for n in soft_nodes})
         got = engine.posteriors(ev)
-        # each state of previous_behavior: first the junction tree, then its circuit tables
-        # (the first state's are built with the circuit)
-        assert engine.metadata["path"] == (COMPILED if t >= len(states) or t == 0 else JUNCTION_TREE)
+        # the objects are independent of the rest (their children have no evidence below
+        # them) and previous_behavior only selects slices: every query, including the
+        # first of each hard state, is compiled
+        assert engine.metadata["path"] == COMPILED
         want = off.posteriors(ev)  # the joint table would have 36 million entries
         for name in model.node_names:
             np.testing.assert_allclose(got[name], want[name], atol=TOL, rtol=0)
     assert engine.cached_plans == 1
     plan = engine.plan_for(ev)
-    assert plan.info["compiled"] and plan.info["circuit"]["cliques"] >= 1
-    assert len(plan.circuit._bound) == len(states)  # one set of tables per observed state
+    assert plan.info["compiled"]
+    info = plan.info["circuit"]
+    # the four objects in closed form; distance0..7, position and distance_of_obstacles
+    # in the core circuit; left_turn, right_turn and go_ahead read downward
+    assert (info["closed_form_roots"], info["core_nodes"], info["downward_nodes"]) == (4, 10, 3)
+    assert info["cliques"] >= 1
     assert off.metadata["path"] == JUNCTION_TREE and off.metadata["compiled"] is False
+
+
+def _root_evidence(model: BayesianNetwork, rng: np.random.Generator) -> tuple[list[str], list[str]]:
+    roots = [n.name for n in model.nodes if not n.parents]
+    picked = [r for r in roots if rng.random() < 0.8] or roots[:1]
+    hard = [r for r in picked[1:] if rng.random() < 0.4]
+    return hard, [r for r in picked if r not in hard]
+
+
+@settings(max_examples=50)
+@given(networks, st.integers(0, 2**31), st.integers(1, 30), st.sampled_from([0.0, 0.3]))
+def test_factored_path_matches_brute_force(net, ev_seed, n_rows, soft_zeros):
+    """Evidence on roots (the control loop's kind): independent roots in closed form, the
+    other nodes read downward, hard states mixed within one batch."""
+    _, model = net
+    engine = ExactEngine(model)
+    rng = np.random.default_rng(ev_seed)
+    hard_nodes, soft_nodes = _root_evidence(model, rng)
+    rows = []
+    for _ in range(n_rows):
+        hard = {k: model.node(k).states[int(rng.integers(model.node(k).cardinality))] for k in hard_nodes}
+        soft = {}
+        for k in soft_nodes:
+            v = rng.random(model.node(k).cardinality) + 0.01
+            v[rng.random(v.size) < soft_zeros] = 0.0
+            if not v.any():
+                v[0] = 1.0
+            soft[k] = v.tolist()
+        rows.append(Evidence(hard=hard, soft=soft))
+    truths = [brute_force(model, dict(r.hard), dict(r.soft)) for r in rows]
+    for r, (truth, z) in zip(rows[:3], truths):
+        _check(engine, model, dict(r.hard), dict(r.soft))
+    if any(z == 0.0 for _, z in truths):
+        with pytest.raises(ImpossibleEvidenceError):
+            engine.posteriors_batch(model.batch(rows))
+        return
+    out = engine.posteriors_batch(model.batch(rows))
+    for i, (truth, _) in enumerate(truths):
+        for name in model.node_names:
+            np.testing.assert_allclose(out[name][i], truth[name], atol=TOL, rtol=0, err_msg=f"row {i} {name}")
+
+
+def test_factored_path_is_taken_and_refused_where_it_must_be():
+    from bayesarb_exact._factored import Factored
+
+    paper = load_bayesnet(ROOT / "framework" / "bayesarb" / "models" / "paper_bayes.yaml")
+    engine = ExactEngine(paper)
+    roots = [n.name for n in paper.nodes if not n.parents and not n.name.startswith("distance")]
+    plan = engine.plan(roots, [f"distance{i}" for i in range(8)])
+    assert isinstance(plan.circuit, Factored)
+    assert plan.info["circuit"]["core_nodes"] == 0  # every evidence node is an independent root
+    # a hard-evidence node with a parent that is not observed: the plain circuit
+    plan = engine.plan(["position_of_obstacles"], ["distance0"])
+    assert plan.circuit is not None and not isinstance(plan.circuit, Factored)
+    # sprinkler, soft evidence on cloudy: sprinkler and rain share cloudy, so wet_grass
+    # cannot be read from their marginals
+    sprinkler = load_bayesnet(ROOT / "scenarios" / "examples" / "sprinkler.yaml")
+    plan = ExactEngine(sprinkler).plan([], ["cloudy"])
+    assert plan.circuit is not None and not isinstance(plan.circuit, Factored)
+    _check(ExactEngine(sprinkler), sprinkler, {}, {"cloudy": [0.9, 0.3]})
 
 
 def test_size_limit_and_hard_only_patterns_use_the_junction_tree():

@@ -32,6 +32,7 @@ from bayesarb.errors import EvidenceError, ImpossibleEvidenceError, InputError, 
 from bayesarb.interfaces import InferenceEngine
 
 from ._circuit import Circuit, TooLarge, compile_circuit
+from ._factored import Factored, NotFactored, compile_factored
 from ._junction import Program, Structure, build_structure, compile_program
 
 __all__ = ["ExactEngine", "Plan", "TINY", "COMPILED", "JUNCTION_TREE"]
@@ -117,15 +118,21 @@ class Plan:
         self.program = compile_program(st, self.hard_vars + self.soft_vars)
         #: the compiled circuit of this pattern, or ``None`` (then the junction tree
         #: answers every query); ``why_not`` says why there is none
-        self.circuit: Circuit | None = None
+        self.circuit: Circuit | Factored | None = None
         self.why_not = "disabled (compiled=False)"
         if engine.compiled:
-            try:
-                self.circuit = compile_circuit(engine.circuit_structures(), self.hard_vars + self.soft_vars,
-                                               engine.circuit_limit, self.hard_vars)
+            try:  # independent parts in closed form, the rest in one core circuit
+                self.circuit = compile_factored(model, engine.circuit_structures, self.hard_vars,
+                                                self.soft_vars, engine.circuit_limit)
                 self.why_not = ""
-            except TooLarge as exc:
-                self.why_not = str(exc)
+            except (NotFactored, TooLarge):
+                try:
+                    self.circuit = compile_circuit(engine.circuit_structures(), self.hard_vars + self.soft_vars,
+                                                   engine.circuit_limit, self.hard_vars)
+                    self.why_not = ""
+                except TooLarge as exc:
+                    self.why_not = str(exc)
+        self._factored = isinstance(self.circuit, Factored)
         #: which path answered the last query
         self.last_path = COMPILED if self.circuit is not None else JUNCTION_TREE
         self.compiled = []
@@ -212,7 +219,14 @@ class Plan:
     # -- single query --------------------------------------------------------------
     def single(self, hard: Mapping[str, Any], soft: Mapping[str, Any]) -> dict[str, np.ndarray]:
         lam, states = self._single_buffer(hard, soft)
-        tables = None if self.circuit is None else self.circuit.ready(states)
+        if self._factored:
+            q, f = self.circuit.evaluate(lam, states)  # type: ignore[union-attr]
+            if f > TINY:
+                self.last_path = COMPILED
+                return {name: (q if mine else lam)[a:b] for name, mine, a, b in self._circuit_rows}
+            tables = None
+        else:
+            tables = None if self.circuit is None else self.circuit.ready(states)
         if tables is not None:
             q = self._evaluate(lam, tables)
             if q is not None:
@@ -330,6 +344,15 @@ class Plan:
         ``None`` sends the batch to the junction tree: some row's P(evidence) is below
         :data:`TINY`, or the rows have more than one state tuple per :data:`GROUP_ROWS`."""
         assert self.circuit is not None
+        if isinstance(self.circuit, Factored):  # mixed hard states in one pass: no groups
+            out = np.empty((self.circuit.n_rows, n))
+            for lo in range(0, n, CIRCUIT_CHUNK):
+                hi = min(n, lo + CIRCUIT_CHUNK)
+                q, f = self.circuit.evaluate(np.ascontiguousarray(lam[:, lo:hi]), [s[lo:hi] for s in states])
+                if not f.min() > TINY:
+                    return None
+                out[:, lo:hi] = q
+            return out
         bind = self.circuit.bind
         if not states:
             groups = [((), None)]
@@ -479,18 +502,24 @@ class ExactEngine(InferenceEngine):
         self._plans: dict[tuple[frozenset[str], frozenset[str]], Plan] = {}
         self._alias: dict[tuple[tuple[str, ...], tuple[str, ...]], Plan] = {}
 
-    def circuit_structures(self) -> list[Structure]:
-        """The junction trees compiled circuits are built on (the engine's own, and its
-        model's at the larger merge limits of :data:`CIRCUIT_MERGES`), built once."""
+    def circuit_structures(self, model: BayesianNetwork | None = None) -> list[Structure]:
+        """The junction trees compiled circuits are built on: the engine's own, and its
+        model's at the larger merge limits of :data:`CIRCUIT_MERGES` (built once); for
+        another ``model`` (a core sub-network) those of that model."""
+        if model is not None and model is not self.model:
+            return self._trees_of(model)
         if self._trees is None:
-            trees = [self.structure]
-            for limit in CIRCUIT_MERGES:
-                if limit > self.merge_limit:
-                    tree = build_structure(self.model, limit, self.max_clique)
-                    if all(tree.cliques != t.cliques for t in trees):
-                        trees.append(tree)
-            self._trees = trees
+            self._trees = self._trees_of(self.model, self.structure)
         return self._trees
+
+    def _trees_of(self, model: BayesianNetwork, own: Structure | None = None) -> list[Structure]:
+        trees = [own if own is not None else build_structure(model, self.merge_limit, self.max_clique)]
+        for limit in CIRCUIT_MERGES:
+            if limit > self.merge_limit:
+                tree = build_structure(model, limit, self.max_clique)
+                if all(tree.cliques != t.cliques for t in trees):
+                    trees.append(tree)
+        return trees
 
     # -- plans ---------------------------------------------------------------------
     def plan(self, hard: Sequence[str] = (), soft: Sequence[str] = ()) -> Plan:

@@ -1,0 +1,335 @@
+"""The compiled path's outer structure: split the network polynomial of one evidence
+pattern into independent factors, so the circuit only covers the part of the network
+where evidence actually interacts.
+
+Let ``R`` be the evidence nodes and their ancestors. Every other node is *barren*: its
+CPT sums to one in the network polynomial, so it does not change P(evidence) or any
+posterior in ``R`` (barren-node pruning). Conditioning on hard evidence cuts the hard
+nodes out of ``R``'s moral graph; what is left falls into connected components, which
+are independent given the evidence, so f = P(evidence) is the product of one factor per
+component (and of the hard nodes' own CPT entries):
+
+* a component that is one root ``r`` with soft evidence contributes ``λ_r · p_r`` and its
+  posterior is ``λ_r ∘ p_r`` normalised (no circuit at all);
+* every other component goes into one compiled circuit (:mod:`._circuit`) on the
+  sub-network of those components (its *core*), which returns their marginals;
+* a barren node's posterior is then read *downward*, in topological order, from its
+  parents' posteriors: ``P(v | e) = Σ_pa P(v | pa) Π_p P(p | e)``. That product is exact
+  when the parents depend on disjoint sources (components, and barren nodes themselves),
+  which the compiler checks; a hard-evidence parent selects its slice of the CPT.
+
+A pattern this does not fit (a hard-evidence node with a non-hard parent or a non-barren
+child, a barren node whose parents share a source, no soft evidence) raises
+:class:`NotFactored`, and the plain circuit answers it.
+
+Arrays are batch-last like the circuit's: ``(rows,)`` for one query, ``(rows, n)`` for n.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Sequence
+from typing import Any
+
+import numpy as np
+
+from bayesarb.bayesnet import BayesianNetwork
+
+from ._circuit import Circuit, TooLarge, compile_circuit
+from ._junction import Structure
+
+__all__ = ["Factored", "NotFactored", "compile_factored"]
+
+
+#: Divisors are at least this (a P(evidence) this small goes to the junction tree anyway).
+_FLOOR = 1e-300
+
+
+class NotFactored(Exception):
+    """The pattern does not split; the plain circuit answers it."""
+
+
+class _Step:
+    """One barren node read downward from its parents' posteriors."""
+
+    def __init__(self, rows: tuple[int, int], parents: list[tuple[int, int]], table: np.ndarray,
+                 hard: list[tuple[int, int]]) -> None:
+        self.rows = rows  # the node's rows in the output buffer
+        self.parents = parents  # non-hard parents' rows, in the table's order
+        self.k_index = _kron_index(parents)  # gather rows for their Kronecker product (one query)
+        self.table = table  # (hard tuples, parents' joint states, k)
+        self.hard = hard  # (position in the plan's hard states, stride)
+        self.table_t = np.ascontiguousarray(table[0].T) if not hard else None  # (k, joint) for batches
+
+
+def _rows_or_slice(rows: np.ndarray) -> Any:
+    """Rows to gather, as a slice (a view, no copy) when they are consecutive."""
+    if rows.size and np.array_equal(rows, np.arange(rows[0], rows[0] + rows.size)):
+        return slice(int(rows[0]), int(rows[0]) + rows.size)
+    return rows
+
+
+def _kron_index(parents: list[tuple[int, int]]) -> np.ndarray | None:
+    if len(parents) < 2:
+        return None
+    cards = [b - a for a, b in parents]
+    grid = np.indices(cards).reshape(len(cards), -1)
+    return np.ascontiguousarray(np.stack([a + grid[j] for j, (a, _) in enumerate(parents)]))
+
+
+class Factored:
+    """The compiled plan of one evidence pattern: closed-form roots, one core circuit,
+    and the downward reads of the barren nodes (built by :func:`compile_factored`)."""
+
+    normalised = True
+
+    def __init__(self) -> None:
+        self.n_rows = 0
+        self.node_rows: list[tuple[int, int, int]] = []  # (node id, first row, end row)
+        self.lam_rows: list[tuple[int, int, int]] = []
+        # closed-form roots: λ rows gathered, their priors, segment starts, output rows
+        self.root_lam: Any = None  # rows (or a slice) of the λ buffer
+        self.root_prior = np.zeros(0)
+        self.root_starts = np.zeros(0, dtype=np.intp)
+        self.root_repeat = np.zeros(0, dtype=np.intp)
+        self.root_out: slice = slice(0, 0)
+        self.core: Circuit | None = None
+        # constant posteriors (barren nodes that depend on no evidence)
+        self.const_out: slice = slice(0, 0)
+        self.const_val = np.zeros(0)
+        self.const_col = np.zeros((0, 1))
+        self.core_lam: Any = None
+        self.core_src = np.zeros(0, dtype=np.intp)  # rows of the core's output
+        self.core_out: slice = slice(0, 0)
+        self.core_tables: list[Any] | None = None
+        # hard nodes' own CPT entries, each (flat CPT, [(position, stride)])
+        self.hard_terms: list[tuple[np.ndarray, list[tuple[int, int]]]] = []
+        self.steps: list[_Step] = []
+        self.info: dict[str, Any] = {}
+
+    def evaluate(self, lam: np.ndarray, states: Sequence[Any]) -> tuple[np.ndarray, Any]:
+        """Posteriors ``(n_rows, ...)`` (already normalised) and f = P(evidence) for the λ
+        buffer ``lam`` and the hard-evidence state indices ``states`` (ints for one
+        query, int arrays for a batch)."""
+        tail = lam.shape[1:]
+        out = np.empty((self.n_rows,) + tail)
+        f: Any = 1.0
+        if self.const_val.size:
+            out[self.const_out] = self.const_col if tail else self.const_val
+        if self.root_lam is not None:
+            x = lam[self.root_lam] * self.root_prior.reshape((-1,) + (1,) * len(tail))
+            sums = np.add.reduceat(x, self.root_starts, axis=0)
+            np.divide(x, np.repeat(np.maximum(sums, _FLOOR), self.root_repeat, axis=0), out=out[self.root_out])
+            f = sums.prod(axis=0)
+        if self.core is not None:
+            assert self.core_tables is not None
+            u, fc = self.core.run(lam[self.core_lam], self.core_tables)
+            np.divide(u[self.core_src], np.maximum(fc, _FLOOR), out=out[self.core_out])
+            f = f * fc
+        for flat, where in self.hard_terms:
+            idx: Any = 0
+            for p, stride in where:
+                idx = idx + states[p] * stride
+            f = f * flat[idx]
+        for s in self.steps:
+            if tail:
+                x = None
+                for a, b in s.parents:  # the Kronecker product, factor by factor
+                    y = out[a:b]
+                    x = y if x is None else (x[:, None] * y[None]).reshape((-1,) + tail)
+                if x is None:
+                    x = np.ones((1,) + tail)
+                if s.table_t is not None:
+                    np.matmul(s.table_t, x, out=out[s.rows[0]:s.rows[1]])
+                else:
+                    h: Any = 0
+                    for p, stride in s.hard:
+                        h = h + states[p] * stride
+                    g = s.table[h]  # (n, joint, k)
+                    out[s.rows[0]:s.rows[1]] = np.einsum("pn,npk->kn", x, g)
+            else:
+                if s.k_index is not None:
+                    x = out[s.k_index].prod(axis=0)
+                elif s.parents:
+                    x = out[s.parents[0][0]:s.parents[0][1]]
+                else:
+                    x = np.ones(1)
+                h = 0
+                for p, stride in s.hard:
+                    h += states[p] * stride
+                np.matmul(x, s.table[h], out=out[s.rows[0]:s.rows[1]])
+        return out, f
+
+
+def compile_factored(model: BayesianNetwork, trees: Callable[[BayesianNetwork], list[Structure]],
+                     hard: Sequence[int], soft: Sequence[int], limit: int) -> Factored:
+    """The factored plan for hard evidence on ``hard`` and soft evidence on ``soft``
+    (node ids; the λ buffer stacks them in that order). ``trees(sub)`` gives the
+    junction trees a core sub-network's circuit may be compiled on.
+
+    Raises :class:`NotFactored` when the pattern does not split as described in the
+    module docstring, :class:`TooLarge` when the core's circuit exceeds ``limit``.
+    """
+    nodes = model.nodes
+    idx = model.index
+    parents = [[idx[p] for p in n.parents] for n in nodes]
+    children: list[list[int]] = [[] for _ in nodes]
+    for v, ps in enumerate(parents):
+        for p in ps:
+            children[p].append(v)
+    hard_set, soft_set = set(hard), set(soft)
+    if not soft_set:
+        raise NotFactored("no soft evidence")
+    relevant: set[int] = set()
+    stack = list(hard_set | soft_set)
+    while stack:
+        v = stack.pop()
+        if v not in relevant:
+            relevant.add(v)
+            stack.extend(parents[v])
+    for h in hard_set:
+        if any(p not in hard_set for p in parents[h]) or any(c in relevant and c not in hard_set
+                                                              for c in children[h]):
+            raise NotFactored(f"hard evidence on '{nodes[h].name}' is inside a component")
+    # components of the relevant, non-hard nodes' moral graph
+    inner = sorted(relevant - hard_set)
+    comp = {v: v for v in inner}
+
+    def find(v: int) -> int:
+        while comp[v] != v:
+            comp[v] = comp[comp[v]]
+            v = comp[v]
+        return v
+
+    for v in inner:
+        fam = [p for p in parents[v] if p not in hard_set] + [v]
+        for a in fam[1:]:
+            ra, rb = find(fam[0]), find(a)
+            if ra != rb:
+                comp[ra] = rb
+    members: dict[int, list[int]] = {}
+    for v in inner:
+        members.setdefault(find(v), []).append(v)
+    trivial = [v for v in inner if len(members[find(v)]) == 1 and not parents[v]]
+    core = sorted(set(inner) - set(trivial))
+    # sources: which independent pieces each node's posterior depends on
+    src: dict[int, frozenset[Any]] = {h: frozenset() for h in hard_set}
+    for v in inner:
+        src[v] = frozenset([("c", find(v))])
+    order = [idx[name] for name in model.topological_order]
+    barren = [v for v in order if v not in relevant]
+    for v in barren:
+        seen: set[Any] = set()
+        for p in parents[v]:
+            if src[p] & seen:
+                raise NotFactored(f"the parents of '{nodes[v].name}' are not independent given the evidence")
+            seen |= src[p]
+        src[v] = frozenset(seen | {("b", v)})
+
+    fac = Factored()
+    lam_at: dict[int, int] = {}
+    row = 0
+    for v in tuple(hard) + tuple(soft):
+        lam_at[v] = row
+        row += nodes[v].cardinality
+    fac.lam_rows = [(v, lam_at[v], lam_at[v] + nodes[v].cardinality) for v in tuple(hard) + tuple(soft)]
+    rows: dict[int, tuple[int, int]] = {}
+    at = 0
+
+    def place(v: int) -> tuple[int, int]:
+        nonlocal at
+        rows[v] = (at, at + nodes[v].cardinality)
+        at += nodes[v].cardinality
+        return rows[v]
+
+    if trivial:
+        first = at
+        fac.root_lam = _rows_or_slice(
+            np.concatenate([np.arange(lam_at[v], lam_at[v] + nodes[v].cardinality) for v in trivial]))
+        fac.root_prior = np.concatenate([nodes[v].cpt for v in trivial]).astype(float)
+        for v in trivial:
+            place(v)
+        fac.root_starts = np.array([rows[v][0] - first for v in trivial], dtype=np.intp)
+        fac.root_repeat = np.array([nodes[v].cardinality for v in trivial], dtype=np.intp)
+        fac.root_out = slice(first, at)
+    if core:
+        sub_index = {v: i for i, v in enumerate(core)}
+        sub = BayesianNetwork([nodes[v] for v in core], name=f"{model.name} (core)", source=model.source)
+        sub_soft = [v for v in soft if v in sub_index]
+        circ = compile_circuit(trees(sub), [sub_index[v] for v in sub_soft], limit)
+        fac.core = circ
+        fac.core_tables = circ.bind(())
+        fac.core_lam = _rows_or_slice(
+            np.concatenate([np.arange(lam_at[v], lam_at[v] + nodes[v].cardinality) for v in sub_soft]))
+        first = at
+        crow = {v: (a, b) for v, a, b in circ.node_rows}
+        src_rows = []
+        for v in core:
+            place(v)
+            a, b = crow[sub_index[v]]
+            src_rows.extend(range(a, b))
+        fac.core_src = np.array(src_rows, dtype=np.intp)
+        fac.core_out = slice(first, at)
+    hard_pos = {v: i for i, v in enumerate(hard)}
+    for h in hard:
+        cards = [nodes[p].cardinality for p in parents[h]] + [nodes[h].cardinality]
+        strides = np.cumprod([1] + cards[::-1])[:-1][::-1]
+        fac.hard_terms.append((np.ascontiguousarray(nodes[h].cpt, dtype=float).reshape(-1),
+                               [(hard_pos[p], int(s)) for p, s in zip(parents[h] + [h], strides)]))
+    # a barren node that depends on no component and no hard evidence has a constant
+    # posterior (the prior's, propagated): computed here, and folded into its children's
+    # tables
+    const: dict[int, np.ndarray] = {}
+    for v in barren:
+        ps = parents[v]
+        if all(p in const for p in ps):
+            t = np.asarray(nodes[v].cpt, dtype=float)
+            for p in ps:  # the first axis is always the next parent's
+                t = np.tensordot(const[p], t, axes=(0, 0))
+            const[v] = t
+    if const:
+        first = at
+        for v in const:
+            place(v)
+        fac.const_out = slice(first, at)
+        fac.const_val = np.concatenate(list(const.values()))
+        fac.const_val.setflags(write=False)
+        fac.const_col = np.ascontiguousarray(fac.const_val[:, None])
+    # the other barren nodes, grouped by their (non-constant) parents: a group is one
+    # step, its tables side by side
+    groups: dict[tuple[tuple[int, ...], tuple[int, ...]], list[tuple[int, np.ndarray]]] = {}
+    for v in barren:
+        ps = parents[v]
+        if v in const:
+            continue
+        hp = tuple(p for p in ps if p in hard_set)
+        sp = tuple(p for p in ps if p not in hard_set and p not in const)
+        t = np.asarray(nodes[v].cpt, dtype=float)
+        for p in ps:  # fold the constant parents in; the axes left keep the parents' order
+            if p in const:
+                t = np.tensordot(const[p], t, axes=(0, [q for q in ps if q not in const or q == p].index(p)))
+        left = [q for q in ps if q not in const]
+        t = np.transpose(t, [left.index(p) for p in hp] + [left.index(p) for p in sp] + [len(left)])
+        hsize = int(np.prod([nodes[p].cardinality for p in hp], dtype=np.int64))
+        groups.setdefault((hp, sp), []).append((v, t.reshape(hsize, -1, nodes[v].cardinality)))
+    for (hp, sp), group in groups.items():
+        first = at
+        for v, _ in group:
+            place(v)
+        t = np.ascontiguousarray(np.concatenate([t for _, t in group], axis=2))
+        t.setflags(write=False)
+        hcards = [nodes[p].cardinality for p in hp]
+        strides = np.cumprod([1] + hcards[::-1])[:-1][::-1] if hp else []
+        fac.steps.append(_Step((first, at), [rows[p] for p in sp], t,
+                               [(hard_pos[p], int(s)) for p, s in zip(hp, strides)]))
+    fac.n_rows = at
+    fac.node_rows = [(v, a, b) for v, (a, b) in rows.items()]
+    core_info = fac.core.info if fac.core is not None else {}
+    fac.info = {"closed_form_roots": len(trivial), "core_nodes": len(core), "constant_nodes": len(const),
+                "downward_nodes": len(fac.steps),
+                "cliques": core_info.get("cliques", 0),
+                "table_entries": core_info.get("table_entries", 0) + sum(s.table.size for s in fac.steps),
+                "array_ops": core_info.get("array_ops", 0) + 4 * bool(trivial) + bool(const) + 2 * len(fac.steps)}
+    if fac.info["table_entries"] > limit:
+        raise TooLarge(f"the factored plan holds more than {limit} table entries")
+    return fac
+
