@@ -89,6 +89,8 @@ class Factored:
         # closed-form roots: λ rows gathered, their priors, segment starts, output rows
         self.root_lam: Any = None  # rows (or a slice) of the λ buffer
         self.root_prior = np.zeros(0)
+        self.root_prior_col = np.zeros((0, 1))
+        self.root_k = 0  # their common cardinality, if they have one
         self.root_starts = np.zeros(0, dtype=np.intp)
         self.root_repeat = np.zeros(0, dtype=np.intp)
         self.root_out: slice = slice(0, 0)
@@ -116,10 +118,16 @@ class Factored:
         if self.const_val.size:
             out[self.const_out] = self.const_col if tail else self.const_val
         if self.root_lam is not None:
-            x = lam[self.root_lam] * self.root_prior.reshape((-1,) + (1,) * len(tail))
-            sums = np.add.reduceat(x, self.root_starts, axis=0)
-            np.divide(x, np.repeat(np.maximum(sums, _FLOOR), self.root_repeat, axis=0), out=out[self.root_out])
-            f = sums.prod(axis=0)
+            x = lam[self.root_lam] * (self.root_prior if not tail else self.root_prior_col)
+            if self.root_k:  # one cardinality: a (roots, k) view
+                x = x.reshape((-1, self.root_k) + tail)
+                sums = x.sum(axis=1, keepdims=True)
+                np.divide(x, np.maximum(sums, _FLOOR), out=out[self.root_out].reshape(x.shape))
+                f = sums.prod(axis=0)[0]
+            else:
+                sums = np.add.reduceat(x, self.root_starts, axis=0)
+                np.divide(x, np.repeat(np.maximum(sums, _FLOOR), self.root_repeat, axis=0), out=out[self.root_out])
+                f = sums.prod(axis=0)
         if self.core is not None:
             assert self.core_tables is not None
             u, fc = self.core.run(lam[self.core_lam], self.core_tables)
@@ -246,6 +254,9 @@ def compile_factored(model: BayesianNetwork, trees: Callable[[BayesianNetwork], 
         fac.root_lam = _rows_or_slice(
             np.concatenate([np.arange(lam_at[v], lam_at[v] + nodes[v].cardinality) for v in trivial]))
         fac.root_prior = np.concatenate([nodes[v].cpt for v in trivial]).astype(float)
+        fac.root_prior_col = np.ascontiguousarray(fac.root_prior[:, None])
+        ks = {nodes[v].cardinality for v in trivial}
+        fac.root_k = ks.pop() if len(ks) == 1 else 0
         for v in trivial:
             place(v)
         fac.root_starts = np.array([rows[v][0] - first for v in trivial], dtype=np.intp)
