@@ -50,6 +50,9 @@ CIRCUIT_LIMIT = 2**18
 #: A batch goes to the compiled circuit when it has at most one tuple of hard-evidence
 #: states per this many rows (plus one): each tuple costs a set of tables and a pass.
 GROUP_ROWS = 16
+#: ... and at most one tuple whose tables are not built yet per this many rows (plus
+#: one): building them costs about ten junction-tree queries.
+NEW_ROWS = 256
 
 #: Below this P(evidence) a row is recomputed in the rescaled (underflow-safe) mode.
 TINY = 1e-250
@@ -360,6 +363,10 @@ class Plan:
             key = np.ravel_multi_index(states, self._hard_cards)
             uniq, inverse = np.unique(key, return_inverse=True)
             if uniq.size > 1 + n // GROUP_ROWS:
+                return None
+            new = sum(1 for u in uniq.tolist()
+                      if tuple(np.unravel_index(u, self._hard_cards)) not in self.circuit._bound)
+            if new > 1 + n // NEW_ROWS:
                 return None
             if uniq.size == 1:
                 groups = [(tuple(int(a[0]) for a in states), None)]
