@@ -59,6 +59,25 @@ class _Step:
         self.table = table  # (hard tuples, parents' joint states, k)
         self.hard = hard  # (position in the plan's hard states, stride)
         self.table_t = np.ascontiguousarray(table[0].T) if not hard else None  # (k, joint) for batches
+        # many parents (batches): the joint split in two halves A, B; the table as
+        # (A × k, B), so that a row's posterior is Σ_A x_A ∘ (table · x_B)
+        self.split = 0
+        self.split_table = np.zeros((0, 0))
+        if not hard and len(parents) >= 4:
+            self.split = len(parents) // 2
+            na = int(np.prod([b - a for a, b in parents[:self.split]]))
+            k = table.shape[2]
+            self.split_table = np.ascontiguousarray(
+                table[0].reshape(na, -1, k).transpose(0, 2, 1).reshape(na * k, -1))
+
+
+def _kron(out: np.ndarray, parents: list[tuple[int, int]], tail: tuple[int, ...]) -> np.ndarray:
+    """The rows' Kronecker product of the parents' posteriors, factor by factor."""
+    x = None
+    for a, b in parents:
+        y = out[a:b]
+        x = y if x is None else (x[:, None] * y[None]).reshape((-1,) + tail)
+    return np.ones((1,) + tail) if x is None else x
 
 
 def _rows_or_slice(rows: np.ndarray) -> Any:
@@ -140,12 +159,13 @@ class Factored:
             f = f * flat[idx]
         for s in self.steps:
             if tail:
-                x = None
-                for a, b in s.parents:  # the Kronecker product, factor by factor
-                    y = out[a:b]
-                    x = y if x is None else (x[:, None] * y[None]).reshape((-1,) + tail)
-                if x is None:
-                    x = np.ones((1,) + tail)
+                if s.split:  # two half products; the second meets the table in one matmul
+                    xa, xb = _kron(out, s.parents[:s.split], tail), _kron(out, s.parents[s.split:], tail)
+                    y = (s.split_table @ xb).reshape((xa.shape[0], -1) + tail)
+                    y *= xa[:, None]
+                    y.sum(axis=0, out=out[s.rows[0]:s.rows[1]])
+                    continue
+                x = _kron(out, s.parents, tail)
                 if s.table_t is not None:
                     np.matmul(s.table_t, x, out=out[s.rows[0]:s.rows[1]])
                 else:
