@@ -1,8 +1,11 @@
 """The exact inference engine, on numpy, with two paths per evidence pattern:
 
-* the compiled circuit (:mod:`bayesarb_exact._circuit`): the network polynomial,
-  evaluated forward for P(evidence) and backward for every marginal; used for a pattern
-  with soft evidence whose circuit stays within ``circuit_limit`` table entries;
+* the compiled path, for a pattern with soft evidence whose plan stays within
+  ``circuit_limit`` table entries: the network polynomial split into independent
+  factors (:mod:`bayesarb_exact._factored`: independent evidence roots in closed form,
+  one core circuit, barren nodes read downward from their parents' posteriors) or,
+  where it does not split, one circuit (:mod:`bayesarb_exact._circuit`) evaluated
+  forward for P(evidence) and backward for every marginal;
 * junction-tree message passing compiled per pattern (:mod:`bayesarb_exact._junction`):
   every other pattern and query, and the rescaled, underflow-safe answers.
 
