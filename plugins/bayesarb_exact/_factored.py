@@ -293,7 +293,7 @@ def compile_factored(model: BayesianNetwork, trees: Callable[[BayesianNetwork], 
             np.concatenate([np.arange(lam_at[v], lam_at[v] + nodes[v].cardinality) for v in sub_soft]))
         first = at
         crow = {v: (a, b) for v, a, b in circ.node_rows}
-        src_rows = []
+        src_rows: list[int] = []
         for v in core:
             place(v)
             a, b = crow[sub_index[v]]
@@ -349,7 +349,7 @@ def compile_factored(model: BayesianNetwork, trees: Callable[[BayesianNetwork], 
         t = np.ascontiguousarray(np.concatenate([t for _, t in group], axis=2))
         t.setflags(write=False)
         hcards = [nodes[p].cardinality for p in hp]
-        strides = np.cumprod([1] + hcards[::-1])[:-1][::-1] if hp else []
+        strides = np.cumprod([1] + hcards[::-1])[:-1][::-1].tolist() if hp else []
         fac.steps.append(_Step((first, at), [rows[p] for p in sp], t,
                                [(hard_pos[p], int(s)) for p, s in zip(hp, strides)]))
     fac.n_rows = at

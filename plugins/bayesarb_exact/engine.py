@@ -215,7 +215,7 @@ class Plan:
         ``lam`` (``(L,)``, or ``(L, n)`` for n rows) and the tables of their hard states;
         ``None`` when some row's P(evidence) is below :data:`TINY` (zero or
         underflowing: the junction tree, with its rescaled mode, answers those)."""
-        assert self.circuit is not None
+        assert isinstance(self.circuit, Circuit)
         u, f = self.circuit.run(lam, tables)
         if not f.min() > TINY:
             return None
@@ -232,7 +232,7 @@ class Plan:
                 return {name: (q if mine else lam)[a:b] for name, mine, a, b in self._circuit_rows}
             tables = None
         else:
-            tables = None if self.circuit is None else self.circuit.ready(states)
+            tables = self.circuit.ready(states) if isinstance(self.circuit, Circuit) else None
         if tables is not None:
             q = self._evaluate(lam, tables)
             if q is not None:
@@ -483,9 +483,10 @@ class ExactEngine(InferenceEngine):
             (default 2**24 entries).
         cache: reuse the compiled plan of an evidence pattern (default ``True``;
             ``False`` recompiles on every query, which only benchmarks want).
-        compiled: answer through the pattern's compiled circuit (the network
-            polynomial and its derivatives, :mod:`bayesarb_exact._circuit`) when it
-            has one (default ``True``); ``False`` always uses the junction tree.
+        compiled: answer through the pattern's compiled plan (the network polynomial
+            and its derivatives: :mod:`bayesarb_exact._factored` where it splits into
+            independent factors, else one :mod:`bayesarb_exact._circuit`) when it has
+            one (default ``True``); ``False`` always uses the junction tree.
         circuit_limit: a pattern gets a circuit only when its constant tables hold at
             most this many entries in all (default 2**18); larger ones, and queries
             whose P(evidence) is below :data:`TINY`, go to the junction tree.
