@@ -1,8 +1,11 @@
 """The exact inference engine, on numpy, with two paths per evidence pattern:
 
-* the compiled circuit (:mod:`bayesarb_exact._circuit`): the network polynomial,
-  evaluated forward for P(evidence) and backward for every marginal; used for a pattern
-  with soft evidence whose circuit stays within ``circuit_limit`` table entries;
+* the compiled path, for a pattern with soft evidence whose plan stays within
+  ``circuit_limit`` table entries: the network polynomial split into independent
+  factors (:mod:`bayesarb_exact._factored`: independent evidence roots in closed form,
+  one core circuit, barren nodes read downward from their parents' posteriors) or,
+  where it does not split, one circuit (:mod:`bayesarb_exact._circuit`) evaluated
+  forward for P(evidence) and backward for every marginal;
 * junction-tree message passing compiled per pattern (:mod:`bayesarb_exact._junction`):
   every other pattern and query, and the rescaled, underflow-safe answers.
 
@@ -33,6 +36,7 @@ from bayesarb.interfaces import InferenceEngine
 from bayesarb.temporal import TemporalFilter
 
 from ._circuit import Circuit, TooLarge, compile_circuit
+from ._factored import Factored, NotFactored, compile_factored
 from ._junction import Program, Structure, build_structure, compile_program
 
 __all__ = ["ExactEngine", "Plan", "TINY", "COMPILED", "JUNCTION_TREE"]
@@ -50,6 +54,9 @@ CIRCUIT_LIMIT = 2**18
 #: A batch goes to the compiled circuit when it has at most one tuple of hard-evidence
 #: states per this many rows (plus one): each tuple costs a set of tables and a pass.
 GROUP_ROWS = 16
+#: ... and at most one tuple whose tables are not built yet per this many rows (plus
+#: one): building them costs about ten junction-tree queries.
+NEW_ROWS = 256
 
 #: Below this P(evidence) a row is recomputed in the rescaled (underflow-safe) mode.
 TINY = 1e-250
@@ -118,15 +125,21 @@ class Plan:
         self.program = compile_program(st, self.hard_vars + self.soft_vars)
         #: the compiled circuit of this pattern, or ``None`` (then the junction tree
         #: answers every query); ``why_not`` says why there is none
-        self.circuit: Circuit | None = None
+        self.circuit: Circuit | Factored | None = None
         self.why_not = "disabled (compiled=False)"
         if engine.compiled:
-            try:
-                self.circuit = compile_circuit(engine.circuit_structures(), self.hard_vars + self.soft_vars,
-                                               engine.circuit_limit, self.hard_vars)
+            try:  # independent parts in closed form, the rest in one core circuit
+                self.circuit = compile_factored(model, engine.circuit_structures, self.hard_vars,
+                                                self.soft_vars, engine.circuit_limit)
                 self.why_not = ""
-            except TooLarge as exc:
-                self.why_not = str(exc)
+            except (NotFactored, TooLarge):
+                try:
+                    self.circuit = compile_circuit(engine.circuit_structures(), self.hard_vars + self.soft_vars,
+                                                   engine.circuit_limit, self.hard_vars)
+                    self.why_not = ""
+                except TooLarge as exc:
+                    self.why_not = str(exc)
+        self._factored = isinstance(self.circuit, Factored)
         #: which path answered the last query
         self.last_path = COMPILED if self.circuit is not None else JUNCTION_TREE
         self.compiled = []
@@ -203,7 +216,7 @@ class Plan:
         ``lam`` (``(L,)``, or ``(L, n)`` for n rows) and the tables of their hard states;
         ``None`` when some row's P(evidence) is below :data:`TINY` (zero or
         underflowing: the junction tree, with its rescaled mode, answers those)."""
-        assert self.circuit is not None
+        assert isinstance(self.circuit, Circuit)
         u, f = self.circuit.run(lam, tables)
         if not f.min() > TINY:
             return None
@@ -213,7 +226,14 @@ class Plan:
     # -- single query --------------------------------------------------------------
     def single(self, hard: Mapping[str, Any], soft: Mapping[str, Any]) -> dict[str, np.ndarray]:
         lam, states = self._single_buffer(hard, soft)
-        tables = None if self.circuit is None else self.circuit.ready(states)
+        if self._factored:
+            q, f = self.circuit.evaluate(lam, states)  # type: ignore[union-attr]
+            if f > TINY:
+                self.last_path = COMPILED
+                return {name: (q if mine else lam)[a:b] for name, mine, a, b in self._circuit_rows}
+            tables = None
+        else:
+            tables = self.circuit.ready(states) if isinstance(self.circuit, Circuit) else None
         if tables is not None:
             q = self._evaluate(lam, tables)
             if q is not None:
@@ -331,6 +351,15 @@ class Plan:
         ``None`` sends the batch to the junction tree: some row's P(evidence) is below
         :data:`TINY`, or the rows have more than one state tuple per :data:`GROUP_ROWS`."""
         assert self.circuit is not None
+        if isinstance(self.circuit, Factored):  # mixed hard states in one pass: no groups
+            out = np.empty((self.circuit.n_rows, n))
+            for lo in range(0, n, CIRCUIT_CHUNK):
+                hi = min(n, lo + CIRCUIT_CHUNK)
+                q, f = self.circuit.evaluate(np.ascontiguousarray(lam[:, lo:hi]), [s[lo:hi] for s in states])
+                if not f.min() > TINY:
+                    return None
+                out[:, lo:hi] = q
+            return out
         bind = self.circuit.bind
         if not states:
             groups = [((), None)]
@@ -338,6 +367,10 @@ class Plan:
             key = np.ravel_multi_index(states, self._hard_cards)
             uniq, inverse = np.unique(key, return_inverse=True)
             if uniq.size > 1 + n // GROUP_ROWS:
+                return None
+            new = sum(1 for u in uniq.tolist()
+                      if tuple(np.unravel_index(u, self._hard_cards)) not in self.circuit._bound)
+            if new > 1 + n // NEW_ROWS:
                 return None
             if uniq.size == 1:
                 groups = [(tuple(int(a[0]) for a in states), None)]
@@ -455,9 +488,10 @@ class ExactEngine(TemporalFilter, InferenceEngine):
             (default 2**24 entries).
         cache: reuse the compiled plan of an evidence pattern (default ``True``;
             ``False`` recompiles on every query, which only benchmarks want).
-        compiled: answer through the pattern's compiled circuit (the network
-            polynomial and its derivatives, :mod:`bayesarb_exact._circuit`) when it
-            has one (default ``True``); ``False`` always uses the junction tree.
+        compiled: answer through the pattern's compiled plan (the network polynomial
+            and its derivatives: :mod:`bayesarb_exact._factored` where it splits into
+            independent factors, else one :mod:`bayesarb_exact._circuit`) when it has
+            one (default ``True``); ``False`` always uses the junction tree.
         circuit_limit: a pattern gets a circuit only when its constant tables hold at
             most this many entries in all (default 2**18); larger ones, and queries
             whose P(evidence) is below :data:`TINY`, go to the junction tree.
@@ -485,18 +519,24 @@ class ExactEngine(TemporalFilter, InferenceEngine):
         self._plans: dict[tuple[frozenset[str], frozenset[str]], Plan] = {}
         self._alias: dict[tuple[tuple[str, ...], tuple[str, ...]], Plan] = {}
 
-    def circuit_structures(self) -> list[Structure]:
-        """The junction trees compiled circuits are built on (the engine's own, and its
-        model's at the larger merge limits of :data:`CIRCUIT_MERGES`), built once."""
+    def circuit_structures(self, model: BayesianNetwork | None = None) -> list[Structure]:
+        """The junction trees compiled circuits are built on: the engine's own, and its
+        model's at the larger merge limits of :data:`CIRCUIT_MERGES` (built once); for
+        another ``model`` (a core sub-network) those of that model."""
+        if model is not None and model is not self.model:
+            return self._trees_of(model)
         if self._trees is None:
-            trees = [self.structure]
-            for limit in CIRCUIT_MERGES:
-                if limit > self.merge_limit:
-                    tree = build_structure(self.model, limit, self.max_clique)
-                    if all(tree.cliques != t.cliques for t in trees):
-                        trees.append(tree)
-            self._trees = trees
+            self._trees = self._trees_of(self.model, self.structure)
         return self._trees
+
+    def _trees_of(self, model: BayesianNetwork, own: Structure | None = None) -> list[Structure]:
+        trees = [own if own is not None else build_structure(model, self.merge_limit, self.max_clique)]
+        for limit in CIRCUIT_MERGES:
+            if limit > self.merge_limit:
+                tree = build_structure(model, limit, self.max_clique)
+                if all(tree.cliques != t.cliques for t in trees):
+                    trees.append(tree)
+        return trees
 
     # -- plans ---------------------------------------------------------------------
     def plan(self, hard: Sequence[str] = (), soft: Sequence[str] = ()) -> Plan:
