@@ -36,6 +36,7 @@ __all__ = [
     "Motion",
     "RobotBody",
     "RobotBlindRays",
+    "ConeSensing",
     "LightField",
     "BindableMotion",
     "CollisionAwareMotion",
@@ -408,6 +409,18 @@ class RobotBlindRays(Protocol):
 
     def static_ray_distances(self, origins: np.ndarray, angles: np.ndarray, max_range: float) -> np.ndarray:
         """:meth:`World.ray_distances` against walls and static obstacles only."""
+        ...
+
+
+@runtime_checkable
+class ConeSensing(Protocol):
+    """A world that answers cone queries exactly: per cone (apex, axis angle, half-angle),
+    the distance to the nearest point of any body inside it but ``exclude`` (``inf`` past
+    ``max_range``). A cone-shaped proximity sensor reads this; rays can pass between a
+    wall's end and a thin wall met at a shallow angle, a cone cannot."""
+
+    def cone_distances(self, origins: np.ndarray, angles: np.ndarray, half_angle: float, max_range: float,
+                       exclude: str = "robot") -> np.ndarray:
         ...
 
 

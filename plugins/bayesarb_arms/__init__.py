@@ -15,6 +15,13 @@ what each shows):
   as hard evidence) instead of the noisy sensors: the ceiling of what a better inference
   could reach with these behaviors and this Bayesian network.
 
+* ``walls``: the proposed architecture with the paper's networks extended by the Khepera
+  kit's ``wall_follow`` behavior (``bayesarb:walls_bn``, ``bayesarb:walls_bayes``) and
+  the perception's ``light_blocked`` propositions: it follows a wall that stands between
+  the robot and the light until the way is free (the Bug family's boundary mode). Its
+  behavior parameters come from ``controller.behavior_params.wall_follow``, the rest of
+  the scenario's controller (sensors, perception parameters) is kept.
+
 The Khepera kit adds ``reactive`` (no networks at all).
 """
 
@@ -24,7 +31,7 @@ from typing import Any
 
 from bayesarb.hookspecs import hookimpl
 
-__all__ = ["make_baseline", "make_proposed", "make_baseline_tiebreak", "make_oracle_bias",
+__all__ = ["make_baseline", "make_proposed", "make_baseline_tiebreak", "make_oracle_bias", "make_walls",
            "bayesarb_register_arms"]
 
 
@@ -55,6 +62,21 @@ def make_oracle_bias(scenario: Any, host: Any) -> Any:
     return _controller(scenario, host, "oracle-bias", "oracle")
 
 
+def make_walls(scenario: Any, host: Any) -> Any:
+    """The ``walls`` arm: ``proposed`` with ``bayesarb:walls_bn`` and ``bayesarb:walls_bayes``
+    (the paper's networks plus ``wall_follow``), the perception reporting ``light_blocked``."""
+    from bayesarb.resources import resolve_model_path
+
+    ctrl = scenario.controller
+    params = {**ctrl.perception_params, "light_blocked": True,
+              "behaviors": [*ctrl.perception_params.get("behaviors", []), "wall_follow"]}
+    changed = scenario.with_overrides(**{
+        "controller.behavior_network": resolve_model_path("bayesarb:walls_bn"),
+        "controller.bayesian_network": resolve_model_path("bayesarb:walls_bayes"),
+        "controller.perception_params": params})
+    return _controller(changed, host, "walls", "bayes")
+
+
 @hookimpl
 def bayesarb_register_arms(register: Any) -> None:
     register("baseline", make_baseline, description="behavior network alone, β ≡ 0 (the paper's baseline)")
@@ -63,3 +85,5 @@ def bayesarb_register_arms(register: Any) -> None:
              description="baseline with ties broken by a fixed order (maes-fixed-ties), not alternating")
     register("oracle-bias", make_oracle_bias,
              description="proposed with β inferred from the world's ground truth instead of the sensors")
+    register("walls", make_walls,
+             description="proposed with the paper's networks plus wall_follow (follows a wall blocking the light)")

@@ -4,8 +4,9 @@ Registered items (``docs/robot-kit.md`` describes each):
 
 * sensors ``ir`` (eight IR proximity sensors, 0..1023, range 50 mm) and ``light``
   (eight ambient light sensors, 0..1023, larger = brighter);
-* behaviors ``go_straight``, ``turn_left``, ``turn_right``, ``follow_light`` and
-  ``reactive`` (a whole Braitenberg controller);
+* behaviors ``go_straight``, ``turn_left``, ``turn_right``, ``follow_light``,
+  ``wall_follow`` (the Bug family's boundary following) and ``reactive`` (a whole
+  Braitenberg controller);
 * motions ``wander``, ``waypoints``, ``straight``, ``still`` for moving obstacles;
 * perception ``khepera`` (propositions and evidence; its node contract is
   :data:`bayesarb_khepera.perception.EVIDENCE_NODES`), with its ground truth
@@ -28,6 +29,7 @@ from .behaviors import FollowLight, GoStraight, Reactive, TurnLeft, TurnRight
 from .motions import Still, Straight, Waypoints, Wander, make_motion
 from .perception import EVIDENCE_NODES, PROPOSITIONS, KheperaPerception, make_perception
 from .sensors import SENSOR_ANGLES_DEG, IRSensor, LightSensor, ir_response, make_ir, make_light
+from .wall_follow import WallFollow
 from .truth import Situation, TruthTracker, situation, situation_states
 
 __all__ = [
@@ -42,6 +44,7 @@ __all__ = [
     "TurnRight",
     "FollowLight",
     "Reactive",
+    "WallFollow",
     "Wander",
     "Waypoints",
     "Straight",
@@ -77,7 +80,7 @@ def _behavior_factory(cls: type) -> Any:
 
 @hookimpl
 def bayesarb_register_behaviors(register: Any) -> None:
-    for cls in (GoStraight, TurnLeft, TurnRight, FollowLight, Reactive):
+    for cls in (GoStraight, TurnLeft, TurnRight, FollowLight, WallFollow, Reactive):
         register(cls.name, _behavior_factory(cls), description=(cls.__doc__ or "").strip().splitlines()[0])
 
 

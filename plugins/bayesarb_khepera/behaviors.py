@@ -19,7 +19,7 @@ import numpy as np
 from bayesarb.interfaces import Behavior, MotorCommand
 
 from ._params import in_range
-from .sensors import SENSOR_ANGLES_DEG
+from .sensors import SENSOR_ANGLES_DEG, light_bearing
 
 __all__ = ["GoStraight", "TurnLeft", "TurnRight", "FollowLight", "Reactive"]
 
@@ -97,11 +97,7 @@ class FollowLight(Behavior):
 
     def bearing(self, light: np.ndarray) -> float:
         """Bearing of the light in radians from the heading (0 = straight ahead)."""
-        w = np.asarray(light, dtype=float)
-        w = w - w.min()
-        if float(w.sum()) <= 0.0:
-            return 0.0
-        return float(np.arctan2(np.dot(w, _SIN), np.dot(w, _COS)))
+        return light_bearing(light)
 
     def command(self, readings: Mapping[str, np.ndarray], max_speed: float) -> MotorCommand:
         light = readings.get("light")

@@ -25,7 +25,9 @@ from bayesarb.errors import InputError
 from bayesarb.interfaces import NO_BEHAVIOR, Percept, Perception
 
 from ._params import build, in_range
-from .sensors import FULL_SCALE
+from .sensors import FULL_SCALE, SENSOR_ANGLES_DEG, light_bearing
+
+_SENSOR_RAD = tuple(math.radians(a) for a in SENSOR_ANGLES_DEG)
 
 __all__ = [
     "EVIDENCE_NODES",
@@ -94,6 +96,22 @@ class KheperaPerception(Perception):
         near_sensors: the IR sensors whose *near* reading makes ``near_obstacle`` true
             and ``nothing`` false (default all six front and side sensors, 0-5); the
             ``obstacle_<sector>`` propositions and the evidence always use all eight.
+        guard_sensors: more IR sensors that make ``near_obstacle`` true (and ``nothing``
+            false), each only above ``guard_threshold``: sensors that look sideways see
+            a collision coming only when the obstacle is very close (default none, as
+            in the paper). ``[0, 5]`` with ``near_sensors: [1, 2, 3, 4]`` uses every
+            sensor that can see a collision coming while driving forwards.
+        guard_threshold: IR value above which a guard sensor counts (default 900,
+            about 8 mm).
+        light_blocked: also report ``light_blocked`` and its complement ``light_free``
+            (default false): an IR sensor within ``±blocked_cone_deg`` of the light's
+            bearing reads above ``presence_threshold`` (an obstacle between the robot and
+            the light), or, once a ``wall_follow`` behavior has run since the wall was met,
+            the brightest light reading is not yet ``leave_margin`` above what it was
+            then (the Bug2 leaving rule, with brightness for the distance to the goal).
+        blocked_cone_deg: half-width of the light's direction for ``light_blocked`` (60).
+        leave_margin: light units brighter than where the wall was met before
+            following it may stop (default 10).
         behaviors: more behaviors to report as ``previous_behavior`` (beside the kit's
             four), e.g. ``[wait]`` for a plugin's ``wait`` behavior. A behavior network
             running a behavior the perception does not report, with a Bayesian network
@@ -109,7 +127,9 @@ class KheperaPerception(Perception):
                  near_light_level: float = 150.0, shade_level: float = 800.0, goal_level: float = 900.0,
                  window: int = 3, trend_scale: float = 30.0, floor: float = 0.05,
                  near_sensors: tuple[int, ...] | list[int] = (0, 1, 2, 3, 4, 5),
-                 behaviors: tuple[str, ...] | list[str] = ()) -> None:
+                 behaviors: tuple[str, ...] | list[str] = (),
+                 guard_sensors: tuple[int, ...] | list[int] = (), guard_threshold: float = 900.0,
+                 light_blocked: bool = False, blocked_cone_deg: float = 60.0, leave_margin: float = 10.0) -> None:
         # levels and thresholds are IR or light readings, 0..1023; one step past full scale
         # (1024) is legitimate and means "never reached"
         for key, value in (("near_threshold", near_threshold), ("presence_threshold", presence_threshold),
@@ -142,6 +162,17 @@ class KheperaPerception(Perception):
         self.evidence_nodes = {**EVIDENCE_NODES, "previous_behavior": (*self.reported_behaviors, NO_BEHAVIOR)}
         self.near_sensors = np.array(sorted(set(sensors)))
         self._near_list = self.near_sensors.tolist()
+        guards = [int(i) for i in guard_sensors]
+        if any(i < 0 or i > 7 for i in guards):
+            raise InputError(f"must list IR sensor indices 0..7, got {list(guard_sensors)!r}", key_path=["guard_sensors"])
+        self.guard_sensors = tuple(sorted(set(guards) - set(sensors)))
+        self.guard_threshold = in_range("guard_threshold", guard_threshold, 0, 2 * FULL_SCALE)
+        self.light_blocked = bool(light_blocked)
+        self._blocked_cos = math.cos(math.radians(in_range("blocked_cone_deg", blocked_cone_deg, 0, 180)))
+        self.leave_margin = in_range("leave_margin", leave_margin, 0, FULL_SCALE)
+        if self.light_blocked:
+            self.propositions = (*PROPOSITIONS, "light_blocked", "light_free")
+        self._met_level: float | None = None  # the brightest light where the wall was met
         # the history, ``window`` ticks back: each tick's peak IR value and sector presence
         self._peaks: deque[float] = deque(maxlen=self.window + 1)
         self._presence: deque[list[float]] = deque(maxlen=self.window + 1)
@@ -152,11 +183,15 @@ class KheperaPerception(Perception):
     def reset(self) -> None:
         self._peaks.clear()
         self._presence.clear()
+        self._met_level = None
 
     def perceive(self, readings: Mapping[str, np.ndarray], previous_behavior: str | None) -> Percept:
         ir = np.asarray(readings["ir"], dtype=float)
         ir_values = ir.tolist()
         props = self._propositions(ir_values, readings.get("light"))
+        if self.light_blocked:
+            props.add("light_blocked" if self._blocked(ir_values, readings.get("light"), previous_behavior)
+                      else "light_free")
         floor, scale = self.floor, 1.0 - 2.0 * self.floor
         # both logistics in one vector call: P(near) per sensor (first 8), P(an obstacle
         # is there) per sensor (last 8)
@@ -181,7 +216,9 @@ class KheperaPerception(Perception):
         for name, i, j in _SECTOR_PROPS:
             if near[i] or near[j]:
                 props.add(name)
-        props.add("near_obstacle" if any(near[i] for i in self._near_list) else "nothing")
+        guard = self.guard_threshold
+        props.add("near_obstacle" if any(near[i] for i in self._near_list)
+                  or any(ir_values[i] > guard for i in self.guard_sensors) else "nothing")
         if light is None:
             props.add("shade_area")
             return props
@@ -193,6 +230,23 @@ class KheperaPerception(Perception):
         if bright >= self.goal_level:
             props.add("at_goal_light")
         return props
+
+    def _blocked(self, ir_values: list[float], light: np.ndarray | None, previous_behavior: str | None) -> bool:
+        """``light_blocked``: an obstacle toward the light, or a wall being followed and
+        the light not yet brighter by ``leave_margin`` than where the wall was met."""
+        if light is None:
+            return False
+        bearing = light_bearing(light)
+        toward = any(v > self.presence_threshold and math.cos(a - bearing) >= self._blocked_cos
+                     for v, a in zip(ir_values, _SENSOR_RAD))
+        bright = max(np.asarray(light, dtype=float).tolist())
+        if previous_behavior != "wall_follow":
+            self._met_level = None
+        elif self._met_level is None:
+            self._met_level = bright
+        if toward:
+            return True
+        return self._met_level is not None and bright < self._met_level + self.leave_margin
 
     def _approach_likelihood(self) -> list[float]:
         """[approach, go_away]: a logistic in the least-squares slope of the peak IR

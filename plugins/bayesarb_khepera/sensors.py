@@ -19,8 +19,8 @@ from typing import Any
 
 import numpy as np
 
-from bayesarb.errors import PluginError
-from bayesarb.interfaces import LightField, RobotBody, Sensor, World, missing_capabilities
+from bayesarb.errors import InputError, PluginError
+from bayesarb.interfaces import ConeSensing, LightField, RobotBody, Sensor, World, missing_capabilities
 
 from bayesarb.limits import limit
 
@@ -37,6 +37,7 @@ __all__ = [
     "IRSensor",
     "LightSensor",
     "sensor_frames",
+    "light_bearing",
     "make_ir",
     "make_light",
 ]
@@ -64,6 +65,21 @@ def ir_response(distance: np.ndarray | float) -> np.ndarray:
 
 
 _SENSOR_RAD = np.radians(SENSOR_ANGLES_DEG).tolist()
+
+
+_SENSOR_SIN, _SENSOR_COS = np.sin(np.radians(SENSOR_ANGLES_DEG)), np.cos(np.radians(SENSOR_ANGLES_DEG))
+
+
+def light_bearing(light: np.ndarray) -> float:
+    """Bearing of the light in radians from the heading (0 = straight ahead), from the
+    eight light readings: the circular mean of the sensor directions weighted by how much
+    each reading exceeds the dimmest one (uniform noise and ambient level cancel); 0 when
+    every reading is equal."""
+    w = np.asarray(light, dtype=float)
+    w = w - w.min()
+    if float(w.sum()) <= 0.0:
+        return 0.0
+    return float(np.arctan2(np.dot(w, _SENSOR_SIN), np.dot(w, _SENSOR_COS)))
 
 
 def _body_radius(world: World, given: float | None) -> float:
@@ -130,20 +146,35 @@ class IRSensor(_NoisySensor):
     centres of equal sub-sectors), all eight sensors' rays in one ``ray_distances``
     call; the sensor reports the largest response, i.e. the nearest hit.
 
+    With ``cone=True`` each sensor instead reads the nearest point of anything inside
+    its whole ``±aperture_deg`` cone (the world's ``cone_distances``,
+    :class:`~bayesarb.interfaces.ConeSensing`; ``rays`` is then unused): a wall's end
+    or a wall met at a shallow angle is seen as surely as a cylinder, where rays can
+    pass beside a thin end or meet a grazed wall only far along. With
+    ``aperture_deg >= 22.5`` the six front cones leave no gap from -112.5° to 112.5°
+    (the paper's reproduction keeps the default two rays in ±15°).
+
     Args:
         noise: noise bound as a fraction of full scale (default 5%, as in the paper).
         noise_model: ``"uniform"`` (default) or ``"gaussian"`` (clipped to the bound).
         rays: rays per sensor (default 2, so 16 rays in all).
         aperture_deg: half-angle of each sensor's cone (default 15°).
         body_radius: where the sensors sit; default the world's robot radius.
+        cone: read the nearest point in each whole cone instead of casting rays.
     """
 
     name = "ir"
     range_m = IR_RANGE
 
     def __init__(self, noise: float = 0.05, noise_model: str = "uniform", rays: int = 2,
-                 aperture_deg: float = 15.0, body_radius: float | None = None) -> None:
+                 aperture_deg: float = 15.0, body_radius: float | None = None, cone: bool = False) -> None:
         super().__init__(noise, noise_model, body_radius)
+        self.cone = bool(cone)
+        if self.cone:
+            self.requires = (ConeSensing,)
+            if float(aperture_deg) > 90.0:
+                raise InputError(f"a cone's half-angle is at most 90 degrees, got {aperture_deg!r}",
+                                 key_path=["aperture_deg"])
         in_range("rays", rays, 1)
         limit("rays per sensor").check(int(rays), what="rays", key_path=["rays"])
         self.rays = int(rays)
@@ -152,6 +183,7 @@ class IRSensor(_NoisySensor):
         offsets = -a + (2 * k + 1) * a / self.rays  # centres of equal sub-sectors
         self._ray_sensor_angle = np.repeat(_SENSOR_RAD, self.rays).tolist()  # each ray's sensor,
         self._ray_offset = np.tile(offsets, 8)                              # its angle off the sensor's axis
+        self._half_angle = a
 
     def rays_of(self, world: World) -> tuple[np.ndarray, np.ndarray]:
         """Origins ``(8 * rays, 2)`` and world angles of every ray, sensor by sensor."""
@@ -160,6 +192,10 @@ class IRSensor(_NoisySensor):
 
     def distances(self, world: World) -> np.ndarray:
         """Nearest hit per sensor (``inf`` = none within range), metres, shape ``(8,)``."""
+        if self.cone:
+            origins, angles = _rim_points(world, self._radius_on(world), _SENSOR_RAD)
+            return np.asarray(world.cone_distances(origins, angles, self._half_angle, IR_RANGE,  # type: ignore[attr-defined]
+                                                   exclude="robot"), dtype=float)
         origins, angles = self.rays_of(world)
         d = np.asarray(world.ray_distances(origins, angles, IR_RANGE, exclude="robot"), dtype=float)
         return d.reshape(8, self.rays).min(axis=1)

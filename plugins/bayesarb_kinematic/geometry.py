@@ -5,7 +5,10 @@
 * time of first contact of discs moving on straight chords against static segments
   and discs (:func:`toi_segments`, :func:`toi_discs`) and against each other
   (:func:`toi_pairs`), vectorized over every body and obstacle at once; these are exact
-  for linear motion, so no contact is ever missed, however fast a body moves.
+  for linear motion, so no contact is ever missed, however fast a body moves;
+* the nearest point of segments and discs inside a sensor's cone (:func:`cone_distance`,
+  Python floats: eight sensors against a handful of bodies), the exact reading of a
+  cone-shaped proximity sensor, which no ray sampling can miss.
 
 Times of impact are fractions ``tau`` of a chord in ``[0, 1]``; ``inf`` means no
 contact. A body already touching another counts as a contact at ``tau = 0`` only when
@@ -18,7 +21,7 @@ import math
 
 import numpy as np
 
-__all__ = ["arc_pose", "wrap", "toi_discs", "toi_segments", "toi_pairs"]
+__all__ = ["arc_pose", "wrap", "toi_discs", "toi_segments", "toi_pairs", "cone_distance"]
 
 _EPS = 1e-12
 
@@ -104,3 +107,75 @@ def toi_pairs(p: np.ndarray, d: np.ndarray, r: np.ndarray) -> np.ndarray:
     tau = _toi_quadratic(q, e, r[:, None] + r[None, :])
     np.fill_diagonal(tau, np.inf)
     return tau
+
+
+def _ray_disc(px: float, py: float, c: float, s: float, cx: float, cy: float, r: float) -> float:
+    """Distance along the ray from ``p`` along ``(c, s)`` to the disc; ``inf`` if it misses."""
+    qx, qy = px - cx, py - cy
+    b = qx * c + qy * s
+    disc = b * b - (qx * qx + qy * qy - r * r)
+    if disc < 0.0:
+        return math.inf
+    hit = -b - math.sqrt(disc)
+    return hit if hit >= 0.0 else (0.0 if -b + math.sqrt(disc) >= 0.0 else math.inf)
+
+
+def cone_distance(px: float, py: float, axis: float, half_angle: float,
+                  segments: "list[tuple[float, float, float, float]]",
+                  discs: "list[tuple[float, float, float]]") -> float:
+    """Distance from the apex ``p`` to the nearest point of any segment ``(ax, ay, bx, by)``
+    or disc ``(cx, cy, r)`` inside the cone ``|angle - axis| <= half_angle`` (radians, at
+    most pi/2); ``inf`` when nothing lies in it. An apex inside a disc gives 0.
+
+    A segment is clipped to the cone's two half-planes (the cone is their intersection,
+    convex) and the distance to what is left is the point-to-segment distance. For a
+    disc, the nearest point lies on the line to its centre when that direction is inside
+    the cone, else (the distance being convex) on one of the cone's two edges.
+    """
+    cos, sin = math.cos, math.sin
+    ux, uy = cos(axis), sin(axis)
+    lo, hi = axis - half_angle, axis + half_angle
+    # inward normals of the edges at axis - half and axis + half
+    n1x, n1y = -sin(lo), cos(lo)
+    n2x, n2y = sin(hi), -cos(hi)
+    cos_half = cos(half_angle)
+    best = math.inf
+    for ax, ay, bx, by in segments:
+        wx, wy = ax - px, ay - py
+        ex, ey = bx - ax, by - ay
+        t0, t1 = 0.0, 1.0
+        for nx, ny in ((n1x, n1y), (n2x, n2y)):
+            f0 = nx * wx + ny * wy  # the half-plane's value at t = 0; linear in t
+            df = nx * ex + ny * ey
+            if df == 0.0:
+                if f0 < 0.0:
+                    t0, t1 = 1.0, 0.0
+                continue
+            t = -f0 / df
+            if df > 0.0:
+                t0 = max(t0, t)
+            else:
+                t1 = min(t1, t)
+        if t0 > t1:
+            continue
+        # also in front of the apex (for a half-angle of pi/2 the two half-planes coincide)
+        ee = ex * ex + ey * ey
+        t = min(max(-(wx * ex + wy * ey) / ee, t0), t1) if ee > 0.0 else t0
+        qx, qy = wx + t * ex, wy + t * ey
+        if qx * ux + qy * uy < -1e-12:
+            continue
+        d = math.hypot(qx, qy)
+        if d < best:
+            best = d
+    for cx, cy, r in discs:
+        dx, dy = cx - px, cy - py
+        centre = math.hypot(dx, dy)
+        if centre <= r:
+            return 0.0
+        if dx * ux + dy * uy >= cos_half * centre:
+            d = centre - r
+        else:
+            d = min(_ray_disc(px, py, cos(lo), sin(lo), cx, cy, r), _ray_disc(px, py, cos(hi), sin(hi), cx, cy, r))
+        if d < best:
+            best = d
+    return best

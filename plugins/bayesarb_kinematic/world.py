@@ -86,7 +86,7 @@ class KinematicWorld(World):
     episode's :class:`~bayesarb.scenario.Layout`), ``obstacle_poses``, ``time``,
     ``robot_radius``, ``body_names``, ``segment_names`` and ``cylinder_names``, and the
     capabilities :class:`~bayesarb.interfaces.RobotBody`,
-    :class:`~bayesarb.interfaces.RobotBlindRays` and :class:`~bayesarb.interfaces.LightField`.
+    :class:`~bayesarb.interfaces.RobotBlindRays`, :class:`~bayesarb.interfaces.ConeSensing` and :class:`~bayesarb.interfaces.LightField`.
     """
 
     name = "kinematic"
@@ -312,6 +312,29 @@ class KinematicWorld(World):
     def static_ray_distances(self, origins: np.ndarray, angles: np.ndarray, max_range: float) -> np.ndarray:
         """:meth:`ray_distances` against walls and cylinders only (no robot)."""
         return self.ray_distances(origins, angles, max_range, exclude="", include_robots=False)
+
+    def cone_distances(self, origins: np.ndarray, angles: np.ndarray, half_angle: float, max_range: float,
+                       exclude: str = "robot") -> np.ndarray:
+        """Per cone (apex ``origins[i]``, axis ``angles[i]``, ``±half_angle`` radians): the
+        distance to the nearest point of a wall, cylinder or robot (but ``exclude``) inside
+        it, ``inf`` past ``max_range`` (:func:`~bayesarb_kinematic.geometry.cone_distance`;
+        :class:`~bayesarb.interfaces.ConeSensing`)."""
+        o = np.asarray(origins, dtype=float).reshape(-1, 2).tolist()
+        ang = np.asarray(angles, dtype=float).reshape(-1).tolist()
+        if exclude and exclude not in self.body_names:
+            raise UnknownNameError("body", exclude, self.body_names)
+        if not ang:
+            return np.zeros(0)
+        reach = float(max_range)
+        lx, ly = min(x for x, _ in o) - reach, min(y for _, y in o) - reach
+        hx, hy = max(x for x, _ in o) + reach, max(y for _, y in o) + reach
+        segs = [(ax, ay, ax + ex, ay + ey) for ax, ay, ex, ey, x0, x1, y0, y1 in self._seg_rays
+                if x0 <= hx and x1 >= lx and y0 <= hy and y1 >= ly]
+        discs = [(x, y, r) for x, y, r, x0, x1, y0, y1 in self._cyl_rays if x0 <= hx and x1 >= lx and y0 <= hy and y1 >= ly]
+        discs += [(x, y, r) for name, (x, y), r in zip(self.body_names, self._pos.tolist(), self._radii)
+                  if name != exclude and x - r <= hx and x + r >= lx and y - r <= hy and y + r >= ly]
+        out = [geo.cone_distance(x, y, a, float(half_angle), segs, discs) for (x, y), a in zip(o, ang)]
+        return np.array([d if d <= reach else math.inf for d in out])
 
     def _blind_cast(self, xs: list[float], ys: list[float], cosines: list[float], sines: list[float],
                     ranges: list[float]) -> list[float]:

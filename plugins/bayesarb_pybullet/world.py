@@ -67,6 +67,7 @@ from bayesarb.errors import ScenarioError, UnknownNameError
 from bayesarb.interfaces import Event, MotorCommand, Observation, Pose, World
 from bayesarb.scenario import Layout, Scenario, sample_layout
 from bayesarb_kinematic import arena
+from bayesarb_kinematic.geometry import cone_distance
 
 from . import GUI_ENV
 from ._quiet import quiet_c_output
@@ -607,6 +608,28 @@ class PybulletWorld(World):
         ox, oy = origins[:, 0].tolist(), origins[:, 1].tolist()
         cos, sin = np.cos(angles).tolist(), np.sin(angles).tolist()
         out = self._distances(ox, oy, cos, sin, float(max_range), mask, exclude if include_robots else None)
+        return np.array([d if d <= max_range else math.inf for d in out])
+
+    def cone_distances(self, origins: np.ndarray, angles: np.ndarray, half_angle: float, max_range: float,
+                       exclude: str = "robot") -> np.ndarray:
+        """Per cone (apex ``origins[i]``, axis ``angles[i]``, ``±half_angle`` radians): the
+        distance to the nearest point inside it of a wall box (its four sides), a cylinder
+        or a robot but ``exclude``; ``inf`` past ``max_range``. The exact shapes the rays
+        are solved on, with :func:`bayesarb_kinematic.geometry.cone_distance`
+        (:class:`~bayesarb.interfaces.ConeSensing`)."""
+        self._check_open()
+        o = np.asarray(origins, dtype=float).reshape(-1, 2).tolist()
+        ang = np.asarray(angles, dtype=float).reshape(-1).tolist()
+        if exclude:
+            self._body(exclude)
+        segs: list[tuple[float, float, float, float]] = []
+        for cx, cy, yaw, hx, hy in self._boxes.values():
+            c, s = math.cos(yaw), math.sin(yaw)
+            corners = [(cx + c * u - s * v, cy + s * u + c * v) for u, v in ((hx, hy), (-hx, hy), (-hx, -hy), (hx, -hy))]
+            segs += [(*corners[k], *corners[(k + 1) % 4]) for k in range(4)]
+        discs = [(cyl.x, cyl.y, cyl.radius) for cyl in self.layout.cylinders]  # type: ignore[union-attr]
+        discs += [(m.x, m.y, m.radius) for m in self._movers if m.name != exclude]
+        out = [cone_distance(x, y, a, float(half_angle), segs, discs) for (x, y), a in zip(o, ang)]
         return np.array([d if d <= max_range else math.inf for d in out])
 
     def _blind_cast(self, xs: list[float], ys: list[float], cosines: list[float], sines: list[float],
