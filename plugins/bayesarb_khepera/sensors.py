@@ -146,13 +146,17 @@ class IRSensor(_NoisySensor):
     centres of equal sub-sectors), all eight sensors' rays in one ``ray_distances``
     call; the sensor reports the largest response, i.e. the nearest hit.
 
-    With ``cone=True`` each sensor instead reads the nearest point of anything inside
-    its whole ``±aperture_deg`` cone (the world's ``cone_distances``,
-    :class:`~bayesarb.interfaces.ConeSensing`; ``rays`` is then unused): a wall's end
-    or a wall met at a shallow angle is seen as surely as a cylinder, where rays can
-    pass beside a thin end or meet a grazed wall only far along. With
-    ``aperture_deg >= 22.5`` the six front cones leave no gap from -112.5° to 112.5°
-    (the paper's reproduction keeps the default two rays in ±15°).
+    With ``cone=True`` each sensor instead covers a whole sector: the bearings within
+    ``±aperture_deg`` of its direction, seen from the robot's centre, out to
+    :data:`IR_RANGE` beyond the rim; it reads the gap between the rim and the nearest
+    point of anything there (the world's ``cone_distances``,
+    :class:`~bayesarb.interfaces.ConeSensing`; ``rays`` is then unused). A wall's end
+    or a wall met at a shallow angle is then seen as surely as a cylinder: rays can pass
+    beside a thin end, meet a grazed wall only far along, and a cone with its apex on the
+    rim leaves a blind strip along the rim between two sensors. With
+    ``aperture_deg >= 22.5`` the six front sectors leave no gap from -112.5° to 112.5°,
+    so anything within range at those bearings is read at its true gap
+    (``docs/robot-kit.md``; the paper's reproduction keeps the default two rays in ±15°).
 
     Args:
         noise: noise bound as a fraction of full scale (default 5%, as in the paper).
@@ -160,7 +164,7 @@ class IRSensor(_NoisySensor):
         rays: rays per sensor (default 2, so 16 rays in all).
         aperture_deg: half-angle of each sensor's cone (default 15°).
         body_radius: where the sensors sit; default the world's robot radius.
-        cone: read the nearest point in each whole cone instead of casting rays.
+        cone: read the nearest point in each sensor's whole sector instead of casting rays.
     """
 
     name = "ir"
@@ -193,9 +197,12 @@ class IRSensor(_NoisySensor):
     def distances(self, world: World) -> np.ndarray:
         """Nearest hit per sensor (``inf`` = none within range), metres, shape ``(8,)``."""
         if self.cone:
-            origins, angles = _rim_points(world, self._radius_on(world), _SENSOR_RAD)
-            return np.asarray(world.cone_distances(origins, angles, self._half_angle, IR_RANGE,  # type: ignore[attr-defined]
-                                                   exclude="robot"), dtype=float)
+            radius = self._radius_on(world)
+            _, angles = _rim_points(world, 0.0, _SENSOR_RAD)
+            pose = world.robot_pose
+            d = np.asarray(world.cone_distances(np.array([[pose.x, pose.y]]).repeat(8, axis=0), angles,  # type: ignore[attr-defined]
+                                                self._half_angle, radius + IR_RANGE, exclude="robot"), dtype=float)
+            return np.maximum(d - radius, 0.0)
         origins, angles = self.rays_of(world)
         d = np.asarray(world.ray_distances(origins, angles, IR_RANGE, exclude="robot"), dtype=float)
         return d.reshape(8, self.rays).min(axis=1)

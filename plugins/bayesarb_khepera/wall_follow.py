@@ -34,6 +34,8 @@ class WallFollow(Behavior):
 
     * something ahead (IR of the two front sensors or the front-side sensor above
       ``front_level``): rotate in place away from it;
+    * something close on the free side (its front-side sensor above ``front_level``, its
+      side sensor above ``side_guard``): rotate in place toward the wall's side;
     * the wall seen (side or front-side sensor above ``lost_level``): drive at ``speed``
       and steer to hold the larger of the two at ``target`` (``gain`` per 1023 of error);
     * nothing seen on that side (a wall end or an outer corner): arc toward that side,
@@ -48,6 +50,7 @@ class WallFollow(Behavior):
         gain: steering per unit of error, in full-scale units (default 2).
         speed: forward speed as a fraction of ``max_speed`` (0.7).
         curl: inner wheel / outer wheel while going round an end (0.25).
+        side_guard: the free side's sensor reading that makes it rotate (600).
     """
 
     name = "wall_follow"
@@ -56,7 +59,8 @@ class WallFollow(Behavior):
     delete = ()
 
     def __init__(self, side: str = "auto", target: float = 300.0, front_level: float = 250.0,
-                 lost_level: float = 40.0, gain: float = 2.0, speed: float = 0.7, curl: float = 0.25) -> None:
+                 lost_level: float = 40.0, gain: float = 2.0, speed: float = 0.7, curl: float = 0.25,
+                 side_guard: float = 600.0) -> None:
         if side not in ("auto", "left", "right"):
             raise ValueError(f"side must be 'auto', 'left' or 'right', got {side!r}")
         self.side = side
@@ -66,6 +70,7 @@ class WallFollow(Behavior):
         self.gain = in_range("gain", gain, 0, 1e3)
         self.speed = in_range("speed", speed, 0, 1)
         self.curl = in_range("curl", curl, -1, 1)
+        self.side_guard = in_range("side_guard", side_guard, 0, 2046)
         self._wall_side = 0.0  # +1 the wall on the left, -1 on the right; 0 = choose now
 
     def reset(self) -> None:
@@ -89,11 +94,12 @@ class WallFollow(Behavior):
             self._wall_side = self._choose_side(readings)
         s = self._wall_side
         ir = np.asarray(readings["ir"], dtype=float).tolist()
-        side_i, diag_i = (0, 1) if s > 0 else (5, 4)
-        front = max(ir[2], ir[3], ir[diag_i])
-        if front > self.front_level:
-            spin = 0.5 * max_speed  # away from the wall: right when it is on the left
-            return MotorCommand(s * spin, -s * spin)
+        side_i, diag_i, other_diag, other_side = (0, 1, 4, 5) if s > 0 else (5, 4, 1, 0)
+        spin = 0.5 * max_speed
+        if max(ir[2], ir[3], ir[diag_i]) > self.front_level:
+            return MotorCommand(s * spin, -s * spin)  # away from the wall: right when it is on the left
+        if ir[other_diag] > self.front_level or ir[other_side] > self.side_guard:
+            return MotorCommand(-s * spin, s * spin)  # something close on the free side: toward the wall
         seen = max(ir[side_i], ir[diag_i])
         v = self.speed * max_speed
         if seen < self.lost_level:
