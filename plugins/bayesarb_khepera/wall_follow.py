@@ -28,9 +28,11 @@ __all__ = ["WallFollow"]
 class WallFollow(Behavior):
     """Follow the boundary with it on one side until the network selects another behavior.
 
-    The side is chosen when the behavior is selected (``side: auto``): the one that
-    turns the robot toward the light's side of the wall (the light to the left of the
-    heading: turn left, the wall on the right). Each tick, on the wall's side ``s``:
+    The side is chosen when the behavior is selected (``side: auto``): the wall is kept
+    on the side where the front half reads it nearer (the smaller turn, which keeps the
+    robot heading about where the light pulled it), and when both sides read it alike
+    (within ``lost_level``), on the side away from the light's bearing (the light to the
+    left: turn left, the wall on the right). Each tick, on the wall's side ``s``:
 
     * something ahead (IR of the two front sensors or the front-side sensor above
       ``front_level``): rotate in place away from it;
@@ -48,7 +50,7 @@ class WallFollow(Behavior):
         front_level: the front reading that makes it turn away in place (250).
         lost_level: below this on the wall's side, the wall is lost (40).
         gain: steering per unit of error, in full-scale units (default 2).
-        speed: forward speed as a fraction of ``max_speed`` (0.7).
+        speed: forward speed as a fraction of ``max_speed`` (1.0).
         curl: inner wheel / outer wheel while going round an end (0.25).
         side_guard: the free side's sensor reading that makes it rotate (600).
     """
@@ -59,7 +61,7 @@ class WallFollow(Behavior):
     delete = ()
 
     def __init__(self, side: str = "auto", target: float = 300.0, front_level: float = 250.0,
-                 lost_level: float = 40.0, gain: float = 2.0, speed: float = 0.7, curl: float = 0.25,
+                 lost_level: float = 40.0, gain: float = 2.0, speed: float = 1.0, curl: float = 0.25,
                  side_guard: float = 600.0) -> None:
         if side not in ("auto", "left", "right"):
             raise ValueError(f"side must be 'auto', 'left' or 'right', got {side!r}")
@@ -82,12 +84,13 @@ class WallFollow(Behavior):
     def _choose_side(self, readings: Mapping[str, np.ndarray]) -> float:
         if self.side != "auto":
             return 1.0 if self.side == "left" else -1.0
+        ir = np.asarray(readings["ir"], dtype=float)
+        left, right = float(ir[:3].sum()), float(ir[3:6].sum())
+        if abs(left - right) > self.lost_level:
+            return 1.0 if left > right else -1.0  # the wall nearer on the left: keep it there
         light = readings.get("light")
         bearing = light_bearing(light) if light is not None else 0.0
-        if abs(bearing) > 1e-9:
-            return -1.0 if bearing > 0.0 else 1.0  # light to the left: turn left, wall on the right
-        ir = np.asarray(readings["ir"], dtype=float)
-        return 1.0 if float(ir[:3].sum()) >= float(ir[3:6].sum()) else -1.0
+        return -1.0 if bearing > 0.0 else 1.0  # light to the left: turn left, the wall on the right
 
     def command(self, readings: Mapping[str, np.ndarray], max_speed: float) -> MotorCommand:
         if self._wall_side == 0.0:

@@ -13,7 +13,7 @@ in the south-west, four random cylinders and two or three inner-wall features dr
 * ``corridor``: two parallel walls 0.16-0.22 m apart;
 * ``bend``: an L of two walls sharing a corner.
 
-A pen is kept only if the robot's body (plus 5 mm) can get from the start area to the
+A pen is kept only if the robot's body (plus 2 cm on either side) can get from the start area to the
 lit area past the walls (a 1 cm grid, 8-connected). Cylinders are drawn anew for every
 trial and may close a door; ``paths`` tells, trial by trial, whether a path exists::
 
@@ -36,7 +36,7 @@ SIZE = 1.2
 GOAL = (1.05, 1.05, 0.12)
 START = ((0.08, 0.32), (0.08, 0.32))
 CELL = 0.01
-MARGIN = 0.005
+MARGIN = 0.02
 
 
 def _seg_distance(px: np.ndarray, py: np.ndarray, a: tuple[float, float], b: tuple[float, float]) -> np.ndarray:
@@ -161,7 +161,7 @@ robot:
   start: {{x: [{START[0][0]}, {START[0][1]}], y: [{START[1][0]}, {START[1][1]}]}}
   max_speed: 0.1
 noise: 0.05
-time_limit: 90
+time_limit: 120
 control_step: 0.1
 sensors:
   ir: {{params: {{cone: true, aperture_deg: 22.5}}}}

@@ -24,7 +24,7 @@ robot:
   start: {x: [0.08, 0.32], y: [0.08, 0.32]}
   max_speed: 0.1
 noise: 0.05
-time_limit: 90
+time_limit: 120
 control_step: 0.1
 sensors:
   ir: {params: {cone: true, aperture_deg: 22.5}}
