@@ -104,14 +104,20 @@ class KheperaPerception(Perception):
         guard_threshold: IR value above which a guard sensor counts (default 900,
             about 8 mm).
         light_blocked: also report ``light_blocked`` and its complement ``light_free``
-            (default false): an IR sensor within ``±blocked_cone_deg`` of the light's
-            bearing reads above ``presence_threshold`` (an obstacle between the robot and
-            the light), or, once a ``wall_follow`` behavior has run since the wall was met,
-            the brightest light reading is not yet ``leave_margin`` above what it was
-            then (the Bug2 leaving rule, with brightness for the distance to the goal).
+            (default false). Before a wall is followed: an IR sensor within
+            ``±blocked_cone_deg`` of the light's bearing reads above
+            ``presence_threshold`` (an obstacle between the robot and the light), and has
+            on more ticks than not for ``blocked_ticks`` (a leaky count: the robot is held
+            there, a local minimum; a robot passing by or a cylinder the turns get round
+            never counts up). Once a ``wall_follow`` behavior has run: an obstacle toward
+            the light, or the brightest light reading not yet ``leave_margin`` above what
+            it was where the wall was met (the Bug2 leaving rule, with brightness for
+            the distance to the goal).
         blocked_cone_deg: half-width of the light's direction for ``light_blocked`` (60).
         leave_margin: light units brighter than where the wall was met before
             following it may stop (default 10).
+        blocked_ticks: ticks an obstacle must hold toward the light before
+            ``light_blocked`` first holds (default 20, two seconds at the paper's step).
         behaviors: more behaviors to report as ``previous_behavior`` (beside the kit's
             four), e.g. ``[wait]`` for a plugin's ``wait`` behavior. A behavior network
             running a behavior the perception does not report, with a Bayesian network
@@ -129,7 +135,8 @@ class KheperaPerception(Perception):
                  near_sensors: tuple[int, ...] | list[int] = (0, 1, 2, 3, 4, 5),
                  behaviors: tuple[str, ...] | list[str] = (),
                  guard_sensors: tuple[int, ...] | list[int] = (), guard_threshold: float = 900.0,
-                 light_blocked: bool = False, blocked_cone_deg: float = 60.0, leave_margin: float = 10.0) -> None:
+                 light_blocked: bool = False, blocked_cone_deg: float = 60.0, leave_margin: float = 10.0,
+                 blocked_ticks: int = 20) -> None:
         # levels and thresholds are IR or light readings, 0..1023; one step past full scale
         # (1024) is legitimate and means "never reached"
         for key, value in (("near_threshold", near_threshold), ("presence_threshold", presence_threshold),
@@ -173,6 +180,8 @@ class KheperaPerception(Perception):
         if self.light_blocked:
             self.propositions = (*PROPOSITIONS, "light_blocked", "light_free")
         self._met_level: float | None = None  # the brightest light where the wall was met
+        self.blocked_ticks = int(in_range("blocked_ticks", blocked_ticks, 0, MAX_WINDOW))
+        self._toward_count = 0
         # the history, ``window`` ticks back: each tick's peak IR value and sector presence
         self._peaks: deque[float] = deque(maxlen=self.window + 1)
         self._presence: deque[list[float]] = deque(maxlen=self.window + 1)
@@ -184,6 +193,7 @@ class KheperaPerception(Perception):
         self._peaks.clear()
         self._presence.clear()
         self._met_level = None
+        self._toward_count = 0
 
     def perceive(self, readings: Mapping[str, np.ndarray], previous_behavior: str | None) -> Percept:
         ir = np.asarray(readings["ir"], dtype=float)
@@ -239,14 +249,18 @@ class KheperaPerception(Perception):
         bearing = light_bearing(light)
         toward = any(v > self.presence_threshold and math.cos(a - bearing) >= self._blocked_cos
                      for v, a in zip(ir_values, _SENSOR_RAD))
+        # a leaky count of the ticks with an obstacle toward the light: a robot passing by
+        # or a cylinder the turns get round is gone before it reaches blocked_ticks
+        self._toward_count = (min(self._toward_count + 1, 2 * self.blocked_ticks) if toward
+                              else max(self._toward_count - 1, 0))
         bright = max(np.asarray(light, dtype=float).tolist())
         if previous_behavior != "wall_follow":
             self._met_level = None
         elif self._met_level is None:
             self._met_level = bright
-        if toward:
-            return True
-        return self._met_level is not None and bright < self._met_level + self.leave_margin
+        if self._met_level is None:
+            return toward and self._toward_count >= self.blocked_ticks
+        return toward or bright < self._met_level + self.leave_margin
 
     def _approach_likelihood(self) -> list[float]:
         """[approach, go_away]: a logistic in the least-squares slope of the peak IR
