@@ -109,7 +109,8 @@ class KheperaPerception(Perception):
             ``presence_threshold`` (an obstacle between the robot and the light), and has
             on more ticks than not for ``blocked_ticks`` (a leaky count: the robot is held
             there, a local minimum; a robot passing by or a cylinder the turns get round
-            never counts up). Once a ``wall_follow`` behavior has run: an obstacle toward
+            never counts up). Once a ``wall_follow`` behavior has run (until
+            ``follow_light`` or ``go_straight`` runs again): an obstacle toward
             the light, or the brightest light reading not yet ``leave_margin`` above what
             it was where the wall was met (the Bug2 leaving rule, with brightness for
             the distance to the goal).
@@ -254,10 +255,11 @@ class KheperaPerception(Perception):
         self._toward_count = (min(self._toward_count + 1, 2 * self.blocked_ticks) if toward
                               else max(self._toward_count - 1, 0))
         bright = max(np.asarray(light, dtype=float).tolist())
-        if previous_behavior != "wall_follow":
-            self._met_level = None
-        elif self._met_level is None:
-            self._met_level = bright
+        if previous_behavior == "wall_follow":
+            if self._met_level is None:
+                self._met_level = bright
+        elif previous_behavior in ("follow_light", "go_straight"):
+            self._met_level = None  # the robot left the wall for the light
         if self._met_level is None:
             return toward and self._toward_count >= self.blocked_ticks
         return toward or bright < self._met_level + self.leave_margin
