@@ -46,9 +46,10 @@ def _brute(axis, half, segs, discs, n=4001):
     for ax, ay, bx, by in segs:
         t = np.linspace(0.0, 1.0, n)
         pts.append(np.stack([ax + t * (bx - ax), ay + t * (by - ay)], 1))
-    for cx, cy, r in discs:
+    for cx, cy, r in discs:  # the filled disc: rings from the centre to the rim
         th = np.linspace(-math.pi, math.pi, n)
-        pts.append(np.stack([cx + r * np.cos(th), cy + r * np.sin(th)], 1))
+        for rho in np.linspace(0.0, r, 101):
+            pts.append(np.stack([cx + rho * np.cos(th), cy + rho * np.sin(th)], 1))
     p = np.concatenate(pts)
     dev = np.abs((np.arctan2(p[:, 1], p[:, 0]) - axis + math.pi) % (2 * math.pi) - math.pi)
     inside = p[dev <= half]
@@ -78,12 +79,11 @@ def test_cone_distance_to_a_disc_is_the_nearest_point_in_the_cone(cx, cy, r, axi
         assert cone_distance(0.0, 0.0, axis, half, [], [(cx, cy, r)]) == 0.0
         return
     exact = cone_distance(0.0, 0.0, axis, half, [], [(cx, cy, r)])
-    # the disc's nearest point in the cone lies on its rim (the apex is outside)
-    sampled = _brute(axis, half, [], [(cx, cy, r)], n=20001)
+    sampled = _brute(axis, half, [], [(cx, cy, r)], n=2001)
     if math.isinf(sampled):
         return
     assert exact <= sampled + 1e-9
-    assert exact >= sampled - 2 * math.pi * r / 20000 - 1e-9
+    assert exact >= sampled - 2 * math.pi * r / 2000 - r / 100 - 1e-9
 
 
 # -- the sensor against a wall at every angle of approach, in both worlds ----------------
