@@ -34,10 +34,13 @@ class WallFollow(Behavior):
     (within ``lost_level``), on the side away from the light's bearing (the light to the
     left: turn left, the wall on the right). Each tick, on the wall's side ``s``:
 
-    * something ahead (IR of the two front sensors or the front-side sensor above
-      ``front_level``): rotate in place away from it;
+    * something ahead (IR of the two front sensors above ``front_level``, or the
+      wall-side diagonal with the free side clear): rotate in place away from the wall;
+    * a side or diagonal sensor above ``touch_level``: rotate in place away from it;
     * something close on the free side (its front-side sensor above ``front_level``, its
-      side sensor above ``side_guard``): rotate in place toward the wall's side;
+      side sensor above ``side_guard``), whether or not the wall side is close too (a
+      narrow passage): drive on at half speed, steering toward the side that reads
+      farther (rotating there would swing between the two sides and never get through);
     * the wall seen (side or front-side sensor above ``lost_level``): drive at ``speed``
       and steer to hold the larger of the two at ``target`` (``gain`` per 1023 of error);
     * nothing seen on that side (a wall end or an outer corner): arc toward that side,
@@ -52,7 +55,9 @@ class WallFollow(Behavior):
         gain: steering per unit of error, in full-scale units (default 2).
         speed: forward speed as a fraction of ``max_speed`` (1.0).
         curl: inner wheel / outer wheel while going round an end (0.25).
-        side_guard: the free side's sensor reading that makes it rotate (600).
+        side_guard: the free side's sensor reading that makes it slow and centre (600).
+        touch_level: a side or diagonal reading this high (about 12 mm) makes it rotate
+            in place away from that side (850).
     """
 
     name = "wall_follow"
@@ -62,7 +67,7 @@ class WallFollow(Behavior):
 
     def __init__(self, side: str = "auto", target: float = 300.0, front_level: float = 250.0,
                  lost_level: float = 40.0, gain: float = 2.0, speed: float = 1.0, curl: float = 0.25,
-                 side_guard: float = 600.0) -> None:
+                 side_guard: float = 600.0, touch_level: float = 850.0) -> None:
         if side not in ("auto", "left", "right"):
             raise ValueError(f"side must be 'auto', 'left' or 'right', got {side!r}")
         self.side = side
@@ -73,6 +78,7 @@ class WallFollow(Behavior):
         self.speed = in_range("speed", speed, 0, 1)
         self.curl = in_range("curl", curl, -1, 1)
         self.side_guard = in_range("side_guard", side_guard, 0, 2046)
+        self.touch_level = in_range("touch_level", touch_level, 0, 2046)
         self._wall_side = 0.0  # +1 the wall on the left, -1 on the right; 0 = choose now
 
     def reset(self) -> None:
@@ -99,12 +105,22 @@ class WallFollow(Behavior):
         ir = np.asarray(readings["ir"], dtype=float).tolist()
         side_i, diag_i, other_diag, other_side = (0, 1, 4, 5) if s > 0 else (5, 4, 1, 0)
         spin = 0.5 * max_speed
-        if max(ir[2], ir[3], ir[diag_i]) > self.front_level:
-            return MotorCommand(s * spin, -s * spin)  # away from the wall: right when it is on the left
-        if ir[other_diag] > self.front_level or ir[other_side] > self.side_guard:
-            return MotorCommand(-s * spin, s * spin)  # something close on the free side: toward the wall
-        seen = max(ir[side_i], ir[diag_i])
         v = self.speed * max_speed
+        wall_close = ir[diag_i] > self.front_level
+        free_close = ir[other_diag] > self.front_level or ir[other_side] > self.side_guard
+        if max(ir[2], ir[3]) > self.front_level or (wall_close and not free_close):
+            return MotorCommand(s * spin, -s * spin)  # away from the wall: right when it is on the left
+        left, right = max(ir[0], ir[1]), max(ir[4], ir[5])
+        if max(left, right) > self.touch_level:
+            # nearly touching: rotate (which never collides) away from the nearer side
+            return MotorCommand(spin, -spin) if left >= right else MotorCommand(-spin, spin)
+        if free_close:
+            # close on both sides (a narrow passage) or on the free side only: drive on at
+            # half speed, steering toward the side that reads farther (centring)
+            push = (ir[other_diag] + ir[other_side] - ir[diag_i] - ir[side_i]) / 1023.0
+            turn = max(-1.0, min(1.0, self.gain * push)) * 0.5 * v
+            return MotorCommand(0.5 * v - s * turn, 0.5 * v + s * turn)
+        seen = max(ir[side_i], ir[diag_i])
         if seen < self.lost_level:
             outer, inner = v, self.curl * v
             return MotorCommand(inner, outer) if s > 0 else MotorCommand(outer, inner)
