@@ -330,3 +330,15 @@ def test_the_walls_arm_runs_end_to_end(tmp_path):
     assert "walls" in out.stdout
     rows = (tmp_path / "r" / "trials.jsonl").read_text().splitlines()
     assert len(rows) == 4
+
+
+def test_wall_follow_drives_through_a_narrow_passage_and_rotates_when_nearly_touching():
+    b = WallFollow()
+    b.on_selected()
+    b.command(_readings([0, 0, 0, 0, 300, 400, 0, 0]), 0.1)  # the wall on the right
+    c = b.command(_readings([700, 300, 0, 0, 300, 300, 0, 0]), 0.1)  # close on both sides, the left nearer
+    assert c.left > 0 and c.right > 0  # drives on at half speed, never swings between the sides
+    assert (c.left + c.right) / 2 == pytest.approx(0.05)
+    assert c.left > c.right  # steering right, toward the side that reads farther
+    c = b.command(_readings([0, 0, 0, 0, 900, 300, 0, 0]), 0.1)  # nearly touching on the right
+    assert c.left == pytest.approx(-c.right) and c.left < 0  # rotates in place, to the left
