@@ -109,6 +109,10 @@ def toi_pairs(p: np.ndarray, d: np.ndarray, r: np.ndarray) -> np.ndarray:
     return tau
 
 
+#: m: how far outside a cone's edge a point still counts as on it (rounding)
+_CONE_EDGE = 1e-12
+
+
 def _ray_disc(px: float, py: float, c: float, s: float, cx: float, cy: float, r: float) -> float:
     """Distance along the ray from ``p`` along ``(c, s)`` to the disc; ``inf`` if it misses."""
     qx, qy = px - cx, py - cy
@@ -145,7 +149,9 @@ def cone_distance(px: float, py: float, axis: float, half_angle: float,
         ex, ey = bx - ax, by - ay
         t0, t1 = 0.0, 1.0
         for nx, ny in ((n1x, n1y), (n2x, n2y)):
-            f0 = nx * wx + ny * wy  # the half-plane's value at t = 0; linear in t
+            # the half-plane's value at t (linear in t), kept where >= -_CONE_EDGE: a
+            # segment lying along the cone's edge is in it, rounding either way
+            f0 = nx * wx + ny * wy + _CONE_EDGE
             df = nx * ex + ny * ey
             if df == 0.0:
                 if f0 < 0.0:
