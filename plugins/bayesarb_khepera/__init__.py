@@ -4,8 +4,9 @@ Registered items (``docs/robot-kit.md`` describes each):
 
 * sensors ``ir`` (eight IR proximity sensors, 0..1023, range 50 mm) and ``light``
   (eight ambient light sensors, 0..1023, larger = brighter);
-* behaviors ``go_straight``, ``turn_left``, ``turn_right``, ``follow_light`` and
-  ``reactive`` (a whole Braitenberg controller);
+* behaviors ``go_straight``, ``turn_left``, ``turn_right``, ``follow_light``,
+  ``wall_follow`` (the Bug family's boundary following) and ``reactive`` (a whole
+  Braitenberg controller);
 * motions ``wander``, ``waypoints``, ``straight``, ``still`` for moving obstacles;
 * perception ``khepera`` (propositions and evidence; its node contract is
   :data:`bayesarb_khepera.perception.EVIDENCE_NODES`), with its ground truth
@@ -30,6 +31,7 @@ from .motions import Still, Straight, Waypoints, Wander, make_motion
 from .perception import EVIDENCE_NODES, PROPOSITIONS, KheperaPerception, make_perception
 from .odometry import ODOMETRY_FULL_SCALE, OdometrySensor, make_odometry
 from .sensors import SENSOR_ANGLES_DEG, IRSensor, LightSensor, ir_response, make_ir, make_light
+from .wall_follow import WallFollow
 from .yielding import BackAway, Wait, make_motion_arm
 from .truth import Situation, TruthTracker, situation, situation_states
 
@@ -45,6 +47,7 @@ __all__ = [
     "TurnRight",
     "FollowLight",
     "Reactive",
+    "WallFollow",
     "Wander",
     "Waypoints",
     "Straight",
@@ -82,7 +85,7 @@ def _behavior_factory(cls: type) -> Any:
 
 @hookimpl
 def bayesarb_register_behaviors(register: Any) -> None:
-    for cls in (GoStraight, TurnLeft, TurnRight, FollowLight, Reactive, Wait, BackAway):
+    for cls in (GoStraight, TurnLeft, TurnRight, FollowLight, WallFollow, Reactive, Wait, BackAway):
         register(cls.name, _behavior_factory(cls), description=(cls.__doc__ or "").strip().splitlines()[0])
 
 
