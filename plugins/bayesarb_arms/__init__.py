@@ -29,7 +29,7 @@ from __future__ import annotations
 
 from typing import Any
 
-from bayesarb.hookspecs import hookimpl
+from bayesarb.hookspecs import ArmRegister, hookimpl
 
 __all__ = ["make_baseline", "make_proposed", "make_baseline_tiebreak", "make_oracle_bias", "make_walls",
            "bayesarb_register_arms"]
@@ -78,7 +78,7 @@ def make_walls(scenario: Any, host: Any) -> Any:
 
 
 @hookimpl
-def bayesarb_register_arms(register: Any) -> None:
+def bayesarb_register_arms(register: ArmRegister) -> None:
     register("baseline", make_baseline, description="behavior network alone, β ≡ 0 (the paper's baseline)")
     register("proposed", make_proposed, description="behavior network biased by the Bayesian network (the paper's)")
     register("baseline-tiebreak", make_baseline_tiebreak,

@@ -13,6 +13,7 @@ from __future__ import annotations
 from typing import TYPE_CHECKING, Any
 
 import bayesarb
+from bayesarb.hookspecs import EngineRegister
 
 if TYPE_CHECKING:  # pragma: no cover - typing only
     from bayesarb.bayesnet import BayesianNetwork
@@ -30,6 +31,6 @@ def make_engine(model: "BayesianNetwork", **options: Any) -> "ExactEngine":
 
 
 @bayesarb.hookimpl
-def bayesarb_register_engines(register: Any) -> None:
+def bayesarb_register_engines(register: EngineRegister) -> None:
     register("exact", make_engine, exact=True,
              description="compiled network polynomial per evidence pattern, junction tree fallback; numpy")

@@ -22,7 +22,8 @@ from __future__ import annotations
 
 from typing import Any
 
-from bayesarb.hookspecs import hookimpl
+from bayesarb.hookspecs import (ArmRegister, BehaviorRegister, MotionRegister, PerceptionRegister, SensorRegister,
+                                hookimpl)
 
 from ._params import build
 from .behaviors import FollowLight, GoStraight, Reactive, TurnLeft, TurnRight
@@ -66,7 +67,7 @@ __all__ = [
 
 
 @hookimpl
-def bayesarb_register_sensors(register: Any) -> None:
+def bayesarb_register_sensors(register: SensorRegister) -> None:
     register("ir", make_ir, size=8, full_scale=1023.0, description="Khepera II IR proximity, 0..1023, 50 mm")
     register("light", make_light, size=8, full_scale=1023.0, description="ambient light, 0..1023, larger = brighter")
     register("odometry", make_odometry, size=3, full_scale=ODOMETRY_FULL_SCALE,
@@ -84,19 +85,19 @@ def _behavior_factory(cls: type) -> Any:
 
 
 @hookimpl
-def bayesarb_register_behaviors(register: Any) -> None:
+def bayesarb_register_behaviors(register: BehaviorRegister) -> None:
     for cls in (GoStraight, TurnLeft, TurnRight, FollowLight, WallFollow, Reactive, Wait, BackAway):
         register(cls.name, _behavior_factory(cls), description=(cls.__doc__ or "").strip().splitlines()[0])
 
 
 @hookimpl
-def bayesarb_register_motions(register: Any) -> None:
+def bayesarb_register_motions(register: MotionRegister) -> None:
     for cls in (Wander, Waypoints, Straight, Still):
         register(cls.name, make_motion(cls, cls.name), description=(cls.__doc__ or "").strip().splitlines()[0])
 
 
 @hookimpl
-def bayesarb_register_perceptions(register: Any) -> None:
+def bayesarb_register_perceptions(register: PerceptionRegister) -> None:
     register("khepera", make_perception, sensors="ir,light", truth=TruthTracker,
              # what the core reports on in the kit's terms (bayesarb.kit.RobotTerms)
              avoidance_behaviors="turn_left,turn_right", obstacle_near_proposition="near_obstacle",
@@ -115,7 +116,7 @@ def make_reactive_arm(scenario: Any, host: Any) -> Any:
 
 
 @hookimpl
-def bayesarb_register_arms(register: Any) -> None:
+def bayesarb_register_arms(register: ArmRegister) -> None:
     register("reactive", make_reactive_arm,
              description="Braitenberg avoidance plus light following, no networks")
     register("motion", make_motion_arm,

@@ -7,9 +7,8 @@ Khepera kit senses it.
 
 from __future__ import annotations
 
-from typing import Any
 
-from bayesarb.hookspecs import hookimpl
+from bayesarb.hookspecs import WorldRegister, hookimpl
 
 from .world import KinematicWorld
 
@@ -17,7 +16,7 @@ __all__ = ["KinematicWorld", "bayesarb_register_worlds"]
 
 
 @hookimpl
-def bayesarb_register_worlds(register: Any) -> None:
+def bayesarb_register_worlds(register: WorldRegister) -> None:
     register(
         "kinematic",
         KinematicWorld,

@@ -8,9 +8,10 @@ loading this plugin at start-up costs nothing.
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING
 
 import bayesarb
+from bayesarb.hookspecs import DynamicsRegister
 
 if TYPE_CHECKING:  # pragma: no cover - typing only
     from bayesarb.behaviornet import BehaviorNetworkSpec
@@ -41,7 +42,7 @@ def make_min_cho(spec: "BehaviorNetworkSpec") -> "BehaviorNetwork":
 
 
 @bayesarb.hookimpl
-def bayesarb_register_dynamics(register: Any) -> None:
+def bayesarb_register_dynamics(register: DynamicsRegister) -> None:
     register("maes", make_maes,
              description="Maes 1989 spreading activation with decay to mean π, plus the paper's β")
     register("maes-fixed-ties", make_maes_fixed_ties,

@@ -12,7 +12,7 @@ from __future__ import annotations
 
 from typing import Any
 
-from bayesarb.hookspecs import hookimpl
+from bayesarb.hookspecs import EngineRegister, hookimpl
 
 __all__ = ["bayesarb_register_engines", "create_engine"]
 
@@ -25,7 +25,7 @@ def create_engine(model: Any, **options: Any) -> Any:
 
 
 @hookimpl
-def bayesarb_register_engines(register: Any) -> None:
+def bayesarb_register_engines(register: EngineRegister) -> None:
     register(
         "pomegranate",
         create_engine,

@@ -11,6 +11,7 @@ from __future__ import annotations
 from typing import TYPE_CHECKING, Any
 
 import bayesarb
+from bayesarb.hookspecs import WorldRegister
 
 if TYPE_CHECKING:  # pragma: no cover - typing only
     from bayesarb.scenario import Scenario
@@ -31,7 +32,7 @@ def create_world(scenario: "Scenario", gui: bool | None = None, host: Any = None
 
 
 @bayesarb.hookimpl
-def bayesarb_register_worlds(register: Any) -> None:
+def bayesarb_register_worlds(register: WorldRegister) -> None:
     register(
         "pybullet",
         create_world,

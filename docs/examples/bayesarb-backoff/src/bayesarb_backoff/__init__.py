@@ -12,9 +12,9 @@ Importing this module is cheap (numpy only); the items are built when a scenario
 
 from __future__ import annotations
 
-from typing import Any
 
 import bayesarb
+from bayesarb.hookspecs import BehaviorRegister, PerceptionRegister, SensorRegister
 
 from .behaviors import BackOff
 from .perception import BumperPerception
@@ -25,16 +25,16 @@ __all__ = ["BackOff", "BumperSensor", "BumperPerception", "bayesarb_register_beh
 
 
 @bayesarb.hookimpl
-def bayesarb_register_behaviors(register: Any) -> None:
+def bayesarb_register_behaviors(register: BehaviorRegister) -> None:
     register("back_off", BackOff, description="reverse and turn away from the contact")
 
 
 @bayesarb.hookimpl
-def bayesarb_register_sensors(register: Any) -> None:
+def bayesarb_register_sensors(register: SensorRegister) -> None:
     register("bumper", BumperSensor, size=2, full_scale=1.0, description="two front bumpers, 0 or 1")
 
 
 @bayesarb.hookimpl
-def bayesarb_register_perceptions(register: Any) -> None:
+def bayesarb_register_perceptions(register: PerceptionRegister) -> None:
     register("khepera-bumper", BumperPerception, sensors="ir,light,bumper",
              description="the khepera perception plus bumped / bumped_left / bumped_right")
