@@ -57,6 +57,20 @@ def test_compiled_matches_brute_force(net, ev_seed, merge_limit, p_hard, p_soft,
         _check(engine, model, hard, soft)
 
 
+def _check_batch(engine: ExactEngine, model: BayesianNetwork, rows: list[Evidence]) -> None:
+    """One batch of ``rows`` against brute force row by row; impossible evidence anywhere
+    in it must raise, as a single query would."""
+    truths = [brute_force(model, dict(r.hard), dict(r.soft)) for r in rows]
+    if any(z == 0.0 for _, z in truths):
+        with pytest.raises(ImpossibleEvidenceError):
+            engine.posteriors_batch(model.batch(rows))
+        return
+    out = engine.posteriors_batch(model.batch(rows))
+    for i, (truth, _) in enumerate(truths):
+        for name in model.node_names:
+            np.testing.assert_allclose(out[name][i], truth[name], atol=TOL, rtol=0, err_msg=f"row {i} {name}")
+
+
 @settings(max_examples=40)
 @given(networks, st.integers(0, 2**31), st.integers(1, 40))
 def test_compiled_batch_matches_brute_force(net, ev_seed, n_rows):
@@ -73,15 +87,7 @@ def test_compiled_batch_matches_brute_force(net, ev_seed, n_rows):
         hard = {k: model.node(k).states[int(rng.integers(min(2, model.node(k).cardinality)))] for k in hard0}
         soft = {k: (rng.random(len(v)) + 0.01).tolist() for k, v in soft0.items()}
         rows.append(Evidence(hard=hard, soft=soft))
-    truths = [brute_force(model, dict(r.hard), dict(r.soft)) for r in rows]
-    if any(z == 0.0 for _, z in truths):
-        with pytest.raises(ImpossibleEvidenceError):
-            engine.posteriors_batch(model.batch(rows))
-        return
-    out = engine.posteriors_batch(model.batch(rows))
-    for i, (truth, _) in enumerate(truths):
-        for name in model.node_names:
-            np.testing.assert_allclose(out[name][i], truth[name], atol=TOL, rtol=0, err_msg=f"row {i} {name}")
+    _check_batch(engine, model, rows)
 
 
 def _shipped_networks() -> list[Path]:
@@ -206,17 +212,9 @@ def test_factored_path_matches_brute_force(net, ev_seed, n_rows, soft_zeros):
                 v[0] = 1.0
             soft[k] = v.tolist()
         rows.append(Evidence(hard=hard, soft=soft))
-    truths = [brute_force(model, dict(r.hard), dict(r.soft)) for r in rows]
-    for r, (truth, z) in zip(rows[:3], truths):
+    for r in rows[:3]:
         _check(engine, model, dict(r.hard), dict(r.soft))
-    if any(z == 0.0 for _, z in truths):
-        with pytest.raises(ImpossibleEvidenceError):
-            engine.posteriors_batch(model.batch(rows))
-        return
-    out = engine.posteriors_batch(model.batch(rows))
-    for i, (truth, _) in enumerate(truths):
-        for name in model.node_names:
-            np.testing.assert_allclose(out[name][i], truth[name], atol=TOL, rtol=0, err_msg=f"row {i} {name}")
+    _check_batch(engine, model, rows)
 
 
 def test_factored_path_is_taken_and_refused_where_it_must_be():
