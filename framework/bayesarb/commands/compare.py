@@ -92,12 +92,6 @@ def run(args: argparse.Namespace) -> int:
         check_output_dir(args.out)  # before the trials, not after them
     scenario = load_scenario(args.scenario, args.overrides).with_overrides(world=args.world, **{"controller.engine": args.engine})
     seed = scenario.seed if args.seed is None else int(args.seed)
-    if seed < 0:
-        raise InputError(f"--seed must be a non-negative integer, got {seed}")
-    if args.trials < 1:
-        raise InputError(f"--trials must be at least 1, got {args.trials}")
-    if args.jobs is not None and args.jobs < 1:
-        raise InputError(f"--jobs must be at least 1, got {args.jobs}")
     arms = parse_arm_list(args.arms) or list(DEFAULT_ARMS)
     reference = args.reference
     if reference is None:
@@ -108,8 +102,6 @@ def run(args: argparse.Namespace) -> int:
     executor = make_executor(args.executor, args.jobs, args.scheduler)
     out = Path(args.out) if args.out else None
     traces_wanted = TRACE_TRIALS if getattr(args, "traces", None) is None else int(args.traces)
-    if traces_wanted < 0:
-        raise InputError(f"--traces must be a non-negative integer, got {traces_wanted}")
     n_traced = min(traces_wanted, args.trials) if out is not None else 0
 
     try:

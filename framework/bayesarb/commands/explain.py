@@ -204,10 +204,6 @@ def _describe(rule: RobotTerms) -> str:
 def run(args: argparse.Namespace) -> int:
     scenario = load_scenario(args.scenario, args.overrides).with_overrides(**{"controller.engine": args.engine})
     seed = scenario.seed if args.seed is None else int(args.seed)
-    if seed < 0:
-        raise InputError(f"--seed must be a non-negative integer, got {seed}")
-    if args.tick is not None and args.tick < 0:
-        raise InputError(f"--tick must be 0 or more, got {args.tick}")
     from ..arms import check_arms
 
     check_arms(scenario, [args.arm], option="--arm")

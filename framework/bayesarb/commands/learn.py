@@ -151,10 +151,6 @@ def run(args: argparse.Namespace) -> int:
     names = [n for n in (chosen or start.node_names) if n not in keep]
     if not names:
         raise InputError("--learn/--keep leave no node to learn")
-    if args.iterations < 1:
-        raise InputError(f"--iterations must be at least 1, got {args.iterations}")
-    if not (args.tolerance >= 0):
-        raise InputError(f"--tolerance must be a number >= 0, got {args.tolerance}")
     prior = Prior(float(args.prior), args.prior_mean)
     out = Path(args.out)
     if out.is_dir():

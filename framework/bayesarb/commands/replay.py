@@ -16,13 +16,9 @@ from ..replay_page import render_page
 def run(args: argparse.Namespace) -> int:
     if not args.out and not args.gif:
         raise InputError("nothing to write: give --out PAGE.html and/or --gif ANIM.gif (or .mp4)")
-    if args.seed is not None and args.seed < 0:
-        raise InputError(f"--seed must be a non-negative integer, got {args.seed}", key_path="--seed")
     arms = [a.strip() for a in args.arms.split(",") if a.strip()] if args.arms else None
     if args.arms is not None and not arms:
         raise InputError("--arms needs at least one arm name, e.g. --arms baseline,proposed", key_path="--arms")
-    if args.every is not None and args.every < 1:
-        raise InputError(f"--every must be at least 1, got {args.every}", key_path="--every")
     started = time.perf_counter()
     doc = load_replay(args.source, seed=args.seed, arms=arms)
     arms_text = ", ".join(f"{ep['arm']} ({ep['ticks']} ticks, {ep['outcome']})" for ep in doc["episodes"])

@@ -111,8 +111,6 @@ def load_quietly(path: str, command: str) -> BehaviorNetworkSpec:
 
 def run(args: argparse.Namespace) -> int:
     spec = load_quietly(args.network, "spread")
-    if args.ticks < 1:
-        raise InputError(f"must be at least 1, got {args.ticks}", key_path="--ticks")
     state, notes = parse_state(args.state, spec)
     bias = parse_bias(args.bias, spec)
     for note in notes:
