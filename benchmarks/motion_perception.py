@@ -2,7 +2,8 @@
 world's ground truth (``bayesarb_khepera.truth``), for the paper's perception and for
 ``khepera-motion``.
 
-Episodes are driven by the ``motion`` arm with ``--truth`` rows; on every logged tick
+Episodes are driven by the ``motion`` arm (``--driver ARM`` for another arm whose
+perception reads odometry) with ``--truth`` rows; on every logged tick
 where the nearest body (moving robot or static cylinder/wall) is near enough for a
 sensor facing it to read above the presence threshold (about 36 mm), the
 same readings are given to three readers, each judging static against moving:
@@ -52,7 +53,8 @@ def truth_class(row: dict[str, Any], sensing_range: float) -> str | None:
     return "moving" if near["kind"] == "moving" else "static"
 
 
-def evaluate(name: str, episodes: int, seed_offset: int, extra: dict[str, Any] | None = None) -> dict[str, Counter]:
+def evaluate(name: str, episodes: int, seed_offset: int, extra: dict[str, Any] | None = None,
+             driver: str = "motion") -> dict[str, Counter]:
     from bayesarb.arms import build_arm
     from bayesarb.bayesnet import Evidence, load_bayesnet
     from bayesarb.plugins import get_host
@@ -64,7 +66,7 @@ def evaluate(name: str, episodes: int, seed_offset: int, extra: dict[str, Any] |
 
     scenario = load_scenario(ROOT / "scenarios" / f"{name}.yaml")
     host = get_host()
-    ctrl = build_arm(scenario, "motion", host)
+    ctrl = build_arm(scenario, driver, host)
     params = dict(scenario.controller.perception_params or {})
     paper_net = load_bayesnet("bayesarb:paper_bayes")
     motion_net = load_bayesnet("bayesarb:motion_bayes")
@@ -126,6 +128,8 @@ def main() -> int:
     p.add_argument("--scenarios", default=",".join(SCENARIOS))
     p.add_argument("--param", action="append", default=[], metavar="KEY=YAML",
                    help="a khepera-motion parameter for the offline readers (repeatable)")
+    p.add_argument("--driver", default="motion",
+                   help="the arm that drives the episodes (default motion; it must read odometry)")
     p.add_argument("--json", action="store_true")
     args = p.parse_args()
     import yaml
@@ -134,7 +138,7 @@ def main() -> int:
     total = {k: Counter() for k in ("paper", "motion-raw", "motion-filtered")}
     report: dict[str, Any] = {"episodes": args.episodes, "seed_offset": args.seed, "scenarios": {}}
     for name in args.scenarios.split(","):
-        scores = evaluate(name, args.episodes, args.seed, extra)
+        scores = evaluate(name, args.episodes, args.seed, extra, args.driver)
         for k, c in scores.items():
             total[k].update(c)
         report["scenarios"][name] = summarise(scores)
@@ -143,7 +147,7 @@ def main() -> int:
         print(json.dumps(report, indent=2))
         return 0
     print(f"motion class of the nearest obstacle in IR range vs ground truth; {args.episodes} episodes per "
-          f"scenario driven by the motion arm, seeds = scenario seed + {args.seed} + k")
+          f"scenario driven by the {args.driver} arm, seeds = scenario seed + {args.seed} + k")
     print(f"{'scenario':<22}{'reader':<17}{'static ticks':>13}{'static acc':>11}{'moving ticks':>13}"
           f"{'moving acc':>11}{'balanced':>10}{'vs paper':>9}")
     for name, rows in [*report["scenarios"].items(), ("ALL", report["all"])]:

@@ -136,7 +136,7 @@ def test_back_away_and_wait_commands():
 
 def test_motion_model_is_temporal_and_keeps_the_paper_nodes():
     motion, paper = load_bayesnet("bayesarb:motion_bayes"), load_bayesnet("bayesarb:paper_bayes")
-    assert motion.temporal is not None and motion.temporal.carried == ("obstacle",)
+    assert motion.temporal is not None and motion.temporal.carried == ("obstacle", "encounter")
     prev = motion.node("previous_behavior").states
     assert prev[: len(paper.node("previous_behavior").states)] == paper.node("previous_behavior").states
     assert "back_away" in prev
@@ -151,10 +151,11 @@ def test_motion_model_is_temporal_and_keeps_the_paper_nodes():
 
 
 def test_motion_perception_beats_the_paper_on_moving_obstacles_against_ground_truth():
-    """On ticks where a moving robot is near enough to be seen (crossing, head_on_slow;
-    3 episodes each), the filtered motion class must be right at least 15 points more
-    often than the paper model's reading of its direction nodes (measured: about 35 %
-    against 4 %, benchmarks/motion_perception.py)."""
+    """On ticks where a moving robot is near enough to be seen (crossing,
+    same_direction_left; 3 episodes each), the filtered motion class must be right at
+    least 15 points more often than the paper model's reading of its direction nodes
+    (measured: 29 % against 2 %; over every scenario 46 % against 4 %,
+    benchmarks/motion_perception.py)."""
     import sys
     from pathlib import Path
 
@@ -166,7 +167,7 @@ def test_motion_perception_beats_the_paper_on_moving_obstacles_against_ground_tr
     from collections import Counter
 
     total = {k: Counter() for k in ("paper", "motion-raw", "motion-filtered")}
-    for name in ("crossing", "head_on_slow"):
+    for name in ("crossing", "same_direction_left"):
         for k, c in evaluate(name, 3, 0).items():
             total[k].update(c)
     s = summarise(total)
@@ -189,3 +190,84 @@ def test_scenario_families_build_every_arm_and_draw_new_layouts(path):
         build_arm(scenario, arm, host)
     a, b = sample_layout(scenario, 1), sample_layout(scenario, 2)
     assert a != b  # a family: each seed draws its own starts (and cylinders)
+
+
+# -- the encounter timer: back away from what has just come into sight ahead -----------------
+
+def _forward_encounter(model, ahead_rows, behind_rows):
+    """The encounter node's filtered marginal and P(yield_to = back_away), by a plain HMM
+    forward recursion on the model file's own CPTs (independent of the engine)."""
+    import yaml
+
+    from bayesarb.resources import resolve_model_path
+
+    raw = yaml.safe_load(Path(resolve_model_path("bayesarb:motion_bayes")).read_text())
+    spec = next(n for n in raw["nodes"] if n["name"] == "encounter")
+    assert spec["parents"] == ["encounter@prev"]
+    trans = np.asarray(spec["cpt"], dtype=float)  # [prev, now]
+    obs = model.node("ahead_seen").cpt            # [encounter, seen]
+    behind_prior = model.node("behind_seen").cpt  # [seen]
+    yield_cpt = model.node("yield_to").cpt        # [encounter, behind, yield]
+    belief = np.asarray(model.temporal.initial["encounter"], dtype=float)
+    out = []
+    for ahead, behind in zip(ahead_rows, behind_rows):
+        belief = (belief @ trans) * (obs @ np.asarray(ahead))
+        belief = belief / belief.sum()
+        pb = behind_prior * np.asarray(behind)
+        pb = pb / pb.sum()
+        out.append((belief, float(np.einsum("e,b,eb->", belief, pb, yield_cpt[:, :, 1]))))
+    return out
+
+
+def test_encounter_filter_matches_a_hand_written_forward_recursion_and_backs_off_only_when_fresh():
+    from bayesarb.bayesnet import Evidence
+    from bayesarb_exact.engine import ExactEngine
+
+    model = load_bayesnet("bayesarb:motion_bayes")
+    engine = ExactEngine(model)
+    engine.reset()
+    no, yes = [0.99, 0.01], [0.01, 0.99]
+    # clear road, then an obstacle comes into sight ahead, is lost, and is seen again
+    ahead = [no] * 5 + [yes] * 3 + [no] * 3 + [yes] * 3
+    behind = [no] * len(ahead)
+    expected = _forward_encounter(model, ahead, behind)
+    maps = []
+    for a, b, (belief, p_back) in zip(ahead, behind, expected):
+        post = engine.posteriors(Evidence(soft={"ahead_seen": a, "behind_seen": b}))
+        assert post["encounter"] == pytest.approx(belief, abs=1e-9)
+        assert post["yield_to"][1] == pytest.approx(p_back, abs=1e-9)
+        maps.append(model.node("yield_to").states[int(np.argmax(post["yield_to"]))])
+    assert maps[:5] == ["no"] * 5                    # nothing ahead: no backing off
+    assert "back_away" in maps[5:8]                  # the first sighting: back off
+    assert maps[11:] == ["no"] * 3                   # seen again while still known: the paper's turns
+
+
+def test_encounter_never_backs_into_something_behind():
+    from bayesarb.bayesnet import Evidence
+    from bayesarb_exact.engine import ExactEngine
+
+    model = load_bayesnet("bayesarb:motion_bayes")
+    engine = ExactEngine(model)
+    engine.reset()
+    for a in ([0.99, 0.01],) * 5 + ([0.01, 0.99],) * 3:
+        post = engine.posteriors(Evidence(soft={"ahead_seen": a, "behind_seen": [0.01, 0.99]}))
+        assert post["yield_to"][1] < 0.5
+
+
+def test_motion_perception_near_likelihoods_and_the_stall_check():
+    p = make_motion_perception(near_threshold=120, softness=50, near_sensors=[1, 2, 3, 4], floor=0.05)
+    ir = np.zeros(8)
+    ir[2] = 200.0   # front sensor near
+    ir[6] = 20.0    # rear sensor far
+    odo = np.array([0.5, 0.5, 0.0])
+    first = p.perceive({"ir": ir, "light": np.full(8, 300.0), "odometry": odo}, None).evidence.soft
+    yes = 0.5 * (1 + math.tanh(0.5 * (200 - 120) / 25))
+    no_rear = 0.5 * (1 + math.tanh(0.5 * (20 - 120) / 25))
+    assert first["ahead_seen"] == pytest.approx([1 - yes, yes])
+    assert first["behind_seen"] == pytest.approx([1 - no_rear, no_rear])
+    # reversing and not moving: held from behind
+    held = p.perceive({"ir": ir, "light": np.full(8, 300.0), "odometry": odo + [0.0002, 0, 0]}, "back_away")
+    assert held.evidence.soft["behind_seen"] == pytest.approx([0.05, 1.0])
+    # reversing and moving: the rear sensors decide
+    moved = p.perceive({"ir": ir, "light": np.full(8, 300.0), "odometry": odo - [0.005, 0, 0]}, "back_away")
+    assert moved.evidence.soft["behind_seen"] == pytest.approx([1 - no_rear, no_rear])

@@ -49,6 +49,9 @@ __all__ = ["MOTION_STATES", "MOTION_NODE", "MotionPerception", "make_motion_perc
            "motion_class"]
 
 MOTION_NODE = "motion_seen"
+AHEAD_NODE = "ahead_seen"
+BEHIND_NODE = "behind_seen"
+_REAR = np.array([6, 7])
 MOTION_STATES = ("none", "static", "crossing", "oncoming", "same_way")
 
 _ANGLES = np.radians(SENSOR_ANGLES_DEG)
@@ -87,7 +90,7 @@ class MotionPerception(KheperaPerception):
     def __init__(self, *, motion_window: int = 6, moving_step: float = 0.002, obstacle_radius: float = 0.035,
                  body_radius: float = KHEPERA_RADIUS, turn_limit: float = math.pi,
                  bearing_spread: tuple[float, float] | list[float] = (0.08, 0.25), range_sigma: float = 0.003,
-                 turn_spread: float = 3.0, **params: Any) -> None:
+                 turn_spread: float = 3.0, stall_distance: float = 0.001, **params: Any) -> None:
         super().__init__(**params)
         self.motion_window = int(in_range("motion_window", motion_window, 1, MAX_WINDOW))
         self.moving_step = float(in_range("moving_step", moving_step, 0, 1, lo_open=True))
@@ -101,7 +104,9 @@ class MotionPerception(KheperaPerception):
         self.range_sigma = float(in_range("range_sigma", range_sigma, 0, 1, lo_open=True))
         self.turn_spread = float(in_range("turn_spread", turn_spread, 0, 100))
         self._last_heading: float | None = None
-        self.evidence_nodes = {**self.evidence_nodes, MOTION_NODE: MOTION_STATES}
+        self._last_position: tuple[float, float] | None = None
+        self.stall_distance = float(in_range("stall_distance", stall_distance, 0, 1))
+        self.evidence_nodes = {**self.evidence_nodes, MOTION_NODE: MOTION_STATES, AHEAD_NODE: ("no", "yes"), BEHIND_NODE: ("no", "yes")}
         self._track: deque[tuple[int, float, float, float, float, float]] = deque(maxlen=self.motion_window + 1)
         self._tick = 0
         #: the last tick's estimate, for reports: (speed per tick, course in the robot frame, radians) or None
@@ -112,6 +117,7 @@ class MotionPerception(KheperaPerception):
         self._track.clear()
         self._tick = 0
         self._last_heading = None
+        self._last_position = None
         self.last_motion = None
 
     def perceive(self, readings: Mapping[str, np.ndarray], previous_behavior: str | None) -> Percept:
@@ -119,7 +125,25 @@ class MotionPerception(KheperaPerception):
         soft = dict(percept.evidence.soft)
         soft[MOTION_NODE] = self.motion_likelihood(np.asarray(readings["ir"], dtype=float),
                                                    np.asarray(readings["odometry"], dtype=float))
+        ir = np.asarray(readings["ir"], dtype=float)
+        odometry = np.asarray(readings["odometry"], dtype=float)
+        soft[AHEAD_NODE] = self.near_likelihood(ir, self.near_sensors)
+        behind = self.near_likelihood(ir, _REAR)
+        # reversing that moved the robot less than ``stall_distance`` over the tick: it is
+        # held from behind by something its rear sensors miss (a wall met at an angle)
+        if previous_behavior == "back_away" and self._last_position is not None and \
+                math.dist(self._last_position, odometry[:2]) < self.stall_distance:
+            behind = [self.floor, 1.0]
+        self._last_position = (float(odometry[0]), float(odometry[1]))
+        soft[BEHIND_NODE] = behind
         return Percept(percept.propositions, Evidence(hard=dict(percept.evidence.hard), soft=soft))
+
+    def near_likelihood(self, ir: np.ndarray, sensors: np.ndarray) -> list[float]:
+        """``[no, yes]``: a logistic in the highest reading of ``sensors``, centred on
+        ``near_threshold``, ``softness / 2`` wide."""
+        z = (float(ir[sensors].max()) - self.near_threshold) / (0.5 * self.softness)
+        near = 0.5 * (1.0 + math.tanh(0.5 * z))
+        return [1.0 - near, near]
 
     def _fit(self) -> tuple[float, float, np.ndarray]:
         """Weighted least squares for a constant velocity through the track: each
@@ -201,7 +225,8 @@ class MotionPerception(KheperaPerception):
                 f + p * max(0.0, cos_c) ** 2]
 
 
-_OWN = ("motion_window", "moving_step", "obstacle_radius", "body_radius", "turn_limit", "bearing_spread", "range_sigma", "turn_spread")
+_OWN = ("motion_window", "moving_step", "obstacle_radius", "body_radius", "turn_limit", "bearing_spread", "range_sigma",
+        "turn_spread", "stall_distance")
 
 
 class _OwnParams:
@@ -210,7 +235,7 @@ class _OwnParams:
     def __init__(self, motion_window: int = 6, moving_step: float = 0.002, obstacle_radius: float = 0.035,
                  body_radius: float = KHEPERA_RADIUS, turn_limit: float = math.pi,
                  bearing_spread: tuple[float, float] | list[float] = (0.08, 0.25),
-                 range_sigma: float = 0.003, turn_spread: float = 3.0) -> None:
+                 range_sigma: float = 0.003, turn_spread: float = 3.0, stall_distance: float = 0.001) -> None:
         pass
 
 

@@ -54,22 +54,32 @@ def sensor_model() -> list[list[float]]:
     return rows
 
 
-def yield_choice(motion: str, position: str) -> str:
-    """What to do about the nearest obstacle (docs/models.md)."""
-    if motion == "crossing" and position in ("front_left", "front", "front_right"):
-        return "hold"       # it will pass ahead: no turn toward a side rather than the other
-    if motion == "crossing" and position in ("left", "right"):
-        return "go"         # it comes at the flank: drive on out of its way
-    if motion == "oncoming" and position == "front":
-        return "back_away"   # gain time for the turn
-    return "no"             # static, same way, behind, nothing: the paper's effects decide
+ENCOUNTER = ["clear", "fresh", "known"]
+#: P(encounter_t | encounter_t-1). A sighting ahead after a clear spell is *fresh*; it
+#: stays fresh while the obstacle stays in sight (fresh is seen more surely than known:
+#: IN_SIGHT against KNOWN_SEEN), and once it is lost it is *known*, forgotten after about
+#: 1 / KNOWN_FORGET ticks; a known obstacle seen again is not fresh
+NEW_SIGHTING = 0.1
+FRESH_STAY = 0.7
+KNOWN_FORGET = 0.05
+IN_SIGHT, OUT_OF_SIGHT, KNOWN_SEEN = 0.95, 0.05, 0.5
+
+
+def encounter_transition() -> list[list[float]]:
+    return [[1.0 - NEW_SIGHTING, NEW_SIGHTING, 0.0],
+            [0.0, FRESH_STAY, 1.0 - FRESH_STAY],
+            [KNOWN_FORGET, 0.0, 1.0 - KNOWN_FORGET]]
+
+
+def ahead_model() -> list[list[float]]:
+    """P(ahead_seen | encounter)."""
+    return [[1.0 - OUT_OF_SIGHT, OUT_OF_SIGHT], [1.0 - IN_SIGHT, IN_SIGHT], [1.0 - KNOWN_SEEN, KNOWN_SEEN]]
 
 
 def yield_cpt() -> list[list[list[float]]]:
-    out = []
-    for m in MOTION:
-        out.append([[0.85 if y == yield_choice(m, p) else 0.05 for y in YIELD] for p in POSITION])
-    return out
+    """back_away when the sighting ahead is fresh and nothing is near behind."""
+    return [[[0.02, 0.98] if (e == "fresh" and b == "no") else [0.98, 0.02] for b in ("no", "yes")]
+            for e in ENCOUNTER]
 
 
 def build() -> dict:
@@ -78,24 +88,25 @@ def build() -> dict:
         "name": "khepera-motion",
         "description": "the paper's network plus a filtered motion class of the nearest obstacle and what to do about it",
         "add_states": {"previous_behavior": {"back_away": "none"}},
-        "temporal": {"carried": ["obstacle"], "initial": {"obstacle": [0.96, 0.01, 0.01, 0.01, 0.01]}},
+        "temporal": {"carried": ["obstacle", "encounter"],
+                     "initial": {"obstacle": [0.96, 0.01, 0.01, 0.01, 0.01], "encounter": [0.98, 0.01, 0.01]}},
         "nodes": [
             {"name": "obstacle", "states": MOTION, "parents": ["obstacle@prev"], "cpt": transition(),
              "description": "how the nearest obstacle moves in the world (carried from tick to tick)"},
             {"name": "motion_seen", "states": MOTION, "parents": ["obstacle"], "cpt": sensor_model(),
              "description": "the khepera-motion perception's reading of it (soft evidence)"},
-            {"name": "yield_to", "states": YIELD, "parents": ["obstacle", "position_of_obstacles"],
-             "cpt": yield_cpt(), "description": "make room for a moving obstacle: back off, or drive on"},
+            {"name": "encounter", "states": ENCOUNTER, "parents": ["encounter@prev"], "cpt": encounter_transition(),
+             "description": "whether an obstacle ahead has just come into sight (carried from tick to tick)"},
+            {"name": "ahead_seen", "states": ["no", "yes"], "parents": ["encounter"], "cpt": ahead_model(),
+             "description": "a front sensor reads near (soft evidence)"},
+            {"name": "behind_seen", "states": ["no", "yes"], "cpt": [0.9, 0.1],
+             "description": "a rear sensor reads near (soft evidence)"},
+            {"name": "yield_to", "states": ["no", "back_away"], "parents": ["encounter", "behind_seen"],
+             "cpt": yield_cpt(), "description": "make room: back off from what has just come into sight ahead"},
         ],
         "effects": [
-            {"node": "yield_to", "gate": {}, "behaviors": {"back_away": "back_away", "go": "go_straight"},
-             "weight": 2},
-            {"node": "yield_to", "gate": {}, "behaviors": {"no": "back_away", "go": "back_away", "hold": "back_away"},
-             "weight": -2},
-            # holding: the paper's turn effects (+ξ to one turn) are cancelled, so the
-            # turns tie and alternate as the behavior network alone would have them
-            {"node": "yield_to", "gate": {}, "behaviors": {"hold": "turn_left"}, "weight": -1},
-            {"node": "yield_to", "gate": {}, "behaviors": {"hold": "turn_right"}, "weight": -1},
+            {"node": "yield_to", "gate": {}, "behaviors": {"back_away": "back_away"}, "weight": 2},
+            {"node": "yield_to", "gate": {}, "behaviors": {"no": "back_away"}, "weight": -2},
         ],
     }
 

@@ -5,9 +5,10 @@ description: the paper's network plus a filtered motion class of the nearest obs
 add_states:
   previous_behavior: {back_away: none}
 temporal:
-  carried: [obstacle]
+  carried: [obstacle, encounter]
   initial:
     obstacle: [0.96, 0.01, 0.01, 0.01, 0.01]
+    encounter: [0.98, 0.01, 0.01]
 nodes:
 - name: obstacle
   states: &id001 [none, static, crossing, oncoming, same_way]
@@ -29,60 +30,43 @@ nodes:
   - [0.05, 0.08333333333333333, 0.08333333333333333, 0.7, 0.08333333333333333]
   - [0.05, 0.08333333333333333, 0.08333333333333333, 0.08333333333333333, 0.7]
   description: the khepera-motion perception's reading of it (soft evidence)
-- name: yield_to
-  states: ['no', back_away, go, hold]
-  parents: [obstacle, position_of_obstacles]
+- name: encounter
+  states: [clear, fresh, known]
+  parents: [encounter@prev]
   cpt:
-  - - [0.85, 0.05, 0.05, 0.05]
-    - [0.85, 0.05, 0.05, 0.05]
-    - [0.85, 0.05, 0.05, 0.05]
-    - [0.85, 0.05, 0.05, 0.05]
-    - [0.85, 0.05, 0.05, 0.05]
-    - [0.85, 0.05, 0.05, 0.05]
-    - [0.85, 0.05, 0.05, 0.05]
-  - - [0.85, 0.05, 0.05, 0.05]
-    - [0.85, 0.05, 0.05, 0.05]
-    - [0.85, 0.05, 0.05, 0.05]
-    - [0.85, 0.05, 0.05, 0.05]
-    - [0.85, 0.05, 0.05, 0.05]
-    - [0.85, 0.05, 0.05, 0.05]
-    - [0.85, 0.05, 0.05, 0.05]
-  - - [0.05, 0.05, 0.85, 0.05]
-    - [0.05, 0.05, 0.05, 0.85]
-    - [0.05, 0.05, 0.05, 0.85]
-    - [0.05, 0.05, 0.05, 0.85]
-    - [0.05, 0.05, 0.85, 0.05]
-    - [0.85, 0.05, 0.05, 0.05]
-    - [0.85, 0.05, 0.05, 0.05]
-  - - [0.85, 0.05, 0.05, 0.05]
-    - [0.85, 0.05, 0.05, 0.05]
-    - [0.05, 0.85, 0.05, 0.05]
-    - [0.85, 0.05, 0.05, 0.05]
-    - [0.85, 0.05, 0.05, 0.05]
-    - [0.85, 0.05, 0.05, 0.05]
-    - [0.85, 0.05, 0.05, 0.05]
-  - - [0.85, 0.05, 0.05, 0.05]
-    - [0.85, 0.05, 0.05, 0.05]
-    - [0.85, 0.05, 0.05, 0.05]
-    - [0.85, 0.05, 0.05, 0.05]
-    - [0.85, 0.05, 0.05, 0.05]
-    - [0.85, 0.05, 0.05, 0.05]
-    - [0.85, 0.05, 0.05, 0.05]
-  description: 'make room for a moving obstacle: back off, or drive on'
+  - [0.9, 0.1, 0.0]
+  - [0.0, 0.7, 0.30000000000000004]
+  - [0.05, 0.0, 0.95]
+  description: whether an obstacle ahead has just come into sight (carried from tick to tick)
+- name: ahead_seen
+  states: ['no', 'yes']
+  parents: [encounter]
+  cpt:
+  - [0.95, 0.05]
+  - [0.050000000000000044, 0.95]
+  - [0.5, 0.5]
+  description: a front sensor reads near (soft evidence)
+- name: behind_seen
+  states: ['no', 'yes']
+  cpt: [0.9, 0.1]
+  description: a rear sensor reads near (soft evidence)
+- name: yield_to
+  states: ['no', back_away]
+  parents: [encounter, behind_seen]
+  cpt:
+  - - [0.98, 0.02]
+    - [0.98, 0.02]
+  - - [0.02, 0.98]
+    - [0.98, 0.02]
+  - - [0.98, 0.02]
+    - [0.98, 0.02]
+  description: 'make room: back off from what has just come into sight ahead'
 effects:
 - node: yield_to
   gate: {}
-  behaviors: {back_away: back_away, go: go_straight}
+  behaviors: {back_away: back_away}
   weight: 2
 - node: yield_to
   gate: {}
-  behaviors: {'no': back_away, go: back_away, hold: back_away}
+  behaviors: {'no': back_away}
   weight: -2
-- node: yield_to
-  gate: {}
-  behaviors: {hold: turn_left}
-  weight: -1
-- node: yield_to
-  gate: {}
-  behaviors: {hold: turn_right}
-  weight: -1
