@@ -194,7 +194,7 @@ def test_scenario_families_build_every_arm_and_draw_new_layouts(path):
 
 # -- the encounter timer: back away from what has just come into sight ahead -----------------
 
-def _forward_encounter(model, ahead_rows, behind_rows):
+def _forward_encounter(model, ahead_rows, behind_rows, receding_rows):
     """The encounter node's filtered marginal and P(yield_to = back_away), by a plain HMM
     forward recursion on the model file's own CPTs (independent of the engine)."""
     import yaml
@@ -207,15 +207,18 @@ def _forward_encounter(model, ahead_rows, behind_rows):
     trans = np.asarray(spec["cpt"], dtype=float)  # [prev, now]
     obs = model.node("ahead_seen").cpt            # [encounter, seen]
     behind_prior = model.node("behind_seen").cpt  # [seen]
-    yield_cpt = model.node("yield_to").cpt        # [encounter, behind, yield]
+    receding_prior = model.node("receding").cpt   # [moving away]
+    yield_cpt = model.node("yield_to").cpt        # [encounter, behind, receding, yield]
     belief = np.asarray(model.temporal.initial["encounter"], dtype=float)
     out = []
-    for ahead, behind in zip(ahead_rows, behind_rows):
+    for ahead, behind, receding in zip(ahead_rows, behind_rows, receding_rows):
         belief = (belief @ trans) * (obs @ np.asarray(ahead))
         belief = belief / belief.sum()
         pb = behind_prior * np.asarray(behind)
         pb = pb / pb.sum()
-        out.append((belief, float(np.einsum("e,b,eb->", belief, pb, yield_cpt[:, :, 1]))))
+        pr = receding_prior * np.asarray(receding)
+        pr = pr / pr.sum()
+        out.append((belief, float(np.einsum("e,b,r,ebr->", belief, pb, pr, yield_cpt[..., 1]))))
     return out
 
 
@@ -226,20 +229,30 @@ def test_encounter_filter_matches_a_hand_written_forward_recursion_and_backs_off
     model = load_bayesnet("bayesarb:motion_bayes")
     engine = ExactEngine(model)
     engine.reset()
-    no, yes = [0.99, 0.01], [0.01, 0.99]
-    # clear road, then an obstacle comes into sight ahead, is lost, and is seen again
-    ahead = [no] * 5 + [yes] * 3 + [no] * 3 + [yes] * 3
+    no, yes, unknown = [0.99, 0.01], [0.01, 0.99], [1.0, 1.0]
+    # clear road, then an obstacle comes into sight ahead, is lost, and is seen again;
+    # then a long clear spell and an obstacle that stays in sight
+    ahead = [no] * 5 + [yes] * 3 + [no] * 3 + [yes] * 3 + [no] * 120 + [yes] * 40
     behind = [no] * len(ahead)
-    expected = _forward_encounter(model, ahead, behind)
+    receding = [unknown] * len(ahead)
+    expected = _forward_encounter(model, ahead, behind, receding)
     maps = []
-    for a, b, (belief, p_back) in zip(ahead, behind, expected):
-        post = engine.posteriors(Evidence(soft={"ahead_seen": a, "behind_seen": b}))
+    for a, b, r, (belief, p_back) in zip(ahead, behind, receding, expected):
+        post = engine.posteriors(Evidence(soft={"ahead_seen": a, "behind_seen": b, "receding": r}))
         assert post["encounter"] == pytest.approx(belief, abs=1e-9)
         assert post["yield_to"][1] == pytest.approx(p_back, abs=1e-9)
         maps.append(model.node("yield_to").states[int(np.argmax(post["yield_to"]))])
     assert maps[:5] == ["no"] * 5                    # nothing ahead: no backing off
-    assert "back_away" in maps[5:8]                  # the first sighting: back off
-    assert maps[11:] == ["no"] * 3                   # seen again while still known: the paper's turns
+    assert maps[6:8] == ["back_away"] * 2            # the first sighting: back off
+    assert maps[9] == "no"                           # lost from sight: no more
+    assert maps[11:14] == ["no"] * 3                 # seen again while still known: the paper's turns
+    assert maps[135] == "back_away"                  # forgotten: a new sighting is fresh again
+    assert maps[-30:] == ["back_away"] * 30          # and backing off holds while it stays in sight
+    # something moving away ahead is no reason to back off
+    engine.reset()
+    for a in [no] * 5 + [yes] * 2:
+        post = engine.posteriors(Evidence(soft={"ahead_seen": a, "behind_seen": no, "receding": [0.05, 1.0]}))
+    assert post["yield_to"][1] < 0.5
 
 
 def test_encounter_never_backs_into_something_behind():

@@ -51,6 +51,7 @@ __all__ = ["MOTION_STATES", "MOTION_NODE", "MotionPerception", "make_motion_perc
 MOTION_NODE = "motion_seen"
 AHEAD_NODE = "ahead_seen"
 BEHIND_NODE = "behind_seen"
+RECEDING_NODE = "receding"
 _REAR = np.array([6, 7])
 MOTION_STATES = ("none", "static", "crossing", "oncoming", "same_way")
 
@@ -90,7 +91,8 @@ class MotionPerception(KheperaPerception):
     def __init__(self, *, motion_window: int = 6, moving_step: float = 0.002, obstacle_radius: float = 0.035,
                  body_radius: float = KHEPERA_RADIUS, turn_limit: float = math.pi,
                  bearing_spread: tuple[float, float] | list[float] = (0.08, 0.25), range_sigma: float = 0.003,
-                 turn_spread: float = 3.0, stall_distance: float = 0.001, **params: Any) -> None:
+                 turn_spread: float = 3.0, stall_distance: float = 0.001, track_threshold: float = 60.0,
+                 recede_ticks: int = 3, recede_step: float = 0.0015, **params: Any) -> None:
         super().__init__(**params)
         self.motion_window = int(in_range("motion_window", motion_window, 1, MAX_WINDOW))
         self.moving_step = float(in_range("moving_step", moving_step, 0, 1, lo_open=True))
@@ -104,9 +106,14 @@ class MotionPerception(KheperaPerception):
         self.range_sigma = float(in_range("range_sigma", range_sigma, 0, 1, lo_open=True))
         self.turn_spread = float(in_range("turn_spread", turn_spread, 0, 100))
         self._last_heading: float | None = None
-        self._last_position: tuple[float, float] | None = None
+        self._last_pose: tuple[float, float, float] | None = None
         self.stall_distance = float(in_range("stall_distance", stall_distance, 0, 1))
-        self.evidence_nodes = {**self.evidence_nodes, MOTION_NODE: MOTION_STATES, AHEAD_NODE: ("no", "yes"), BEHIND_NODE: ("no", "yes")}
+        self.track_threshold = float(in_range("track_threshold", track_threshold, 0, 2 * 1023.0))
+        self.recede_ticks = int(in_range("recede_ticks", recede_ticks, 2, MAX_WINDOW))
+        self.recede_step = float(in_range("recede_step", recede_step, 0, 1, lo_open=True))
+        self._range_track: deque[tuple[float, float, float]] = deque(maxlen=self.recede_ticks)
+        self.evidence_nodes = {**self.evidence_nodes, MOTION_NODE: MOTION_STATES, AHEAD_NODE: ("no", "yes"), BEHIND_NODE: ("no", "yes"),
+                               RECEDING_NODE: ("no", "yes")}
         self._track: deque[tuple[int, float, float, float, float, float]] = deque(maxlen=self.motion_window + 1)
         self._tick = 0
         #: the last tick's estimate, for reports: (speed per tick, course in the robot frame, radians) or None
@@ -117,7 +124,8 @@ class MotionPerception(KheperaPerception):
         self._track.clear()
         self._tick = 0
         self._last_heading = None
-        self._last_position = None
+        self._last_pose = None
+        self._range_track.clear()
         self.last_motion = None
 
     def perceive(self, readings: Mapping[str, np.ndarray], previous_behavior: str | None) -> Percept:
@@ -131,12 +139,42 @@ class MotionPerception(KheperaPerception):
         behind = self.near_likelihood(ir, _REAR)
         # reversing that moved the robot less than ``stall_distance`` over the tick: it is
         # held from behind by something its rear sensors miss (a wall met at an angle)
-        if previous_behavior == "back_away" and self._last_position is not None and \
-                math.dist(self._last_position, odometry[:2]) < self.stall_distance:
+        if previous_behavior == "back_away" and self._last_pose is not None and \
+                math.dist(self._last_pose[:2], odometry[:2]) < self.stall_distance:
             behind = [self.floor, 1.0]
-        self._last_position = (float(odometry[0]), float(odometry[1]))
         soft[BEHIND_NODE] = behind
+        soft[RECEDING_NODE] = self.receding_likelihood(ir, odometry)
+        self._last_pose = (float(odometry[0]), float(odometry[1]), float(odometry[2]))
         return Percept(percept.propositions, Evidence(hard=dict(percept.evidence.hard), soft=soft))
+
+    def receding_likelihood(self, ir: np.ndarray, odometry: np.ndarray) -> list[float]:
+        """``[no, yes]``: whether what the front sensors see moves away on its own.
+
+        Each tick a front sensor (``near_sensors``) reads above ``track_threshold``, the
+        strongest gives a range (its inverted IR distance) and a bearing (its axis). For
+        a static obstacle the range shrinks by the robot's own forward travel times the
+        cosine of the bearing (odometry); the *residual* — the range change plus that
+        travel — is the obstacle's own motion along the line of sight. Its mean over the
+        track's ticks (at least ``recede_ticks`` sightings; uninformative before) goes
+        through a logistic centred on ``recede_step`` metres per tick, ``recede_step / 2``
+        wide."""
+        front = ir[self.near_sensors]
+        k = int(np.argmax(front))
+        if front[k] <= self.track_threshold:
+            self._range_track.clear()
+            return [1.0, 1.0]
+        travel = 0.0
+        if self._last_pose is not None:
+            lx, ly, lh = self._last_pose
+            travel = (float(odometry[0]) - lx) * math.cos(lh) + (float(odometry[1]) - ly) * math.sin(lh)
+        self._range_track.append((float(ir_distance(front[k])), float(_ANGLES[self.near_sensors[k]]), travel))
+        if len(self._range_track) < self.recede_ticks:
+            return [1.0, 1.0]
+        t = list(self._range_track)
+        residual = sum(t[i][0] - t[i - 1][0] + t[i][2] * math.cos(t[i - 1][1]) for i in range(1, len(t))) / (len(t) - 1)
+        z = (residual - self.recede_step) / (0.5 * self.recede_step)
+        p = 0.5 * (1.0 + math.tanh(0.5 * max(min(z, 50.0), -50.0)))
+        return [self.floor + (1.0 - p), self.floor + p]
 
     def near_likelihood(self, ir: np.ndarray, sensors: np.ndarray) -> list[float]:
         """``[no, yes]``: a logistic in the highest reading of ``sensors``, centred on
@@ -226,7 +264,7 @@ class MotionPerception(KheperaPerception):
 
 
 _OWN = ("motion_window", "moving_step", "obstacle_radius", "body_radius", "turn_limit", "bearing_spread", "range_sigma",
-        "turn_spread", "stall_distance")
+        "turn_spread", "stall_distance", "track_threshold", "recede_ticks", "recede_step")
 
 
 class _OwnParams:
@@ -235,7 +273,8 @@ class _OwnParams:
     def __init__(self, motion_window: int = 6, moving_step: float = 0.002, obstacle_radius: float = 0.035,
                  body_radius: float = KHEPERA_RADIUS, turn_limit: float = math.pi,
                  bearing_spread: tuple[float, float] | list[float] = (0.08, 0.25),
-                 range_sigma: float = 0.003, turn_spread: float = 3.0, stall_distance: float = 0.001) -> None:
+                 range_sigma: float = 0.003, turn_spread: float = 3.0, stall_distance: float = 0.001,
+                 track_threshold: float = 60.0, recede_ticks: int = 3, recede_step: float = 0.0015) -> None:
         pass
 
 

@@ -54,32 +54,41 @@ def sensor_model() -> list[list[float]]:
     return rows
 
 
-ENCOUNTER = ["clear", "fresh", "known"]
-#: P(encounter_t | encounter_t-1). A sighting ahead after a clear spell is *fresh*; it
-#: stays fresh while the obstacle stays in sight (fresh is seen more surely than known:
-#: IN_SIGHT against KNOWN_SEEN), and once it is lost it is *known*, forgotten after about
-#: 1 / KNOWN_FORGET ticks; a known obstacle seen again is not fresh
+ENCOUNTER = ["clear", "fresh", "known_in_sight", "known_out_of_sight"]
+#: P(encounter_t | encounter_t-1). A sighting ahead after a clear spell is *fresh*. Fresh
+#: keeps more of itself (FRESH_STAY) than known-in-sight does (1 - KNOWN_LOSE), so while
+#: the obstacle stays in sight the filter stays on fresh (about 0.86); once it is lost
+#: (FRESH_LOST, and the out-of-sight likelihood) the obstacle is *known*, in sight or out
+#: of it, and a known obstacle seen again is not fresh. It is forgotten after about
+#: 1 / KNOWN_FORGET ticks out of sight. (A fresh state that expired while still in sight
+#: — KNOWN_LOSE below 1 - FRESH_STAY — did worse on the tuning seeds: docs/models.md.)
 NEW_SIGHTING = 0.1
-FRESH_STAY = 0.7
+FRESH_STAY = 0.93
+FRESH_LOST = 0.05
+KNOWN_LOSE = 0.2
 KNOWN_FORGET = 0.05
-IN_SIGHT, OUT_OF_SIGHT, KNOWN_SEEN = 0.95, 0.05, 0.5
+#: P(ahead_seen = yes | encounter): in sight or not
+IN_SIGHT, OUT_OF_SIGHT = 0.95, 0.05
 
 
 def encounter_transition() -> list[list[float]]:
-    return [[1.0 - NEW_SIGHTING, NEW_SIGHTING, 0.0],
-            [0.0, FRESH_STAY, 1.0 - FRESH_STAY],
-            [KNOWN_FORGET, 0.0, 1.0 - KNOWN_FORGET]]
+    return [[1.0 - NEW_SIGHTING, NEW_SIGHTING, 0.0, 0.0],
+            [0.0, FRESH_STAY, 1.0 - FRESH_STAY - FRESH_LOST, FRESH_LOST],
+            [0.0, 0.0, 1.0 - KNOWN_LOSE, KNOWN_LOSE],
+            [KNOWN_FORGET, 0.0, KNOWN_LOSE, 1.0 - KNOWN_LOSE - KNOWN_FORGET]]
 
 
 def ahead_model() -> list[list[float]]:
-    """P(ahead_seen | encounter)."""
-    return [[1.0 - OUT_OF_SIGHT, OUT_OF_SIGHT], [1.0 - IN_SIGHT, IN_SIGHT], [1.0 - KNOWN_SEEN, KNOWN_SEEN]]
+    """P(ahead_seen | encounter): seen in the two in-sight states, not in the others."""
+    return [[1.0 - OUT_OF_SIGHT, OUT_OF_SIGHT], [1.0 - IN_SIGHT, IN_SIGHT], [1.0 - IN_SIGHT, IN_SIGHT],
+            [1.0 - OUT_OF_SIGHT, OUT_OF_SIGHT]]
 
 
-def yield_cpt() -> list[list[list[float]]]:
-    """back_away when the sighting ahead is fresh and nothing is near behind."""
-    return [[[0.02, 0.98] if (e == "fresh" and b == "no") else [0.98, 0.02] for b in ("no", "yes")]
-            for e in ENCOUNTER]
+def yield_cpt() -> list[list[list[list[float]]]]:
+    """back_away when the sighting ahead is fresh, nothing is near behind and it is not
+    seen moving away."""
+    return [[[[0.02, 0.98] if (e == "fresh" and b == "no" and r == "no") else [0.98, 0.02]
+              for r in ("no", "yes")] for b in ("no", "yes")] for e in ENCOUNTER]
 
 
 def build() -> dict:
@@ -89,7 +98,7 @@ def build() -> dict:
         "description": "the paper's network plus a filtered motion class of the nearest obstacle and what to do about it",
         "add_states": {"previous_behavior": {"back_away": "none"}},
         "temporal": {"carried": ["obstacle", "encounter"],
-                     "initial": {"obstacle": [0.96, 0.01, 0.01, 0.01, 0.01], "encounter": [0.98, 0.01, 0.01]}},
+                     "initial": {"obstacle": [0.96, 0.01, 0.01, 0.01, 0.01], "encounter": [0.97, 0.01, 0.01, 0.01]}},
         "nodes": [
             {"name": "obstacle", "states": MOTION, "parents": ["obstacle@prev"], "cpt": transition(),
              "description": "how the nearest obstacle moves in the world (carried from tick to tick)"},
@@ -101,7 +110,9 @@ def build() -> dict:
              "description": "a front sensor reads near (soft evidence)"},
             {"name": "behind_seen", "states": ["no", "yes"], "cpt": [0.9, 0.1],
              "description": "a rear sensor reads near (soft evidence)"},
-            {"name": "yield_to", "states": ["no", "back_away"], "parents": ["encounter", "behind_seen"],
+            {"name": "receding", "states": ["no", "yes"], "cpt": [0.7, 0.3],
+             "description": "what the front sensors see moves away on its own (soft evidence)"},
+            {"name": "yield_to", "states": ["no", "back_away"], "parents": ["encounter", "behind_seen", "receding"],
              "cpt": yield_cpt(), "description": "make room: back off from what has just come into sight ahead"},
         ],
         "effects": [

@@ -8,7 +8,7 @@ temporal:
   carried: [obstacle, encounter]
   initial:
     obstacle: [0.96, 0.01, 0.01, 0.01, 0.01]
-    encounter: [0.98, 0.01, 0.01]
+    encounter: [0.97, 0.01, 0.01, 0.01]
 nodes:
 - name: obstacle
   states: &id001 [none, static, crossing, oncoming, same_way]
@@ -31,12 +31,13 @@ nodes:
   - [0.05, 0.08333333333333333, 0.08333333333333333, 0.08333333333333333, 0.7]
   description: the khepera-motion perception's reading of it (soft evidence)
 - name: encounter
-  states: [clear, fresh, known]
+  states: [clear, fresh, known_in_sight, known_out_of_sight]
   parents: [encounter@prev]
   cpt:
-  - [0.9, 0.1, 0.0]
-  - [0.0, 0.7, 0.30000000000000004]
-  - [0.05, 0.0, 0.95]
+  - [0.9, 0.1, 0.0, 0.0]
+  - [0.0, 0.93, 0.01999999999999995, 0.05]
+  - [0.0, 0.0, 0.8, 0.2]
+  - [0.05, 0.0, 0.2, 0.75]
   description: whether an obstacle ahead has just come into sight (carried from tick to tick)
 - name: ahead_seen
   states: ['no', 'yes']
@@ -44,22 +45,37 @@ nodes:
   cpt:
   - [0.95, 0.05]
   - [0.050000000000000044, 0.95]
-  - [0.5, 0.5]
+  - [0.050000000000000044, 0.95]
+  - [0.95, 0.05]
   description: a front sensor reads near (soft evidence)
 - name: behind_seen
   states: ['no', 'yes']
   cpt: [0.9, 0.1]
   description: a rear sensor reads near (soft evidence)
+- name: receding
+  states: ['no', 'yes']
+  cpt: [0.7, 0.3]
+  description: what the front sensors see moves away on its own (soft evidence)
 - name: yield_to
   states: ['no', back_away]
-  parents: [encounter, behind_seen]
+  parents: [encounter, behind_seen, receding]
   cpt:
-  - - [0.98, 0.02]
-    - [0.98, 0.02]
-  - - [0.02, 0.98]
-    - [0.98, 0.02]
-  - - [0.98, 0.02]
-    - [0.98, 0.02]
+  - - - [0.98, 0.02]
+      - [0.98, 0.02]
+    - - [0.98, 0.02]
+      - [0.98, 0.02]
+  - - - [0.02, 0.98]
+      - [0.98, 0.02]
+    - - [0.98, 0.02]
+      - [0.98, 0.02]
+  - - - [0.98, 0.02]
+      - [0.98, 0.02]
+    - - [0.98, 0.02]
+      - [0.98, 0.02]
+  - - - [0.98, 0.02]
+      - [0.98, 0.02]
+    - - [0.98, 0.02]
+      - [0.98, 0.02]
   description: 'make room: back off from what has just come into sight ahead'
 effects:
 - node: yield_to
