@@ -18,6 +18,8 @@ Bayesian network
 Behavior network
     ``parameters`` and ``goals`` are merged key by key; ``modules`` replace base modules
     of the same name in place or are appended; ``remove_modules`` drops base modules;
+    ``add_preconditions: {MODULE: [PROP, ...]}`` appends preconditions to base modules
+    (``"*"``: to every base module, whatever modules the base has or later gains);
     ``protected_goals``, ``name`` and ``description`` replace the base's.
 
 Extension chains are allowed (a file may extend a file that extends another); a cycle is
@@ -40,7 +42,9 @@ __all__ = ["EXTENDS_KEY", "BAYESNET_EXTEND_KEYS", "BEHAVIORNET_EXTEND_KEYS", "ex
 
 EXTENDS_KEY = "extends"
 BAYESNET_EXTEND_KEYS = ("remove_nodes", "remove_effects", "add_states")
-BEHAVIORNET_EXTEND_KEYS = ("remove_modules",)
+BEHAVIORNET_EXTEND_KEYS = ("remove_modules", "add_preconditions")
+#: the ``add_preconditions`` key that stands for every module of the base
+EVERY_MODULE = "*"
 
 class UnknownNameInExtensionError(UnknownNameError, ModelError):
     """An unknown node, state, effect or module named by an extension (with "did you mean")."""
@@ -157,6 +161,31 @@ def extend_bayesnet_doc(doc: Mapping[str, Any], file: str | None, load: Callable
     return out
 
 
+def _add_preconditions(modules: list[Any], spec: Any, file: str | None) -> list[Any]:
+    """The base modules with ``add_preconditions`` applied: ``{MODULE: [PROP, ...]}``
+    appends each listed proposition a module does not list already; the key ``"*"``
+    stands for every base module (applied first, then the named ones)."""
+    if spec is None:
+        return modules
+    if not isinstance(spec, Mapping):
+        raise ModelError("must map module names (or \"*\" for every module) to lists of propositions",
+                         file=file, key_path="add_preconditions")
+    names = [m["name"] for m in modules]
+    extra: dict[str, list[str]] = {n: [] for n in names}
+    for key in sorted(spec, key=lambda k: k != EVERY_MODULE):  # "*" first
+        props = _names(spec[key], file, f"add_preconditions.{key}")
+        if key != EVERY_MODULE and key not in extra:
+            raise UnknownNameInExtensionError("module", str(key), names, file=file, key_path=["add_preconditions", str(key)])
+        for n in (names if key == EVERY_MODULE else [key]):
+            extra[n] += props
+    out = []
+    for m in modules:
+        pre = list(m.get("preconditions") or [])
+        out.append({**m, "preconditions": pre + [p for i, p in enumerate(extra[m["name"]])
+                                                  if p not in pre and p not in extra[m["name"]][:i]]})
+    return out
+
+
 def extend_behaviornet_doc(doc: Mapping[str, Any], file: str | None, load: Callable[[Path], Any]) -> dict[str, Any]:
     """The behavior network document ``doc`` describes once its base is applied; ``load``
     reads and validates the base (a :class:`~bayesarb.behaviornet.BehaviorNetworkSpec`)."""
@@ -167,6 +196,7 @@ def extend_behaviornet_doc(doc: Mapping[str, Any], file: str | None, load: Calla
             raise UnknownNameInExtensionError("module", name, [m["name"] for m in modules], file=file,
                                    key_path="remove_modules")
         modules = [m for m in modules if m["name"] != name]
+    modules = _add_preconditions(modules, doc.get("add_preconditions"), file)
     raw_modules = doc.get("modules") or []
     if not isinstance(raw_modules, list):
         raise ModelError("must be a list of modules", file=file, key_path="modules")

@@ -65,16 +65,9 @@ def make_oracle_bias(scenario: Any, host: Any) -> Any:
 def make_walls(scenario: Any, host: Any) -> Any:
     """The ``walls`` arm: ``proposed`` with ``bayesarb:walls_bn`` and ``bayesarb:walls_bayes``
     (the paper's networks plus ``wall_follow``), the perception reporting ``light_blocked``."""
-    from bayesarb.resources import resolve_model_path
+    from bayesarb_khepera.wall_arms import WALLS_BAYES, WALLS_BN, with_wall_following
 
-    ctrl = scenario.controller
-    params = {**ctrl.perception_params, "light_blocked": True,
-              "behaviors": [*ctrl.perception_params.get("behaviors", []), "wall_follow"]}
-    changed = scenario.with_overrides(**{
-        "controller.behavior_network": resolve_model_path("bayesarb:walls_bn"),
-        "controller.bayesian_network": resolve_model_path("bayesarb:walls_bayes"),
-        "controller.perception_params": params})
-    return _controller(changed, host, "walls", "bayes")
+    return _controller(with_wall_following(scenario, WALLS_BN, WALLS_BAYES), host, "walls", "bayes")
 
 
 @hookimpl

@@ -13,7 +13,9 @@ Registered items (``docs/robot-kit.md`` describes each):
   :class:`bayesarb_khepera.truth.TruthTracker` (the true situation in the same terms).
 
 * the arm ``reactive``: the ``reactive`` behavior driving alone, no networks (the
-  reference a robotics reader expects beside the paper's arms).
+  reference a robotics reader expects beside the paper's arms); the arm ``motion`` (the
+  motion-aware model) and ``motion-walls`` (it with ``wall_follow``, composed by
+  :mod:`bayesarb_khepera.wall_arms`).
 
 Everything here needs numpy only.
 """
@@ -32,6 +34,7 @@ from .motions import Still, Straight, Waypoints, Wander, make_motion
 from .perception import EVIDENCE_NODES, PROPOSITIONS, KheperaPerception, make_perception
 from .odometry import ODOMETRY_FULL_SCALE, OdometrySensor, make_odometry
 from .sensors import SENSOR_ANGLES_DEG, IRSensor, LightSensor, ir_response, make_ir, make_light
+from .wall_arms import make_motion_walls_arm
 from .wall_follow import WallFollow
 from .yielding import BackAway, Wait, make_motion_arm
 from .truth import Situation, TruthTracker, situation, situation_states
@@ -121,3 +124,5 @@ def bayesarb_register_arms(register: ArmRegister) -> None:
              description="Braitenberg avoidance plus light following, no networks")
     register("motion", make_motion_arm,
              description="motion-aware model: khepera-motion perception, temporal network, back_away (docs/models.md)")
+    register("motion-walls", make_motion_walls_arm,
+             description="the motion arm plus wall_follow (follows a wall blocking the light; docs/models.md)")
