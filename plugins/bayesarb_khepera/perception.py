@@ -118,7 +118,10 @@ class KheperaPerception(Perception):
         leave_margin: light units brighter than where the wall was met before
             following it may stop (default 10).
         blocked_ticks: ticks an obstacle must hold toward the light before
-            ``light_blocked`` first holds (default 20, two seconds at the paper's step).
+            ``light_blocked`` first holds (default 80, eight seconds at the paper's step:
+            the paper's turns get round a cylinder, or a moving robot passes, well within
+            that — at most 60 ticks in 160 trials of the paper's scenarios on seeds
+            other than the reported ones — while a wall holds the robot for hundreds).
         behaviors: more behaviors to report as ``previous_behavior`` (beside the kit's
             four), e.g. ``[wait]`` for a plugin's ``wait`` behavior. A behavior network
             running a behavior the perception does not report, with a Bayesian network
@@ -137,7 +140,7 @@ class KheperaPerception(Perception):
                  behaviors: tuple[str, ...] | list[str] = (),
                  guard_sensors: tuple[int, ...] | list[int] = (), guard_threshold: float = 900.0,
                  light_blocked: bool = False, blocked_cone_deg: float = 60.0, leave_margin: float = 10.0,
-                 blocked_ticks: int = 20) -> None:
+                 blocked_ticks: int = 80) -> None:
         # levels and thresholds are IR or light readings, 0..1023; one step past full scale
         # (1024) is legitimate and means "never reached"
         for key, value in (("near_threshold", near_threshold), ("presence_threshold", presence_threshold),
