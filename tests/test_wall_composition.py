@@ -1,0 +1,171 @@
+"""Wall following composed onto other models: ``extends: add_preconditions``, the walls
+networks against the networks they extend, the ``motion-walls`` arm (built from the
+``motion`` arm, end to end from the command line), and ``light_blocked`` never holding
+where nothing is toward the light."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from bayesarb.arms import build_arm
+from bayesarb.bayesnet import load_bayesnet
+from bayesarb.behaviornet import load_behavior_network
+from bayesarb.control import run_episode
+from bayesarb.errors import ModelError
+from bayesarb.resources import resolve_model_path
+from bayesarb.scenario import load_scenario
+from bayesarb_khepera import KheperaPerception
+from bayesarb_khepera.perception import _SENSOR_RAD
+from bayesarb_khepera.sensors import SENSOR_ANGLES_DEG, light_bearing
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def _bn(name):
+    return load_behavior_network(resolve_model_path(name))
+
+
+def _write(tmp_path, text):
+    path = tmp_path / "bn.yaml"
+    path.write_text(text)
+    return path
+
+
+# -- extends: add_preconditions -------------------------------------------------------------
+
+
+def test_add_preconditions_every_module_then_named_ones_without_repeats(tmp_path):
+    path = _write(tmp_path, "extends: bayesarb:paper_bn\n"
+                            "add_preconditions: {'*': [gate], turn_left: [gate, left_ok], go_straight: [nothing]}\n")
+    got = {m.name: m.preconditions for m in load_behavior_network(path).modules}
+    assert got == {"follow_light": ("near_light", "nothing", "gate"),
+                   "go_straight": ("nothing", "gate"),  # 'nothing' is listed already
+                   "turn_left": ("near_obstacle", "shade_area", "gate", "left_ok"),
+                   "turn_right": ("near_obstacle", "shade_area", "gate")}
+
+
+def test_add_preconditions_naming_an_unknown_module_is_an_error_with_its_key(tmp_path):
+    path = _write(tmp_path, "extends: bayesarb:paper_bn\nadd_preconditions: {turn_lft: [gate]}\n")
+    with pytest.raises(ModelError) as err:
+        load_behavior_network(path)
+    assert "add_preconditions.turn_lft" in str(err.value) and "turn_left" in str(err.value)
+    out = subprocess.run([sys.executable, "-m", "bayesarb", "validate", str(path)], capture_output=True, text=True)
+    assert out.returncode == 2 and str(path) in out.stdout + out.stderr
+    path = _write(tmp_path, "extends: bayesarb:paper_bn\nadd_preconditions: [gate]\n")
+    with pytest.raises(ModelError, match="add_preconditions"):
+        load_behavior_network(path)
+
+
+@pytest.mark.parametrize("walls, base", [("bayesarb:walls_bn", "bayesarb:paper_bn"),
+                                         ("bayesarb:motion_walls_bn", "bayesarb:motion_bn")])
+def test_a_walls_network_is_its_base_gated_on_light_free_plus_wall_follow(walls, base):
+    w, b = _bn(walls), _bn(base)
+    assert w.parameters == b.parameters and w.goals == b.goals
+    for mb, mw in zip(b.modules, w.modules):  # every base module, in order, whatever modules the base has
+        assert (mw.name, mw.behavior, mw.add, mw.delete) == (mb.name, mb.behavior, mb.add, mb.delete)
+        assert mw.preconditions == (*mb.preconditions, "light_free")
+    assert [m.name for m in w.modules] == [*(m.name for m in b.modules), "wall_follow"]
+    assert w.modules[-1].preconditions == ("light_blocked",)
+
+
+@pytest.mark.parametrize("walls, base", [("bayesarb:walls_bayes", "bayesarb:paper_bayes"),
+                                         ("bayesarb:motion_walls_bayes", "bayesarb:motion_bayes")])
+def test_a_walls_bayesian_network_reads_wall_follow_as_go_straight(walls, base):
+    w, b = load_bayesnet(resolve_model_path(walls)), load_bayesnet(resolve_model_path(base))
+    wd, bd = w.to_dict(), b.to_dict()
+    prev_b = next(n for n in bd["nodes"] if n["name"] == "previous_behavior")["states"]
+    prev_w = next(n for n in wd["nodes"] if n["name"] == "previous_behavior")["states"]
+    assert prev_w == [*prev_b, "wall_follow"]
+    assert [n["name"] for n in wd["nodes"]] == [n["name"] for n in bd["nodes"]]
+    assert wd.get("effects") == bd.get("effects")
+    k = prev_b.index("go_straight")
+    children = 0
+    for nw, nb in zip(wd["nodes"], bd["nodes"]):
+        parents = list(nb.get("parents") or [])
+        if "previous_behavior" not in parents:
+            continue
+        children += 1
+        axis = parents.index("previous_behavior")
+        cw, cb = np.asarray(nw["cpt"]), np.asarray(nb["cpt"])
+        np.testing.assert_allclose(np.take(cw, range(len(prev_b)), axis=axis), cb)
+        np.testing.assert_allclose(np.take(cw, [len(prev_b)], axis=axis), np.take(cb, [k], axis=axis))
+    assert children > 0
+
+
+# -- the motion-walls arm ------------------------------------------------------------------
+
+
+def test_the_motion_walls_arm_is_the_motion_arm_plus_wall_following():
+    s = load_scenario(ROOT / "scenarios/walls/report_0.yaml")
+    motion, composed = build_arm(s, "motion"), build_arm(s, "motion-walls")
+    try:
+        m, c = motion.scenario.controller, composed.scenario.controller
+        assert (c.perception, c.engine, c.engine_options) == (m.perception, m.engine, m.engine_options)
+        assert c.perception_params == {**m.perception_params, "light_blocked": True,
+                                       "behaviors": [*m.perception_params.get("behaviors", []), "wall_follow"]}
+        assert composed.module_names == [*motion.module_names, "wall_follow"]
+        assert composed.bias == motion.bias == "bayes"
+        assert "light_blocked" in composed.perception.propositions
+    finally:
+        motion.close()
+        composed.close()
+
+
+def test_the_motion_walls_arm_runs_end_to_end(tmp_path):
+    out = subprocess.run([sys.executable, "-m", "bayesarb", "compare", str(ROOT / "scenarios/walls/report_0.yaml"),
+                          "--arms", "motion,motion-walls", "--reference", "motion", "--trials", "2", "--no-progress",
+                          "--jobs", "1", "--set", "time_limit=5", "--out", str(tmp_path / "r")],
+                         capture_output=True, text=True)
+    assert out.returncode == 0, out.stderr
+    assert "motion-walls" in out.stdout and "seed" in out.stdout
+    rows = (tmp_path / "r" / "trials.jsonl").read_text().splitlines()
+    assert len(rows) == 4
+
+
+# -- light_blocked where nothing is toward the light --------------------------------------
+
+
+def _light(bearing_deg):
+    return np.array([500.0 + 400.0 * max(0.0, float(np.cos(np.radians(a - bearing_deg)))) for a in SENSOR_ANGLES_DEG])
+
+
+@settings(max_examples=60, deadline=None)
+@given(bearing=st.floats(-180.0, 180.0), ticks=st.lists(st.lists(st.floats(0.0, 1023.0), min_size=8, max_size=8),
+                                                      min_size=1, max_size=120),
+       blocked_ticks=st.integers(0, 30))
+def test_light_blocked_holds_exactly_when_an_obstacle_has_been_toward_the_light_long_enough(bearing, ticks,
+                                                                                          blocked_ticks):
+    """Against a plain count: +1 on a tick with a reading above presence within 60° of
+    the light's bearing, -1 otherwise, between 0 and 2 * blocked_ticks; before any wall
+    is followed light_blocked holds iff such a reading is there now and the count has
+    reached blocked_ticks. With nothing toward the light it never holds."""
+    p = KheperaPerception(light_blocked=True, blocked_ticks=blocked_ticks)
+    light = _light(bearing)
+    b = light_bearing(light)
+    count = 0
+    for ir in ticks:
+        toward = any(v > 100.0 and np.cos(a - b) >= np.cos(np.radians(60.0)) - 1e-12
+                     for v, a in zip(ir, _SENSOR_RAD))
+        count = min(count + 1, 2 * blocked_ticks) if toward else max(count - 1, 0)
+        props = p.perceive({"ir": np.asarray(ir), "light": light}, "go_straight").propositions
+        assert ("light_blocked" in props) == (toward and count >= blocked_ticks)
+        assert ("light_free" in props) != ("light_blocked" in props)
+
+
+@settings(max_examples=4, deadline=None)
+@given(seed=st.integers(0, 2**31 - 1), arm=st.sampled_from(["walls", "motion-walls"]))
+def test_in_an_open_pen_with_nothing_toward_the_light_wall_follow_never_runs(seed, arm):
+    """The paper's pen without cylinders or moving robots: only the outer walls, which
+    the robot meets only at the goal."""
+    s = load_scenario(ROOT / "scenarios/paper.yaml",
+                      overrides=["static_obstacles.count=0", "moving_obstacles=[]", "time_limit=20"])
+    result = run_episode(s, seed=seed, arm=arm)
+    assert result.summary["outcome"] == "success"
+    assert "wall_follow" not in result.summary["behaviors"]
