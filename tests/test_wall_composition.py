@@ -63,16 +63,57 @@ def test_add_preconditions_naming_an_unknown_module_is_an_error_with_its_key(tmp
         load_behavior_network(path)
 
 
-@pytest.mark.parametrize("walls, base", [("bayesarb:walls_bn", "bayesarb:paper_bn"),
-                                         ("bayesarb:motion_walls_bn", "bayesarb:motion_bn")])
-def test_a_walls_network_is_its_base_gated_on_light_free_plus_wall_follow(walls, base):
+WALL_PAIRS = [("bayesarb:walls_bn", "bayesarb:paper_bn"), ("bayesarb:motion_walls_bn", "bayesarb:motion_bn")]
+
+
+@pytest.mark.parametrize("walls, base", WALL_PAIRS)
+def test_a_walls_network_is_its_base_plus_an_isolated_wall_follow(walls, base):
     w, b = _bn(walls), _bn(base)
     assert w.parameters == b.parameters and w.goals == b.goals
-    for mb, mw in zip(b.modules, w.modules):  # every base module, in order, whatever modules the base has
-        assert (mw.name, mw.behavior, mw.add, mw.delete) == (mb.name, mb.behavior, mb.add, mb.delete)
-        assert mw.preconditions == (*mb.preconditions, "light_free")
-    assert [m.name for m in w.modules] == [*(m.name for m in b.modules), "wall_follow"]
-    assert w.modules[-1].preconditions == ("light_blocked",)
+    assert w.modules[:-1] == b.modules  # every base module unchanged, whatever modules the base has
+    wf = w.modules[-1]
+    assert (wf.name, wf.preconditions, wf.add, wf.delete) == ("wall_follow", ("light_blocked",), ("light_free",), ())
+    # linked to nothing: no other module adds or deletes what it needs or needs what it adds
+    assert not {"light_blocked", "light_free"} & {p for m in b.modules for p in (*m.add, *m.delete, *m.preconditions)}
+    assert not set(wf.add) & set(w.goals)
+    # every base module needs nothing or near_obstacle, which light_blocked replaces
+    assert all({"nothing", "near_obstacle"} & set(m.preconditions) for m in b.modules)
+
+
+_PROPS = ["nothing", "near_obstacle", "near_light", "shade_area", "light_free"]
+
+
+@settings(max_examples=40, deadline=None)
+@given(pair=st.sampled_from(WALL_PAIRS), data=st.data())
+def test_while_the_way_is_free_a_walls_network_runs_its_base_tick_for_tick(pair, data):
+    """The maes dynamics of the walls network (π scaled by (n-1)/n, as the arms do) and
+    of its base, on the same states without light_blocked and the same β: the base's
+    modules get the same activation every tick and the same module is selected."""
+    from bayesarb.plugins import get_host
+
+    w, b = _bn(pair[0]), _bn(pair[1])
+    n = len(w.modules)
+    w = w.with_parameters(pi=w.parameters.pi * (n - 1) / n)
+    make = get_host().get("dynamics", "maes").factory
+    nw, nb = make(w), make(b)
+    names = [m.name for m in b.modules]
+    for _ in range(data.draw(st.integers(1, 40))):
+        state = frozenset(data.draw(st.sets(st.sampled_from(_PROPS))))
+        bias = {m: data.draw(st.sampled_from([0.0, 30.0, -30.0, 60.0])) for m in names}
+        rw, rb = nw.step(state, bias), nb.step(state, bias)
+        assert rw.selected == rb.selected
+        assert rw.activation["wall_follow"] == 0.0
+        for m in names:
+            assert rw.activation[m] == pytest.approx(rb.activation[m], rel=1e-12, abs=1e-12)
+
+
+def test_light_blocked_takes_the_place_of_nothing_and_near_obstacle():
+    p = KheperaPerception(light_blocked=True, blocked_ticks=2)
+    ahead = {"ir": np.array([0, 0, 300.0, 300.0, 0, 0, 0, 0]), "light": _light(0)}
+    seen = [p.perceive(ahead, "turn_left").propositions for _ in range(3)]
+    assert "near_obstacle" in seen[0] and "light_free" in seen[0]
+    assert "light_blocked" in seen[2] and not {"nothing", "near_obstacle", "light_free"} & seen[2]
+    assert "obstacle_front" in seen[2]  # the sector propositions stay
 
 
 @pytest.mark.parametrize("walls, base", [("bayesarb:walls_bayes", "bayesarb:paper_bayes"),
@@ -111,6 +152,8 @@ def test_the_motion_walls_arm_is_the_motion_arm_plus_wall_following():
         assert c.perception_params == {**m.perception_params, "light_blocked": True,
                                        "behaviors": [*m.perception_params.get("behaviors", []), "wall_follow"]}
         assert composed.module_names == [*motion.module_names, "wall_follow"]
+        n = len(composed.module_names)
+        assert composed.spec.parameters.pi == pytest.approx(motion.spec.parameters.pi * (n - 1) / n)
         assert composed.bias == motion.bias == "bayes"
         assert "light_blocked" in composed.perception.propositions
     finally:
@@ -169,3 +212,14 @@ def test_in_an_open_pen_with_nothing_toward_the_light_wall_follow_never_runs(see
     result = run_episode(s, seed=seed, arm=arm)
     assert result.summary["outcome"] == "success"
     assert "wall_follow" not in result.summary["behaviors"]
+
+
+@pytest.mark.parametrize("arm, base", [("walls", "proposed"), ("motion-walls", "motion")])
+def test_on_the_paper_pen_a_wall_following_arm_runs_its_base_arm_tick_for_tick(arm, base):
+    """Cylinders and wandering robots, nothing wall-like toward the light: the same
+    selections, commands and poses, tick for tick (seed 3 of paper.yaml)."""
+    s = load_scenario(ROOT / "scenarios/paper.yaml")
+    a, b = run_episode(s, seed=3, arm=arm, trace=True), run_episode(s, seed=3, arm=base, trace=True)
+    assert [r["selected"] for r in a.trace] == [r["selected"] for r in b.trace]
+    assert [r["pose"] for r in a.trace] == [r["pose"] for r in b.trace]
+    assert a.summary["outcome"] == b.summary["outcome"]

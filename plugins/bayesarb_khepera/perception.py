@@ -104,7 +104,12 @@ class KheperaPerception(Perception):
         guard_threshold: IR value above which a guard sensor counts (default 900,
             about 8 mm).
         light_blocked: also report ``light_blocked`` and its complement ``light_free``
-            (default false). Before a wall is followed: an IR sensor within
+            (default false). ``light_blocked`` takes the place of ``nothing`` and
+            ``near_obstacle``: the obstacle situation is then one of three — nothing
+            near, an obstacle near, or an obstacle holding the robot off the light — so a
+            module that needs ``nothing`` or ``near_obstacle`` cannot run while the way is
+            blocked, and where it never is the propositions a network uses are the
+            paper's, tick for tick. Before a wall is followed: an IR sensor within
             ``±blocked_cone_deg`` of the light's bearing reads above
             ``presence_threshold`` (an obstacle between the robot and the light), and has
             on more ticks than not for ``blocked_ticks`` (a leaky count: the robot is held
@@ -204,8 +209,11 @@ class KheperaPerception(Perception):
         ir_values = ir.tolist()
         props = self._propositions(ir_values, readings.get("light"))
         if self.light_blocked:
-            props.add("light_blocked" if self._blocked(ir_values, readings.get("light"), previous_behavior)
-                      else "light_free")
+            if self._blocked(ir_values, readings.get("light"), previous_behavior):
+                props.difference_update(("nothing", "near_obstacle"))  # the third obstacle situation
+                props.add("light_blocked")
+            else:
+                props.add("light_free")
         floor, scale = self.floor, 1.0 - 2.0 * self.floor
         # both logistics in one vector call: P(near) per sensor (first 8), P(an obstacle
         # is there) per sensor (last 8)

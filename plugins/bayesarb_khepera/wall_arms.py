@@ -11,8 +11,9 @@ the motion arm's own factory (:func:`~bayesarb_khepera.yielding.make_motion_arm`
 its controller, and the scenario that controller runs (its perception, engine and
 perception parameters, whatever they are) gets wall following on top, with
 ``bayesarb:motion_walls_bn`` / ``bayesarb:motion_walls_bayes``, which extend the motion
-model's networks (``extends: bayesarb:motion_bn`` with ``add_preconditions: {"*":
-[light_free]}``, so a module the motion network gains is gated the same way).
+model's networks (``extends: bayesarb:motion_bn`` plus the ``wall_follow`` module, so a
+module the motion network gains is there too; it is gated while the way is blocked as
+long as it needs ``nothing`` or ``near_obstacle``, which ``light_blocked`` replaces).
 """
 
 from __future__ import annotations
@@ -27,17 +28,28 @@ MOTION_WALLS_BN, MOTION_WALLS_BAYES = "bayesarb:motion_walls_bn", "bayesarb:moti
 
 
 def with_wall_following(scenario: Any, behavior_network: str, bayesian_network: str) -> Any:
-    """``scenario`` with these networks and the perception's ``light_blocked`` on."""
+    """``scenario`` with these networks, the perception's ``light_blocked`` on, and the
+    network's mean activation π scaled by ``(n - 1) / n`` for its ``n`` modules: the
+    ``maes`` dynamics rescale the activations to mean π over every module, and
+    ``wall_follow`` (one module, idle at 0 while the way is free) must not change the
+    others' scale — with it, the other modules run as in the network without it."""
+    from bayesarb.behaviornet import load_behavior_network
     from bayesarb.resources import resolve_model_path
 
-    params = dict(scenario.controller.perception_params or {})
+    ctrl = scenario.controller
+    params = dict(ctrl.perception_params or {})
     behaviors = list(params.get("behaviors", []))
     params["light_blocked"] = True
     params["behaviors"] = behaviors + ([] if "wall_follow" in behaviors else ["wall_follow"])
+    path = resolve_model_path(behavior_network)
+    spec = load_behavior_network(path)
+    n = len(spec.modules)
+    pi = float(ctrl.parameters.get("pi", spec.parameters.pi))
     return scenario.with_overrides(**{
-        "controller.behavior_network": resolve_model_path(behavior_network),
+        "controller.behavior_network": path,
         "controller.bayesian_network": resolve_model_path(bayesian_network),
-        "controller.perception_params": params})
+        "controller.perception_params": params,
+        "controller.parameters": {**ctrl.parameters, "pi": pi * (n - 1) / n}})
 
 
 def make_motion_walls_arm(scenario: Any, host: Any) -> Any:

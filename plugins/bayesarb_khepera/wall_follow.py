@@ -62,7 +62,7 @@ class WallFollow(Behavior):
 
     name = "wall_follow"
     preconditions = ("light_blocked",)
-    add = ("light_free", "reach_goal")
+    add = ("light_free",)
     delete = ()
 
     def __init__(self, side: str = "auto", target: float = 300.0, front_level: float = 250.0,
