@@ -3,8 +3,9 @@
 :func:`with_wall_following` changes a scenario's controller the one way both arms need:
 the given behavior and Bayesian networks (ones that add ``wall_follow``, such as
 ``bayesarb:walls_bn``), and the perception reporting ``light_blocked`` and
-``wall_follow`` as a ``previous_behavior``; everything else (the perception, its other
-parameters, the engine, the sensors) is kept.
+``wall_follow`` as a ``previous_behavior``, and π scaled by ``(n - 1) / n`` so that the
+idle ``wall_follow`` leaves the other modules' activations as in the network without it;
+everything else (the perception, its other parameters, the engine, the sensors) is kept.
 
 ``motion-walls`` is the ``motion`` arm with wall following. It is composed, not copied:
 the motion arm's own factory (:func:`~bayesarb_khepera.yielding.make_motion_arm`) builds
