@@ -104,7 +104,12 @@ class KheperaPerception(Perception):
         guard_threshold: IR value above which a guard sensor counts (default 900,
             about 8 mm).
         light_blocked: also report ``light_blocked`` and its complement ``light_free``
-            (default false). Before a wall is followed: an IR sensor within
+            (default false). ``light_blocked`` takes the place of ``nothing`` and
+            ``near_obstacle``: the obstacle situation is then one of three — nothing
+            near, an obstacle near, or an obstacle holding the robot off the light — so a
+            module that needs ``nothing`` or ``near_obstacle`` cannot run while the way is
+            blocked, and where it never is the propositions a network uses are the
+            paper's, tick for tick. Before a wall is followed: an IR sensor within
             ``±blocked_cone_deg`` of the light's bearing reads above
             ``presence_threshold`` (an obstacle between the robot and the light), and has
             on more ticks than not for ``blocked_ticks`` (a leaky count: the robot is held
@@ -118,7 +123,10 @@ class KheperaPerception(Perception):
         leave_margin: light units brighter than where the wall was met before
             following it may stop (default 10).
         blocked_ticks: ticks an obstacle must hold toward the light before
-            ``light_blocked`` first holds (default 20, two seconds at the paper's step).
+            ``light_blocked`` first holds (default 80, eight seconds at the paper's step:
+            the paper's turns get round a cylinder, or a moving robot passes, well within
+            that — at most 60 ticks in 160 trials of the paper's scenarios on seeds
+            other than the reported ones — while a wall holds the robot for hundreds).
         behaviors: more behaviors to report as ``previous_behavior`` (beside the kit's
             four), e.g. ``[wait]`` for a plugin's ``wait`` behavior. A behavior network
             running a behavior the perception does not report, with a Bayesian network
@@ -137,7 +145,7 @@ class KheperaPerception(Perception):
                  behaviors: tuple[str, ...] | list[str] = (),
                  guard_sensors: tuple[int, ...] | list[int] = (), guard_threshold: float = 900.0,
                  light_blocked: bool = False, blocked_cone_deg: float = 60.0, leave_margin: float = 10.0,
-                 blocked_ticks: int = 20) -> None:
+                 blocked_ticks: int = 80) -> None:
         # levels and thresholds are IR or light readings, 0..1023; one step past full scale
         # (1024) is legitimate and means "never reached"
         for key, value in (("near_threshold", near_threshold), ("presence_threshold", presence_threshold),
@@ -201,8 +209,11 @@ class KheperaPerception(Perception):
         ir_values = ir.tolist()
         props = self._propositions(ir_values, readings.get("light"))
         if self.light_blocked:
-            props.add("light_blocked" if self._blocked(ir_values, readings.get("light"), previous_behavior)
-                      else "light_free")
+            if self._blocked(ir_values, readings.get("light"), previous_behavior):
+                props.difference_update(("nothing", "near_obstacle"))  # the third obstacle situation
+                props.add("light_blocked")
+            else:
+                props.add("light_free")
         floor, scale = self.floor, 1.0 - 2.0 * self.floor
         # both logistics in one vector call: P(near) per sensor (first 8), P(an obstacle
         # is there) per sensor (last 8)
