@@ -28,6 +28,7 @@ Seeds: episode k of a scenario uses the scenario's seed + k (``--seed`` offsets 
 from __future__ import annotations
 
 import argparse
+import math
 import json
 import sys
 from collections import Counter
@@ -60,7 +61,8 @@ def evaluate(name: str, episodes: int, seed_offset: int, extra: dict[str, Any] |
     from bayesarb.plugins import get_host
     from bayesarb.scenario import load_scenario
     from bayesarb_exact.engine import ExactEngine
-    from bayesarb_khepera.motion_perception import MOTION_NODE, MOTION_STATES, MotionPerception, motion_class
+    from bayesarb_khepera.motion_perception import (MOTION_NODE, MOTION_STATES, RECEDING_NODE, MotionPerception,
+                                                    motion_class)
     from bayesarb_khepera.perception import KheperaPerception
     from bayesarb_khepera.sensors import IR_TABLE_MM, IR_TABLE_VALUES
 
@@ -72,7 +74,7 @@ def evaluate(name: str, episodes: int, seed_offset: int, extra: dict[str, Any] |
     motion_net = load_bayesnet("bayesarb:motion_bayes")
     paper_engine, motion_engine = ExactEngine(paper_net), ExactEngine(motion_net)
     paper_keep = set(paper_net.node_names)
-    scores = {k: Counter() for k in ("paper", "motion-raw", "motion-filtered")}
+    scores = {k: Counter() for k in ("paper", "motion-raw", "motion-filtered", *AWAY_READERS)}
     # the distance (m) at which the noiseless IR reading falls to the presence threshold:
     # nearer, a sensor facing the body sees it
     threshold = float(params.get("presence_threshold", 100.0))
@@ -83,6 +85,7 @@ def evaluate(name: str, episodes: int, seed_offset: int, extra: dict[str, Any] |
         motion_p = MotionPerception(**{**params, "behaviors": ["back_away"], **(extra or {})})
         motion_engine.reset()
         prev = None
+        speed = 0.0  # the robot's forward speed over the tick before each row (its command)
         for row in result.trace:
             readings = {n: np.asarray(v, dtype=float) for n, v in row["readings"].items()}
             pp = paper_p.perceive(readings, prev if prev in paper_p.reported_behaviors else None)
@@ -102,15 +105,47 @@ def evaluate(name: str, episodes: int, seed_offset: int, extra: dict[str, Any] |
                    "motion-filtered": motion_class(MOTION_STATES[int(np.argmax(post_m["obstacle"]))])}
             for reader, cls in got.items():
                 scores[reader][(want, cls == want)] += 1
+            away = away_class(row, seeing, speed)
+            speed = 0.5 * (row["command"][0] + row["command"][1])
+            if away is not None:
+                recede = mp.evidence.soft[RECEDING_NODE]
+                said = {"paper-go_away": int(np.argmax(post_p["distance_of_obstacles"])) == 1,
+                        "motion-receding": recede[1] > recede[0]}
+                for reader, yes in said.items():
+                    scores[reader][(away, (away == "away") == yes)] += 1
     return scores
 
 
-def summarise(scores: dict[str, Counter]) -> dict[str, dict[str, float | int]]:
+#: readers of "the obstacle moves away on its own": the paper's ``distance_of_obstacles``
+#: (its most probable state ``go_away``) and khepera-motion's ``receding`` evidence
+AWAY_READERS = ("paper-go_away", "motion-receding")
+#: m/s of the nearest body's own motion along the line of sight that counts as moving away
+AWAY_SPEED = 0.015
+
+
+def away_class(row: dict[str, Any], sensing_range: float, speed: float) -> str | None:
+    """``away`` when the nearest body in sensing range moves away from the robot on its
+    own (its true range rate less the robot's own travel along the line of sight), else
+    ``not_away``; ``None`` when nothing is in range."""
+    t = row.get("truth") or {}
+    bodies = [b for b in (t.get("moving"), t.get("static")) if b is not None]
+    if not bodies:
+        return None
+    near = min(bodies, key=lambda b: b["distance"])
+    if near["distance"] >= sensing_range:
+        return None
+    own = near["range_rate"] + speed * math.cos(math.radians(near["bearing_deg"]))
+    return "away" if own > AWAY_SPEED else "not_away"
+
+
+def summarise(scores: dict[str, Counter], classes: tuple[str, str] = ("static", "moving"),
+              readers: tuple[str, ...] = ("paper", "motion-raw", "motion-filtered")) -> dict[str, dict[str, float | int]]:
     out = {}
-    for reader, c in scores.items():
+    for reader in readers:
+        c = scores[reader]
         row: dict[str, float | int] = {}
         accs = []
-        for cls in ("static", "moving"):
+        for cls in classes:
             n = c[(cls, True)] + c[(cls, False)]
             row[f"{cls}_ticks"] = n
             row[f"{cls}_accuracy"] = c[(cls, True)] / n if n else float("nan")
@@ -135,14 +170,16 @@ def main() -> int:
     import yaml
 
     extra = {k: yaml.safe_load(v) for k, v in (item.split("=", 1) for item in args.param)}
-    total = {k: Counter() for k in ("paper", "motion-raw", "motion-filtered")}
-    report: dict[str, Any] = {"episodes": args.episodes, "seed_offset": args.seed, "scenarios": {}}
+    total = {k: Counter() for k in ("paper", "motion-raw", "motion-filtered", *AWAY_READERS)}
+    report: dict[str, Any] = {"episodes": args.episodes, "seed_offset": args.seed, "scenarios": {}, "away": {}}
     for name in args.scenarios.split(","):
         scores = evaluate(name, args.episodes, args.seed, extra, args.driver)
         for k, c in scores.items():
             total[k].update(c)
         report["scenarios"][name] = summarise(scores)
+        report["away"][name] = summarise(scores, ("away", "not_away"), AWAY_READERS)
     report["all"] = summarise(total)
+    report["away_all"] = summarise(total, ("away", "not_away"), AWAY_READERS)
     if args.json:
         print(json.dumps(report, indent=2))
         return 0
@@ -156,6 +193,16 @@ def main() -> int:
             ratio = r["balanced_accuracy"] / base if base == base and base > 0 else float("nan")
             print(f"{name:<22}{reader:<17}{r['static_ticks']:>13}{r['static_accuracy']:>11.3f}"
                   f"{r['moving_ticks']:>13}{r['moving_accuracy']:>11.3f}{r['balanced_accuracy']:>10.3f}"
+                  f"{ratio:>8.2f}x")
+    print(f"\ndoes the nearest obstacle in range move away on its own (> {AWAY_SPEED} m/s along the line of sight)?")
+    print(f"{'scenario':<22}{'reader':<17}{'away ticks':>13}{'away acc':>11}{'other ticks':>13}"
+          f"{'other acc':>11}{'balanced':>10}{'vs paper':>9}")
+    for name, rows in [*report["away"].items(), ("ALL", report["away_all"])]:
+        base = rows["paper-go_away"]["balanced_accuracy"]
+        for reader, r in rows.items():
+            ratio = r["balanced_accuracy"] / base if base == base and base > 0 else float("nan")
+            print(f"{name:<22}{reader:<17}{r['away_ticks']:>13}{r['away_accuracy']:>11.3f}"
+                  f"{r['not_away_ticks']:>13}{r['not_away_accuracy']:>11.3f}{r['balanced_accuracy']:>10.3f}"
                   f"{ratio:>8.2f}x")
     return 0
 

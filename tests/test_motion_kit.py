@@ -166,10 +166,10 @@ def test_motion_perception_beats_the_paper_on_moving_obstacles_against_ground_tr
         sys.path.pop(0)
     from collections import Counter
 
-    total = {k: Counter() for k in ("paper", "motion-raw", "motion-filtered")}
+    total: dict[str, Counter] = {}
     for name in ("crossing", "same_direction_left"):
         for k, c in evaluate(name, 3, 0).items():
-            total[k].update(c)
+            total.setdefault(k, Counter()).update(c)
     s = summarise(total)
     assert s["paper"]["moving_ticks"] > 50
     assert s["motion-filtered"]["moving_accuracy"] >= s["paper"]["moving_accuracy"] + 0.15, s
@@ -284,3 +284,47 @@ def test_motion_perception_near_likelihoods_and_the_stall_check():
     # reversing and moving: the rear sensors decide
     moved = p.perceive({"ir": ir, "light": np.full(8, 300.0), "odometry": odo - [0.005, 0, 0]}, "back_away")
     assert moved.evidence.soft["behind_seen"] == pytest.approx([1 - no_rear, no_rear])
+
+
+@pytest.mark.parametrize("own_step", [0.0, 0.003, -0.002])
+def test_receding_is_the_range_change_net_of_the_robots_own_travel(own_step):
+    """A front obstacle whose range changes by the robot's travel times cos(bearing) is
+    not moving away; one whose range grows by ``own_step`` more per tick is, by the
+    logistic in the mean residual (hand-computed)."""
+    p = make_motion_perception(near_threshold=120, near_sensors=[1, 2, 3, 4], floor=0.05)
+    bearing = math.radians(SENSOR_ANGLES_DEG[2])
+    travel, d = 0.005, 0.030
+    got = None
+    for tick in range(4):
+        ir = np.zeros(8)
+        ir[2] = float(ir_response(d))
+        odo = np.array([0.2 + travel * tick, 0.5, 0.0])
+        got = p.perceive({"ir": ir, "light": np.full(8, 300.0), "odometry": odo}, "go_straight").evidence.soft["receding"]
+        if tick < 2:
+            assert got == [1.0, 1.0]  # fewer than recede_ticks sightings: uninformative
+        d += -travel * math.cos(bearing) + own_step
+    z = (own_step - 0.0015) / 0.00075
+    yes = 1.0 / (1.0 + math.exp(-z))
+    assert got == pytest.approx([0.05 + 1 - yes, 0.05 + yes], abs=1e-6)
+
+
+def test_receding_reader_beats_the_papers_go_away_against_ground_truth():
+    """On ticks with an obstacle in range (same_direction_left, crossing; 3 episodes
+    each), khepera-motion's receding evidence tells an obstacle moving away on its own
+    from one that does not better than the paper's distance_of_obstacles (balanced
+    accuracy; over every scenario 0.71 against 0.47, benchmarks/motion_perception.py)."""
+    import sys
+    from collections import Counter
+
+    sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "benchmarks"))
+    try:
+        from motion_perception import AWAY_READERS, evaluate, summarise
+    finally:
+        sys.path.pop(0)
+    total: dict[str, Counter] = {}
+    for name in ("same_direction_left", "crossing"):
+        for k, c in evaluate(name, 3, 0).items():
+            total.setdefault(k, Counter()).update(c)
+    s = summarise(total, ("away", "not_away"), AWAY_READERS)
+    assert s["paper-go_away"]["away_ticks"] > 50
+    assert s["motion-receding"]["balanced_accuracy"] >= s["paper-go_away"]["balanced_accuracy"] + 0.05, s
