@@ -83,6 +83,18 @@ class MotionPerception(KheperaPerception):
         obstacle_radius: metres from the seen surface to the centre estimate (0.035:
             a Khepera-sized disc).
         body_radius: where the sensors sit (default the Khepera II's 0.035 m).
+        stall_distance: metres the odometry must move over a tick of ``back_away`` for
+            ``behind_seen`` to be read from the rear sensors (default 0.001); less, and
+            the robot is held from behind: ``behind_seen`` is ``[floor, 1]``.
+        track_threshold: front IR reading above which a sighting enters the range track
+            of ``receding`` (default 60, above the 5 % noise bound of 51).
+        recede_ticks: sightings in that track before ``receding`` says anything (3).
+        recede_step: metres per tick of the obstacle's own motion away along the line of
+            sight at which ``receding`` is even (default 0.0015).
+
+    Besides ``motion_seen`` it gives ``ahead_seen`` (a front sensor reads near),
+    ``behind_seen`` (a rear sensor reads near, or a reverse stalled) and ``receding``
+    (:meth:`receding_likelihood`); ``docs/robot-kit.md`` has the measured accuracy.
     """
 
     name = "khepera-motion"

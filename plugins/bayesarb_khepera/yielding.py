@@ -6,8 +6,9 @@
 
 Both run while their module is selected (their preconditions and add lists are the
 turns', so a behavior network can put them where a turn would be); the motion-aware
-model (``bayesarb:motion_bayes``, ``docs/models.md``) biases toward them only when it
-infers that the obstacle moves.
+model (``bayesarb:motion_bayes``, ``docs/models.md``) biases toward ``back_away`` while
+an obstacle ahead is freshly in sight — not one it has met already, not one moving away,
+and never with something behind.
 """
 
 from __future__ import annotations
@@ -59,8 +60,10 @@ MOTION_BAYES, MOTION_BN = "bayesarb:motion_bayes", "bayesarb:motion_bn"
 def make_motion_arm(scenario: Any, host: Any) -> Any:
     """The ``motion`` arm: the scenario with the motion-aware model — the
     ``khepera-motion`` perception (the scenario's perception parameters kept), the
-    temporal network ``bayesarb:motion_bayes`` on the exact engine and the behavior
-    network ``bayesarb:motion_bn`` (the paper's plus ``back_away``)."""
+    temporal network ``bayesarb:motion_bayes`` on the exact engine (its encounter filter
+    needs the joint carried from tick to tick, which pomegranate's loopy belief
+    propagation cannot hand on) and the behavior network ``bayesarb:motion_bn`` (the
+    paper's plus ``back_away``)."""
     from bayesarb.control import Controller
 
     ctrl = scenario.controller
