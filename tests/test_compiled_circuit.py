@@ -294,26 +294,27 @@ def test_sprinkler_worked_example():
     np.testing.assert_allclose(hard["sprinkler"][0], 0.2781 / 0.6471, atol=1e-12)  # the known 0.4298
 
 
-def test_batch_with_many_hard_state_tuples_goes_to_the_junction_tree():
+def test_batch_with_many_hard_state_tuples_is_one_compiled_pass():
+    """Hard evidence enters a batch as one-hot λ columns: 40 rows with about 40 distinct
+    tuples of hard states are one pass of the batch plan, each row equal to brute force."""
     doc = {"nodes": [{"name": f"h{i}", "states": ["a", "b", "c"], "cpt": [0.2, 0.3, 0.5]} for i in range(4)]
            + [{"name": "x", "states": ["u", "v"], "parents": ["h0", "h1", "h2", "h3"],
-               "cpt": np.full((3, 3, 3, 3, 2), 0.5).tolist()}]}
+               "cpt": np.random.default_rng(1).dirichlet([1, 1], size=(3, 3, 3, 3)).tolist()}]}
     model = bayesnet_from_dict(doc)
     engine = ExactEngine(model)
     rng = np.random.default_rng(0)
     n = 40
     batch = EvidenceBatch({f"h{i}": rng.integers(0, 3, n) for i in range(4)}, {"x": rng.random((n, 2)) + 0.1}, n)
     out = engine.posteriors_batch(batch)
-    assert engine.metadata["path"] == JUNCTION_TREE  # ~40 distinct tuples in 40 rows
-    same = EvidenceBatch({f"h{i}": np.zeros(n, dtype=int) for i in range(4)}, {"x": batch.soft["x"]}, n)
-    out2 = engine.posteriors_batch(same)
     assert engine.metadata["path"] == COMPILED
-    for i in (0, n - 1):
-        truth, _ = brute_force(model, {f"h{j}": "a" for j in range(4)}, {"x": batch.soft["x"][i]})
-        np.testing.assert_allclose(out2["x"][i], truth["x"], atol=TOL)
+    assert len({tuple(batch.hard[f"h{j}"][i] for j in range(4)) for i in range(n)}) > 30
+    for i in range(n):
         hard = {f"h{j}": "abc"[int(batch.hard[f"h{j}"][i])] for j in range(4)}
         truth, _ = brute_force(model, hard, {"x": batch.soft["x"][i]})
-        np.testing.assert_allclose(out["x"][i], truth["x"], atol=TOL)
+        for name in model.node_names:
+            np.testing.assert_allclose(out[name][i], truth[name], atol=TOL, rtol=0, err_msg=f"row {i} {name}")
+        for j in range(4):  # exactly one-hot
+            assert np.array_equal(out[f"h{j}"][i], np.eye(3)[batch.hard[f"h{j}"][i]])
 
 
 @pytest.mark.parametrize("options, message", [

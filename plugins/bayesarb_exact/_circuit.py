@@ -323,11 +323,15 @@ class Circuit:
 
 
 def compile_circuit(trees: Sequence[Structure], evidence_vars: Sequence[int], limit: int,
-                    hard: Sequence[int] = ()) -> Circuit:
+                    hard: Sequence[int] = (), batch: int = 1) -> Circuit:
     """The circuit for evidence on ``evidence_vars`` (their λ stacked in that order), on
-    whichever of the junction trees ``trees`` (and root) makes it cheapest: an array
-    operation counts as :data:`OP_ENTRIES` table entries. The posteriors of the
-    ``hard`` nodes are not computed (they are their one-hot λ).
+    whichever of the junction trees ``trees`` (and root) makes it cheapest for
+    evaluations of ``batch`` rows at a time: an array operation counts as
+    :data:`OP_ENTRIES` table entries of one row (its call overhead is paid once per
+    evaluation, its arithmetic once per row, so a batch circuit has more, smaller
+    operations than a single query's). The posteriors of the ``hard`` nodes are not
+    computed (they are their one-hot λ); a node of ``evidence_vars`` not in ``hard``
+    enters through its λ, one-hot or not.
 
     Raises :class:`TooLarge` when its constant tables would hold more than ``limit``
     entries in all (or a compile-time contraction is too wide for numpy).
@@ -352,7 +356,7 @@ def compile_circuit(trees: Sequence[Structure], evidence_vars: Sequence[int], li
             lay = _layout(cst, homed, root, hard_set)
             if lay["cost"] > limit:
                 continue
-            score = OP_ENTRIES * lay["ops"] + lay["cost"]
+            score = OP_ENTRIES * lay["ops"] + batch * lay["cost"]
             if best is None or score < best[0]:
                 best = (score, st, homed, lay)
     if best is None:

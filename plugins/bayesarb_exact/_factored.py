@@ -59,6 +59,9 @@ class _Step:
         self.table = table  # (hard tuples, parents' joint states, k)
         self.hard = hard  # (position in the plan's hard states, stride)
         self.table_t = np.ascontiguousarray(table[0].T) if not hard else None  # (k, joint) for batches
+        # with hard parents (batches): every hard tuple's table at once, (tuples × k, joint);
+        # one matmul gives each row every tuple's answer, and its own tuple's is picked
+        self.table_all = np.ascontiguousarray(table.transpose(0, 2, 1).reshape(-1, table.shape[1])) if hard else None
         # many parents (batches): the joint split in two halves A, B; the table as
         # (A × k, B), so that a row's posterior is Σ_A x_A ∘ (table · x_B)
         self.split = 0
@@ -172,8 +175,8 @@ class Factored:
                     h: Any = 0
                     for p, stride in s.hard:
                         h = h + states[p] * stride
-                    g = s.table[h]  # (n, joint, k)
-                    out[s.rows[0]:s.rows[1]] = np.einsum("pn,npk->kn", x, g)
+                    y = (s.table_all @ x).reshape((s.table.shape[0], -1) + tail)
+                    out[s.rows[0]:s.rows[1]] = y[h, :, np.arange(tail[0])].T  # each row's own tuple
             else:
                 if s.k_index is not None:
                     x = out[s.k_index].prod(axis=0)
@@ -189,10 +192,11 @@ class Factored:
 
 
 def compile_factored(model: BayesianNetwork, trees: Callable[[BayesianNetwork], list[Structure]],
-                     hard: Sequence[int], soft: Sequence[int], limit: int) -> Factored:
+                     hard: Sequence[int], soft: Sequence[int], limit: int, batch: int = 1) -> Factored:
     """The factored plan for hard evidence on ``hard`` and soft evidence on ``soft``
-    (node ids; the λ buffer stacks them in that order). ``trees(sub)`` gives the
-    junction trees a core sub-network's circuit may be compiled on.
+    (node ids; the λ buffer stacks them in that order), for evaluations of ``rows`` rows
+    at a time (see :func:`compile_circuit`). ``trees(sub)`` gives the junction trees a
+    core sub-network's circuit may be compiled on.
 
     Raises :class:`NotFactored` when the pattern does not split as described in the
     module docstring, :class:`TooLarge` when the core's circuit exceeds ``limit``.
@@ -286,7 +290,7 @@ def compile_factored(model: BayesianNetwork, trees: Callable[[BayesianNetwork], 
         sub_index = {v: i for i, v in enumerate(core)}
         sub = BayesianNetwork([nodes[v] for v in core], name=f"{model.name} (core)", source=model.source)
         sub_soft = [v for v in soft if v in sub_index]
-        circ = compile_circuit(trees(sub), [sub_index[v] for v in sub_soft], limit)
+        circ = compile_circuit(trees(sub), [sub_index[v] for v in sub_soft], limit, batch=batch)
         fac.core = circ
         fac.core_tables = circ.bind(())
         fac.core_lam = _rows_or_slice(

@@ -44,19 +44,13 @@ __all__ = ["ExactEngine", "Plan", "TINY", "COMPILED", "JUNCTION_TREE"]
 #: The two paths a query can take (``metadata["path"]``).
 COMPILED, JUNCTION_TREE = "compiled circuit", "junction tree"
 
-#: Batches run in chunks of this many rows (the circuit's in chunks of CIRCUIT_CHUNK).
+#: Batches run in chunks of this many rows (the compiled plan's in chunks of CIRCUIT_CHUNK,
+#: which its layout is chosen for).
 CHUNK = 1024
 CIRCUIT_CHUNK = 512
 
 #: Default ``circuit_limit``: the most constant-table entries a compiled circuit may hold.
 CIRCUIT_LIMIT = 2**18
-
-#: A batch goes to the compiled circuit when it has at most one tuple of hard-evidence
-#: states per this many rows (plus one): each tuple costs a set of tables and a pass.
-GROUP_ROWS = 16
-#: ... and at most one tuple whose tables are not built yet per this many rows (plus
-#: one): building them costs about ten junction-tree queries.
-NEW_ROWS = 256
 
 #: Below this P(evidence) a row is recomputed in the rescaled (underflow-safe) mode.
 TINY = 1e-250
@@ -166,8 +160,13 @@ class Plan:
             smap: dict[Any, int] = {s: i for i, s in enumerate(node.states)}
             smap.update({i: i for i in range(node.cardinality)})
             self._state_maps.append(smap)
-        self._eyes = [np.eye(model.node(n).cardinality) for n in self.hard_names]
         self._hard_cards = tuple(model.node(n).cardinality for n in self.hard_names)
+        self._hard_cards_col = np.array(self._hard_cards, dtype=np.uint64)[:, None]
+        # a batch's one-hot rows: row r is 1 where hard node _hard_owner[r] is in state
+        # _hard_state_col[r]
+        self._hard_end = sum(self._hard_cards)
+        self._hard_owner = np.repeat(np.arange(len(self._hard_cards)), self._hard_cards)
+        self._hard_state_col = np.concatenate([np.arange(k) for k in self._hard_cards] or [[]]).astype(np.intp)[:, None]
         ks = [model.node(n).cardinality for n in self.soft_names]
         self._soft_cards = tuple(ks)
         self._uniform = bool(ks) and len(set(ks)) == 1
@@ -192,12 +191,11 @@ class Plan:
              else np.array([j for i in pos for j in range(*soft_at[i])], dtype=np.intp))
             for k, pos in groups.items())
         if self.circuit is not None:
-            circ = self.circuit
-            # every node's rows in the circuit's output, but a hard-evidence node's: its
-            # one-hot λ is its posterior
-            rows = {v: (True, a, b) for v, a, b in circ.node_rows}
-            rows.update({v: (False, a, b) for v, a, b in circ.lam_rows if v in self.hard_vars})
-            self._circuit_rows = [(n.name, *rows[i]) for i, n in enumerate(model.nodes)]
+            self._circuit_rows = self._rows_of(self.circuit)
+        # the batch plan, built at the first batch (False: there is none)
+        self._engine = engine
+        self._batch: Circuit | Factored | bool | None = None
+        self._batch_rows: list[tuple[str, bool, int, int]] = []
 
     @property
     def info(self) -> dict[str, Any]:
@@ -345,57 +343,70 @@ class Plan:
         return (f"the evidence has probability zero under network '{self.model.name}' in "
                 f"{rows.size} of {n} row(s): {shown}; no posterior exists for them")
 
+    def batch_circuit(self) -> Circuit | Factored | None:
+        """The pattern's compiled plan for batches (built at its first batch), or ``None``
+        (then the junction tree answers them). Its layout is chosen for
+        :data:`CIRCUIT_CHUNK` rows at a time (more, smaller array operations than the
+        single-query plan's), and rows with different hard states share one pass: the
+        factored plan selects each row's CPT slices of hard roots, and where it does not
+        apply, every evidence node enters through its λ, hard evidence as one-hot
+        columns."""
+        if self._batch is None:
+            self._batch = self._compile_batch()
+            if self._batch is not False:
+                self._batch_rows = self._rows_of(self._batch)
+        return self._batch or None
+
+    def _compile_batch(self) -> Circuit | Factored | bool:
+        engine = self._engine
+        if not engine.compiled:
+            return False
+        trees, limit = engine.circuit_structures, engine.circuit_limit
+        ev = self.hard_vars + self.soft_vars
+        for hard, soft in ((self.hard_vars, self.soft_vars), ((), ev)):
+            try:
+                return compile_factored(self.model, trees, hard, soft, limit, batch=CIRCUIT_CHUNK)
+            except (NotFactored, TooLarge):
+                pass
+            if not hard:
+                break
+        try:
+            return compile_circuit(trees(), ev, limit, batch=CIRCUIT_CHUNK)
+        except TooLarge:
+            return False
+
+    def _rows_of(self, circ: Circuit | Factored) -> list[tuple[str, bool, int, int]]:
+        """Every node's rows in the plan's output, but a hard-evidence node's: its one-hot
+        λ is its posterior (``(name, from the output, first row, end row)``)."""
+        rows = {v: (True, a, b) for v, a, b in circ.node_rows}
+        rows.update({v: (False, a, b) for v, a, b in circ.lam_rows if v in self.hard_vars})
+        return [(n.name, *rows[i]) for i, n in enumerate(self.model.nodes)]
+
     def _evaluate_batch(self, lam: np.ndarray, states: list[np.ndarray], n: int) -> np.ndarray | None:
-        """The circuit's posteriors for a batch, the rows grouped by their hard-evidence
-        states (one set of tables per group), in chunks of at most :data:`CHUNK` rows.
-        ``None`` sends the batch to the junction tree: some row's P(evidence) is below
-        :data:`TINY`, or the rows have more than one state tuple per :data:`GROUP_ROWS`."""
-        assert self.circuit is not None
-        if isinstance(self.circuit, Factored):  # mixed hard states in one pass: no groups
-            out = np.empty((self.circuit.n_rows, n))
-            for lo in range(0, n, CIRCUIT_CHUNK):
-                hi = min(n, lo + CIRCUIT_CHUNK)
-                q, f = self.circuit.evaluate(np.ascontiguousarray(lam[:, lo:hi]), [s[lo:hi] for s in states])
-                if not f.min() > TINY:
-                    return None
-                out[:, lo:hi] = q
-            return out
-        bind = self.circuit.bind
-        if not states:
-            groups = [((), None)]
-        else:
-            key = np.ravel_multi_index(states, self._hard_cards)
-            uniq, inverse = np.unique(key, return_inverse=True)
-            if uniq.size > 1 + n // GROUP_ROWS:
-                return None
-            new = sum(1 for u in uniq.tolist()
-                      if tuple(np.unravel_index(u, self._hard_cards)) not in self.circuit._bound)
-            if new > 1 + n // NEW_ROWS:
-                return None
-            if uniq.size == 1:
-                groups = [(tuple(int(a[0]) for a in states), None)]
-            else:
-                order = np.argsort(inverse, kind="stable")
-                cuts = np.searchsorted(inverse[order], np.arange(uniq.size + 1))
-                groups = [(tuple(int(a) for a in np.unravel_index(int(u), self._hard_cards)), order[lo:hi])
-                          for u, lo, hi in zip(uniq, cuts[:-1], cuts[1:])]
+        """The batch plan's posteriors ``(rows, n)`` for the λ columns ``lam`` and hard
+        states ``states``, in chunks
+        of at most :data:`CIRCUIT_CHUNK` rows; ``None`` when some row's P(evidence) is
+        below :data:`TINY` (the junction tree, with its rescaled mode, answers then)."""
+        circ = self.batch_circuit()
+        assert circ is not None
+        tables = circ.bind(()) if isinstance(circ, Circuit) else None
         out = None
-        for hstates, rows in groups:
-            tables = bind(hstates)
-            part = lam if rows is None else lam[:, rows]
-            m = n if rows is None else rows.size
-            chunk = CIRCUIT_CHUNK
-            for lo in range(0, m, chunk):  # chunks keep the intermediate tables in cache
-                hi = min(m, lo + chunk)
-                q = self._evaluate(part if m <= chunk else np.ascontiguousarray(part[:, lo:hi]), tables)
-                if q is None:
-                    return None
-                if out is None:
-                    out = np.empty((q.shape[0], n))
-                if rows is None:
-                    out[:, lo:hi] = q
-                else:
-                    out[:, rows[lo:hi]] = q
+        for lo in range(0, n, CIRCUIT_CHUNK):  # chunks keep the intermediate tables in cache
+            hi = min(n, lo + CIRCUIT_CHUNK)
+            part = lam if n <= CIRCUIT_CHUNK else np.ascontiguousarray(lam[:, lo:hi])
+            if tables is None:
+                q, f = circ.evaluate(part, [s[lo:hi] for s in states])  # type: ignore[union-attr]
+            else:
+                q, f = circ.run(part, tables)  # type: ignore[union-attr]
+            if not f.min() > TINY:
+                return None
+            if tables is not None:
+                q /= f
+            if n <= CIRCUIT_CHUNK:
+                return q
+            if out is None:
+                out = np.empty((q.shape[0], n))
+            out[:, lo:hi] = q
         return out
 
     # -- batch ---------------------------------------------------------------------
@@ -403,21 +414,72 @@ class Plan:
         n = int(batch.size)
         if n == 0:
             return {node.name: np.empty((0, node.cardinality)) for node in self.model.nodes}
-        lams: list[np.ndarray] = []
-        hard_states: list[np.ndarray] = []
-        for name, eye in zip(self.hard_names, self._eyes):
+        lam, hard_states = self._batch_buffer(batch, n)
+        if self.batch_circuit() is not None:
+            q = self._evaluate_batch(lam, hard_states, n)
+            if q is not None:
+                self.last_path = COMPILED
+                return {name: (q if mine else lam)[a:b].T for name, mine, a, b in self._batch_rows}
+        self.last_path = JUNCTION_TREE
+        lams = [lam[a:b] for a, b in self._lam_bounds]
+        if n <= CHUNK:
+            p = self._run(lams, n, 0, n)
+        else:
+            # chunks keep the intermediate tables in cache
+            p = np.empty((self.n_rows, n))
+            for lo in range(0, n, CHUNK):
+                hi = min(n, lo + CHUNK)
+                p[:, lo:hi] = self._run([np.ascontiguousarray(lam[:, lo:hi]) for lam in lams], hi - lo, lo, n)
+        assert p is not None
+        return {name: p[a:b].T for name, a, b in self.node_rows}
+
+    def _batch_buffer(self, batch: EvidenceBatch, n: int) -> tuple[np.ndarray, list[np.ndarray]]:
+        """A batch's λ, checked, as one ``(L, n)`` buffer (column i is row i's λ vector,
+        as :meth:`_single_buffer` stacks it), and the hard nodes' state indices. The
+        checks run on all nodes of a kind at once; :meth:`_batch_error` names the node
+        and rows when one fails."""
+        lam = np.empty((self._lam_size, n))
+        states: list[np.ndarray] = []
+        if self.hard_names:
+            try:
+                raw = np.array([batch.hard[name] for name in self.hard_names])
+            except (TypeError, ValueError):
+                raw = None
+            if raw is None or raw.shape != (len(self.hard_names), n) or raw.dtype.kind not in "iu" \
+                    or not (raw.astype(np.uint64) < self._hard_cards_col).all():
+                self._batch_error(batch, n)
+            lam[:self._hard_end] = raw[self._hard_owner] == self._hard_state_col  # the one-hot columns
+            states = list(raw)
+        for g, k, pos, where in self._soft_groups:
+            try:
+                arr = np.array([batch.soft[self.soft_names[i]] for i in pos], dtype=float)
+            except (TypeError, ValueError):
+                arr = None
+            if arr is None or arr.shape != (g, n, k):
+                self._batch_error(batch, n)
+            arr = np.ascontiguousarray(arr.transpose(0, 2, 1))  # (nodes, k, n): long inner loops
+            peak = arr.max(axis=1, keepdims=True)
+            if not (arr.min() >= 0.0 and peak.min() > 0.0 and peak.max() < np.inf):
+                self._batch_error(batch, n)
+            if self._uniform:
+                np.divide(arr, peak, out=lam[where].reshape(g, k, n))
+            else:
+                lam[where] = (arr / peak).reshape(g * k, n)
+        return lam, states
+
+    def _batch_error(self, batch: EvidenceBatch, n: int) -> None:
+        """Raise the error that names the first bad node of a batch and its rows."""
+        for name, k in zip(self.hard_names, self._hard_cards):
             raw = np.asarray(batch.hard[name])
             if raw.shape != (n,) or not (np.issubdtype(raw.dtype, np.integer)):
                 raise EvidenceError(
                     f"hard evidence on '{name}' must be an integer array of shape ({n},), "
                     f"got {raw.dtype} {raw.shape}")
-            bad = np.flatnonzero((raw < 0) | (raw >= eye.shape[0]))
+            bad = np.flatnonzero((raw < 0) | (raw >= k))
             if bad.size:
                 raise EvidenceError(
-                    f"hard evidence on '{name}': state index out of range 0..{eye.shape[0] - 1} "
+                    f"hard evidence on '{name}': state index out of range 0..{k - 1} "
                     f"in row(s) {', '.join(map(str, bad[:20].tolist()))}")
-            lams.append(np.ascontiguousarray(eye[:, raw]))
-            hard_states.append(raw)
         for name, k in zip(self.soft_names, self._soft_cards):
             try:
                 arr = np.asarray(batch.soft[name], dtype=float)
@@ -427,9 +489,8 @@ class Plan:
                 raise EvidenceError(
                     f"soft evidence on '{name}' has shape {arr.shape}, expected ({n}, {k}) "
                     f"(the node has {k} states)")
-            arr = np.ascontiguousarray(arr.T)  # (k, n): the reductions run along the rows
-            peak = arr.max(axis=0)
-            bad = np.flatnonzero(~np.isfinite(peak) | ~(arr.min(axis=0) >= 0))
+            peak = arr.max(axis=1)
+            bad = np.flatnonzero(~np.isfinite(peak) | ~(arr.min(axis=1) >= 0))
             if bad.size:
                 raise EvidenceError(
                     f"soft evidence on '{name}' must be finite and non-negative: row(s) "
@@ -439,25 +500,7 @@ class Plan:
                 raise EvidenceError(
                     f"soft evidence on '{name}' is all zero (no state possible) in row(s) "
                     f"{', '.join(map(str, bad[:20].tolist()))}")
-            lams.append(arr / peak)
-        if self.circuit is not None:
-            lam = np.concatenate(lams)
-            q = self._evaluate_batch(lam, hard_states, n)
-            if q is not None:
-                self.last_path = COMPILED
-                return {name: (q if mine else lam)[a:b].T for name, mine, a, b in self._circuit_rows}
-        self.last_path = JUNCTION_TREE
-        if n <= CHUNK:
-            p = self._run(lams, n, 0, n)
-        else:
-            # chunks keep the intermediate tables in cache
-            p = np.empty((self.n_rows, n))
-            for lo in range(0, n, CHUNK):
-                hi = min(n, lo + CHUNK)
-                part = [np.ascontiguousarray(lam[:, lo:hi]) for lam in lams]
-                p[:, lo:hi] = self._run(part, hi - lo, lo, n)
-        assert p is not None
-        return {name: p[a:b].T for name, a, b in self.node_rows}
+        raise EvidenceError("invalid evidence batch")  # pragma: no cover - a check above raised
 
 
 def _count(options: Mapping[str, Any], name: str, default: int) -> int:
