@@ -127,13 +127,18 @@ class Factored:
         self.core_tables: list[Any] | None = None
         # hard nodes' own CPT entries, each (flat CPT, [(position, stride)])
         self.hard_terms: list[tuple[np.ndarray, list[tuple[int, int]]]] = []
+        # the same for batches, all at once: entry [offset + strides · states] of the
+        # concatenated CPTs, one row per hard node
+        self.hard_flat = np.zeros(0)
+        self.hard_offset = np.zeros((0, 1), dtype=np.intp)
+        self.hard_strides = np.zeros((0, 0), dtype=np.intp)
         self.steps: list[_Step] = []
         self.info: dict[str, Any] = {}
 
     def evaluate(self, lam: np.ndarray, states: Sequence[Any]) -> tuple[np.ndarray, Any]:
         """Posteriors ``(n_rows, ...)`` (already normalised) and f = P(evidence) for the λ
         buffer ``lam`` and the hard-evidence state indices ``states`` (ints for one
-        query, int arrays for a batch)."""
+        query, an int array ``(hard nodes, n)`` for a batch)."""
         tail = lam.shape[1:]
         out = np.empty((self.n_rows,) + tail)
         f: Any = 1.0
@@ -155,11 +160,14 @@ class Factored:
             u, fc = self.core.run(lam[self.core_lam], self.core_tables)
             np.divide(u[self.core_src], np.maximum(fc, _FLOOR), out=out[self.core_out])
             f = f * fc
-        for flat, where in self.hard_terms:
-            idx: Any = 0
-            for p, stride in where:
-                idx = idx + states[p] * stride
-            f = f * flat[idx]
+        if tail and self.hard_terms:  # states: (hard nodes, n)
+            f = f * self.hard_flat[self.hard_strides @ states + self.hard_offset].prod(axis=0)
+        else:
+            for flat, where in self.hard_terms:
+                idx: Any = 0
+                for p, stride in where:
+                    idx = idx + states[p] * stride
+                f = f * flat[idx]
         for s in self.steps:
             if tail:
                 if s.split:  # two half products; the second meets the table in one matmul
@@ -310,6 +318,13 @@ def compile_factored(model: BayesianNetwork, trees: Callable[[BayesianNetwork], 
         strides = np.cumprod([1] + cards[::-1])[:-1][::-1]
         fac.hard_terms.append((np.ascontiguousarray(nodes[h].cpt, dtype=float).reshape(-1),
                                [(hard_pos[p], int(s)) for p, s in zip(parents[h] + [h], strides)]))
+    if fac.hard_terms:
+        fac.hard_flat = np.concatenate([flat for flat, _ in fac.hard_terms])
+        fac.hard_offset = np.cumsum([0] + [flat.size for flat, _ in fac.hard_terms[:-1]]).astype(np.intp)[:, None]
+        fac.hard_strides = np.zeros((len(hard), len(hard)), dtype=np.intp)
+        for i, (_, where) in enumerate(fac.hard_terms):
+            for p, stride in where:
+                fac.hard_strides[i, p] = stride
     # a barren node that depends on no component and no hard evidence has a constant
     # posterior (the prior's, propagated): computed here, and folded into its children's
     # tables

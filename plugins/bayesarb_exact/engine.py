@@ -382,9 +382,9 @@ class Plan:
         rows.update({v: (False, a, b) for v, a, b in circ.lam_rows if v in self.hard_vars})
         return [(n.name, *rows[i]) for i, n in enumerate(self.model.nodes)]
 
-    def _evaluate_batch(self, lam: np.ndarray, states: list[np.ndarray], n: int) -> np.ndarray | None:
+    def _evaluate_batch(self, lam: np.ndarray, states: np.ndarray, n: int) -> np.ndarray | None:
         """The batch plan's posteriors ``(rows, n)`` for the λ columns ``lam`` and hard
-        states ``states``, in chunks
+        states ``states`` ``(hard nodes, n)``, in chunks
         of at most :data:`CIRCUIT_CHUNK` rows; ``None`` when some row's P(evidence) is
         below :data:`TINY` (the junction tree, with its rescaled mode, answers then)."""
         circ = self.batch_circuit()
@@ -395,7 +395,7 @@ class Plan:
             hi = min(n, lo + CIRCUIT_CHUNK)
             part = lam if n <= CIRCUIT_CHUNK else np.ascontiguousarray(lam[:, lo:hi])
             if tables is None:
-                q, f = circ.evaluate(part, [s[lo:hi] for s in states])  # type: ignore[union-attr]
+                q, f = circ.evaluate(part, states[:, lo:hi])  # type: ignore[union-attr]
             else:
                 q, f = circ.run(part, tables)  # type: ignore[union-attr]
             if not f.min() > TINY:
@@ -433,13 +433,13 @@ class Plan:
         assert p is not None
         return {name: p[a:b].T for name, a, b in self.node_rows}
 
-    def _batch_buffer(self, batch: EvidenceBatch, n: int) -> tuple[np.ndarray, list[np.ndarray]]:
+    def _batch_buffer(self, batch: EvidenceBatch, n: int) -> tuple[np.ndarray, np.ndarray]:
         """A batch's λ, checked, as one ``(L, n)`` buffer (column i is row i's λ vector,
         as :meth:`_single_buffer` stacks it), and the hard nodes' state indices. The
         checks run on all nodes of a kind at once; :meth:`_batch_error` names the node
         and rows when one fails."""
         lam = np.empty((self._lam_size, n))
-        states: list[np.ndarray] = []
+        states = np.zeros((0, n), dtype=np.intp)
         if self.hard_names:
             try:
                 raw = np.array([batch.hard[name] for name in self.hard_names])
@@ -449,7 +449,7 @@ class Plan:
                     or not (raw.astype(np.uint64) < self._hard_cards_col).all():
                 self._batch_error(batch, n)
             lam[:self._hard_end] = raw[self._hard_owner] == self._hard_state_col  # the one-hot columns
-            states = list(raw)
+            states = raw
         for g, k, pos, where in self._soft_groups:
             try:
                 arr = np.array([batch.soft[self.soft_names[i]] for i in pos], dtype=float)
