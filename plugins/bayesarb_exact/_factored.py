@@ -74,6 +74,71 @@ class _Step:
                 table[0].reshape(na, -1, k).transpose(0, 2, 1).reshape(na * k, -1))
 
 
+#: A level's tables (one per tuple of its hard parents' states, block diagonal) hold at
+#: most this many entries; a step that would make them larger starts a new level.
+_LEVEL_ENTRIES = 2**16
+
+
+class _Level:
+    """Consecutive steps of which none reads another's rows, as one query evaluates
+    them: one gather for all their parents' Kronecker products (a step with fewer
+    parents gathers the constant 1 in its place), one matrix product with their tables
+    side by side, per tuple of the hard parents' states."""
+
+    def __init__(self, steps: list[_Step], hard_cards: dict[int, int], one: int) -> None:
+        self.rows = (steps[0].rows[0], steps[-1].rows[1])
+        depth = max(1, max(len(s.parents) for s in steps))
+        blocks = []
+        for s in steps:
+            if s.k_index is not None:
+                idx = s.k_index
+            elif s.parents:
+                idx = np.arange(*s.parents[0])[None]
+            else:
+                idx = np.full((1, 1), one)
+            blocks.append(np.vstack([idx, np.full((depth - idx.shape[0], idx.shape[1]), one)]))
+        self.index = np.ascontiguousarray(np.hstack(blocks))
+        positions = sorted({p for s in steps for p, _ in s.hard})
+        cards = [hard_cards[p] for p in positions]
+        strides = np.cumprod([1] + cards[::-1])[:-1][::-1].tolist() if cards else []
+        self.hard = list(zip(positions, strides))
+        self.table = _level_table(steps, positions, cards, self.index.shape[1], self.rows[1] - self.rows[0])
+
+
+def _level_table(steps: list[_Step], positions: list[int], cards: list[int], joint: int, k: int) -> np.ndarray:
+    table = np.zeros((int(np.prod(cards, dtype=np.int64)), joint, k))
+    for i, combo in enumerate(np.ndindex(*cards)):
+        at = dict(zip(positions, combo))
+        j = c = 0
+        for s in steps:
+            t = s.table[sum(at[p] * stride for p, stride in s.hard)]
+            table[i, j:j + t.shape[0], c:c + t.shape[1]] = t
+            j, c = j + t.shape[0], c + t.shape[1]
+    table.setflags(write=False)
+    return table
+
+
+def _levels(steps: list[_Step], hard_cards: dict[int, int], one: int) -> list[_Level]:
+    """The steps grouped into :class:`_Level` s, in order."""
+    levels: list[_Level] = []
+    group: list[_Step] = []
+    for s in steps:
+        if group:
+            lo, hi = group[0].rows[0], group[-1].rows[1]
+            reads = any(a < hi and b > lo for a, b in s.parents)
+            trial = group + [s]
+            positions = {p for t in trial for p, _ in t.hard}
+            size = int(np.prod([hard_cards[p] for p in positions], dtype=np.int64)) \
+                * sum(t.table.shape[1] for t in trial) * (s.rows[1] - lo)
+            if reads or size > _LEVEL_ENTRIES:
+                levels.append(_Level(group, hard_cards, one))
+                group = []
+        group.append(s)
+    if group:
+        levels.append(_Level(group, hard_cards, one))
+    return levels
+
+
 def _kron(out: np.ndarray, parents: list[tuple[int, int]], tail: tuple[int, ...]) -> np.ndarray:
     """The rows' Kronecker product of the parents' posteriors, factor by factor."""
     x = None
@@ -133,6 +198,7 @@ class Factored:
         self.hard_offset = np.zeros((0, 1), dtype=np.intp)
         self.hard_strides = np.zeros((0, 0), dtype=np.intp)
         self.steps: list[_Step] = []
+        self.levels: list[_Level] = []  # the steps as one query evaluates them
         self.info: dict[str, Any] = {}
 
     def evaluate(self, lam: np.ndarray, states: Sequence[Any]) -> tuple[np.ndarray, Any]:
@@ -140,7 +206,7 @@ class Factored:
         buffer ``lam`` and the hard-evidence state indices ``states`` (ints for one
         query, an int array ``(hard nodes, n)`` for a batch)."""
         tail = lam.shape[1:]
-        out = np.empty((self.n_rows,) + tail)
+        out = np.empty((self.n_rows + 1,) + tail)  # the last row: the constant 1 levels gather
         f: Any = 1.0
         if self.const_val.size:
             out[self.const_out] = self.const_col if tail else self.const_val
@@ -168,34 +234,30 @@ class Factored:
                 for p, stride in where:
                     idx = idx + states[p] * stride
                 f = f * flat[idx]
-        for s in self.steps:
-            if tail:
-                if s.split:  # two half products; the second meets the table in one matmul
-                    xa, xb = _kron(out, s.parents[:s.split], tail), _kron(out, s.parents[s.split:], tail)
-                    y = (s.split_table @ xb).reshape((xa.shape[0], -1) + tail)
-                    y *= xa[:, None]
-                    y.sum(axis=0, out=out[s.rows[0]:s.rows[1]])
-                    continue
-                x = _kron(out, s.parents, tail)
-                if s.table_t is not None:
-                    np.matmul(s.table_t, x, out=out[s.rows[0]:s.rows[1]])
-                else:
-                    h: Any = 0
-                    for p, stride in s.hard:
-                        h = h + states[p] * stride
-                    y = (s.table_all @ x).reshape((s.table.shape[0], -1) + tail)
-                    out[s.rows[0]:s.rows[1]] = y[h, :, np.arange(tail[0])].T  # each row's own tuple
-            else:
-                if s.k_index is not None:
-                    x = out[s.k_index].prod(axis=0)
-                elif s.parents:
-                    x = out[s.parents[0][0]:s.parents[0][1]]
-                else:
-                    x = np.ones(1)
+        if not tail:
+            out[self.n_rows] = 1.0
+            for lv in self.levels:
                 h = 0
-                for p, stride in s.hard:
+                for p, stride in lv.hard:
                     h += states[p] * stride
-                np.matmul(x, s.table[h], out=out[s.rows[0]:s.rows[1]])
+                np.matmul(out[lv.index].prod(axis=0), lv.table[h], out=out[lv.rows[0]:lv.rows[1]])
+            return out, f
+        for s in self.steps:
+            if s.split:  # two half products; the second meets the table in one matmul
+                xa, xb = _kron(out, s.parents[:s.split], tail), _kron(out, s.parents[s.split:], tail)
+                y = (s.split_table @ xb).reshape((xa.shape[0], -1) + tail)
+                y *= xa[:, None]
+                y.sum(axis=0, out=out[s.rows[0]:s.rows[1]])
+                continue
+            x = _kron(out, s.parents, tail)
+            if s.table_t is not None:
+                np.matmul(s.table_t, x, out=out[s.rows[0]:s.rows[1]])
+            else:
+                h: Any = 0
+                for p, stride in s.hard:
+                    h = h + states[p] * stride
+                y = (s.table_all @ x).reshape((s.table.shape[0], -1) + tail)
+                out[s.rows[0]:s.rows[1]] = y[h, :, np.arange(tail[0])].T  # each row's own tuple
         return out, f
 
 
@@ -372,13 +434,14 @@ def compile_factored(model: BayesianNetwork, trees: Callable[[BayesianNetwork], 
         fac.steps.append(_Step((first, at), [rows[p] for p in sp], t,
                                [(hard_pos[p], int(s)) for p, s in zip(hp, strides)]))
     fac.n_rows = at
+    fac.levels = _levels(fac.steps, {hard_pos[h]: nodes[h].cardinality for h in hard}, at)
     fac.node_rows = [(v, a, b) for v, (a, b) in rows.items()]
     core_info = fac.core.info if fac.core is not None else {}
     fac.info = {"closed_form_roots": len(trivial), "core_nodes": len(core), "constant_nodes": len(const),
                 "downward_nodes": len(fac.steps),
                 "cliques": core_info.get("cliques", 0),
                 "table_entries": core_info.get("table_entries", 0) + sum(s.table.size for s in fac.steps),
-                "array_ops": core_info.get("array_ops", 0) + 4 * bool(trivial) + bool(const) + 2 * len(fac.steps)}
+                "array_ops": core_info.get("array_ops", 0) + 4 * bool(trivial) + bool(const) + 3 * len(fac.levels)}
     if fac.info["table_entries"] > limit:
         raise TooLarge(f"the factored plan holds more than {limit} table entries")
     return fac

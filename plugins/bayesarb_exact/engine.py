@@ -26,6 +26,7 @@ evidence is impossible.
 from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
+from itertools import chain
 from typing import Any
 
 import numpy as np
@@ -185,6 +186,12 @@ class Plan:
         self._lam_size = at
         self._hard_at = tuple(a for a, _ in self._lam_bounds[:len(self.hard_names)])
         soft_at = self._lam_bounds[len(self.hard_names):]
+        # one query's likelihoods, flattened: each node's length, first entry and owner
+        self._soft_lens = list(ks)
+        self._soft_at = soft_at[0][0] if soft_at else at
+        self._soft_size = at - self._soft_at
+        self._soft_starts = np.array([a - self._soft_at for a, _ in soft_at], dtype=np.intp)
+        self._soft_owner = np.repeat(np.arange(len(ks)), ks).astype(np.intp)
         self._soft_groups = tuple(
             (len(pos), k, tuple(pos),
              slice(soft_at[0][0], at) if self._uniform
@@ -262,20 +269,19 @@ class Plan:
             states.append(i)
         if self.soft_names:
             vecs = [soft[n] for n in self.soft_names]
-            for g, k, pos, where in self._soft_groups:
-                try:
-                    arr = np.array(vecs if self._uniform else [vecs[i] for i in pos], dtype=float)
-                except (TypeError, ValueError):
-                    arr = None
-                if arr is None or arr.shape != (g, k):
-                    self._soft_error(vecs)
-                peak = arr.max(axis=1, keepdims=True)
-                if not (arr.min() >= 0.0 and peak.min() > 0.0 and peak.max() < np.inf):
-                    self._soft_error(vecs)
-                if self._uniform:
-                    np.divide(arr, peak, out=lam[where].reshape(g, k))
-                else:
-                    lam[where] = (arr / peak).reshape(-1)
+            try:  # every likelihood in one array, checked and scaled at once
+                if [len(v) for v in vecs] != self._soft_lens:
+                    raise ValueError
+                flat = np.array(list(chain.from_iterable(vecs)), dtype=float)
+                if flat.shape != (self._soft_size,):
+                    raise ValueError
+            except (TypeError, ValueError):
+                self._soft_error(vecs)
+            peak = np.maximum.reduceat(flat, self._soft_starts)  # a NaN anywhere makes its peak NaN
+            if not (peak.min() > 0.0 and peak.max() < np.inf):
+                self._soft_error(vecs)
+            if not np.divide(flat, peak[self._soft_owner], out=lam[self._soft_at:]).min() >= 0.0:
+                self._soft_error(vecs)
         return lam, tuple(states)
 
     def _soft_error(self, vecs: Sequence[Any]) -> None:
