@@ -9,6 +9,7 @@ gets ``weight * ξ``; every other module gets 0 (:func:`compute_bias`).
 
 from __future__ import annotations
 
+import weakref
 from collections.abc import Mapping, Sequence
 from typing import TYPE_CHECKING, Any
 
@@ -21,15 +22,36 @@ __all__ = ["compute_bias", "gate_holds"]
 
 def gate_holds(effect: Effect, posteriors: Mapping[str, np.ndarray], model: BayesianNetwork) -> bool:
     """Each gate state must be strictly the most probable state of its node."""
-    for gnode, gstate in effect.gate:
+    return _gate(tuple((g, model.node(g).states.index(s)) for g, s in effect.gate), posteriors)
+
+
+def _gate(gate: tuple[tuple[str, int], ...], posteriors: Mapping[str, np.ndarray]) -> bool:
+    """:func:`gate_holds` for the gate's (node, state index) pairs."""
+    for gnode, k in gate:
         p = _as_list(posteriors[gnode])
-        k = model.node(gnode).states.index(gstate)
         top = p[k]
         # a NaN anywhere fails the gate, as a comparison with NaN is false
         for i, v in enumerate(p):
             if i != k and not top > v:
                 return False
     return True
+
+
+#: per network, its effects as compute_bias reads them: (node, its states, the gate as
+#: (node, state index) pairs, the state -> module map, the weight)
+_EFFECTS: weakref.WeakKeyDictionary[Any, list[tuple[str, tuple[str, ...], tuple[tuple[str, int], ...],
+                                                     Mapping[str, str | None], float]]] = weakref.WeakKeyDictionary()
+
+
+def _effects(model: BayesianNetwork) -> list[tuple[str, tuple[str, ...], tuple[tuple[str, int], ...],
+                                                  Mapping[str, str | None], float]]:
+    table = _EFFECTS.get(model)
+    if table is None:
+        table = [(e.node, tuple(model.node(e.node).states),
+                  tuple((g, model.node(g).states.index(s)) for g, s in e.gate), e.behaviors, e.weight)
+                 for e in model.effects]
+        _EFFECTS[model] = table
+    return table
 
 
 def _as_list(p: Any) -> list[float]:
@@ -72,19 +94,21 @@ def compute_bias(
     boost: dict[str, float] = {}
     suppress: dict[str, float] = {}
     report: list[dict[str, Any]] = []
-    for effect in model.effects:
-        p = _as_list(posteriors[effect.node])
-        states = model.node(effect.node).states
+    held: dict[tuple[tuple[str, int], ...], bool] = {}  # effects often share one gate
+    for node, states, gate_at, behaviors, weight in _effects(model):
+        p = _as_list(posteriors[node])
         top = states[_argmax(p)]
-        gate = gate_holds(effect, posteriors, model)
-        target = effect.behaviors.get(top) if gate else None
+        gate = held.get(gate_at)
+        if gate is None:
+            gate = held[gate_at] = _gate(gate_at, posteriors)
+        target = behaviors.get(top) if gate else None
         if target is not None:
-            value = effect.weight * float(xi)
+            value = weight * float(xi)
             if value >= 0:
                 boost[target] = max(boost.get(target, 0.0), value)
             else:
                 suppress[target] = min(suppress.get(target, 0.0), value)
-        report.append({"node": effect.node, "gate": gate, "most_probable": top, "module": target,
+        report.append({"node": node, "gate": gate, "most_probable": top, "module": target,
                        "posterior": dict(zip(states, p))})
     for target in boost.keys() | suppress.keys():
         bias[target] = boost.get(target, 0.0) + suppress.get(target, 0.0)

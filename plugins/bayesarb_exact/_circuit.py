@@ -182,6 +182,15 @@ class Circuit:
         self.node_rows = node_rows  # (node id, first row, end row) in the output buffer
         self.lam_rows = lam_rows  # (node id, first row, end row) in the λ buffer
         self._up = list(reversed(cliques))
+        # a circuit of one clique whose D is the Kronecker product A ⊗ B of its λ (A the
+        # first half of them): one query reads every row of [rows of B; K] @ (A ⊗ B) as
+        # ((that matrix as (rows × |A|, |B|)) @ B) @ A, never building D
+        self.lone: tuple[np.ndarray, np.ndarray, int] | None = None
+        c = cliques[0]
+        if len(cliques) == 1 and c.fold and not c.children and c.lam_index is not None and not c.split:
+            half = len(c.lam_slices) // 2
+            self.lone = (_kron_rows(c.lam_slices[:half]), _kron_rows(c.lam_slices[half:]),
+                         int(np.prod([b - a for a, b in c.lam_slices[:half]])))
         self._bound: dict[tuple[int, ...], list[tuple[Any, ...]]] = {}
         self._seen: set[tuple[int, ...]] = set()
         self.info: dict[str, Any] = {}
@@ -222,7 +231,10 @@ class Circuit:
             k = None
             if cl.k_axes is not None:
                 k = np.vstack([_matrix(st, factors, (v,), cl.k_axes[1]) for v in cl.k_axes[0]])
-            entry = (w, np.ascontiguousarray(w.T), m, k)
+            entry: tuple[Any, ...] = (w, np.ascontiguousarray(w.T), m, k)
+            if self.lone is not None:
+                both = m if k is None else np.vstack([m, k])
+                entry += (np.ascontiguousarray(both.reshape(-1, both.shape[1] // self.lone[2])),)
             for t in entry:
                 if t is not None:
                     t.setflags(write=False)
@@ -246,6 +258,8 @@ class Circuit:
         for n rows: the batch axis is last throughout) and the :meth:`bind` tables of
         the rows' hard-evidence states."""
         tail = lam.shape[1:]
+        if self.lone is not None and not tail:
+            return self._run_lone(lam, tables[0])
         flat = (-1,) + tail
         d: list[Any] = [None] * len(self.cliques)
         mu: list[Any] = [None] * len(self.cliques)
@@ -281,7 +295,7 @@ class Circuit:
         nu: list[Any] = [None] * len(self.cliques)
         for c in self.cliques:  # backward: parents before children
             i = c.id
-            w, wt, m, k = tables[i]
+            w, wt, m, k = tables[i][:4]
             dq = d[i]
             a, b = c.rows
             if c.split:
@@ -320,6 +334,25 @@ class Circuit:
                     sigma = bq.reshape(c.q_full + tail).sum(axis=axes).reshape(flat)
                 nu[pos] = sigma / np.maximum(mu[pos], _FLOOR)
         return out, out[0]
+
+
+    def _run_lone(self, lam: np.ndarray, entry: tuple[Any, ...]) -> tuple[np.ndarray, np.ndarray]:
+        c = self.cliques[0]
+        ia, ib, na = self.lone  # type: ignore[misc]
+        y = (entry[4] @ lam[ib].prod(axis=0)).reshape(-1, na) @ lam[ia].prod(axis=0)
+        out = np.empty(self.n_rows)
+        a, b = c.rows
+        out[a:b] = y[:b - a]
+        if c.k_axes is not None:
+            out[c.k_rows[0]:c.k_rows[1]] = y[b - a:]
+        return out, out[0]
+
+
+def _kron_rows(slices: Sequence[tuple[int, int]]) -> np.ndarray:
+    """Rows to gather from the λ buffer whose product down the first axis is the
+    Kronecker product of the λ at ``slices`` (the last varying fastest)."""
+    grid = np.indices([b - a for a, b in slices]).reshape(len(slices), -1)
+    return np.ascontiguousarray(np.stack([a + grid[j] for j, (a, _) in enumerate(slices)]))
 
 
 def compile_circuit(trees: Sequence[Structure], evidence_vars: Sequence[int], limit: int,
