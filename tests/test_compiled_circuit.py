@@ -327,3 +327,61 @@ def test_bad_options_are_reported(options, message):
     model = load_bayesnet(ROOT / "scenarios" / "examples" / "sprinkler.yaml")
     with pytest.raises(InputError, match=message):
         ExactEngine(model, **options)
+
+
+def _two_roots_and_a_child() -> BayesianNetwork:
+    rng = np.random.default_rng(3)
+    return bayesnet_from_dict({"name": "vee", "nodes": [
+        {"name": "h", "states": ["a", "b", "c"], "cpt": [0.2, 0.3, 0.5]},
+        {"name": "r", "states": ["u", "v"], "cpt": [0.6, 0.4]},
+        {"name": "x", "states": ["p", "q", "s"], "parents": ["h", "r"], "cpt": rng.dirichlet([1, 1, 1], (3, 2)).tolist()},
+        {"name": "y", "states": ["p", "q"], "parents": ["x"], "cpt": rng.dirichlet([1, 1], 3).tolist()},
+    ]})
+
+
+@pytest.mark.parametrize("network, hard, soft, kind", [
+    ("vee", ["h"], ["r"], "factored, hard slices"),  # a hard root: each row selects its CPT slices
+    ("sprinkler", ["wet_grass"], ["cloudy"], "factored, hard as λ"),  # a hard node with parents
+    ("sprinkler", ["sprinkler"], ["cloudy"], "circuit, hard as λ"),  # wet_grass's parents share cloudy
+])
+def test_batch_plans_of_each_kind_match_brute_force(network, hard, soft, kind):
+    """Every kind of batch plan, rows with mixed hard states in one pass, row by row
+    against brute force; hard-evidence nodes come out exactly one-hot."""
+    from bayesarb_exact._circuit import Circuit
+    from bayesarb_exact._factored import Factored
+
+    model = _two_roots_and_a_child() if network == "vee" else load_bayesnet(ROOT / "scenarios" / "examples" / f"{network}.yaml")
+    engine = ExactEngine(model)
+    rng = np.random.default_rng(7)
+    rows = [Evidence(hard={h: model.node(h).states[int(rng.integers(model.node(h).cardinality))] for h in hard},
+                     soft={s: (rng.random(model.node(s).cardinality) + 0.05).tolist() for s in soft})
+            for _ in range(600)]  # more than one chunk of CIRCUIT_CHUNK rows
+    rows = [r for r in rows if brute_force(model, dict(r.hard), dict(r.soft))[1] > 0]
+    out = engine.posteriors_batch(model.batch(rows))
+    assert engine.metadata["path"] == COMPILED
+    plan = engine.plan_for(rows[0]).batch_circuit()
+    if kind == "factored, hard slices":
+        assert isinstance(plan, Factored) and plan.hard_terms
+    elif kind == "factored, hard as λ":
+        assert isinstance(plan, Factored) and not plan.hard_terms
+    else:
+        assert isinstance(plan, Circuit) and plan.hard == ()
+    for i in range(0, len(rows), 37):
+        truth, _ = brute_force(model, dict(rows[i].hard), dict(rows[i].soft))
+        for name in model.node_names:
+            np.testing.assert_allclose(out[name][i], truth[name], atol=TOL, rtol=0, err_msg=f"row {i} {name}")
+        for h in hard:
+            assert np.array_equal(out[h][i], np.eye(model.node(h).cardinality)[model.node(h).states.index(rows[i].hard[h])])
+
+
+def test_one_clique_circuit_reads_without_the_kronecker_product():
+    """A single query on a one-clique circuit takes the (M @ B) @ A reading; equal to brute force."""
+    model = load_bayesnet(ROOT / "scenarios" / "examples" / "sprinkler.yaml")
+    engine = ExactEngine(model)
+    rng = np.random.default_rng(2)
+    for _ in range(5):
+        soft = {n: (rng.random(2) + 0.01).tolist() for n in ("cloudy", "sprinkler", "rain", "wet_grass")}
+        _check(engine, model, {}, soft)
+    circ = engine.plan_for(Evidence(soft=soft)).circuit
+    core = getattr(circ, "core", circ)  # the factored plan's core circuit, or the circuit
+    assert core is not None and core.lone is not None and len(core.cliques) == 1

@@ -187,7 +187,7 @@ class Factored:
         self.const_val = np.zeros(0)
         self.const_col = np.zeros((0, 1))
         self.core_lam: Any = None
-        self.core_src = np.zeros(0, dtype=np.intp)  # rows of the core's output
+        self.core_src: Any = np.zeros(0, dtype=np.intp)  # rows (or a slice) of the core's output
         self.core_out: slice = slice(0, 0)
         self.core_tables: list[Any] | None = None
         # hard nodes' own CPT entries, each (flat CPT, [(position, stride)])
@@ -368,11 +368,11 @@ def compile_factored(model: BayesianNetwork, trees: Callable[[BayesianNetwork], 
         first = at
         crow = {v: (a, b) for v, a, b in circ.node_rows}
         src_rows: list[int] = []
-        for v in core:
+        for v in sorted(core, key=lambda v: crow[sub_index[v]]):  # in the core's order: often one slice
             place(v)
             a, b = crow[sub_index[v]]
             src_rows.extend(range(a, b))
-        fac.core_src = np.array(src_rows, dtype=np.intp)
+        fac.core_src = _rows_or_slice(np.array(src_rows, dtype=np.intp))
         fac.core_out = slice(first, at)
     hard_pos = {v: i for i, v in enumerate(hard)}
     for h in hard:
