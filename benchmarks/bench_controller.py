@@ -9,7 +9,8 @@ A tick is the whole of DESIGN §3: IR and light reads (16 IR rays, 8 light value
 perception, exact inference and β (proposed arm), the behavior network step, the
 running behavior's command and the world step (moving obstacles casting their rays).
 Both arms run the first ``--trials`` seeds of ``trial_seeds(scenario.seed, n)``,
-untraced, in this process (one core).
+untraced, in this process (one core; BLAS on one thread unless ``OPENBLAS_NUM_THREADS``
+says otherwise).
 
 The breakdown runs the same episodes again with a timer around each piece; the timers
 cost a little, so the pieces add up to slightly more than a plain tick. "loop" is what
@@ -48,6 +49,9 @@ from pathlib import Path
 from typing import Any
 
 REPO = Path(__file__).resolve().parent.parent
+
+for _var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
+    os.environ.setdefault(_var, "1")  # one core (numpy loads later; the baselines' subprocesses inherit it)
 
 #: the commit whose versions of the optimised files are the reference
 REFERENCE_COMMIT = "6d3895d"

@@ -20,30 +20,37 @@ likelihoods on the roots and hard evidence on two other nodes; hard evidence is 
 from an ancestral sample (so always possible).
 
 Printed per model and engine: the median single-query latency (all marginals for one
-evidence row), the batch throughput (rows/s; pgmpy and pyAgrum have no batch call, so
-theirs is a loop of single queries), both as ratios to our exact engine, and the largest
-absolute difference of any marginal from our exact engine — the peers are an
-independent check of our numbers.
+evidence row), the batch throughput (rows/s of ``posteriors_batch`` on an
+``EvidenceBatch`` built beforehand; building it from the ``Evidence`` rows is timed
+apart and printed below the table; pgmpy and pyAgrum have no batch call, so theirs is a
+loop of single queries), both as ratios to our exact engine, and the largest absolute
+difference of any marginal from our exact engine — the peers are an independent check
+of our numbers. BLAS runs on one thread (one core) unless ``OPENBLAS_NUM_THREADS`` says
+otherwise.
 """
 
 from __future__ import annotations
 
-import argparse
-import logging
 import os
-import statistics
-import sys
-import time
-import warnings
-from collections.abc import Callable, Sequence
-from pathlib import Path
-from typing import Any
 
-import numpy as np
+for _var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
+    os.environ.setdefault(_var, "1")  # one core, before numpy loads
 
-from bayesarb.bayesnet import BayesianNetwork, Evidence, bayesnet_from_dict, load_bayesnet
-from bayesarb.plugins import get_host
-from bayesarb.testing.engine import sample_assignment
+import argparse  # noqa: E402
+import logging  # noqa: E402
+import statistics  # noqa: E402
+import sys  # noqa: E402
+import time  # noqa: E402
+import warnings  # noqa: E402
+from collections.abc import Callable, Sequence  # noqa: E402
+from pathlib import Path  # noqa: E402
+from typing import Any  # noqa: E402
+
+import numpy as np  # noqa: E402
+
+from bayesarb.bayesnet import BayesianNetwork, Evidence, bayesnet_from_dict, load_bayesnet  # noqa: E402
+from bayesarb.plugins import get_host  # noqa: E402
+from bayesarb.testing.engine import sample_assignment  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
 PAPER = ROOT / "framework" / "bayesarb" / "models" / "paper_bayes.yaml"
@@ -132,8 +139,12 @@ class Runner:
     def single(self, row: Evidence) -> Posteriors:
         raise NotImplementedError
 
-    def batch(self, rows: Sequence[Evidence]) -> Any:
-        return [self.single(r) for r in rows]
+    def prepare(self, rows: Sequence[Evidence]) -> Any:
+        """The batch call's input (built outside the timed batch)."""
+        return rows
+
+    def batch(self, prepared: Any) -> Any:
+        return [self.single(r) for r in prepared]
 
 
 class OurEngine(Runner):
@@ -145,8 +156,11 @@ class OurEngine(Runner):
     def single(self, row: Evidence) -> Posteriors:
         return self.engine.posteriors(row)
 
-    def batch(self, rows: Sequence[Evidence]) -> Any:
-        return self.engine.posteriors_batch(self.model.batch(rows))
+    def prepare(self, rows: Sequence[Evidence]) -> Any:
+        return self.model.batch(rows)
+
+    def batch(self, prepared: Any) -> Any:
+        return self.engine.posteriors_batch(prepared)
 
 
 class PgmpyVE(Runner):
@@ -267,11 +281,12 @@ def median_latency(fn: Callable[[Evidence], Any], rows: Sequence[Evidence], repe
 
 def batch_throughput(runner: Runner, rows: Sequence[Evidence], budget_s: float) -> tuple[float, int]:
     if runner.has_batch:
-        runner.batch(rows)
+        prepared = runner.prepare(rows)
+        runner.batch(prepared)
         times = []
-        for _ in range(3):
+        for _ in range(7):
             t0 = time.perf_counter()
-            runner.batch(rows)
+            runner.batch(prepared)
             times.append(time.perf_counter() - t0)
         return len(rows) / statistics.median(times), len(rows)
     # No batch call: a loop of single queries, as many rows as fit in the budget.
@@ -348,11 +363,21 @@ def main(argv: Sequence[str] | None = None) -> int:
     models += [(f"random{n}", random_network(rng, int(n))) for n in args.sizes.split(",") if n]
     load = ", ".join(f"{x:.1f}" for x in os.getloadavg()) if hasattr(os, "getloadavg") else "?"
     print(f"python {sys.version.split()[0]}, numpy {np.__version__}, {os.cpu_count()} cores, load average {load}; "
-          f"repeats {args.repeats}, batch {args.batch}, seed {args.seed}")
+          f"BLAS threads {os.environ['OPENBLAS_NUM_THREADS']}; repeats {args.repeats}, batch {args.batch}, seed {args.seed}")
     results = []
     for label, model in models:
         results += bench_model(label, model, rng, args, notes)
     print_table(results)
+    for label, model in models:
+        rows = evidence_rows(model, np.random.default_rng(args.seed), args.batch)
+        times = []
+        for _ in range(5):
+            t0 = time.perf_counter()
+            model.batch(rows)
+            times.append(time.perf_counter() - t0)
+        t = statistics.median(times)
+        print(f"{label}: building the EvidenceBatch of {args.batch} Evidence rows (not in the batch column): "
+              f"{t * 1e6:,.0f} us, {args.batch / t:,.0f} rows/s")
     for note in notes:
         print("note:", note)
     paper = {r["engine"]: r for r in results if r["model"] == "paper"}

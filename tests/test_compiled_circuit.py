@@ -385,3 +385,26 @@ def test_one_clique_circuit_reads_without_the_kronecker_product():
     circ = engine.plan_for(Evidence(soft=soft)).circuit
     core = getattr(circ, "core", circ)  # the factored plan's core circuit, or the circuit
     assert core is not None and core.lone is not None and len(core.cliques) == 1
+
+
+@pytest.mark.parametrize("hard, soft, message", [
+    ({"rain": np.array([0.0, 1.0, 0.0])}, None, r"hard evidence on 'rain' must be an integer array of shape \(3,\)"),
+    ({"rain": np.array([0, 1, 2])}, None, r"hard evidence on 'rain': state index out of range 0..1 in row\(s\) 2"),
+    ({"rain": np.array([0, -1, 1])}, None, r"out of range 0..1 in row\(s\) 1"),
+    (None, np.ones((3, 3)), r"soft evidence on 'cloudy' has shape \(3, 3\), expected \(3, 2\)"),
+    (None, [[1, 0], [-1, 1], [1, 1]], r"'cloudy' must be finite and non-negative: row\(s\) 1"),
+    (None, [[1, 0], [1, 1], [np.nan, 1]], r"'cloudy' must be finite and non-negative: row\(s\) 2"),
+    (None, [[np.inf, 0], [1, 1], [1, 1]], r"'cloudy' must be finite and non-negative: row\(s\) 0"),
+    (None, [[1, 0], [0, 0], [1, 1]], r"'cloudy' is all zero \(no state possible\) in row\(s\) 1"),
+])
+def test_bad_batches_name_the_node_and_rows(hard, soft, message):
+    """The batch's λ is checked for all nodes at once; a failure names the node and rows."""
+    from bayesarb.errors import EvidenceError
+
+    model = load_bayesnet(ROOT / "scenarios" / "examples" / "sprinkler.yaml")
+    batch = EvidenceBatch(hard if hard is not None else {"rain": np.array([0, 1, 0])},
+                          {"cloudy": np.asarray(soft if soft is not None else np.ones((3, 2)), dtype=float),
+                           "wet_grass": np.ones((3, 2))}, 3)
+    for engine in (ExactEngine(model), ExactEngine(model, compiled=False)):
+        with pytest.raises(EvidenceError, match=message):
+            engine.posteriors_batch(batch)
