@@ -29,8 +29,9 @@ control loop, ``compute_bias``) replaced, so the exact engine is the same in all
 
 Each runs in a subprocess with its files first on ``sys.path``, on the same scenario and
 seeds. The trees take turns, ``--rounds`` times (the current tree, then each baseline),
-and per tree and arm the fastest round counts, so that a change in the machine's load
-during the run does not favour whichever tree ran first. Run on an otherwise idle
+and within a tree the two arms take turns seed by seed; per tree, arm and seed the
+fastest round counts, so that a change in the machine's load during the run does not
+favour whichever tree or arm ran first. Run on an otherwise idle
 machine: other processes on the cores show up in the figures (the ratios, measured in
 the same run, suffer less).
 """
@@ -85,7 +86,7 @@ def _timed(fn: Any, acc: dict[str, float], key: str) -> Any:
 
 
 def measure(scenario_path: str, trials: int, repeats: int) -> dict[str, Any]:
-    """Ticks/s of both arms (best of ``repeats``) and the per-piece µs per tick."""
+    """Ticks/s of both arms (per seed the best of ``repeats``) and the per-piece µs per tick."""
     import bayesarb.control as control
     from bayesarb.control import Controller
     from bayesarb.experiment import trial_seeds
@@ -94,20 +95,27 @@ def measure(scenario_path: str, trials: int, repeats: int) -> dict[str, Any]:
     scenario = load_scenario(scenario_path)
     seeds = trial_seeds(scenario.seed, trials)
     out: dict[str, Any] = {"arms": {}}
-    for arm in ("baseline", "proposed"):
-        controller = Controller(scenario, arm)
+    arms = ("baseline", "proposed")
+    controllers = {arm: Controller(scenario, arm) for arm in arms}
+    for controller in controllers.values():
         controller.run(seeds[0])  # warm up: plans, caches, first-call costs
-        best = float("inf")
-        ticks = 0
-        outcomes: list[str] = []
-        for _ in range(repeats):
-            ticks, outcomes = 0, []
-            start = time.perf_counter()
-            for s in seeds:
+    # the arms take turns seed by seed, so that a change in the machine's load hits both
+    # alike; per arm and seed the fastest pass counts
+    per_seed = {arm: [float("inf")] * len(seeds) for arm in arms}
+    ticks = dict.fromkeys(arms, 0)
+    outcomes: dict[str, list[str]] = {arm: [] for arm in arms}
+    for _ in range(repeats):
+        ticks = dict.fromkeys(arms, 0)
+        outcomes = {arm: [] for arm in arms}
+        for i, s in enumerate(seeds):
+            for arm, controller in controllers.items():
+                start = time.perf_counter()
                 summary = controller.run(s).summary
-                ticks += summary["ticks"]
-                outcomes.append(summary["outcome"])
-            best = min(best, time.perf_counter() - start)
+                per_seed[arm][i] = min(per_seed[arm][i], time.perf_counter() - start)
+                ticks[arm] += summary["ticks"]
+                outcomes[arm].append(summary["outcome"])
+    for arm, controller in controllers.items():
+        best = sum(per_seed[arm])
         # the same episodes with a timer around each piece
         acc = dict.fromkeys(PIECES, 0.0)
         world = controller.make_world()
@@ -137,11 +145,12 @@ def measure(scenario_path: str, trials: int, repeats: int) -> dict[str, Any]:
         acc["loop"] = total - sum(v for k, v in acc.items() if k != "loop")
         controller.close()
         out["arms"][arm] = {
-            "ticks": ticks,
+            "ticks": ticks[arm],
             "seconds": best,
-            "ticks_per_s": ticks / best,
-            "us_per_tick": {k: 1e6 * v / ticks for k, v in acc.items()},
-            "outcomes": outcomes,
+            "seed_seconds": per_seed[arm],
+            "ticks_per_s": ticks[arm] / best,
+            "us_per_tick": {k: 1e6 * v / ticks[arm] for k, v in acc.items()},
+            "outcomes": outcomes[arm],
         }
     both_ticks = sum(a["ticks"] for a in out["arms"].values())
     both_s = sum(a["seconds"] for a in out["arms"].values())
@@ -183,10 +192,16 @@ def measure_tree(root: Path, scenario: str, trials: int, repeats: int) -> dict[s
 
 
 def _keep_best(best: dict[str, Any] | None, new: dict[str, Any] | None) -> dict[str, Any] | None:
-    """Per arm, the faster of two measurements (with its per-piece figures)."""
+    """Per arm and seed, the faster of two measurements (the per-piece figures of the
+    faster in all)."""
     if best is None or new is None:
         return new if best is None else best
-    arms = {arm: min(best["arms"][arm], new["arms"][arm], key=lambda m: m["seconds"]) for arm in best["arms"]}
+    arms = {}
+    for arm in best["arms"]:
+        a, b = best["arms"][arm], new["arms"][arm]
+        seeds = [min(x, y) for x, y in zip(a["seed_seconds"], b["seed_seconds"])]
+        arms[arm] = {**min(a, b, key=lambda m: m["seconds"]), "seed_seconds": seeds, "seconds": sum(seeds),
+                     "ticks_per_s": a["ticks"] / sum(seeds)}
     ticks = sum(a["ticks"] for a in arms.values())
     seconds = sum(a["seconds"] for a in arms.values())
     return {"arms": arms, "both": {"ticks": ticks, "seconds": seconds, "ticks_per_s": ticks / seconds}}

@@ -160,3 +160,31 @@ def test_evidence_encoding_checks(tmp_path):
         model.encode_evidence(Evidence(soft={"wet": [0.1, 0.2, 0.3]}))
     with pytest.raises(EvidenceError, match="same nodes"):
         model.batch([Evidence(hard={"rain": "no"}), Evidence(hard={"wet": "no"})])
+
+
+def test_batch_stacks_rows_and_names_a_bad_row():
+    model = load_bayesnet(Path(__file__).resolve().parents[1] / "scenarios" / "examples" / "sprinkler.yaml")
+    rng = np.random.default_rng(0)
+    states = model.node("rain").states
+    rows = [Evidence(hard={"rain": states[int(rng.integers(2))]},
+                     soft={"cloudy": rng.random(2).tolist(), "wet_grass": (rng.random(2) + 0.1).tolist()})
+            for _ in range(50)]
+    batch = model.batch(rows)
+    assert batch.size == 50
+    np.testing.assert_array_equal(batch.hard["rain"], [states.index(r.hard["rain"]) for r in rows])
+    assert batch.hard["rain"].dtype == np.int64
+    for k in ("cloudy", "wet_grass"):
+        np.testing.assert_array_equal(batch.soft[k], [r.soft[k] for r in rows])
+    # state indices are accepted too (checked row by row)
+    by_index = model.batch([Evidence(hard={"rain": states.index(r.hard["rain"])}, soft=r.soft) for r in rows])
+    np.testing.assert_array_equal(by_index.hard["rain"], batch.hard["rain"])
+    bad = list(rows)
+    bad[7] = Evidence(hard=rows[7].hard, soft={"cloudy": [-1.0, 1.0], "wet_grass": [1.0, 1.0]})
+    with pytest.raises(EvidenceError, match=r"soft evidence on 'cloudy' must be finite and non-negative: \[-1.0, 1.0\]"):
+        model.batch(bad)
+    bad[7] = Evidence(hard={"rain": "drizzle"}, soft=rows[7].soft)
+    with pytest.raises(UnknownNameError, match="drizzle"):
+        model.batch(bad)
+    bad[7] = Evidence(hard={}, soft=rows[7].soft)
+    with pytest.raises(EvidenceError, match="must name the same nodes"):
+        model.batch(bad)

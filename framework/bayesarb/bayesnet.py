@@ -229,6 +229,10 @@ class BayesianNetwork:
         """Stack evidence rows that share one pattern (the same hard and soft nodes)."""
         if not rows:
             return EvidenceBatch({}, {}, 0)
+        stacked = self._stack(rows)
+        if stacked is not None:
+            return stacked
+        # some row is not valid, or names other nodes: row by row, to say which and why
         encoded = [self.encode_evidence(r) for r in rows]
         hard_keys, soft_keys = set(encoded[0][0]), set(encoded[0][1])
         for h, s in encoded:
@@ -239,6 +243,35 @@ class BayesianNetwork:
             {k: np.stack([s[k] for _, s in encoded]) for k in sorted(soft_keys)},
             len(rows),
         )
+
+    def _stack(self, rows: Sequence[Evidence]) -> EvidenceBatch | None:
+        """:meth:`batch` of rows that all name the same known nodes with valid evidence,
+        checked per node over all rows at once; ``None`` when any row is not so."""
+        hard_keys, soft_keys = set(rows[0].hard), set(rows[0].soft)
+        if not (hard_keys | soft_keys) <= self._by_name.keys():
+            return None
+        for r in rows:
+            if r.hard.keys() != hard_keys or r.soft.keys() != soft_keys:
+                return None
+        n = len(rows)
+        hard: dict[str, np.ndarray] = {}
+        for k in sorted(hard_keys):
+            index = {s: i for i, s in enumerate(self.node(k).states)}
+            try:
+                hard[k] = np.array([index[r.hard[k]] for r in rows], dtype=np.int64)
+            except (KeyError, TypeError):  # a state index, or no state: row by row
+                return None
+        soft: dict[str, np.ndarray] = {}
+        for k in sorted(soft_keys):
+            try:
+                arr = np.array([r.soft[k] for r in rows], dtype=float)
+            except (TypeError, ValueError):
+                return None
+            if arr.shape != (n, self.node(k).cardinality) or not (np.isfinite(arr).all() and arr.min() >= 0) \
+                    or not arr.sum(axis=1).min() > 0:
+                return None
+            soft[k] = arr
+        return EvidenceBatch(hard, soft, n)
 
     def joint_probability(self, assignment: Mapping[str, int]) -> float:
         """P(full assignment) from the chain rule (used by brute-force checks)."""
