@@ -408,3 +408,30 @@ def test_bad_batches_name_the_node_and_rows(hard, soft, message):
     for engine in (ExactEngine(model), ExactEngine(model, compiled=False)):
         with pytest.raises(EvidenceError, match=message):
             engine.posteriors_batch(batch)
+
+
+@pytest.mark.parametrize("vec, message", [
+    ({0.2, 0.8}, "is not a list of numbers"),  # unordered: refused, not read in some order
+    (np.array([[0.2], [0.8]]), "has 1 values"),
+    ([[0.2], [0.8]], "has 1 values"),
+    ([0.2, "x"], "is not a list of numbers"),
+    ([0.2], "has 1 values"),
+    ([1.0, np.nan], "must be finite and non-negative"),
+    ([np.inf, 1.0], "must be finite and non-negative"),
+    ([-1.0, 2.0], "must be finite and non-negative"),
+    ([0.0, 0.0], "is all zero"),
+])
+def test_bad_soft_vectors_of_one_query_are_refused(vec, message):
+    """One query's likelihoods are checked as one array; each bad kind is refused with
+    the node named, and good ones of any ordered kind give the same answer."""
+    from bayesarb.errors import EvidenceError
+
+    model = load_bayesnet(ROOT / "scenarios" / "examples" / "sprinkler.yaml")
+    engine = ExactEngine(model)
+    with pytest.raises(EvidenceError, match=f"soft evidence on 'cloudy' {message}"):
+        engine.posteriors(Evidence(soft={"cloudy": vec, "rain": [0.5, 0.5]}))
+    want = engine.posteriors(Evidence(soft={"cloudy": [0.2, 0.8], "rain": [0.5, 0.5]}))
+    for good in ((0.2, 0.8), np.array([0.2, 0.8]), [2, 8]):
+        got = engine.posteriors(Evidence(soft={"cloudy": good, "rain": [0.5, 0.5]}))
+        for name in model.node_names:
+            np.testing.assert_allclose(got[name], want[name], atol=TOL, rtol=0)

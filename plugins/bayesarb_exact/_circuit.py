@@ -235,10 +235,10 @@ class Circuit:
             if self.lone is not None:
                 both = m if k is None else np.vstack([m, k])
                 entry += (np.ascontiguousarray(both.reshape(-1, both.shape[1] // self.lone[2])),)
-            for t in entry:
+            for j, t in enumerate(entry):
                 if t is not None:
                     t.setflags(write=False)
-                    size += t.size
+                    size += t.size if j < 4 else 0  # the one-clique reading's matrix repeats m and k
             tables.append(entry)
         if len(self._bound) >= BOUND:
             self._bound.pop(next(iter(self._bound)))
@@ -340,8 +340,11 @@ class Circuit:
         c = self.cliques[0]
         ia, ib, na = self.lone  # type: ignore[misc]
         y = (entry[4] @ lam[ib].prod(axis=0)).reshape(-1, na) @ lam[ia].prod(axis=0)
-        out = np.empty(self.n_rows)
         a, b = c.rows
+        if a == 0 and b + (c.k_rows[1] - c.k_rows[0] if c.k_axes is not None else 0) == self.n_rows and \
+                (c.k_axes is None or c.k_rows[0] == b):
+            return y, y[0]  # the rows in the output's order already
+        out = np.empty(self.n_rows)
         out[a:b] = y[:b - a]
         if c.k_axes is not None:
             out[c.k_rows[0]:c.k_rows[1]] = y[b - a:]

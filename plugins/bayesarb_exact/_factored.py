@@ -224,7 +224,8 @@ class Factored:
         if self.core is not None:
             assert self.core_tables is not None
             u, fc = self.core.run(lam[self.core_lam], self.core_tables)
-            np.divide(u[self.core_src], np.maximum(fc, _FLOOR), out=out[self.core_out])
+            np.divide(u[self.core_src], max(float(fc), _FLOOR) if not tail else np.maximum(fc, _FLOOR),
+                      out=out[self.core_out])
             f = f * fc
         if tail and self.hard_terms:  # states: (hard nodes, n)
             f = f * self.hard_flat[self.hard_strides @ states + self.hard_offset].prod(axis=0)

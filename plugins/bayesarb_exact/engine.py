@@ -270,11 +270,11 @@ class Plan:
         if self.soft_names:
             vecs = [soft[n] for n in self.soft_names]
             try:  # every likelihood in one array, checked and scaled at once
-                if [len(v) for v in vecs] != self._soft_lens:
-                    raise ValueError
-                flat = np.array(list(chain.from_iterable(vecs)), dtype=float)
-                if flat.shape != (self._soft_size,):
-                    raise ValueError
+                for v, k in zip(vecs, self._soft_lens):  # ordered vectors of the node's length only
+                    c = v.__class__
+                    if (c is not list and c is not tuple and not (c is np.ndarray and v.ndim == 1)) or len(v) != k:
+                        raise ValueError
+                flat = np.fromiter(chain.from_iterable(vecs), float, self._soft_size)
             except (TypeError, ValueError):
                 self._soft_error(vecs)
             peak = np.maximum.reduceat(flat, self._soft_starts)  # a NaN anywhere makes its peak NaN
