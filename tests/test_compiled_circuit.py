@@ -435,3 +435,26 @@ def test_bad_soft_vectors_of_one_query_are_refused(vec, message):
         got = engine.posteriors(Evidence(soft={"cloudy": good, "rain": [0.5, 0.5]}))
         for name in model.node_names:
             np.testing.assert_allclose(got[name], want[name], atol=TOL, rtol=0)
+
+
+def test_paper_network_with_observed_roots_matches_the_junction_tree():
+    """Soft evidence on distance0..7, hard on every other root: position_of_obstacles (eight
+    parents) is read from the Kronecker products of two halves of them, the effect nodes
+    as one level; single queries and a batch equal the junction tree's."""
+    model = load_bayesnet(ROOT / "framework" / "bayesarb" / "models" / "paper_bayes.yaml")
+    engine, tree = ExactEngine(model), ExactEngine(model, compiled=False)
+    dist = [f"distance{i}" for i in range(8)]
+    roots = [n.name for n in model.nodes if not n.parents and n.name not in dist]
+    rng = np.random.default_rng(5)
+    rows = [Evidence(hard={r: model.node(r).states[int(rng.integers(model.node(r).cardinality))] for r in roots},
+                     soft={d: rng.uniform(0.05, 1, 2).tolist() for d in dist}) for _ in range(40)]
+    for ev in rows:
+        got, want = engine.posteriors(ev), tree.posteriors(ev)
+        assert engine.metadata["path"] == COMPILED
+        for name in model.node_names:
+            np.testing.assert_allclose(got[name], want[name], atol=TOL, rtol=0, err_msg=name)
+    assert any(lv.halves is not None for lv in engine.plan_for(rows[0]).circuit.levels)
+    got_b, want_b = engine.posteriors_batch(model.batch(rows)), tree.posteriors_batch(model.batch(rows))
+    assert engine.metadata["path"] == COMPILED
+    for name in model.node_names:
+        np.testing.assert_allclose(got_b[name], want_b[name], atol=TOL, rtol=0, err_msg=name)

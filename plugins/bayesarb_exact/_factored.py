@@ -103,6 +103,15 @@ class _Level:
         strides = np.cumprod([1] + cards[::-1])[:-1][::-1].tolist() if cards else []
         self.hard = list(zip(positions, strides))
         self.table = _level_table(steps, positions, cards, self.index.shape[1], self.rows[1] - self.rows[0])
+        # one step of many parents: the Kronecker products of the two halves A, B of its
+        # parents only, and its rows as x_A @ (split table @ x_B) (see _Step)
+        self.halves: tuple[np.ndarray, np.ndarray, int] | None = None
+        if len(steps) == 1 and steps[0].split:
+            s = steps[0]
+            ka, kb = _kron_index(s.parents[:s.split]), _kron_index(s.parents[s.split:])
+            if ka is not None and kb is not None:
+                self.halves = (ka, kb, ka.shape[1])
+                self.split_table = s.split_table
 
 
 def _level_table(steps: list[_Step], positions: list[int], cards: list[int], joint: int, k: int) -> np.ndarray:
@@ -238,6 +247,11 @@ class Factored:
         if not tail:
             out[self.n_rows] = 1.0
             for lv in self.levels:
+                if lv.halves is not None:
+                    ka, kb, na = lv.halves
+                    np.matmul(out[ka].prod(axis=0), (lv.split_table @ out[kb].prod(axis=0)).reshape(na, -1),
+                              out=out[lv.rows[0]:lv.rows[1]])
+                    continue
                 h = 0
                 for p, stride in lv.hard:
                     h += states[p] * stride
