@@ -458,3 +458,29 @@ def test_paper_network_with_observed_roots_matches_the_junction_tree():
     assert engine.metadata["path"] == COMPILED
     for name in model.node_names:
         np.testing.assert_allclose(got_b[name], want_b[name], atol=TOL, rtol=0, err_msg=name)
+
+
+def test_batch_plan_with_tables_per_hard_tuple_when_indicators_are_too_large():
+    """When hard evidence as one-hot λ would exceed circuit_limit, the batch plan binds
+    its tables per tuple of hard states and runs one pass per tuple; too many tuples for
+    the rows go to the junction tree. Both equal brute force."""
+    from bayesarb_exact._circuit import Circuit
+
+    model = load_bayesnet(ROOT / "scenarios" / "examples" / "sprinkler.yaml")
+    engine = ExactEngine(model, circuit_limit=40)
+    rng = np.random.default_rng(4)
+    n = 200
+    batch = EvidenceBatch({"sprinkler": rng.integers(0, 2, n), "rain": rng.integers(0, 2, n)},
+                          {"cloudy": rng.random((n, 2)) + 0.05}, n)
+    out = engine.posteriors_batch(batch)
+    plan = engine.plan_for(batch).batch_circuit()
+    assert isinstance(plan, Circuit) and plan.hard and engine.metadata["path"] == COMPILED
+    few = EvidenceBatch({k: v[:20] for k, v in batch.hard.items()}, {"cloudy": batch.soft["cloudy"][:20]}, 20)
+    out_few = engine.posteriors_batch(few)  # four tuples in 20 rows: more than 1 + 20 // 16
+    assert engine.metadata["path"] == JUNCTION_TREE
+    for got, m in ((out, n), (out_few, 20)):
+        for i in range(0, m, 7):
+            hard = {k: model.node(k).states[int(batch.hard[k][i])] for k in ("sprinkler", "rain")}
+            truth, _ = brute_force(model, hard, {"cloudy": batch.soft["cloudy"][i]})
+            for name in model.node_names:
+                np.testing.assert_allclose(got[name][i], truth[name], atol=TOL, rtol=0, err_msg=f"row {i} {name}")

@@ -200,7 +200,7 @@ class Factored:
         self.core_out: slice = slice(0, 0)
         self.core_tables: list[Any] | None = None
         # hard nodes' own CPT entries, each (flat CPT, [(position, stride)])
-        self.hard_terms: list[tuple[np.ndarray, list[tuple[int, int]]]] = []
+        self.hard_terms: list[tuple[list[float], list[tuple[int, int]]]] = []
         # the same for batches, all at once: entry [offset + strides · states] of the
         # concatenated CPTs, one row per hard node
         self.hard_flat = np.zeros(0)
@@ -393,11 +393,11 @@ def compile_factored(model: BayesianNetwork, trees: Callable[[BayesianNetwork], 
     for h in hard:
         cards = [nodes[p].cardinality for p in parents[h]] + [nodes[h].cardinality]
         strides = np.cumprod([1] + cards[::-1])[:-1][::-1]
-        fac.hard_terms.append((np.ascontiguousarray(nodes[h].cpt, dtype=float).reshape(-1),
+        fac.hard_terms.append((np.asarray(nodes[h].cpt, dtype=float).reshape(-1).tolist(),  # floats: one query's
                                [(hard_pos[p], int(s)) for p, s in zip(parents[h] + [h], strides)]))
     if fac.hard_terms:
-        fac.hard_flat = np.concatenate([flat for flat, _ in fac.hard_terms])
-        fac.hard_offset = np.cumsum([0] + [flat.size for flat, _ in fac.hard_terms[:-1]]).astype(np.intp)[:, None]
+        fac.hard_flat = np.concatenate([np.array(flat) for flat, _ in fac.hard_terms])
+        fac.hard_offset = np.cumsum([0] + [len(flat) for flat, _ in fac.hard_terms[:-1]]).astype(np.intp)[:, None]
         fac.hard_strides = np.zeros((len(hard), len(hard)), dtype=np.intp)
         for i, (_, where) in enumerate(fac.hard_terms):
             for p, stride in where:

@@ -53,6 +53,10 @@ CIRCUIT_CHUNK = 512
 #: Default ``circuit_limit``: the most constant-table entries a compiled circuit may hold.
 CIRCUIT_LIMIT = 2**18
 
+#: A batch plan whose tables are bound per tuple of hard states answers a batch with at
+#: most one tuple per this many rows (plus one); each tuple costs a set of tables and a pass.
+GROUP_ROWS = 16
+
 #: Below this P(evidence) a row is recomputed in the rescaled (underflow-safe) mode.
 TINY = 1e-250
 
@@ -376,10 +380,12 @@ class Plan:
                 pass
             if not hard:
                 break
-        try:
-            return compile_circuit(trees(), ev, limit, batch=CIRCUIT_CHUNK)
-        except TooLarge:
-            return False
+        for hard in ((), self.hard_vars) if self.hard_vars else ((),):
+            try:  # hard evidence as one-hot λ, or (smaller tables) bound per tuple of states
+                return compile_circuit(trees(), ev, limit, hard, batch=CIRCUIT_CHUNK)
+            except TooLarge:
+                pass
+        return False
 
     def _rows_of(self, circ: Circuit | Factored) -> list[tuple[str, bool, int, int]]:
         """Every node's rows in the plan's output, but a hard-evidence node's: its one-hot
@@ -395,6 +401,8 @@ class Plan:
         below :data:`TINY` (the junction tree, with its rescaled mode, answers then)."""
         circ = self.batch_circuit()
         assert circ is not None
+        if isinstance(circ, Circuit) and circ.hard:
+            return self._evaluate_groups(circ, lam, states, n)
         tables = circ.bind(()) if isinstance(circ, Circuit) else None
         out = None
         for lo in range(0, n, CIRCUIT_CHUNK):  # chunks keep the intermediate tables in cache
@@ -413,6 +421,26 @@ class Plan:
             if out is None:
                 out = np.empty((q.shape[0], n))
             out[:, lo:hi] = q
+        return out
+
+    def _evaluate_groups(self, circ: Circuit, lam: np.ndarray, states: np.ndarray, n: int) -> np.ndarray | None:
+        """A circuit whose tables are bound per tuple of hard states (the batch plan when
+        hard evidence as λ would be too large): one pass per tuple over its rows; ``None``
+        (the junction tree) with more than one tuple per :data:`GROUP_ROWS` rows."""
+        key = np.ravel_multi_index(tuple(states), self._hard_cards)
+        uniq, inverse = np.unique(key, return_inverse=True)
+        if uniq.size > 1 + n // GROUP_ROWS:
+            return None
+        out = np.empty((circ.n_rows, n))
+        for j, u in enumerate(uniq.tolist()):
+            tables = circ.bind(tuple(int(a) for a in np.unravel_index(u, self._hard_cards)))
+            rows = np.flatnonzero(inverse == j)
+            for lo in range(0, rows.size, CIRCUIT_CHUNK):
+                r = rows[lo:lo + CIRCUIT_CHUNK]
+                q, f = circ.run(np.ascontiguousarray(lam[:, r]), tables)
+                if not f.min() > TINY:
+                    return None
+                out[:, r] = q / f
         return out
 
     # -- batch ---------------------------------------------------------------------
