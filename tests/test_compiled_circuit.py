@@ -357,8 +357,12 @@ def test_batch_plans_of_each_kind_match_brute_force(network, hard, soft, kind):
                      soft={s: (rng.random(model.node(s).cardinality) + 0.05).tolist() for s in soft})
             for _ in range(600)]  # more than one chunk of CIRCUIT_CHUNK rows
     rows = [r for r in rows if brute_force(model, dict(r.hard), dict(r.soft))[1] > 0]
-    out = engine.posteriors_batch(model.batch(rows))
+    batch = model.batch(rows)
+    out = engine.posteriors_batch(batch)
     assert engine.metadata["path"] == COMPILED
+    unsigned = EvidenceBatch({k: v.astype(np.uint64) for k, v in batch.hard.items()}, batch.soft, batch.size)
+    for name, got in engine.posteriors_batch(unsigned).items():  # any integer dtype for the states
+        np.testing.assert_array_equal(got, out[name])
     plan = engine.plan_for(rows[0]).batch_circuit()
     if kind == "factored, hard slices":
         assert isinstance(plan, Factored) and plan.hard_terms

@@ -483,7 +483,7 @@ class Plan:
                     or not (raw.astype(np.uint64) < self._hard_cards_col).all():
                 self._batch_error(batch, n)
             lam[:self._hard_end] = raw[self._hard_owner] == self._hard_state_col  # the one-hot columns
-            states = raw
+            states = raw.astype(np.intp, copy=False)  # any integer dtype: index arithmetic stays integral
         for g, k, pos, where in self._soft_groups:
             try:
                 arr = np.array([batch.soft[self.soft_names[i]] for i in pos], dtype=float)
