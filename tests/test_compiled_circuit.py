@@ -294,26 +294,27 @@ def test_sprinkler_worked_example():
     np.testing.assert_allclose(hard["sprinkler"][0], 0.2781 / 0.6471, atol=1e-12)  # the known 0.4298
 
 
-def test_batch_with_many_hard_state_tuples_goes_to_the_junction_tree():
+def test_batch_with_many_hard_state_tuples_is_one_compiled_pass():
+    """Hard evidence enters a batch as one-hot λ columns: 40 rows with about 40 distinct
+    tuples of hard states are one pass of the batch plan, each row equal to brute force."""
     doc = {"nodes": [{"name": f"h{i}", "states": ["a", "b", "c"], "cpt": [0.2, 0.3, 0.5]} for i in range(4)]
            + [{"name": "x", "states": ["u", "v"], "parents": ["h0", "h1", "h2", "h3"],
-               "cpt": np.full((3, 3, 3, 3, 2), 0.5).tolist()}]}
+               "cpt": np.random.default_rng(1).dirichlet([1, 1], size=(3, 3, 3, 3)).tolist()}]}
     model = bayesnet_from_dict(doc)
     engine = ExactEngine(model)
     rng = np.random.default_rng(0)
     n = 40
     batch = EvidenceBatch({f"h{i}": rng.integers(0, 3, n) for i in range(4)}, {"x": rng.random((n, 2)) + 0.1}, n)
     out = engine.posteriors_batch(batch)
-    assert engine.metadata["path"] == JUNCTION_TREE  # ~40 distinct tuples in 40 rows
-    same = EvidenceBatch({f"h{i}": np.zeros(n, dtype=int) for i in range(4)}, {"x": batch.soft["x"]}, n)
-    out2 = engine.posteriors_batch(same)
     assert engine.metadata["path"] == COMPILED
-    for i in (0, n - 1):
-        truth, _ = brute_force(model, {f"h{j}": "a" for j in range(4)}, {"x": batch.soft["x"][i]})
-        np.testing.assert_allclose(out2["x"][i], truth["x"], atol=TOL)
+    assert len({tuple(batch.hard[f"h{j}"][i] for j in range(4)) for i in range(n)}) > 30
+    for i in range(n):
         hard = {f"h{j}": "abc"[int(batch.hard[f"h{j}"][i])] for j in range(4)}
         truth, _ = brute_force(model, hard, {"x": batch.soft["x"][i]})
-        np.testing.assert_allclose(out["x"][i], truth["x"], atol=TOL)
+        for name in model.node_names:
+            np.testing.assert_allclose(out[name][i], truth[name], atol=TOL, rtol=0, err_msg=f"row {i} {name}")
+        for j in range(4):  # exactly one-hot
+            assert np.array_equal(out[f"h{j}"][i], np.eye(3)[batch.hard[f"h{j}"][i]])
 
 
 @pytest.mark.parametrize("options, message", [
@@ -326,3 +327,164 @@ def test_bad_options_are_reported(options, message):
     model = load_bayesnet(ROOT / "scenarios" / "examples" / "sprinkler.yaml")
     with pytest.raises(InputError, match=message):
         ExactEngine(model, **options)
+
+
+def _two_roots_and_a_child() -> BayesianNetwork:
+    rng = np.random.default_rng(3)
+    return bayesnet_from_dict({"name": "vee", "nodes": [
+        {"name": "h", "states": ["a", "b", "c"], "cpt": [0.2, 0.3, 0.5]},
+        {"name": "r", "states": ["u", "v"], "cpt": [0.6, 0.4]},
+        {"name": "x", "states": ["p", "q", "s"], "parents": ["h", "r"], "cpt": rng.dirichlet([1, 1, 1], (3, 2)).tolist()},
+        {"name": "y", "states": ["p", "q"], "parents": ["x"], "cpt": rng.dirichlet([1, 1], 3).tolist()},
+    ]})
+
+
+@pytest.mark.parametrize("network, hard, soft, kind", [
+    ("vee", ["h"], ["r"], "factored, hard slices"),  # a hard root: each row selects its CPT slices
+    ("sprinkler", ["wet_grass"], ["cloudy"], "factored, hard as λ"),  # a hard node with parents
+    ("sprinkler", ["sprinkler"], ["cloudy"], "circuit, hard as λ"),  # wet_grass's parents share cloudy
+])
+def test_batch_plans_of_each_kind_match_brute_force(network, hard, soft, kind):
+    """Every kind of batch plan, rows with mixed hard states in one pass, row by row
+    against brute force; hard-evidence nodes come out exactly one-hot."""
+    from bayesarb_exact._circuit import Circuit
+    from bayesarb_exact._factored import Factored
+
+    model = _two_roots_and_a_child() if network == "vee" else load_bayesnet(ROOT / "scenarios" / "examples" / f"{network}.yaml")
+    engine = ExactEngine(model)
+    rng = np.random.default_rng(7)
+    rows = [Evidence(hard={h: model.node(h).states[int(rng.integers(model.node(h).cardinality))] for h in hard},
+                     soft={s: (rng.random(model.node(s).cardinality) + 0.05).tolist() for s in soft})
+            for _ in range(600)]  # more than one chunk of CIRCUIT_CHUNK rows
+    rows = [r for r in rows if brute_force(model, dict(r.hard), dict(r.soft))[1] > 0]
+    batch = model.batch(rows)
+    out = engine.posteriors_batch(batch)
+    assert engine.metadata["path"] == COMPILED
+    unsigned = EvidenceBatch({k: v.astype(np.uint64) for k, v in batch.hard.items()}, batch.soft, batch.size)
+    for name, got in engine.posteriors_batch(unsigned).items():  # any integer dtype for the states
+        np.testing.assert_array_equal(got, out[name])
+    plan = engine.plan_for(rows[0]).batch_circuit()
+    if kind == "factored, hard slices":
+        assert isinstance(plan, Factored) and plan.hard_terms
+    elif kind == "factored, hard as λ":
+        assert isinstance(plan, Factored) and not plan.hard_terms
+    else:
+        assert isinstance(plan, Circuit) and plan.hard == ()
+    for i in range(0, len(rows), 37):
+        truth, _ = brute_force(model, dict(rows[i].hard), dict(rows[i].soft))
+        for name in model.node_names:
+            np.testing.assert_allclose(out[name][i], truth[name], atol=TOL, rtol=0, err_msg=f"row {i} {name}")
+        for h in hard:
+            assert np.array_equal(out[h][i], np.eye(model.node(h).cardinality)[model.node(h).states.index(rows[i].hard[h])])
+
+
+def test_one_clique_circuit_reads_without_the_kronecker_product():
+    """A single query on a one-clique circuit takes the (M @ B) @ A reading; equal to brute force."""
+    model = load_bayesnet(ROOT / "scenarios" / "examples" / "sprinkler.yaml")
+    engine = ExactEngine(model)
+    rng = np.random.default_rng(2)
+    for _ in range(5):
+        soft = {n: (rng.random(2) + 0.01).tolist() for n in ("cloudy", "sprinkler", "rain", "wet_grass")}
+        _check(engine, model, {}, soft)
+    circ = engine.plan_for(Evidence(soft=soft)).circuit
+    core = getattr(circ, "core", circ)  # the factored plan's core circuit, or the circuit
+    assert core is not None and core.lone is not None and len(core.cliques) == 1
+
+
+@pytest.mark.parametrize("hard, soft, message", [
+    ({"rain": np.array([0.0, 1.0, 0.0])}, None, r"hard evidence on 'rain' must be an integer array of shape \(3,\)"),
+    ({"rain": np.array([0, 1, 2])}, None, r"hard evidence on 'rain': state index out of range 0..1 in row\(s\) 2"),
+    ({"rain": np.array([0, -1, 1])}, None, r"out of range 0..1 in row\(s\) 1"),
+    (None, np.ones((3, 3)), r"soft evidence on 'cloudy' has shape \(3, 3\), expected \(3, 2\)"),
+    (None, [[1, 0], [-1, 1], [1, 1]], r"'cloudy' must be finite and non-negative: row\(s\) 1"),
+    (None, [[1, 0], [1, 1], [np.nan, 1]], r"'cloudy' must be finite and non-negative: row\(s\) 2"),
+    (None, [[np.inf, 0], [1, 1], [1, 1]], r"'cloudy' must be finite and non-negative: row\(s\) 0"),
+    (None, [[1, 0], [0, 0], [1, 1]], r"'cloudy' is all zero \(no state possible\) in row\(s\) 1"),
+])
+def test_bad_batches_name_the_node_and_rows(hard, soft, message):
+    """The batch's λ is checked for all nodes at once; a failure names the node and rows."""
+    from bayesarb.errors import EvidenceError
+
+    model = load_bayesnet(ROOT / "scenarios" / "examples" / "sprinkler.yaml")
+    batch = EvidenceBatch(hard if hard is not None else {"rain": np.array([0, 1, 0])},
+                          {"cloudy": np.asarray(soft if soft is not None else np.ones((3, 2)), dtype=float),
+                           "wet_grass": np.ones((3, 2))}, 3)
+    for engine in (ExactEngine(model), ExactEngine(model, compiled=False)):
+        with pytest.raises(EvidenceError, match=message):
+            engine.posteriors_batch(batch)
+
+
+@pytest.mark.parametrize("vec, message", [
+    ({0.2, 0.8}, "is not a list of numbers"),  # unordered: refused, not read in some order
+    (np.array([[0.2], [0.8]]), "has 1 values"),
+    ([[0.2], [0.8]], "has 1 values"),
+    ([0.2, "x"], "is not a list of numbers"),
+    ([0.2], "has 1 values"),
+    ([1.0, np.nan], "must be finite and non-negative"),
+    ([np.inf, 1.0], "must be finite and non-negative"),
+    ([-1.0, 2.0], "must be finite and non-negative"),
+    ([0.0, 0.0], "is all zero"),
+])
+def test_bad_soft_vectors_of_one_query_are_refused(vec, message):
+    """One query's likelihoods are checked as one array; each bad kind is refused with
+    the node named, and good ones of any ordered kind give the same answer."""
+    from bayesarb.errors import EvidenceError
+
+    model = load_bayesnet(ROOT / "scenarios" / "examples" / "sprinkler.yaml")
+    engine = ExactEngine(model)
+    with pytest.raises(EvidenceError, match=f"soft evidence on 'cloudy' {message}"):
+        engine.posteriors(Evidence(soft={"cloudy": vec, "rain": [0.5, 0.5]}))
+    want = engine.posteriors(Evidence(soft={"cloudy": [0.2, 0.8], "rain": [0.5, 0.5]}))
+    for good in ((0.2, 0.8), np.array([0.2, 0.8]), [2, 8]):
+        got = engine.posteriors(Evidence(soft={"cloudy": good, "rain": [0.5, 0.5]}))
+        for name in model.node_names:
+            np.testing.assert_allclose(got[name], want[name], atol=TOL, rtol=0)
+
+
+def test_paper_network_with_observed_roots_matches_the_junction_tree():
+    """Soft evidence on distance0..7, hard on every other root: position_of_obstacles (eight
+    parents) is read from the Kronecker products of two halves of them, the effect nodes
+    as one level; single queries and a batch equal the junction tree's."""
+    model = load_bayesnet(ROOT / "framework" / "bayesarb" / "models" / "paper_bayes.yaml")
+    engine, tree = ExactEngine(model), ExactEngine(model, compiled=False)
+    dist = [f"distance{i}" for i in range(8)]
+    roots = [n.name for n in model.nodes if not n.parents and n.name not in dist]
+    rng = np.random.default_rng(5)
+    rows = [Evidence(hard={r: model.node(r).states[int(rng.integers(model.node(r).cardinality))] for r in roots},
+                     soft={d: rng.uniform(0.05, 1, 2).tolist() for d in dist}) for _ in range(40)]
+    for ev in rows:
+        got, want = engine.posteriors(ev), tree.posteriors(ev)
+        assert engine.metadata["path"] == COMPILED
+        for name in model.node_names:
+            np.testing.assert_allclose(got[name], want[name], atol=TOL, rtol=0, err_msg=name)
+    assert any(lv.halves is not None for lv in engine.plan_for(rows[0]).circuit.levels)
+    got_b, want_b = engine.posteriors_batch(model.batch(rows)), tree.posteriors_batch(model.batch(rows))
+    assert engine.metadata["path"] == COMPILED
+    for name in model.node_names:
+        np.testing.assert_allclose(got_b[name], want_b[name], atol=TOL, rtol=0, err_msg=name)
+
+
+def test_batch_plan_with_tables_per_hard_tuple_when_indicators_are_too_large():
+    """When hard evidence as one-hot λ would exceed circuit_limit, the batch plan binds
+    its tables per tuple of hard states and runs one pass per tuple; too many tuples for
+    the rows go to the junction tree. Both equal brute force."""
+    from bayesarb_exact._circuit import Circuit
+
+    model = load_bayesnet(ROOT / "scenarios" / "examples" / "sprinkler.yaml")
+    engine = ExactEngine(model, circuit_limit=40)
+    rng = np.random.default_rng(4)
+    n = 200
+    batch = EvidenceBatch({"sprinkler": rng.integers(0, 2, n), "rain": rng.integers(0, 2, n)},
+                          {"cloudy": rng.random((n, 2)) + 0.05}, n)
+    out = engine.posteriors_batch(batch)
+    plan = engine.plan_for(batch).batch_circuit()
+    assert isinstance(plan, Circuit) and plan.hard and engine.metadata["path"] == COMPILED
+    few = EvidenceBatch({k: v[:20] for k, v in batch.hard.items()}, {"cloudy": batch.soft["cloudy"][:20]}, 20)
+    out_few = engine.posteriors_batch(few)  # four tuples in 20 rows: more than 1 + 20 // 16
+    assert engine.metadata["path"] == JUNCTION_TREE
+    for got, m in ((out, n), (out_few, 20)):
+        for i in range(0, m, 7):
+            hard = {k: model.node(k).states[int(batch.hard[k][i])] for k in ("sprinkler", "rain")}
+            truth, _ = brute_force(model, hard, {"cloudy": batch.soft["cloudy"][i]})
+            for name in model.node_names:
+                np.testing.assert_allclose(got[name][i], truth[name], atol=TOL, rtol=0, err_msg=f"row {i} {name}")

@@ -59,6 +59,9 @@ class _Step:
         self.table = table  # (hard tuples, parents' joint states, k)
         self.hard = hard  # (position in the plan's hard states, stride)
         self.table_t = np.ascontiguousarray(table[0].T) if not hard else None  # (k, joint) for batches
+        # with hard parents (batches): every hard tuple's table at once, (tuples × k, joint);
+        # one matmul gives each row every tuple's answer, and its own tuple's is picked
+        self.table_all = np.ascontiguousarray(table.transpose(0, 2, 1).reshape(-1, table.shape[1])) if hard else None
         # many parents (batches): the joint split in two halves A, B; the table as
         # (A × k, B), so that a row's posterior is Σ_A x_A ∘ (table · x_B)
         self.split = 0
@@ -69,6 +72,80 @@ class _Step:
             k = table.shape[2]
             self.split_table = np.ascontiguousarray(
                 table[0].reshape(na, -1, k).transpose(0, 2, 1).reshape(na * k, -1))
+
+
+#: A level's tables (one per tuple of its hard parents' states, block diagonal) hold at
+#: most this many entries; a step that would make them larger starts a new level.
+_LEVEL_ENTRIES = 2**16
+
+
+class _Level:
+    """Consecutive steps of which none reads another's rows, as one query evaluates
+    them: one gather for all their parents' Kronecker products (a step with fewer
+    parents gathers the constant 1 in its place), one matrix product with their tables
+    side by side, per tuple of the hard parents' states."""
+
+    def __init__(self, steps: list[_Step], hard_cards: dict[int, int], one: int) -> None:
+        self.rows = (steps[0].rows[0], steps[-1].rows[1])
+        depth = max(1, max(len(s.parents) for s in steps))
+        blocks = []
+        for s in steps:
+            if s.k_index is not None:
+                idx = s.k_index
+            elif s.parents:
+                idx = np.arange(*s.parents[0])[None]
+            else:
+                idx = np.full((1, 1), one)
+            blocks.append(np.vstack([idx, np.full((depth - idx.shape[0], idx.shape[1]), one)]))
+        self.index = np.ascontiguousarray(np.hstack(blocks))
+        positions = sorted({p for s in steps for p, _ in s.hard})
+        cards = [hard_cards[p] for p in positions]
+        strides = np.cumprod([1] + cards[::-1])[:-1][::-1].tolist() if cards else []
+        self.hard = list(zip(positions, strides))
+        self.table = _level_table(steps, positions, cards, self.index.shape[1], self.rows[1] - self.rows[0])
+        # one step of many parents: the Kronecker products of the two halves A, B of its
+        # parents only, and its rows as x_A @ (split table @ x_B) (see _Step)
+        self.halves: tuple[np.ndarray, np.ndarray, int] | None = None
+        if len(steps) == 1 and steps[0].split:
+            s = steps[0]
+            ka, kb = _kron_index(s.parents[:s.split]), _kron_index(s.parents[s.split:])
+            if ka is not None and kb is not None:
+                self.halves = (ka, kb, ka.shape[1])
+                self.split_table = s.split_table
+
+
+def _level_table(steps: list[_Step], positions: list[int], cards: list[int], joint: int, k: int) -> np.ndarray:
+    table = np.zeros((int(np.prod(cards, dtype=np.int64)), joint, k))
+    for i, combo in enumerate(np.ndindex(*cards)):
+        at = dict(zip(positions, combo))
+        j = c = 0
+        for s in steps:
+            t = s.table[sum(at[p] * stride for p, stride in s.hard)]
+            table[i, j:j + t.shape[0], c:c + t.shape[1]] = t
+            j, c = j + t.shape[0], c + t.shape[1]
+    table.setflags(write=False)
+    return table
+
+
+def _levels(steps: list[_Step], hard_cards: dict[int, int], one: int) -> list[_Level]:
+    """The steps grouped into :class:`_Level` s, in order."""
+    levels: list[_Level] = []
+    group: list[_Step] = []
+    for s in steps:
+        if group:
+            lo, hi = group[0].rows[0], group[-1].rows[1]
+            reads = any(a < hi and b > lo for a, b in s.parents)
+            trial = group + [s]
+            positions = {p for t in trial for p, _ in t.hard}
+            size = int(np.prod([hard_cards[p] for p in positions], dtype=np.int64)) \
+                * sum(t.table.shape[1] for t in trial) * (s.rows[1] - lo)
+            if reads or size > _LEVEL_ENTRIES:
+                levels.append(_Level(group, hard_cards, one))
+                group = []
+        group.append(s)
+    if group:
+        levels.append(_Level(group, hard_cards, one))
+    return levels
 
 
 def _kron(out: np.ndarray, parents: list[tuple[int, int]], tail: tuple[int, ...]) -> np.ndarray:
@@ -119,20 +196,26 @@ class Factored:
         self.const_val = np.zeros(0)
         self.const_col = np.zeros((0, 1))
         self.core_lam: Any = None
-        self.core_src = np.zeros(0, dtype=np.intp)  # rows of the core's output
+        self.core_src: Any = np.zeros(0, dtype=np.intp)  # rows (or a slice) of the core's output
         self.core_out: slice = slice(0, 0)
         self.core_tables: list[Any] | None = None
         # hard nodes' own CPT entries, each (flat CPT, [(position, stride)])
-        self.hard_terms: list[tuple[np.ndarray, list[tuple[int, int]]]] = []
+        self.hard_terms: list[tuple[list[float], list[tuple[int, int]]]] = []
+        # the same for batches, all at once: entry [offset + strides · states] of the
+        # concatenated CPTs, one row per hard node
+        self.hard_flat = np.zeros(0)
+        self.hard_offset = np.zeros((0, 1), dtype=np.intp)
+        self.hard_strides = np.zeros((0, 0), dtype=np.intp)
         self.steps: list[_Step] = []
+        self.levels: list[_Level] = []  # the steps as one query evaluates them
         self.info: dict[str, Any] = {}
 
     def evaluate(self, lam: np.ndarray, states: Sequence[Any]) -> tuple[np.ndarray, Any]:
         """Posteriors ``(n_rows, ...)`` (already normalised) and f = P(evidence) for the λ
         buffer ``lam`` and the hard-evidence state indices ``states`` (ints for one
-        query, int arrays for a batch)."""
+        query, an int array ``(hard nodes, n)`` for a batch)."""
         tail = lam.shape[1:]
-        out = np.empty((self.n_rows,) + tail)
+        out = np.empty((self.n_rows + 1,) + tail)  # the last row: the constant 1 levels gather
         f: Any = 1.0
         if self.const_val.size:
             out[self.const_out] = self.const_col if tail else self.const_val
@@ -150,49 +233,55 @@ class Factored:
         if self.core is not None:
             assert self.core_tables is not None
             u, fc = self.core.run(lam[self.core_lam], self.core_tables)
-            np.divide(u[self.core_src], np.maximum(fc, _FLOOR), out=out[self.core_out])
+            np.divide(u[self.core_src], max(float(fc), _FLOOR) if not tail else np.maximum(fc, _FLOOR),
+                      out=out[self.core_out])
             f = f * fc
-        for flat, where in self.hard_terms:
-            idx: Any = 0
-            for p, stride in where:
-                idx = idx + states[p] * stride
-            f = f * flat[idx]
-        for s in self.steps:
-            if tail:
-                if s.split:  # two half products; the second meets the table in one matmul
-                    xa, xb = _kron(out, s.parents[:s.split], tail), _kron(out, s.parents[s.split:], tail)
-                    y = (s.split_table @ xb).reshape((xa.shape[0], -1) + tail)
-                    y *= xa[:, None]
-                    y.sum(axis=0, out=out[s.rows[0]:s.rows[1]])
+        if tail and self.hard_terms:  # states: (hard nodes, n)
+            f = f * self.hard_flat[self.hard_strides @ states + self.hard_offset].prod(axis=0)
+        else:
+            for flat, where in self.hard_terms:
+                idx: Any = 0
+                for p, stride in where:
+                    idx = idx + states[p] * stride
+                f = f * flat[idx]
+        if not tail:
+            out[self.n_rows] = 1.0
+            for lv in self.levels:
+                if lv.halves is not None:
+                    ka, kb, na = lv.halves
+                    np.matmul(out[ka].prod(axis=0), (lv.split_table @ out[kb].prod(axis=0)).reshape(na, -1),
+                              out=out[lv.rows[0]:lv.rows[1]])
                     continue
-                x = _kron(out, s.parents, tail)
-                if s.table_t is not None:
-                    np.matmul(s.table_t, x, out=out[s.rows[0]:s.rows[1]])
-                else:
-                    h: Any = 0
-                    for p, stride in s.hard:
-                        h = h + states[p] * stride
-                    g = s.table[h]  # (n, joint, k)
-                    out[s.rows[0]:s.rows[1]] = np.einsum("pn,npk->kn", x, g)
-            else:
-                if s.k_index is not None:
-                    x = out[s.k_index].prod(axis=0)
-                elif s.parents:
-                    x = out[s.parents[0][0]:s.parents[0][1]]
-                else:
-                    x = np.ones(1)
                 h = 0
-                for p, stride in s.hard:
+                for p, stride in lv.hard:
                     h += states[p] * stride
-                np.matmul(x, s.table[h], out=out[s.rows[0]:s.rows[1]])
+                np.matmul(out[lv.index].prod(axis=0), lv.table[h], out=out[lv.rows[0]:lv.rows[1]])
+            return out, f
+        for s in self.steps:
+            if s.split:  # two half products; the second meets the table in one matmul
+                xa, xb = _kron(out, s.parents[:s.split], tail), _kron(out, s.parents[s.split:], tail)
+                y = (s.split_table @ xb).reshape((xa.shape[0], -1) + tail)
+                y *= xa[:, None]
+                y.sum(axis=0, out=out[s.rows[0]:s.rows[1]])
+                continue
+            x = _kron(out, s.parents, tail)
+            if s.table_t is not None:
+                np.matmul(s.table_t, x, out=out[s.rows[0]:s.rows[1]])
+            else:
+                h: Any = 0
+                for p, stride in s.hard:
+                    h = h + states[p] * stride
+                y = (s.table_all @ x).reshape((s.table.shape[0], -1) + tail)
+                out[s.rows[0]:s.rows[1]] = y[h, :, np.arange(tail[0])].T  # each row's own tuple
         return out, f
 
 
 def compile_factored(model: BayesianNetwork, trees: Callable[[BayesianNetwork], list[Structure]],
-                     hard: Sequence[int], soft: Sequence[int], limit: int) -> Factored:
+                     hard: Sequence[int], soft: Sequence[int], limit: int, batch: int = 1) -> Factored:
     """The factored plan for hard evidence on ``hard`` and soft evidence on ``soft``
-    (node ids; the λ buffer stacks them in that order). ``trees(sub)`` gives the
-    junction trees a core sub-network's circuit may be compiled on.
+    (node ids; the λ buffer stacks them in that order), for evaluations of ``rows`` rows
+    at a time (see :func:`compile_circuit`). ``trees(sub)`` gives the junction trees a
+    core sub-network's circuit may be compiled on.
 
     Raises :class:`NotFactored` when the pattern does not split as described in the
     module docstring, :class:`TooLarge` when the core's circuit exceeds ``limit``.
@@ -286,7 +375,7 @@ def compile_factored(model: BayesianNetwork, trees: Callable[[BayesianNetwork], 
         sub_index = {v: i for i, v in enumerate(core)}
         sub = BayesianNetwork([nodes[v] for v in core], name=f"{model.name} (core)", source=model.source)
         sub_soft = [v for v in soft if v in sub_index]
-        circ = compile_circuit(trees(sub), [sub_index[v] for v in sub_soft], limit)
+        circ = compile_circuit(trees(sub), [sub_index[v] for v in sub_soft], limit, batch=batch)
         fac.core = circ
         fac.core_tables = circ.bind(())
         fac.core_lam = _rows_or_slice(
@@ -294,18 +383,25 @@ def compile_factored(model: BayesianNetwork, trees: Callable[[BayesianNetwork], 
         first = at
         crow = {v: (a, b) for v, a, b in circ.node_rows}
         src_rows: list[int] = []
-        for v in core:
+        for v in sorted(core, key=lambda v: crow[sub_index[v]]):  # in the core's order: often one slice
             place(v)
             a, b = crow[sub_index[v]]
             src_rows.extend(range(a, b))
-        fac.core_src = np.array(src_rows, dtype=np.intp)
+        fac.core_src = _rows_or_slice(np.array(src_rows, dtype=np.intp))
         fac.core_out = slice(first, at)
     hard_pos = {v: i for i, v in enumerate(hard)}
     for h in hard:
         cards = [nodes[p].cardinality for p in parents[h]] + [nodes[h].cardinality]
         strides = np.cumprod([1] + cards[::-1])[:-1][::-1]
-        fac.hard_terms.append((np.ascontiguousarray(nodes[h].cpt, dtype=float).reshape(-1),
+        fac.hard_terms.append((np.asarray(nodes[h].cpt, dtype=float).reshape(-1).tolist(),  # floats: one query's
                                [(hard_pos[p], int(s)) for p, s in zip(parents[h] + [h], strides)]))
+    if fac.hard_terms:
+        fac.hard_flat = np.concatenate([np.array(flat) for flat, _ in fac.hard_terms])
+        fac.hard_offset = np.cumsum([0] + [len(flat) for flat, _ in fac.hard_terms[:-1]]).astype(np.intp)[:, None]
+        fac.hard_strides = np.zeros((len(hard), len(hard)), dtype=np.intp)
+        for i, (_, where) in enumerate(fac.hard_terms):
+            for p, stride in where:
+                fac.hard_strides[i, p] = stride
     # a barren node that depends on no component and no hard evidence has a constant
     # posterior (the prior's, propagated): computed here, and folded into its children's
     # tables
@@ -353,13 +449,14 @@ def compile_factored(model: BayesianNetwork, trees: Callable[[BayesianNetwork], 
         fac.steps.append(_Step((first, at), [rows[p] for p in sp], t,
                                [(hard_pos[p], int(s)) for p, s in zip(hp, strides)]))
     fac.n_rows = at
+    fac.levels = _levels(fac.steps, {hard_pos[h]: nodes[h].cardinality for h in hard}, at)
     fac.node_rows = [(v, a, b) for v, (a, b) in rows.items()]
     core_info = fac.core.info if fac.core is not None else {}
     fac.info = {"closed_form_roots": len(trivial), "core_nodes": len(core), "constant_nodes": len(const),
                 "downward_nodes": len(fac.steps),
                 "cliques": core_info.get("cliques", 0),
                 "table_entries": core_info.get("table_entries", 0) + sum(s.table.size for s in fac.steps),
-                "array_ops": core_info.get("array_ops", 0) + 4 * bool(trivial) + bool(const) + 2 * len(fac.steps)}
+                "array_ops": core_info.get("array_ops", 0) + 4 * bool(trivial) + bool(const) + 3 * len(fac.levels)}
     if fac.info["table_entries"] > limit:
         raise TooLarge(f"the factored plan holds more than {limit} table entries")
     return fac
