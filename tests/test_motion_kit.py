@@ -328,3 +328,27 @@ def test_receding_reader_beats_the_papers_go_away_against_ground_truth():
     s = summarise(total, ("away", "not_away"), AWAY_READERS)
     assert s["paper-go_away"]["away_ticks"] > 50
     assert s["motion-receding"]["balanced_accuracy"] >= s["paper-go_away"]["balanced_accuracy"] + 0.05, s
+
+
+def test_a_reverse_that_does_not_open_the_gap_reads_as_held_from_behind():
+    """Backing off from something that follows at the robot's own reversing speed: after
+    ``follow_ticks`` ticks of ``back_away`` with the front reading not falling by
+    ``follow_margin``, behind_seen is [floor, 1]; a front reading that falls keeps the
+    rear sensors' word."""
+    def run(fall_per_tick):
+        p = make_motion_perception(near_threshold=120, near_sensors=[1, 2, 3, 4], floor=0.05,
+                                   follow_ticks=5, follow_margin=30)
+        out = []
+        for tick in range(9):
+            ir = np.zeros(8)
+            ir[2] = 400.0 - fall_per_tick * tick
+            odo = np.array([0.5 - 0.005 * tick, 0.5, 0.0])  # reversing: the odometry moves
+            soft = p.perceive({"ir": ir, "light": np.full(8, 300.0), "odometry": odo}, "back_away").evidence.soft
+            out.append(soft["behind_seen"])
+        return out
+
+    followed = run(0.0)
+    assert all(b[1] < 0.5 for b in followed[:4])          # fewer than follow_ticks ticks of reversing
+    assert all(b == pytest.approx([0.05, 1.0]) for b in followed[4:])
+    opening = run(10.0)                                   # 50 units over five ticks: the gap opens
+    assert all(b[1] < 0.5 for b in opening)

@@ -91,9 +91,16 @@ class MotionPerception(KheperaPerception):
         recede_ticks: sightings in that track before ``receding`` says anything (3).
         recede_step: metres per tick of the obstacle's own motion away along the line of
             sight at which ``receding`` is even (default 0.0015).
+        follow_ticks: ticks of ``back_away`` after which a front reading that has not
+            fallen by ``follow_margin`` over them makes ``behind_seen`` ``[floor, 1]``:
+            the obstacle follows at the robot's reversing speed and backing off gains
+            nothing (default 30; 0 turns the check off).
+        follow_margin: IR units the front reading must fall by over ``follow_ticks``
+            (default 30).
 
     Besides ``motion_seen`` it gives ``ahead_seen`` (a front sensor reads near),
-    ``behind_seen`` (a rear sensor reads near, or a reverse stalled) and ``receding``
+    ``behind_seen`` (a rear sensor reads near, a reverse stalled, or a reverse that does
+    not open the gap) and ``receding``
     (:meth:`receding_likelihood`); ``docs/robot-kit.md`` has the measured accuracy.
     """
 
@@ -104,7 +111,8 @@ class MotionPerception(KheperaPerception):
                  body_radius: float = KHEPERA_RADIUS, turn_limit: float = math.pi,
                  bearing_spread: tuple[float, float] | list[float] = (0.08, 0.25), range_sigma: float = 0.003,
                  turn_spread: float = 3.0, stall_distance: float = 0.001, track_threshold: float = 60.0,
-                 recede_ticks: int = 3, recede_step: float = 0.0015, **params: Any) -> None:
+                 recede_ticks: int = 3, recede_step: float = 0.0015, follow_ticks: int = 30,
+                 follow_margin: float = 30.0, **params: Any) -> None:
         super().__init__(**params)
         self.motion_window = int(in_range("motion_window", motion_window, 1, MAX_WINDOW))
         self.moving_step = float(in_range("moving_step", moving_step, 0, 1, lo_open=True))
@@ -124,6 +132,10 @@ class MotionPerception(KheperaPerception):
         self.recede_ticks = int(in_range("recede_ticks", recede_ticks, 2, MAX_WINDOW))
         self.recede_step = float(in_range("recede_step", recede_step, 0, 1, lo_open=True))
         self._range_track: deque[tuple[float, float, float]] = deque(maxlen=self.recede_ticks)
+        self.follow_ticks = int(in_range("follow_ticks", follow_ticks, 0, MAX_WINDOW))
+        self.follow_margin = float(in_range("follow_margin", follow_margin, 0, 2 * 1023.0))
+        self._front_history: deque[float] = deque(maxlen=self.follow_ticks + 1)
+        self._reversing = 0
         self.evidence_nodes = {**self.evidence_nodes, MOTION_NODE: MOTION_STATES, AHEAD_NODE: ("no", "yes"), BEHIND_NODE: ("no", "yes"),
                                RECEDING_NODE: ("no", "yes")}
         self._track: deque[tuple[int, float, float, float, float, float]] = deque(maxlen=self.motion_window + 1)
@@ -138,6 +150,8 @@ class MotionPerception(KheperaPerception):
         self._last_heading = None
         self._last_pose = None
         self._range_track.clear()
+        self._front_history.clear()
+        self._reversing = 0
         self.last_motion = None
 
     def perceive(self, readings: Mapping[str, np.ndarray], previous_behavior: str | None) -> Percept:
@@ -153,6 +167,14 @@ class MotionPerception(KheperaPerception):
         # held from behind by something its rear sensors miss (a wall met at an angle)
         if previous_behavior == "back_away" and self._last_pose is not None and \
                 math.dist(self._last_pose[:2], odometry[:2]) < self.stall_distance:
+            behind = [self.floor, 1.0]
+        # reversing for ``follow_ticks`` ticks without the front reading falling: it
+        # follows at the robot's own reversing speed, and backing off gains nothing
+        front = float(ir[self.near_sensors].max())
+        self._reversing = self._reversing + 1 if previous_behavior == "back_away" else 0
+        self._front_history.append(front)
+        if self.follow_ticks and self._reversing >= self.follow_ticks and \
+                front >= self._front_history[0] - self.follow_margin:
             behind = [self.floor, 1.0]
         soft[BEHIND_NODE] = behind
         soft[RECEDING_NODE] = self.receding_likelihood(ir, odometry)
@@ -276,7 +298,8 @@ class MotionPerception(KheperaPerception):
 
 
 _OWN = ("motion_window", "moving_step", "obstacle_radius", "body_radius", "turn_limit", "bearing_spread", "range_sigma",
-        "turn_spread", "stall_distance", "track_threshold", "recede_ticks", "recede_step")
+        "turn_spread", "stall_distance", "track_threshold", "recede_ticks", "recede_step", "follow_ticks",
+        "follow_margin")
 
 
 class _OwnParams:
@@ -286,7 +309,8 @@ class _OwnParams:
                  body_radius: float = KHEPERA_RADIUS, turn_limit: float = math.pi,
                  bearing_spread: tuple[float, float] | list[float] = (0.08, 0.25),
                  range_sigma: float = 0.003, turn_spread: float = 3.0, stall_distance: float = 0.001,
-                 track_threshold: float = 60.0, recede_ticks: int = 3, recede_step: float = 0.0015) -> None:
+                 track_threshold: float = 60.0, recede_ticks: int = 3, recede_step: float = 0.0015,
+                 follow_ticks: int = 30, follow_margin: float = 30.0) -> None:
         pass
 
 
