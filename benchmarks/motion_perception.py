@@ -156,6 +156,21 @@ def summarise(scores: dict[str, Counter], classes: tuple[str, str] = ("static", 
     return out
 
 
+def print_table(per_scenario: dict[str, Any], overall: dict[str, Any], classes: tuple[str, str],
+                labels: tuple[str, str], base_reader: str) -> None:
+    """One table: per scenario and in all, each reader's ticks and accuracy per class and
+    its balanced accuracy, with ``base_reader``'s as the baseline of the ratio."""
+    print(f"{'scenario':<22}{'reader':<17}{labels[0] + ' ticks':>13}{labels[0] + ' acc':>11}"
+          f"{labels[1] + ' ticks':>13}{labels[1] + ' acc':>11}{'balanced':>10}{'vs paper':>9}")
+    for name, rows in [*per_scenario.items(), ("ALL", overall)]:
+        base = rows[base_reader]["balanced_accuracy"]
+        for reader, r in rows.items():
+            ratio = r["balanced_accuracy"] / base if base == base and base > 0 else float("nan")
+            print(f"{name:<22}{reader:<17}{r[classes[0] + '_ticks']:>13}{r[classes[0] + '_accuracy']:>11.3f}"
+                  f"{r[classes[1] + '_ticks']:>13}{r[classes[1] + '_accuracy']:>11.3f}"
+                  f"{r['balanced_accuracy']:>10.3f}{ratio:>8.2f}x")
+
+
 def main() -> int:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--episodes", type=int, default=10)
@@ -185,25 +200,9 @@ def main() -> int:
         return 0
     print(f"motion class of the nearest obstacle in IR range vs ground truth; {args.episodes} episodes per "
           f"scenario driven by the {args.driver} arm, seeds = scenario seed + {args.seed} + k")
-    print(f"{'scenario':<22}{'reader':<17}{'static ticks':>13}{'static acc':>11}{'moving ticks':>13}"
-          f"{'moving acc':>11}{'balanced':>10}{'vs paper':>9}")
-    for name, rows in [*report["scenarios"].items(), ("ALL", report["all"])]:
-        base = rows["paper"]["balanced_accuracy"]
-        for reader, r in rows.items():
-            ratio = r["balanced_accuracy"] / base if base == base and base > 0 else float("nan")
-            print(f"{name:<22}{reader:<17}{r['static_ticks']:>13}{r['static_accuracy']:>11.3f}"
-                  f"{r['moving_ticks']:>13}{r['moving_accuracy']:>11.3f}{r['balanced_accuracy']:>10.3f}"
-                  f"{ratio:>8.2f}x")
+    print_table(report["scenarios"], report["all"], ("static", "moving"), ("static", "moving"), "paper")
     print(f"\ndoes the nearest obstacle in range move away on its own (> {AWAY_SPEED} m/s along the line of sight)?")
-    print(f"{'scenario':<22}{'reader':<17}{'away ticks':>13}{'away acc':>11}{'other ticks':>13}"
-          f"{'other acc':>11}{'balanced':>10}{'vs paper':>9}")
-    for name, rows in [*report["away"].items(), ("ALL", report["away_all"])]:
-        base = rows["paper-go_away"]["balanced_accuracy"]
-        for reader, r in rows.items():
-            ratio = r["balanced_accuracy"] / base if base == base and base > 0 else float("nan")
-            print(f"{name:<22}{reader:<17}{r['away_ticks']:>13}{r['away_accuracy']:>11.3f}"
-                  f"{r['not_away_ticks']:>13}{r['not_away_accuracy']:>11.3f}{r['balanced_accuracy']:>10.3f}"
-                  f"{ratio:>8.2f}x")
+    print_table(report["away"], report["away_all"], ("away", "not_away"), ("away", "other"), "paper-go_away")
     return 0
 
 

@@ -150,27 +150,34 @@ def test_motion_model_is_temporal_and_keeps_the_paper_nodes():
         assert np.array_equal(got, node.cpt), node.name
 
 
-def test_motion_perception_beats_the_paper_on_moving_obstacles_against_ground_truth():
-    """On ticks where a moving robot is near enough to be seen (crossing,
-    same_direction_left; 3 episodes each), the filtered motion class must be right at
-    least 15 points more often than the paper model's reading of its direction nodes
-    (measured: 29 % against 2 %; over every scenario 46 % against 4 %,
-    benchmarks/motion_perception.py)."""
+@pytest.fixture(scope="module")
+def ground_truth_scores():
+    """benchmarks/motion_perception.py's scores on crossing and same_direction_left, 3
+    episodes each (the module itself, for its summaries)."""
+    import importlib
     import sys
-    from pathlib import Path
+    from collections import Counter
 
     sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "benchmarks"))
     try:
-        from motion_perception import evaluate, summarise
+        bench = importlib.import_module("motion_perception")
     finally:
         sys.path.pop(0)
-    from collections import Counter
-
     total: dict[str, Counter] = {}
     for name in ("crossing", "same_direction_left"):
-        for k, c in evaluate(name, 3, 0).items():
+        for k, c in bench.evaluate(name, 3, 0).items():
             total.setdefault(k, Counter()).update(c)
-    s = summarise(total)
+    return total, bench
+
+
+def test_motion_perception_beats_the_paper_on_moving_obstacles_against_ground_truth(ground_truth_scores):
+    """On ticks where a moving robot is near enough to be seen (crossing,
+    same_direction_left; 3 episodes each), the filtered motion class must be right at
+    least 15 points more often than the paper model's reading of its direction nodes
+    (over every scenario, 10 episodes each: 39 % against 4 %,
+    benchmarks/motion_perception.py)."""
+    total, bench = ground_truth_scores
+    s = bench.summarise(total)
     assert s["paper"]["moving_ticks"] > 50
     assert s["motion-filtered"]["moving_accuracy"] >= s["paper"]["moving_accuracy"] + 0.15, s
 
@@ -308,24 +315,13 @@ def test_receding_is_the_range_change_net_of_the_robots_own_travel(own_step):
     assert got == pytest.approx([0.05 + 1 - yes, 0.05 + yes], abs=1e-6)
 
 
-def test_receding_reader_beats_the_papers_go_away_against_ground_truth():
+def test_receding_reader_beats_the_papers_go_away_against_ground_truth(ground_truth_scores):
     """On ticks with an obstacle in range (same_direction_left, crossing; 3 episodes
     each), khepera-motion's receding evidence tells an obstacle moving away on its own
     from one that does not better than the paper's distance_of_obstacles (balanced
     accuracy; over every scenario 0.71 against 0.47, benchmarks/motion_perception.py)."""
-    import sys
-    from collections import Counter
-
-    sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "benchmarks"))
-    try:
-        from motion_perception import AWAY_READERS, evaluate, summarise
-    finally:
-        sys.path.pop(0)
-    total: dict[str, Counter] = {}
-    for name in ("same_direction_left", "crossing"):
-        for k, c in evaluate(name, 3, 0).items():
-            total.setdefault(k, Counter()).update(c)
-    s = summarise(total, ("away", "not_away"), AWAY_READERS)
+    total, bench = ground_truth_scores
+    s = bench.summarise(total, ("away", "not_away"), bench.AWAY_READERS)
     assert s["paper-go_away"]["away_ticks"] > 50
     assert s["motion-receding"]["balanced_accuracy"] >= s["paper-go_away"]["balanced_accuracy"] + 0.05, s
 
