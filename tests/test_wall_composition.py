@@ -186,7 +186,7 @@ def _light(bearing_deg):
 def test_light_blocked_holds_exactly_when_an_obstacle_has_been_toward_the_light_long_enough(bearing, ticks,
                                                                                           blocked_ticks, data):
     """Against a plain count: +1 on a tick with a reading above presence within 60° of
-    the light's bearing unless the robot was backing off, -1 otherwise, between 0 and
+    the light's bearing, -1 otherwise, unchanged on a tick after back_away, between 0 and
     2 * blocked_ticks; before any wall is followed light_blocked holds iff such a reading
     is there now and the count has reached blocked_ticks. With nothing toward the light
     it never holds."""
@@ -198,8 +198,8 @@ def test_light_blocked_holds_exactly_when_an_obstacle_has_been_toward_the_light_
         previous = data.draw(st.sampled_from(["go_straight", "turn_left", "back_away"]))
         toward = any(v > 100.0 and np.cos(a - b) >= np.cos(np.radians(60.0)) - 1e-12
                      for v, a in zip(ir, _SENSOR_RAD))
-        counted = toward and previous != "back_away"
-        count = min(count + 1, 2 * blocked_ticks) if counted else max(count - 1, 0)
+        if previous != "back_away":  # a tick of backing off leaves the count as it was
+            count = min(count + 1, 2 * blocked_ticks) if toward else max(count - 1, 0)
         props = p.perceive({"ir": np.asarray(ir), "light": light}, previous).propositions
         assert ("light_blocked" in props) == (toward and count >= blocked_ticks)
         assert ("light_free" in props) != ("light_blocked" in props)

@@ -114,7 +114,7 @@ class KheperaPerception(Perception):
             ``presence_threshold`` (an obstacle between the robot and the light), and has
             on more ticks than not for ``blocked_ticks`` (a leaky count: the robot is held
             there, a local minimum; a robot passing by or a cylinder the turns get round
-            never counts up, and a tick of ``back_away`` counts down). Once a ``wall_follow`` behavior has run (until
+            never counts up, and a tick of ``back_away`` leaves the count as it was). Once a ``wall_follow`` behavior has run (until
             ``follow_light`` or ``go_straight`` runs again): an obstacle toward
             the light, or the brightest light reading not yet ``leave_margin`` above what
             it was where the wall was met (the Bug2 leaving rule, with brightness for
@@ -263,11 +263,11 @@ class KheperaPerception(Perception):
                      for v, a in zip(ir_values, _SENSOR_RAD))
         # a leaky count of the ticks with an obstacle toward the light: a robot passing by
         # or a cylinder the turns get round is gone before it reaches blocked_ticks; a tick
-        # spent backing off (from something that came into sight ahead) counts down: that
-        # is the robot making room for an obstacle, not being held off the light by one
-        held = toward and previous_behavior != "back_away"
-        self._toward_count = (min(self._toward_count + 1, 2 * self.blocked_ticks) if held
-                              else max(self._toward_count - 1, 0))
+        # spent backing off (from something that came into sight ahead) does not count:
+        # that is the robot making room for an obstacle, not being held off the light
+        if previous_behavior != "back_away":
+            self._toward_count = (min(self._toward_count + 1, 2 * self.blocked_ticks) if toward
+                                  else max(self._toward_count - 1, 0))
         bright = max(np.asarray(light, dtype=float).tolist())
         if previous_behavior == "wall_follow":
             if self._met_level is None:
