@@ -43,13 +43,19 @@ SCENARIOS = ("crossing", "head_on", "head_on_slow", "same_direction_left", "same
 CHANGE = {"left_object": (0, 2), "right_object": (0, 2), "front_object": (0, 2), "rear_object": (0, 2)}
 
 
-def truth_class(row: dict[str, Any], sensing_range: float) -> str | None:
+def nearest_in_range(row: dict[str, Any], sensing_range: float) -> dict[str, Any] | None:
+    """The trace row's nearest true body (moving or static) when it is in sensing range."""
     t = row.get("truth") or {}
     bodies = [b for b in (t.get("moving"), t.get("static")) if b is not None]
     if not bodies:
         return None
     near = min(bodies, key=lambda b: b["distance"])
-    if near["distance"] >= sensing_range:
+    return near if near["distance"] < sensing_range else None
+
+
+def truth_class(row: dict[str, Any], sensing_range: float) -> str | None:
+    near = nearest_in_range(row, sensing_range)
+    if near is None:
         return None
     return "moving" if near["kind"] == "moving" else "static"
 
@@ -127,12 +133,8 @@ def away_class(row: dict[str, Any], sensing_range: float, speed: float) -> str |
     """``away`` when the nearest body in sensing range moves away from the robot on its
     own (its true range rate less the robot's own travel along the line of sight), else
     ``not_away``; ``None`` when nothing is in range."""
-    t = row.get("truth") or {}
-    bodies = [b for b in (t.get("moving"), t.get("static")) if b is not None]
-    if not bodies:
-        return None
-    near = min(bodies, key=lambda b: b["distance"])
-    if near["distance"] >= sensing_range:
+    near = nearest_in_range(row, sensing_range)
+    if near is None:
         return None
     own = near["range_rate"] + speed * math.cos(math.radians(near["bearing_deg"]))
     return "away" if own > AWAY_SPEED else "not_away"
