@@ -522,27 +522,12 @@ def _build(st: Structure, ev: Vars, hard: Vars, homed: dict[int, list[int]], lay
             start = 0
         cl.m = np.ascontiguousarray(m)
         cl.rows = (start, start + n_m)
-        r = start + (1 if c == lay["root"] else 0)
-        for v in b_nodes:
-            node_rows.append((v, r, r + st.cards[v]))
-            r += st.cards[v]
-        for k in small:
-            cl.sep_rows.append((pos[k], r, r + st.size(sep[k]), None))
-            r += st.size(sep[k])
-        cl.q_full = tuple(st.cards[v] for v in qv)
-        for k in kids:
-            if k not in small:
-                axes = tuple(j for j, v in enumerate(qv) if v not in sep[k])
-                cl.sep_rows.append((pos[k], 0, 0, axes))
+        r = _node_rows(st, b_nodes, start + (1 if c == lay["root"] else 0), node_rows)
+        _sep_rows(st, cl, qv, kids, small, sep, pos, r)
         out_rows = max(out_rows, start + n_m)
         z_nodes = [v for v in sorted(read_z) if read_z[v] == c]
         if z_nodes:
-            cl.k_axes = (tuple(z_nodes), uv)
-            n_k = sum(st.cards[v] for v in z_nodes)
-            cl.k_rows = (out_rows, out_rows + n_k)
-            for v in z_nodes:
-                node_rows.append((v, out_rows, out_rows + st.cards[v]))
-                out_rows += st.cards[v]
+            out_rows = _downward_rows(st, cl, z_nodes, uv, out_rows, node_rows)
             cl.s_shape = _view_shape(st, sv, uv)
             cl.q_shape = _view_shape(st, qv, uv)
         cliques.append(cl)
@@ -572,26 +557,43 @@ def _build_split(st: Structure, cl: _Clique, consts: list[tuple[np.ndarray, Vars
     r = 1  # row 0: f
     cl.m = np.ascontiguousarray(_indicator(st, lams, [(v,) for v in l_nodes]))
     cl.rows = (r, r + cl.m.shape[0])
-    for v in l_nodes:
-        node_rows.append((v, r, r + st.cards[v]))
-        r += st.cards[v]
+    r = _node_rows(st, l_nodes, r, node_rows)
     cl.m2 = np.ascontiguousarray(_indicator(st, cvars, [(v,) for v in c_nodes] + [sep[k] for k in small]))
     cl.rows2 = (r, r + cl.m2.shape[0])
-    for v in c_nodes:
+    r = _sep_rows(st, cl, cvars, kids, small, sep, pos, _node_rows(st, c_nodes, r, node_rows))
+    z_nodes = [v for v in sorted(read_z) if read_z[v] == cl.home]
+    if z_nodes:
+        r = _downward_rows(st, cl, z_nodes, lams + cvars, r, node_rows)
+    return r
+
+
+def _node_rows(st: Structure, nodes: Sequence[int], r: int, node_rows: list[tuple[int, int, int]]) -> int:
+    """Give each of ``nodes`` its marginal's output rows from row ``r`` on; the next free row."""
+    for v in nodes:
         node_rows.append((v, r, r + st.cards[v]))
         r += st.cards[v]
+    return r
+
+
+def _sep_rows(st: Structure, cl: _Clique, qv: Vars, kids: Sequence[int], small: Sequence[int],
+              sep: dict[int, Vars], pos: dict[int, int], r: int) -> int:
+    """The children's separator messages out of ``cl`` (its table over ``qv``): a small
+    separator gets output rows from row ``r`` on, a large one is summed out of the table
+    (the axes to sum). Returns the next free row."""
     for k in small:
         cl.sep_rows.append((pos[k], r, r + st.size(sep[k]), None))
         r += st.size(sep[k])
-    cl.q_full = tuple(st.cards[v] for v in cvars)
+    cl.q_full = tuple(st.cards[v] for v in qv)
     for k in kids:
         if k not in small:
-            cl.sep_rows.append((pos[k], 0, 0, tuple(j for j, v in enumerate(cvars) if v not in sep[k])))
-    z_nodes = [v for v in sorted(read_z) if read_z[v] == cl.home]
-    if z_nodes:
-        cl.k_axes = (tuple(z_nodes), lams + cvars)
-        cl.k_rows = (r, r + sum(st.cards[v] for v in z_nodes))
-        for v in z_nodes:
-            node_rows.append((v, r, r + st.cards[v]))
-            r += st.cards[v]
+            cl.sep_rows.append((pos[k], 0, 0, tuple(j for j, v in enumerate(qv) if v not in sep[k])))
     return r
+
+
+def _downward_rows(st: Structure, cl: _Clique, z_nodes: Sequence[int], inside: Vars, r: int,
+                   node_rows: list[tuple[int, int, int]]) -> int:
+    """The nodes whose marginals ``cl`` reads downward (over ``inside``), from row ``r``
+    on; the next free row."""
+    cl.k_axes = (tuple(z_nodes), inside)
+    cl.k_rows = (r, r + sum(st.cards[v] for v in z_nodes))
+    return _node_rows(st, z_nodes, r, node_rows)
