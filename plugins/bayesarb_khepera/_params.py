@@ -22,11 +22,7 @@ __all__ = ["build", "in_range"]
 
 def build(cls: Callable[..., T], kind: str, name: str, params: Mapping[str, Any]) -> T:
     """``cls(**params)``; an unknown key gets "did you mean", a bad type or value an InputError."""
-    allowed = [p for p in inspect.signature(cls).parameters if p not in ("self", "args", "kwargs")]
-    try:
-        hints = typing.get_type_hints(cls.__init__)  # type: ignore[misc]
-    except Exception:  # noqa: BLE001 - hints that do not resolve just skip the type check
-        hints = {}
+    allowed, hints = _parameters(cls)
     for key, value in params.items():
         if key not in allowed:
             raise UnknownNameError(f"parameter of {kind} '{name}'", str(key), allowed, key_path=[str(key)])
@@ -39,6 +35,27 @@ def build(cls: Callable[..., T], kind: str, name: str, params: Mapping[str, Any]
         raise InputError(f"{kind} '{name}': {exc.problem}", key_path=exc.key_path or None) from None
     except (TypeError, ValueError) as exc:
         raise InputError(f"{kind} '{name}': {exc}") from None
+
+
+def _parameters(cls: Callable[..., Any]) -> tuple[list[str], dict[str, Any]]:
+    """The keyword parameters ``cls`` takes and their type hints. A class whose
+    ``__init__`` hands ``**params`` on to its base's takes the base's parameters too (the
+    walk goes up the MRO until an ``__init__`` without ``**``)."""
+    names: list[str] = []
+    hints: dict[str, Any] = {}
+    for init in ([k.__init__ for k in cls.__mro__] if isinstance(cls, type) else [cls]):  # type: ignore[misc]
+        if init is object.__init__:
+            break
+        found = inspect.signature(init).parameters
+        names += [p for p, v in found.items()
+                  if p != "self" and v.kind not in (v.VAR_POSITIONAL, v.VAR_KEYWORD) and p not in names]
+        try:
+            hints = {**typing.get_type_hints(init), **hints}
+        except Exception:  # noqa: BLE001 - hints that do not resolve just skip the type check
+            pass
+        if not any(v.kind is v.VAR_KEYWORD for v in found.values()):
+            break
+    return names, hints
 
 
 def _type_problem(hint: Any, value: Any) -> str:

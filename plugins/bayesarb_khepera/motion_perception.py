@@ -157,10 +157,9 @@ class MotionPerception(KheperaPerception):
     def perceive(self, readings: Mapping[str, np.ndarray], previous_behavior: str | None) -> Percept:
         percept = super().perceive(readings, previous_behavior)
         soft = dict(percept.evidence.soft)
-        soft[MOTION_NODE] = self.motion_likelihood(np.asarray(readings["ir"], dtype=float),
-                                                   np.asarray(readings["odometry"], dtype=float))
         ir = np.asarray(readings["ir"], dtype=float)
         odometry = np.asarray(readings["odometry"], dtype=float)
+        soft[MOTION_NODE] = self.motion_likelihood(ir, odometry)
         soft[AHEAD_NODE] = self.near_likelihood(ir, self.near_sensors)
         behind = self.near_likelihood(ir, _REAR)
         # reversing that moved the robot less than ``stall_distance`` over the tick: it is
@@ -297,48 +296,7 @@ class MotionPerception(KheperaPerception):
                 f + p * max(0.0, cos_c) ** 2]
 
 
-_OWN = ("motion_window", "moving_step", "obstacle_radius", "body_radius", "turn_limit", "bearing_spread", "range_sigma",
-        "turn_spread", "stall_distance", "track_threshold", "recede_ticks", "recede_step", "follow_ticks",
-        "follow_margin")
-
-
-class _OwnParams:
-    """The signature ``build`` checks this perception's own parameters against."""
-
-    def __init__(self, motion_window: int = 6, moving_step: float = 0.002, obstacle_radius: float = 0.035,
-                 body_radius: float = KHEPERA_RADIUS, turn_limit: float = math.pi,
-                 bearing_spread: tuple[float, float] | list[float] = (0.08, 0.25),
-                 range_sigma: float = 0.003, turn_spread: float = 3.0, stall_distance: float = 0.001,
-                 track_threshold: float = 60.0, recede_ticks: int = 3, recede_step: float = 0.0015,
-                 follow_ticks: int = 30, follow_margin: float = 30.0) -> None:
-        pass
-
-
 def make_motion_perception(**params: Any) -> MotionPerception:
-    """The registered ``khepera-motion`` factory: checks parameter names and values
-    (the ``khepera`` perception's through its own factory)."""
-    import inspect
-
-    base_keys = set(inspect.signature(KheperaPerception).parameters)
-    own = {k: v for k, v in params.items() if k in _OWN}
-    base = {k: v for k, v in params.items() if k not in _OWN}
-    unknown = [k for k in base if k not in base_keys]
-    if unknown:
-        from bayesarb.errors import UnknownNameError
-
-        raise UnknownNameError("parameter of perception 'khepera-motion'", str(unknown[0]),
-                               sorted(base_keys | set(_OWN)), key_path=[str(unknown[0])])
-    build(KheperaPerception, "perception", "khepera-motion", base)
-    build(_OwnParams, "perception", "khepera-motion", own)
-    return _construct(own, base)
-
-
-def _construct(own: dict[str, Any], base: dict[str, Any]) -> MotionPerception:
-    from bayesarb.errors import InputError
-
-    try:
-        return MotionPerception(**own, **base)
-    except InputError as exc:
-        raise InputError(f"perception 'khepera-motion': {exc.problem}", key_path=exc.key_path or None) from None
-    except (TypeError, ValueError) as exc:
-        raise InputError(f"perception 'khepera-motion': {exc}") from None
+    """The registered ``khepera-motion`` factory: checks parameter names and values,
+    its own and the ``khepera`` perception's it hands on."""
+    return build(MotionPerception, "perception", "khepera-motion", params)
