@@ -11,8 +11,6 @@ from pathlib import Path
 import yaml
 
 MOTION = ["none", "static", "crossing", "oncoming", "same_way"]
-POSITION = ["left", "front_left", "front", "front_right", "right", "rear", "none"]
-YIELD = ["no", "back_away", "go", "hold"]
 
 #: P(obstacle_t | obstacle_t-1): an obstacle keeps its motion class; one that appears
 #: comes from none; a class is left mostly to none (the obstacle goes out of range)
@@ -109,7 +107,7 @@ def build() -> dict:
             {"name": "ahead_seen", "states": ["no", "yes"], "parents": ["encounter"], "cpt": ahead_model(),
              "description": "a front sensor reads near (soft evidence)"},
             {"name": "behind_seen", "states": ["no", "yes"], "cpt": [0.9, 0.1],
-             "description": "a rear sensor reads near (soft evidence)"},
+             "description": "a rear sensor reads near, or reversing gains nothing (soft evidence)"},
             {"name": "receding", "states": ["no", "yes"], "cpt": [0.7, 0.3],
              "description": "what the front sensors see moves away on its own (soft evidence)"},
             {"name": "yield_to", "states": ["no", "back_away"], "parents": ["encounter", "behind_seen", "receding"],

@@ -51,7 +51,7 @@ nodes:
 - name: behind_seen
   states: ['no', 'yes']
   cpt: [0.9, 0.1]
-  description: a rear sensor reads near (soft evidence)
+  description: a rear sensor reads near, or reversing gains nothing (soft evidence)
 - name: receding
   states: ['no', 'yes']
   cpt: [0.7, 0.3]
