@@ -136,7 +136,7 @@ def test_back_away_and_wait_commands():
 
 def test_motion_model_is_temporal_and_keeps_the_paper_nodes():
     motion, paper = load_bayesnet("bayesarb:motion_bayes"), load_bayesnet("bayesarb:paper_bayes")
-    assert motion.temporal is not None and motion.temporal.carried == ("obstacle", "encounter")
+    assert motion.temporal is not None and motion.temporal.carried == ("obstacle", "encounter", "moving_away")
     prev = motion.node("previous_behavior").states
     assert prev[: len(paper.node("previous_behavior").states)] == paper.node("previous_behavior").states
     assert "back_away" in prev
@@ -202,30 +202,39 @@ def test_scenario_families_build_every_arm_and_draw_new_layouts(path):
 # -- the encounter timer: back away from what has just come into sight ahead -----------------
 
 def _forward_encounter(model, ahead_rows, behind_rows, receding_rows):
-    """The encounter node's filtered marginal and P(yield_to = back_away), by a plain HMM
-    forward recursion on the model file's own CPTs (independent of the engine)."""
+    """The encounter and moving_away nodes' filtered marginals and P(yield_to =
+    back_away), by plain HMM forward recursions on the model file's own CPTs
+    (independent of the engine). The two carried chains share no parent, so given the
+    evidence they stay independent, and yield_to (unobserved) joins them only as a
+    child."""
     import yaml
 
     from bayesarb.resources import resolve_model_path
 
     raw = yaml.safe_load(Path(resolve_model_path("bayesarb:motion_bayes")).read_text())
-    spec = next(n for n in raw["nodes"] if n["name"] == "encounter")
-    assert spec["parents"] == ["encounter@prev"]
-    trans = np.asarray(spec["cpt"], dtype=float)  # [prev, now]
+
+    def transition(name):
+        spec = next(n for n in raw["nodes"] if n["name"] == name)
+        assert spec["parents"] == [f"{name}@prev"]
+        return np.asarray(spec["cpt"], dtype=float)  # [prev, now]
+
+    trans, away_trans = transition("encounter"), transition("moving_away")
     obs = model.node("ahead_seen").cpt            # [encounter, seen]
     behind_prior = model.node("behind_seen").cpt  # [seen]
-    receding_prior = model.node("receding").cpt   # [moving away]
+    receding_cpt = model.node("receding").cpt     # [moving_away, receding]
     yield_cpt = model.node("yield_to").cpt        # [encounter, behind, receding, yield]
     belief = np.asarray(model.temporal.initial["encounter"], dtype=float)
+    away = np.asarray(model.temporal.initial["moving_away"], dtype=float)
     out = []
     for ahead, behind, receding in zip(ahead_rows, behind_rows, receding_rows):
         belief = (belief @ trans) * (obs @ np.asarray(ahead))
         belief = belief / belief.sum()
         pb = behind_prior * np.asarray(behind)
         pb = pb / pb.sum()
-        pr = receding_prior * np.asarray(receding)
-        pr = pr / pr.sum()
-        out.append((belief, float(np.einsum("e,b,r,ebr->", belief, pb, pr, yield_cpt[..., 1]))))
+        joint = (away @ away_trans)[:, None] * receding_cpt * np.asarray(receding)[None, :]  # [away, receding]
+        joint = joint / joint.sum()
+        away, pr = joint.sum(axis=1), joint.sum(axis=0)
+        out.append((belief, away, float(np.einsum("e,b,r,ebr->", belief, pb, pr, yield_cpt[..., 1]))))
     return out
 
 
@@ -238,15 +247,18 @@ def test_encounter_filter_matches_a_hand_written_forward_recursion_and_backs_off
     engine.reset()
     no, yes, unknown = [0.99, 0.01], [0.01, 0.99], [1.0, 1.0]
     # clear road, then an obstacle comes into sight ahead, is lost, and is seen again;
-    # then a long clear spell and an obstacle that stays in sight
+    # then a long clear spell and an obstacle that stays in sight. What is in sight is
+    # seen not to move away (the perception says so once it has tracked it), what is
+    # not in sight says nothing about it
     ahead = [no] * 5 + [yes] * 3 + [no] * 3 + [yes] * 3 + [no] * 120 + [yes] * 40
     behind = [no] * len(ahead)
-    receding = [unknown] * len(ahead)
+    receding = [[1.0, 0.05] if a is yes else unknown for a in ahead]
     expected = _forward_encounter(model, ahead, behind, receding)
     maps = []
-    for a, b, r, (belief, p_back) in zip(ahead, behind, receding, expected):
+    for a, b, r, (belief, away, p_back) in zip(ahead, behind, receding, expected):
         post = engine.posteriors(Evidence(soft={"ahead_seen": a, "behind_seen": b, "receding": r}))
         assert post["encounter"] == pytest.approx(belief, abs=1e-9)
+        assert post["moving_away"] == pytest.approx(away, abs=1e-9)
         assert post["yield_to"][1] == pytest.approx(p_back, abs=1e-9)
         maps.append(model.node("yield_to").states[int(np.argmax(post["yield_to"]))])
     assert maps[:5] == ["no"] * 5                    # nothing ahead: no backing off
@@ -348,3 +360,31 @@ def test_a_reverse_that_does_not_open_the_gap_reads_as_held_from_behind():
     assert all(b == pytest.approx([0.05, 1.0]) for b in followed[4:])
     opening = run(10.0)                                   # 50 units over five ticks: the gap opens
     assert all(b[1] < 0.5 for b in opening)
+
+
+def test_the_paper_turns_act_only_while_nothing_ahead_is_believed_to_move_away():
+    """The motion model gates the paper's three turn effects on moving_away = no as
+    well as distance_of_obstacles = approach: an obstacle seen moving away the robot's
+    way for a few ticks closes the gate, and with nothing more seen it opens again (the
+    carried node settles below one half)."""
+    from bayesarb.bayesnet import Evidence
+    from bayesarb.bias import compute_bias
+    from bayesarb_exact.engine import ExactEngine
+
+    model = load_bayesnet("bayesarb:motion_bayes")
+    engine = ExactEngine(model)
+    engine.reset()
+    away, unknown = [0.05, 1.0], [1.0, 1.0]
+    rows = [unknown] * 3 + [away] * 4 + [unknown] * 30
+    gates = []
+    for r in rows:
+        post = engine.posteriors(Evidence(soft={"ahead_seen": [0.01, 0.99], "receding": r}))
+        _, report = compute_bias(model, post, 1.0)
+        turns = [e for e in report if e["node"] in ("left_turn", "right_turn", "go_ahead")]
+        assert len(turns) == 3
+        expected = (int(np.argmax(post["distance_of_obstacles"])) == 0 and post["moving_away"][0] > post["moving_away"][1])
+        assert all(e["gate"] == expected for e in turns)
+        gates.append(expected)
+    assert gates[:3] == [True] * 3        # nothing known to move away: the paper's turns act
+    assert gates[4:7] == [False] * 3      # it keeps moving away: they do not
+    assert gates[-20:] == [True] * 20     # no more news: they act again

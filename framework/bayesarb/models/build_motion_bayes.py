@@ -82,6 +82,19 @@ def ahead_model() -> list[list[float]]:
             [1.0 - OUT_OF_SIGHT, OUT_OF_SIGHT]]
 
 
+#: P(moving_away_t | moving_away_t-1): an obstacle ahead seen moving away on its own
+#: (``receding``, which catches it on about half its ticks) is believed to keep doing so
+#: for a few ticks; with nothing seen the node settles at AWAY_START / (AWAY_START +
+#: AWAY_END) = 0.4 yes, so "no" stays the most probable state. The paper's turns act only
+#: while it is "no": an obstacle that moves ahead of the robot the way it goes is not
+#: one to turn off the way to the light for. Chosen on the tuning seeds from a plateau
+#: (0.15/0.25 to 0.3/0.45 alike; docs/models.md).
+AWAY_START = 0.2
+AWAY_END = 0.3
+#: P(receding | moving_away): the perception's reading, taken nearly at its word (rows sum to 1)
+RECEDING_HIT, RECEDING_MISS = 0.95, 0.05
+
+
 def yield_cpt() -> list[list[list[list[float]]]]:
     """back_away when the sighting ahead is fresh, nothing is near behind and it is not
     seen moving away."""
@@ -95,8 +108,8 @@ def build() -> dict:
         "name": "khepera-motion",
         "description": "the paper's network plus a filtered motion class of the nearest obstacle and what to do about it",
         "add_states": {"previous_behavior": {"back_away": "none"}},
-        "temporal": {"carried": ["obstacle", "encounter"],
-                     "initial": {"obstacle": [0.96, 0.01, 0.01, 0.01, 0.01], "encounter": [0.97, 0.01, 0.01, 0.01]}},
+        "temporal": {"carried": ["obstacle", "encounter", "moving_away"],
+                     "initial": {"obstacle": [0.96, 0.01, 0.01, 0.01, 0.01], "encounter": [0.97, 0.01, 0.01, 0.01], "moving_away": [0.9, 0.1]}},
         "nodes": [
             {"name": "obstacle", "states": MOTION, "parents": ["obstacle@prev"], "cpt": transition(),
              "description": "how the nearest obstacle moves in the world (carried from tick to tick)"},
@@ -108,12 +121,17 @@ def build() -> dict:
              "description": "a front sensor reads near (soft evidence)"},
             {"name": "behind_seen", "states": ["no", "yes"], "cpt": [0.9, 0.1],
              "description": "a rear sensor reads near, or reversing gains nothing (soft evidence)"},
-            {"name": "receding", "states": ["no", "yes"], "cpt": [0.7, 0.3],
+            {"name": "moving_away", "states": ["no", "yes"], "parents": ["moving_away@prev"],
+             "cpt": [[1.0 - AWAY_START, AWAY_START], [AWAY_END, 1.0 - AWAY_END]],
+             "description": "the obstacle ahead moves away on its own (carried from tick to tick)"},
+            {"name": "receding", "states": ["no", "yes"], "parents": ["moving_away"], "cpt": [[RECEDING_HIT, RECEDING_MISS], [RECEDING_MISS, RECEDING_HIT]],
              "description": "what the front sensors see moves away on its own (soft evidence)"},
             {"name": "yield_to", "states": ["no", "back_away"], "parents": ["encounter", "behind_seen", "receding"],
              "cpt": yield_cpt(), "description": "make room: back off from what has just come into sight ahead"},
         ],
         "effects": [
+            *({"node": node, "gate": {"distance_of_obstacles": "approach", "moving_away": "no"}, "behaviors": {state: state}}
+              for node, state in (("left_turn", "turn_left"), ("right_turn", "turn_right"), ("go_ahead", "go_straight"))),
             {"node": "yield_to", "gate": {}, "behaviors": {"back_away": "back_away"}, "weight": 2},
             {"node": "yield_to", "gate": {}, "behaviors": {"no": "back_away"}, "weight": -2},
         ],

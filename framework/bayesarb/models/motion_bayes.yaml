@@ -5,10 +5,11 @@ description: the paper's network plus a filtered motion class of the nearest obs
 add_states:
   previous_behavior: {back_away: none}
 temporal:
-  carried: [obstacle, encounter]
+  carried: [obstacle, encounter, moving_away]
   initial:
     obstacle: [0.96, 0.01, 0.01, 0.01, 0.01]
     encounter: [0.97, 0.01, 0.01, 0.01]
+    moving_away: [0.9, 0.1]
 nodes:
 - name: obstacle
   states: &id001 [none, static, crossing, oncoming, same_way]
@@ -52,9 +53,19 @@ nodes:
   states: ['no', 'yes']
   cpt: [0.9, 0.1]
   description: a rear sensor reads near, or reversing gains nothing (soft evidence)
+- name: moving_away
+  states: ['no', 'yes']
+  parents: [moving_away@prev]
+  cpt:
+  - [0.8, 0.2]
+  - [0.3, 0.7]
+  description: the obstacle ahead moves away on its own (carried from tick to tick)
 - name: receding
   states: ['no', 'yes']
-  cpt: [0.7, 0.3]
+  parents: [moving_away]
+  cpt:
+  - [0.95, 0.05]
+  - [0.05, 0.95]
   description: what the front sensors see moves away on its own (soft evidence)
 - name: yield_to
   states: ['no', back_away]
@@ -78,6 +89,15 @@ nodes:
       - [0.98, 0.02]
   description: 'make room: back off from what has just come into sight ahead'
 effects:
+- node: left_turn
+  gate: {distance_of_obstacles: approach, moving_away: 'no'}
+  behaviors: {turn_left: turn_left}
+- node: right_turn
+  gate: {distance_of_obstacles: approach, moving_away: 'no'}
+  behaviors: {turn_right: turn_right}
+- node: go_ahead
+  gate: {distance_of_obstacles: approach, moving_away: 'no'}
+  behaviors: {go_straight: go_straight}
 - node: yield_to
   gate: {}
   behaviors: {back_away: back_away}
