@@ -488,3 +488,113 @@ def test_batch_plan_with_tables_per_hard_tuple_when_indicators_are_too_large():
             truth, _ = brute_force(model, hard, {"cloudy": batch.soft["cloudy"][i]})
             for name in model.node_names:
                 np.testing.assert_allclose(got[name][i], truth[name], atol=TOL, rtol=0, err_msg=f"row {i} {name}")
+
+
+def _check_marginals(engine: ExactEngine, model: BayesianNetwork, hard: dict, soft: dict, nodes: tuple) -> None:
+    """``marginals(ev, nodes)``: those nodes only, equal to brute force, the first query
+    of a tuple of hard states (junction tree) and the next (the narrowed plan) alike."""
+    truth, z = brute_force(model, hard, soft)
+    ev = Evidence(hard=hard, soft=soft)
+    if z == 0.0:
+        with pytest.raises(ImpossibleEvidenceError, match="probability zero"):
+            engine.marginals(ev, nodes)
+        return
+    for _ in range(2):
+        got = engine.marginals(ev, nodes)
+        assert list(got) == [n for n in model.node_names if n in nodes]
+        for name in nodes:
+            np.testing.assert_allclose(got[name], truth[name], atol=TOL, rtol=0, err_msg=name)
+    if soft and z > 1e-200:
+        assert engine.metadata["path"] == COMPILED
+
+
+@settings(max_examples=60)
+@given(networks, st.integers(0, 2**31), st.floats(0, 0.5), st.floats(0.05, 0.8), st.sampled_from([0.0, 0.3]))
+def test_marginals_of_some_nodes_match_brute_force(net, ev_seed, p_hard, p_soft, soft_zeros):
+    """A plan narrowed to a few nodes (the control loop's β reads four) computes what they
+    need and gives the same marginals as enumerating the joint table."""
+    _, model = net
+    engine = ExactEngine(model, **FORCED)
+    rng = np.random.default_rng(ev_seed)
+    for _ in range(3):
+        hard, soft = random_evidence(model, rng, p_hard, min(p_soft, 1 - p_hard), soft_zeros)
+        k = int(rng.integers(1, len(model) + 1))
+        nodes = tuple(str(n) for n in rng.choice(model.node_names, k, replace=False))
+        _check_marginals(engine, model, hard, soft, nodes)
+
+
+@settings(max_examples=40)
+@given(networks, st.integers(0, 2**31), st.sampled_from([0.0, 0.3]))
+def test_marginals_on_the_factored_path_match_brute_force(net, ev_seed, soft_zeros):
+    """Evidence on roots: the narrowed factored plan reads downward only the barren nodes
+    asked for and those they hang from."""
+    _, model = net
+    engine = ExactEngine(model)
+    rng = np.random.default_rng(ev_seed)
+    hard_nodes, soft_nodes = _root_evidence(model, rng)
+    for _ in range(3):
+        hard = {k: model.node(k).states[int(rng.integers(model.node(k).cardinality))] for k in hard_nodes}
+        soft = {}
+        for k in soft_nodes:
+            v = rng.random(model.node(k).cardinality) + 0.01
+            v[rng.random(v.size) < soft_zeros] = 0.0
+            if not v.any():
+                v[0] = 1.0
+            soft[k] = v.tolist()
+        parents = {p for n in model.nodes for p in n.parents}
+        pick = [n for n in model.node_names if n not in parents]  # leaves: the barren nodes' end
+        nodes = tuple(str(n) for n in rng.choice(pick, int(rng.integers(1, len(pick) + 1)), replace=False))
+        _check_marginals(engine, model, hard, soft, nodes)
+
+
+def test_the_controller_pattern_narrowed_to_what_beta_reads():
+    """The paper network's control-loop pattern, asked for β's four nodes: the same
+    values as every posterior, bit for bit, from a plan with smaller tables (the core
+    circuit leaves distance0..7 out)."""
+    from bayesarb.bias import bias_nodes
+
+    model = load_bayesnet(ROOT / "framework" / "bayesarb" / "models" / "paper_bayes.yaml")
+    engine = ExactEngine(model)
+    reads = bias_nodes(model)
+    assert reads == ("distance_of_obstacles", "left_turn", "right_turn", "go_ahead")
+    rng = np.random.default_rng(3)
+    soft_nodes = [f"distance{i}" for i in range(8)] + ["distance_of_obstacles", "left_object", "right_object",
+                                                        "front_object", "rear_object"]
+    states = model.node("previous_behavior").states
+    for t in range(20):
+        ev = Evidence(hard={"previous_behavior": states[t % len(states)]},
+                      soft={n: rng.uniform(0.05, 1, model.node(n).cardinality).tolist() for n in soft_nodes})
+        got, full = engine.marginals(ev, reads), engine.posteriors(ev)
+        assert engine.metadata["path"] == COMPILED
+        assert list(got) == list(reads)
+        for name in reads:
+            assert np.array_equal(got[name], full[name]), name
+    plan = engine.plan_for(ev)
+    narrowed = plan._reads(reads)[0]
+    assert narrowed.info["table_entries"] < plan.circuit.info["table_entries"]
+    assert engine.cached_plans == 1
+
+
+def test_marginals_name_an_unknown_node_and_default_to_narrowed_posteriors():
+    from bayesarb.errors import UnknownNameError
+    from bayesarb.interfaces import InferenceEngine
+
+    model = load_bayesnet(ROOT / "scenarios" / "examples" / "sprinkler.yaml")
+    engine = ExactEngine(model)
+    ev = Evidence(soft={"cloudy": [0.9, 0.3]})
+    with pytest.raises(UnknownNameError, match="wet_gras"):
+        engine.marginals(ev, ("wet_gras",))
+
+    class Plain(InferenceEngine):  # an engine with posteriors() only
+        name = "plain"
+
+        def posteriors(self, evidence=None):
+            return engine.posteriors(evidence)
+
+    plain = Plain(model)
+    got = plain.marginals(ev, ["rain", "cloudy"])
+    assert list(got) == ["rain", "cloudy"]
+    for name in got:
+        assert np.array_equal(got[name], engine.posteriors(ev)[name])
+    with pytest.raises(UnknownNameError, match="wet_gras"):
+        plain.marginals(ev, ["wet_gras"])

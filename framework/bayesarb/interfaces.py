@@ -267,6 +267,19 @@ class InferenceEngine(ABC):
         """
         raise NotImplementedError
 
+    def marginals(self, evidence: "Evidence | None", nodes: Sequence[str]) -> dict[str, np.ndarray]:
+        """The posterior marginals of ``nodes`` only (``node -> 1-d array``), the same
+        values :meth:`posteriors` gives for them: for a caller that reads a few nodes
+        each query (the control loop's β). The default narrows :meth:`posteriors`; an
+        engine that can skip handing out the rest overrides it."""
+        post = self.posteriors(evidence)
+        for name in nodes:
+            if name not in post:
+                from .errors import UnknownNameError
+
+                raise UnknownNameError("node", str(name), post)
+        return {name: post[name] for name in nodes}
+
     def posteriors_batch(self, batch: "EvidenceBatch") -> dict[str, np.ndarray]:
         """Posteriors for many evidence rows: ``node -> (n_rows, n_states)``.
 

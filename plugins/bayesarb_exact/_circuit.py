@@ -36,7 +36,7 @@ queries and batches alike.
 from __future__ import annotations
 
 import dataclasses
-from collections.abc import Sequence
+from collections.abc import Collection, Sequence
 from typing import Any
 
 import numpy as np
@@ -359,7 +359,7 @@ def _kron_rows(slices: Sequence[tuple[int, int]]) -> np.ndarray:
 
 
 def compile_circuit(trees: Sequence[Structure], evidence_vars: Sequence[int], limit: int,
-                    hard: Sequence[int] = (), batch: int = 1) -> Circuit:
+                    hard: Sequence[int] = (), batch: int = 1, reads: Collection[int] | None = None) -> Circuit:
     """The circuit for evidence on ``evidence_vars`` (their λ stacked in that order), on
     whichever of the junction trees ``trees`` (and root) makes it cheapest for
     evaluations of ``batch`` rows at a time: an array operation counts as
@@ -367,7 +367,8 @@ def compile_circuit(trees: Sequence[Structure], evidence_vars: Sequence[int], li
     evaluation, its arithmetic once per row, so a batch circuit has more, smaller
     operations than a single query's). The posteriors of the ``hard`` nodes are not
     computed (they are their one-hot λ); a node of ``evidence_vars`` not in ``hard``
-    enters through its λ, one-hot or not.
+    enters through its λ, one-hot or not. With ``reads`` only those nodes' posteriors
+    are (P(evidence) always is): the circuit has no rows for the others.
 
     Raises :class:`TooLarge` when its constant tables would hold more than ``limit``
     entries in all (or a compile-time contraction is too wide for numpy).
@@ -389,7 +390,7 @@ def compile_circuit(trees: Sequence[Structure], evidence_vars: Sequence[int], li
             raise TooLarge("no soft evidence")
         candidates = sorted(range(n_cl), key=lambda c: (c not in homed, st.size(st.cliques[c]), c))[:_ROOTS]
         for root in candidates:
-            lay = _layout(cst, homed, root, hard_set)
+            lay = _layout(cst, homed, root, hard_set, reads)
             if lay["cost"] > limit:
                 continue
             score = OP_ENTRIES * lay["ops"] + batch * lay["cost"]
@@ -403,7 +404,8 @@ def compile_circuit(trees: Sequence[Structure], evidence_vars: Sequence[int], li
     return circ
 
 
-def _layout(st: Structure, homed: dict[int, list[int]], root: int, hard: set[int]) -> dict[str, Any]:
+def _layout(st: Structure, homed: dict[int, list[int]], root: int, hard: set[int],
+            reads: Collection[int] | None = None) -> dict[str, Any]:
     """Rooted tree, dynamic cliques and where each node is read, with the cost."""
     parent = {root: -1}
     order = [root]
@@ -435,7 +437,7 @@ def _layout(st: Structure, homed: dict[int, list[int]], root: int, hard: set[int
     read_b: dict[int, int] = {}
     read_z: dict[int, int] = {}
     for v in range(len(st.cards)):
-        if v in hard:
+        if v in hard or (reads is not None and v not in reads):
             continue
         inq = [c for c in dyn if v in q[c]]
         if inq:

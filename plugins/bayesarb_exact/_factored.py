@@ -27,7 +27,7 @@ Arrays are batch-last like the circuit's: ``(rows,)`` for one query, ``(rows, n)
 
 from __future__ import annotations
 
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Collection, Sequence
 from typing import Any
 
 import numpy as np
@@ -277,11 +277,15 @@ class Factored:
 
 
 def compile_factored(model: BayesianNetwork, trees: Callable[[BayesianNetwork], list[Structure]],
-                     hard: Sequence[int], soft: Sequence[int], limit: int, batch: int = 1) -> Factored:
+                     hard: Sequence[int], soft: Sequence[int], limit: int, batch: int = 1,
+                     reads: Collection[int] | None = None) -> Factored:
     """The factored plan for hard evidence on ``hard`` and soft evidence on ``soft``
     (node ids; the λ buffer stacks them in that order), for evaluations of ``rows`` rows
     at a time (see :func:`compile_circuit`). ``trees(sub)`` gives the junction trees a
-    core sub-network's circuit may be compiled on.
+    core sub-network's circuit may be compiled on. With ``reads`` the plan gives the
+    posteriors of those nodes (and of the closed-form roots, one operation for all):
+    the core circuit reads only the ones it holds and those that a downward read
+    needs, and only the barren nodes that ``reads`` needs are read downward.
 
     Raises :class:`NotFactored` when the pattern does not split as described in the
     module docstring, :class:`TooLarge` when the core's circuit exceeds ``limit``.
@@ -342,6 +346,12 @@ def compile_factored(model: BayesianNetwork, trees: Callable[[BayesianNetwork], 
             seen |= src[p]
         src[v] = frozenset(seen | {("b", v)})
 
+    # the nodes whose posteriors the plan computes: those asked for, and the parents of
+    # every barren node among them, in turn
+    needed = set(range(len(nodes))) if reads is None else set(reads)
+    for v in reversed(barren):
+        if v in needed:
+            needed.update(parents[v])
     fac = Factored()
     lam_at: dict[int, int] = {}
     row = 0
@@ -375,7 +385,8 @@ def compile_factored(model: BayesianNetwork, trees: Callable[[BayesianNetwork], 
         sub_index = {v: i for i, v in enumerate(core)}
         sub = BayesianNetwork([nodes[v] for v in core], name=f"{model.name} (core)", source=model.source)
         sub_soft = [v for v in soft if v in sub_index]
-        circ = compile_circuit(trees(sub), [sub_index[v] for v in sub_soft], limit, batch=batch)
+        circ = compile_circuit(trees(sub), [sub_index[v] for v in sub_soft], limit, batch=batch,
+                               reads=None if reads is None else [sub_index[v] for v in core if v in needed])
         fac.core = circ
         fac.core_tables = circ.bind(())
         fac.core_lam = _rows_or_slice(
@@ -383,7 +394,8 @@ def compile_factored(model: BayesianNetwork, trees: Callable[[BayesianNetwork], 
         first = at
         crow = {v: (a, b) for v, a, b in circ.node_rows}
         src_rows: list[int] = []
-        for v in sorted(core, key=lambda v: crow[sub_index[v]]):  # in the core's order: often one slice
+        read = [v for v in core if sub_index[v] in crow]
+        for v in sorted(read, key=lambda v: crow[sub_index[v]]):  # in the core's order: often one slice
             place(v)
             a, b = crow[sub_index[v]]
             src_rows.extend(range(a, b))
@@ -407,6 +419,8 @@ def compile_factored(model: BayesianNetwork, trees: Callable[[BayesianNetwork], 
     # tables
     const: dict[int, np.ndarray] = {}
     for v in barren:
+        if v not in needed:
+            continue
         ps = parents[v]
         if all(p in const for p in ps):
             t = np.asarray(nodes[v].cpt, dtype=float)
@@ -426,7 +440,7 @@ def compile_factored(model: BayesianNetwork, trees: Callable[[BayesianNetwork], 
     groups: dict[tuple[tuple[int, ...], tuple[int, ...]], list[tuple[int, np.ndarray]]] = {}
     for v in barren:
         ps = parents[v]
-        if v in const:
+        if v in const or v not in needed:
             continue
         hp = tuple(p for p in ps if p in hard_set)
         sp = tuple(p for p in ps if p not in hard_set and p not in const)

@@ -25,7 +25,7 @@ evidence is impossible.
 
 from __future__ import annotations
 
-from collections.abc import Mapping, Sequence
+from collections.abc import Collection, Mapping, Sequence
 from itertools import chain
 from typing import Any
 
@@ -124,21 +124,9 @@ class Plan:
         self.program = compile_program(st, self.hard_vars + self.soft_vars)
         #: the compiled circuit of this pattern, or ``None`` (then the junction tree
         #: answers every query); ``why_not`` says why there is none
-        self.circuit: Circuit | Factored | None = None
-        self.why_not = "disabled (compiled=False)"
-        if engine.compiled:
-            try:  # independent parts in closed form, the rest in one core circuit
-                self.circuit = compile_factored(model, engine.circuit_structures, self.hard_vars,
-                                                self.soft_vars, engine.circuit_limit)
-                self.why_not = ""
-            except (NotFactored, TooLarge):
-                try:
-                    self.circuit = compile_circuit(engine.circuit_structures(), self.hard_vars + self.soft_vars,
-                                                   engine.circuit_limit, self.hard_vars)
-                    self.why_not = ""
-                except TooLarge as exc:
-                    self.why_not = str(exc)
-        self._factored = isinstance(self.circuit, Factored)
+        self._engine = engine
+        self.circuit: Circuit | Factored | None
+        self.circuit, self.why_not = self._compile_single()
         #: which path answered the last query
         self.last_path = COMPILED if self.circuit is not None else JUNCTION_TREE
         self.compiled = []
@@ -201,10 +189,11 @@ class Plan:
              slice(soft_at[0][0], at) if self._uniform
              else np.array([j for i in pos for j in range(*soft_at[i])], dtype=np.intp))
             for k, pos in groups.items())
-        if self.circuit is not None:
-            self._circuit_rows = self._rows_of(self.circuit)
+        self._circuit_rows = self._rows_of(self.circuit) if self.circuit is not None else []
+        # per tuple of node names asked for: the plan that reads only those (see _reads)
+        self._subsets: dict[tuple[str, ...], tuple[Circuit | Factored | None, list[tuple[str, bool, int, int]],
+                                                   list[tuple[str, int, int]]]] = {}
         # the batch plan, built at the first batch (False: there is none)
-        self._engine = engine
         self._batch: Circuit | Factored | bool | None = None
         self._batch_rows: list[tuple[str, bool, int, int]] = []
 
@@ -220,40 +209,80 @@ class Plan:
             "circuit": dict(self.circuit.info) if self.circuit is not None else {"refused": self.why_not},
         }
 
-    def _evaluate(self, lam: np.ndarray, tables: list[Any]) -> np.ndarray | None:
+    def _compile_single(self, reads: Sequence[int] | None = None) -> tuple[Circuit | Factored | None, str]:
+        """The compiled plan of single queries (of the nodes ``reads`` only, if given),
+        or ``None`` and why there is none (then the junction tree answers)."""
+        engine = self._engine
+        if not engine.compiled:
+            return None, "disabled (compiled=False)"
+        try:  # independent parts in closed form, the rest in one core circuit
+            return compile_factored(self.model, engine.circuit_structures, self.hard_vars, self.soft_vars,
+                                    engine.circuit_limit, reads=reads), ""
+        except (NotFactored, TooLarge):
+            try:
+                return compile_circuit(engine.circuit_structures(), self.hard_vars + self.soft_vars,
+                                       engine.circuit_limit, self.hard_vars, reads=reads), ""
+            except TooLarge as exc:
+                return None, str(exc)
+
+    def _evaluate(self, circuit: Circuit, lam: np.ndarray, tables: list[Any]) -> np.ndarray | None:
         """The compiled circuit's posteriors stacked ``(rows, ...)`` for the λ vector
         ``lam`` (``(L,)``, or ``(L, n)`` for n rows) and the tables of their hard states;
         ``None`` when some row's P(evidence) is below :data:`TINY` (zero or
         underflowing: the junction tree, with its rescaled mode, answers those)."""
-        assert isinstance(self.circuit, Circuit)
-        u, f = self.circuit.run(lam, tables)
+        u, f = circuit.run(lam, tables)
         if not f.min() > TINY:
             return None
         u /= f
         return u
 
     # -- single query --------------------------------------------------------------
-    def single(self, hard: Mapping[str, Any], soft: Mapping[str, Any]) -> dict[str, np.ndarray]:
+    def single(self, hard: Mapping[str, Any], soft: Mapping[str, Any],
+               nodes: tuple[str, ...] | None = None) -> dict[str, np.ndarray]:
+        """Every node's posterior, or only those of ``nodes`` (from a plan that computes
+        no more than they need, :meth:`_reads`)."""
         lam, states = self._single_buffer(hard, soft)
-        if self._factored:
-            q, f = self.circuit.evaluate(lam, states)  # type: ignore[union-attr]
+        if nodes is None:
+            circuit, rows, tree_rows = self.circuit, self._circuit_rows, self.node_rows
+        else:
+            circuit, rows, tree_rows = self._reads(nodes)
+        if circuit.__class__ is Factored:
+            q, f = circuit.evaluate(lam, states)  # type: ignore[union-attr]
             if f > TINY:
                 self.last_path = COMPILED
-                return {name: (q if mine else lam)[a:b] for name, mine, a, b in self._circuit_rows}
+                return {name: (q if mine else lam)[a:b] for name, mine, a, b in rows}
             tables = None
         else:
-            tables = self.circuit.ready(states) if isinstance(self.circuit, Circuit) else None
+            tables = circuit.ready(states) if circuit is not None else None  # type: ignore[union-attr]
         if tables is not None:
-            q = self._evaluate(lam, tables)
+            q = self._evaluate(circuit, lam, tables)  # type: ignore[arg-type]
             if q is not None:
                 self.last_path = COMPILED
-                return {name: (q if mine else lam)[a:b] for name, mine, a, b in self._circuit_rows}
+                return {name: (q if mine else lam)[a:b] for name, mine, a, b in rows}
         self.last_path = JUNCTION_TREE
         lams = [lam[a:b, None] for a, b in self._lam_bounds]
         p = self._run(lams, 1)
         if p is None:
             raise self._impossible_single(hard, soft)
-        return {name: p[a:b, 0] for name, a, b in self.node_rows}
+        return {name: p[a:b, 0] for name, a, b in tree_rows}
+
+    def _reads(self, nodes: tuple[str, ...]) -> tuple[Circuit | Factored | None, list[tuple[str, bool, int, int]],
+                                                      list[tuple[str, int, int]]]:
+        """For the posteriors of ``nodes`` only: the compiled plan that computes them and
+        what they need, their rows in its output, and their rows in the junction tree's
+        (built at the first query of that tuple of names, then kept)."""
+        got = self._subsets.get(nodes)
+        if got is None:
+            known = self.model.index
+            for name in nodes:
+                if name not in known:
+                    raise UnknownNameError("node", str(name), known, file=self.model.source)
+            wanted = {known[name] for name in nodes}
+            circuit = self._compile_single(sorted(wanted))[0] if self.circuit is not None else None
+            rows = self._rows_of(circuit, wanted) if circuit is not None else []
+            got = (circuit, rows, [r for r in self.node_rows if known[r[0]] in wanted])
+            self._subsets[nodes] = got
+        return got
 
     def _single_buffer(self, hard: Mapping[str, Any], soft: Mapping[str, Any]) -> tuple[np.ndarray, tuple[int, ...]]:
         """The λ of one query, checked, stacked in one vector (hard nodes' one-hot
@@ -387,12 +416,13 @@ class Plan:
                 pass
         return False
 
-    def _rows_of(self, circ: Circuit | Factored) -> list[tuple[str, bool, int, int]]:
-        """Every node's rows in the plan's output, but a hard-evidence node's: its one-hot
-        λ is its posterior (``(name, from the output, first row, end row)``)."""
+    def _rows_of(self, circ: Circuit | Factored, nodes: Collection[int] | None = None) -> list[tuple[str, bool, int, int]]:
+        """Every node's rows in the plan's output (or those of ``nodes``), but a
+        hard-evidence node's: its one-hot λ is its posterior (``(name, from the output,
+        first row, end row)``)."""
         rows = {v: (True, a, b) for v, a, b in circ.node_rows}
         rows.update({v: (False, a, b) for v, a, b in circ.lam_rows if v in self.hard_vars})
-        return [(n.name, *rows[i]) for i, n in enumerate(self.model.nodes)]
+        return [(n.name, *rows[i]) for i, n in enumerate(self.model.nodes) if nodes is None or i in nodes]
 
     def _evaluate_batch(self, lam: np.ndarray, states: np.ndarray, n: int) -> np.ndarray | None:
         """The batch plan's posteriors ``(rows, n)`` for the λ columns ``lam`` and hard
@@ -656,7 +686,16 @@ class ExactEngine(TemporalFilter, InferenceEngine):
             return self.filter_tick(evidence)
         return self._static_posteriors(evidence)
 
-    def _static_posteriors(self, evidence: Evidence | None = None) -> dict[str, np.ndarray]:
+    def marginals(self, evidence: Evidence | None, nodes: Sequence[str]) -> dict[str, np.ndarray]:
+        """The posteriors of ``nodes`` only, from the same query as :meth:`posteriors`
+        (the other marginals are not handed out). A temporal network's tick needs the
+        whole slice, so there it is :meth:`posteriors` narrowed to ``nodes``."""
+        if self.model.temporal is not None:
+            return super().marginals(evidence, nodes)
+        return self._static_posteriors(evidence, nodes if nodes.__class__ is tuple else tuple(nodes))
+
+    def _static_posteriors(self, evidence: Evidence | None = None,
+                           nodes: tuple[str, ...] | None = None) -> dict[str, np.ndarray]:
         if evidence is None:
             hard: Mapping[str, Any] = {}
             soft: Mapping[str, Any] = {}
@@ -669,7 +708,7 @@ class ExactEngine(TemporalFilter, InferenceEngine):
             if self.cache:
                 self._alias[key] = plan
         self._last = plan
-        return plan.single(hard, soft)
+        return plan.single(hard, soft, nodes)
 
     def posteriors_batch(self, batch: EvidenceBatch) -> dict[str, np.ndarray]:
         """Posteriors for many rows, ``node -> (n, k)``, vectorized over the rows.
