@@ -128,9 +128,10 @@ def measure(scenario_path: str, trials: int, repeats: int) -> dict[str, Any]:
         for sensor in controller.sensors.values():
             sensor.read = _timed(sensor.read, acc, "sensors")
         control.compute_bias = _timed(control.compute_bias, acc, "inference+beta")
-        if controller.engine is not None:
-            saved["posteriors"] = controller.engine.posteriors
-            controller.engine.posteriors = _timed(controller.engine.posteriors, acc, "inference+beta")
+        # the engine's answers: every posterior (a traced tick), or only those β reads
+        queries = [q for q in ("posteriors", "marginals") if hasattr(controller.engine, q)]
+        for q in queries:
+            setattr(controller.engine, q, _timed(getattr(controller.engine, q), acc, "inference+beta"))
         start = time.perf_counter()
         for s in seeds:
             controller.run(s)
@@ -140,8 +141,8 @@ def measure(scenario_path: str, trials: int, repeats: int) -> dict[str, Any]:
         for sensor in controller.sensors.values():
             del sensor.read
         control.compute_bias = saved["bias"]
-        if controller.engine is not None:
-            del controller.engine.posteriors
+        for q in queries:
+            delattr(controller.engine, q)
         acc["loop"] = total - sum(v for k, v in acc.items() if k != "loop")
         controller.close()
         out["arms"][arm] = {

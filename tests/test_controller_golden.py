@@ -104,3 +104,35 @@ def test_compute_bias_by_hand() -> None:
     for g in ([0.5, 0.5], [0.6, float("nan")]):
         bias, rep = compute_bias(model, {"g": np.array(g), "e": np.array([0.2, 0.5, 0.3])}, 2.0, mods)
         assert bias == {"turn_left": 0.0, "turn_right": 0.0} and rep[0]["gate"] is False
+
+
+def test_an_episode_without_detail_decides_the_same(scenario) -> None:
+    """Untraced, the controller asks the engine for β's nodes only and skips β's report:
+    every tick's β, selection and command are those of the detailed episode, and the
+    posteriors it holds are the detailed ones' of those nodes, bit for bit."""
+    from bayesarb.bias import bias_nodes
+
+    controller = Controller(scenario, "proposed")
+    try:
+        reads = bias_nodes(controller.model)
+        assert controller.bias_reads == reads and 0 < len(reads) < len(controller.model)
+        # one episode after the other (they share the controller's networks)
+        rows = []
+        episode = controller.start(GOLDEN["trace_seed"])
+        while True:
+            r = episode.step()
+            rows.append((r.bias, r.selected, r.command, {k: r.posteriors[k].copy() for k in reads}, len(r.effects)))
+            if r.outcome is not None:
+                break
+        episode = controller.start(GOLDEN["trace_seed"], detail=False)
+        ticks = 0
+        for bias, selected, command, post, n_effects in rows:
+            r = episode.step()
+            assert (r.bias, r.selected, r.command) == (bias, selected, command)
+            assert list(r.posteriors) == list(reads) and r.effects == [] and n_effects == len(controller.model.effects)
+            for k in reads:
+                assert np.array_equal(r.posteriors[k], post[k]), k
+            ticks += 1
+        assert r.outcome is not None and ticks == len(rows)
+    finally:
+        controller.close()

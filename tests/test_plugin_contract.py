@@ -346,3 +346,20 @@ def test_set_works_on_compare_and_explain(tmp_path, capsys):
     assert explained["tick"] == 3
     code, err = run_err(capsys, ["explain", str(path), "--set", "controller.dynamics=maess"])
     assert code == 2 and "did you mean 'maes'" in err
+
+
+def test_bias_without_report_and_the_nodes_it_reads():
+    a = Node("a", ("x", "y"), (), np.array([0.5, 0.5]))
+    g = Node("g", ("on", "off"), (), np.array([0.5, 0.5]))
+    b = Node("b", ("x", "y"), ("a",), np.array([[0.5, 0.5], [0.5, 0.5]]))
+    model = BayesianNetwork([g, a, b], effects=[Effect("b", (("g", "on"),), {"x": "m1"}, 1.0),
+                                                Effect("a", (("g", "on"),), {"y": "m2"}, 1.0)])
+    from bayesarb.bias import bias_nodes
+
+    assert bias_nodes(model) == ("g", "a", "b")  # effect and gate nodes, in the network's order
+    for gate in ([0.8, 0.2], [0.2, 0.8]):
+        post = {"g": np.array(gate), "a": np.array([0.3, 0.7]), "b": np.array([0.6, 0.4])}
+        bias, report = compute_bias(model, post, 30.0, ["m1", "m2"])
+        lean, none = compute_bias(model, post, 30.0, ["m1", "m2"], report=False)
+        assert lean == bias and none == [] and len(report) == 2
+        assert bias == ({"m1": 30.0, "m2": 30.0} if gate[0] > gate[1] else {"m1": 0.0, "m2": 0.0})

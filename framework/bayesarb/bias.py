@@ -18,7 +18,7 @@ import numpy as np
 if TYPE_CHECKING:  # pragma: no cover - typing only
     from .bayesnet import BayesianNetwork, Effect
 
-__all__ = ["compute_bias", "gate_holds"]
+__all__ = ["bias_nodes", "compute_bias", "gate_holds"]
 
 def gate_holds(effect: Effect, posteriors: Mapping[str, np.ndarray], model: BayesianNetwork) -> bool:
     """Each gate state must be strictly the most probable state of its node."""
@@ -37,21 +37,33 @@ def _gate(gate: tuple[tuple[str, int], ...], posteriors: Mapping[str, np.ndarray
     return True
 
 
-#: per network, its effects as compute_bias reads them: (node, its states, the gate as
-#: (node, state index) pairs, the state -> module map, the weight)
-_EFFECTS: weakref.WeakKeyDictionary[Any, list[tuple[str, tuple[str, ...], tuple[tuple[str, int], ...],
-                                                     Mapping[str, str | None], float]]] = weakref.WeakKeyDictionary()
+#: per network, its effects as compute_bias reads them, (node, its states, the index of
+#: its gate, the state -> module map, the weight), and the distinct gates as (node,
+#: state index) pairs (effects often share one gate: it is evaluated once per call)
+_Table = tuple[list[tuple[str, tuple[str, ...], int, Mapping[str, "str | None"], float]],
+               list[tuple[tuple[str, int], ...]]]
+_EFFECTS: weakref.WeakKeyDictionary[Any, _Table] = weakref.WeakKeyDictionary()
 
 
-def _effects(model: BayesianNetwork) -> list[tuple[str, tuple[str, ...], tuple[tuple[str, int], ...],
-                                                  Mapping[str, str | None], float]]:
+def _effects(model: BayesianNetwork) -> _Table:
     table = _EFFECTS.get(model)
     if table is None:
-        table = [(e.node, tuple(model.node(e.node).states),
-                  tuple((g, model.node(g).states.index(s)) for g, s in e.gate), e.behaviors, e.weight)
-                 for e in model.effects]
-        _EFFECTS[model] = table
+        gates: list[tuple[tuple[str, int], ...]] = []
+        effects = []
+        for e in model.effects:
+            gate = tuple((g, model.node(g).states.index(s)) for g, s in e.gate)
+            if gate not in gates:
+                gates.append(gate)
+            effects.append((e.node, tuple(model.node(e.node).states), gates.index(gate), e.behaviors, e.weight))
+        table = _EFFECTS[model] = (effects, gates)
     return table
+
+
+def bias_nodes(model: BayesianNetwork) -> tuple[str, ...]:
+    """The nodes whose posteriors :func:`compute_bias` reads: every effect node and
+    every gate node, each once, in the model's node order."""
+    read = {e.node for e in model.effects} | {g for e in model.effects for g, _ in e.gate}
+    return tuple(name for name in model.node_names if name in read)
 
 
 def _as_list(p: Any) -> list[float]:
@@ -79,6 +91,7 @@ def compute_bias(
     posteriors: Mapping[str, np.ndarray],
     xi: float,
     modules: Sequence[str] | None = None,
+    report: bool = True,
 ) -> tuple[dict[str, float], list[dict[str, Any]]]:
     """The paper's β (equation 4) from effect-node posteriors.
 
@@ -88,19 +101,20 @@ def compute_bias(
     largest positive ``weight * ξ`` aimed at it plus the most negative one, so
     boosts do not add up and one suppression is enough. Ties between states go to the
     first state in the node's order. Returns the bias per module and, per effect node,
-    what happened (for explanations).
+    what happened (for explanations; an empty list with ``report=False``).
     """
-    bias: dict[str, float] = {m: 0.0 for m in (modules or [])}
+    bias: dict[str, float] = dict.fromkeys(modules, 0.0) if modules else {}
     boost: dict[str, float] = {}
     suppress: dict[str, float] = {}
-    report: list[dict[str, Any]] = []
-    held: dict[tuple[tuple[str, int], ...], bool] = {}  # effects often share one gate
-    for node, states, gate_at, behaviors, weight in _effects(model):
+    told: list[dict[str, Any]] = []
+    effects, gates = _effects(model)
+    held: list[bool | None] = [None] * len(gates)
+    for node, states, g, behaviors, weight in effects:
         p = _as_list(posteriors[node])
         top = states[_argmax(p)]
-        gate = held.get(gate_at)
+        gate = held[g]
         if gate is None:
-            gate = held[gate_at] = _gate(gate_at, posteriors)
+            gate = held[g] = _gate(gates[g], posteriors)
         target = behaviors.get(top) if gate else None
         if target is not None:
             value = weight * float(xi)
@@ -108,8 +122,10 @@ def compute_bias(
                 boost[target] = max(boost.get(target, 0.0), value)
             else:
                 suppress[target] = min(suppress.get(target, 0.0), value)
-        report.append({"node": node, "gate": gate, "most_probable": top, "module": target,
-                       "posterior": dict(zip(states, p))})
-    for target in boost.keys() | suppress.keys():
-        bias[target] = boost.get(target, 0.0) + suppress.get(target, 0.0)
-    return bias, report
+        if report:
+            told.append({"node": node, "gate": gate, "most_probable": top, "module": target,
+                         "posterior": dict(zip(states, p))})
+    if boost or suppress:
+        for target in boost.keys() | suppress.keys():
+            bias[target] = boost.get(target, 0.0) + suppress.get(target, 0.0)
+    return bias, told

@@ -47,7 +47,7 @@ from typing import Any
 import numpy as np
 
 from .bayesnet import BayesianNetwork, Evidence, shared_bayesnet
-from .bias import compute_bias
+from .bias import bias_nodes, compute_bias
 from .episode import EpisodeRules
 from .errors import InputError, ScenarioError, UnknownNameError
 from .interfaces import (NO_BEHAVIOR, Event, KnowsLayout, MotorCommand, Observation, Percept, Pose, Sensor, TickRecord,
@@ -145,6 +145,7 @@ class Controller:
             self.spec = None
             self.xi, self.module_names, self.behavior_of = 0.0, [drive], {drive: drive}
             self._evidence_nodes: set[str] = set()
+            self.bias_reads: tuple[str, ...] = ()
             self._world = None
             self.avoidance = self._avoidance_rule()
             return
@@ -194,6 +195,8 @@ class Controller:
         if bias == "oracle":
             self.make_truth()  # fails now, not mid-run, when the perception has no ground truth
         self._evidence_nodes = set(self.model.node_names) if self.model is not None else set()
+        #: the nodes whose posteriors β reads
+        self.bias_reads = bias_nodes(self.model) if self.model is not None else ()
         self.xi = float(spec.parameters.xi)
         self.module_names = [m.name for m in spec.modules]
         self.behavior_of = {m.name: m.behavior for m in spec.modules}
@@ -314,10 +317,13 @@ class Controller:
                                 key_path="controller.perception")
         return self.truth_factory(self.scenario)
 
-    def start(self, seed: int, truth: bool = False) -> Episode:
+    def start(self, seed: int, truth: bool = False, detail: bool = True) -> Episode:
         """A new episode from ``seed``, reset and ready for its first :meth:`Episode.step`;
-        ``truth`` tracks the world's true situation (always tracked with bias "oracle")."""
-        return Episode(self, int(seed), truth)
+        ``truth`` tracks the world's true situation (always tracked with bias "oracle").
+        With ``detail=False`` (nothing will show the steps' β in detail) each step's
+        ``posteriors`` holds only the nodes β reads (:func:`~bayesarb.bias.bias_nodes`)
+        and its ``effects`` is empty: the same β, without the rest."""
+        return Episode(self, int(seed), truth, detail)
 
     def run(self, seed: int, trace: bool = False, on_tick: Callable[[dict[str, Any]], None] | None = None,
             truth: bool = False) -> EpisodeResult:
@@ -325,9 +331,10 @@ class Controller:
         each row the world's true situation when the tick's readings were taken (the
         perception kit's ground truth, ``row["truth"]``); ``on_tick`` receives each row
         as it is made."""
-        episode = self.start(seed, truth)
-        metrics = MetricsCollector(episode)
         writer = TraceWriter(keep=trace, on_row=on_tick, truth=truth) if trace or on_tick is not None else None
+        # only a trace row shows every posterior and β effect by effect; the summary needs neither
+        episode = self.start(seed, truth, detail=writer is not None)
+        metrics = MetricsCollector(episode)
         step, collect = episode.step, metrics.collect
         result = step()
         while True:
@@ -350,7 +357,9 @@ class StepResult:
     ``before`` is the robot's pose when the readings were taken, ``observation`` and
     ``events`` what the world step gave (with the episode rules' goal and time-out
     events). ``situation`` is the ground truth when the readings were taken (``None``
-    unless tracked). ``outcome`` is ``None`` while the episode goes on.
+    unless tracked). ``outcome`` is ``None`` while the episode goes on. In an episode
+    started with ``detail=False`` ``posteriors`` holds only the nodes β reads and
+    ``effects`` is empty.
     """
 
     tick: int
@@ -377,7 +386,7 @@ class Episode:
     """One episode of a :class:`Controller`: the world, the perception, the networks and
     the behaviors reset from one seed; :meth:`step` runs one tick (DESIGN §3)."""
 
-    def __init__(self, controller: Controller, seed: int, truth: bool = False) -> None:
+    def __init__(self, controller: Controller, seed: int, truth: bool = False, detail: bool = True) -> None:
         c = controller
         s = c.scenario
         self.controller = c
@@ -413,6 +422,10 @@ class Episode:
         self._perceive = c.perception.perceive
         self._perceive_with_command = c.perception.receives_command
         self._infer = c.engine.posteriors if c.engine is not None and c.model is not None else None
+        # the nodes to ask the engine for, when not every posterior (None: all of them)
+        self._reads = None if detail or self._infer is None else c.bias_reads
+        self._detail = detail
+        self._marginals = c.engine.marginals if self._reads is not None else None
         self._filter_evidence = c.filter_evidence
         self._model, self._xi, self._module_names = c.model, c.xi, c.module_names
         self._network_step = c.network.step if c.network is not None else None
@@ -441,8 +454,12 @@ class Episode:
                 evidence = Evidence(hard={**percept.evidence.hard, **self.tracker.states(situation)})
             else:
                 evidence = percept.evidence
-            posteriors = self._infer(self._filter_evidence(evidence))
-            bias, effects = compute_bias(self._model, posteriors, self._xi, self._module_names)  # type: ignore[arg-type]
+            if self._reads is None:
+                posteriors = self._infer(self._filter_evidence(evidence))
+            else:
+                posteriors = self._marginals(self._filter_evidence(evidence), self._reads)
+            bias, effects = compute_bias(self._model, posteriors, self._xi, self._module_names,  # type: ignore[arg-type]
+                                         self._detail)
         if self._network_step is not None:
             record = self._network_step(percept.propositions, bias)
             selected = record.selected
