@@ -189,6 +189,25 @@ def test_follow_light_steers_toward_the_brightest_sensor(bearing, base):
         assert cmd.left + cmd.right > 0.1  # mostly forward
 
 
+@given(st.lists(st.floats(0, 1023), min_size=8, max_size=8), st.sampled_from(range(8)), st.floats(1, 600))
+def test_light_bearing_is_the_weighted_circular_mean(light, brightest, extra):
+    from bayesarb_khepera.sensors import light_bearing
+
+    x = np.array(light)
+    w = x - x.min()
+    rad = np.radians(SENSOR_ANGLES_DEG)
+    # by hand: the angle of the sum of the sensor directions, each weighted by its excess
+    want = 0.0 if w.sum() <= 0 else math.atan2(sum(w * np.sin(rad)), sum(w * np.cos(rad)))
+    assert light_bearing(x) == pytest.approx(want, abs=1e-12)
+    assert light_bearing(list(light)) == light_bearing(x)
+    one = np.full(8, light[0])
+    assert light_bearing(one) == 0.0  # every reading equal
+    one[brightest] += extra  # one sensor brighter than the rest: its own direction
+    assert light_bearing(one) == pytest.approx(rad[brightest], abs=1e-12)
+    with pytest.raises(ValueError, match="eight"):
+        light_bearing(x[:7])
+
+
 # -- perception --------------------------------------------------------------------------
 
 

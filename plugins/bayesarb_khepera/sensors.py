@@ -67,7 +67,8 @@ def ir_response(distance: np.ndarray | float) -> np.ndarray:
 _SENSOR_RAD = np.radians(SENSOR_ANGLES_DEG).tolist()
 
 
-_SENSOR_SIN, _SENSOR_COS = np.sin(np.radians(SENSOR_ANGLES_DEG)), np.cos(np.radians(SENSOR_ANGLES_DEG))
+_SENSOR_SIN = np.sin(np.radians(SENSOR_ANGLES_DEG)).tolist()
+_SENSOR_COS = np.cos(np.radians(SENSOR_ANGLES_DEG)).tolist()
 
 
 def light_bearing(light: np.ndarray) -> float:
@@ -75,11 +76,21 @@ def light_bearing(light: np.ndarray) -> float:
     eight light readings: the circular mean of the sensor directions weighted by how much
     each reading exceeds the dimmest one (uniform noise and ambient level cancel); 0 when
     every reading is equal."""
-    w = np.asarray(light, dtype=float)
-    w = w - w.min()
-    if float(w.sum()) <= 0.0:
+    # eight values: plain floats beat numpy calls (the sums run in index order, as
+    # numpy's dot does for so few)
+    values = np.asarray(light, dtype=float).tolist()
+    if len(values) != 8:
+        raise ValueError(f"light_bearing needs the eight light readings, got {len(values)}")
+    low = min(values)
+    s = c = total = 0.0
+    for v, sin, cos in zip(values, _SENSOR_SIN, _SENSOR_COS):
+        w = v - low
+        total += w
+        s += w * sin
+        c += w * cos
+    if total <= 0.0:
         return 0.0
-    return float(np.arctan2(np.dot(w, _SENSOR_SIN), np.dot(w, _SENSOR_COS)))
+    return float(np.arctan2(s, c))
 
 
 def _body_radius(world: World, given: float | None) -> float:
