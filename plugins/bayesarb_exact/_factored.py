@@ -27,6 +27,7 @@ Arrays are batch-last like the circuit's: ``(rows,)`` for one query, ``(rows, n)
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable, Collection, Sequence
 from typing import Any
 
@@ -224,8 +225,11 @@ class Factored:
             if self.root_k:  # one cardinality: a (roots, k) view
                 x = x.reshape((-1, self.root_k) + tail)
                 sums = x.sum(axis=1, keepdims=True)
-                np.divide(x, np.maximum(sums, _FLOOR), out=out[self.root_out].reshape(x.shape))
-                f = sums.prod(axis=0)[0]
+                # one query's f as a float (multiplied in numpy's order); f > 0 means no
+                # sum is zero, and an f too small for the caller is never read anyway
+                f = sums.prod(axis=0)[0] if tail else math.prod(sums.ravel().tolist())
+                safe = sums if not tail and f > 0.0 else np.maximum(sums, _FLOOR)
+                np.divide(x, safe, out=out[self.root_out].reshape(x.shape))
             else:
                 sums = np.add.reduceat(x, self.root_starts, axis=0)
                 np.divide(x, np.repeat(np.maximum(sums, _FLOOR), self.root_repeat, axis=0), out=out[self.root_out])

@@ -59,6 +59,7 @@ GROUP_ROWS = 16
 
 #: Below this P(evidence) a row is recomputed in the rescaled (underflow-safe) mode.
 TINY = 1e-250
+_INF = float("inf")
 
 _PRODUCT, _MATMUL, _EINSUM, _MUL = 0, 1, 2, 3
 _KINDS = {"product": _PRODUCT, "matmul": _MATMUL, "einsum": _EINSUM, "mul": _MUL}
@@ -311,7 +312,8 @@ class Plan:
             except (TypeError, ValueError):
                 self._soft_error(vecs)
             peak = np.maximum.reduceat(flat, self._soft_starts)  # a NaN anywhere makes its peak NaN
-            if not (peak.min() > 0.0 and peak.max() < np.inf):
+            # a dozen peaks: checked as floats (a comparison with NaN is false)
+            if not all(0.0 < x < _INF for x in peak.tolist()):
                 self._soft_error(vecs)
             if not np.divide(flat, peak[self._soft_owner], out=lam[self._soft_at:]).min() >= 0.0:
                 self._soft_error(vecs)
