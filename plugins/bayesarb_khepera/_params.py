@@ -7,6 +7,7 @@ front (``sensors.ir.params.rays``).
 
 from __future__ import annotations
 
+import functools
 import inspect
 import math
 import typing
@@ -37,10 +38,12 @@ def build(cls: Callable[..., T], kind: str, name: str, params: Mapping[str, Any]
         raise InputError(f"{kind} '{name}': {exc}") from None
 
 
+@functools.lru_cache(maxsize=256)
 def _parameters(cls: Callable[..., Any]) -> tuple[list[str], dict[str, Any]]:
     """The keyword parameters ``cls`` takes and their type hints. A class whose
     ``__init__`` hands ``**params`` on to its base's takes the base's parameters too (the
-    walk goes up the MRO until an ``__init__`` without ``**``)."""
+    walk goes up the MRO until an ``__init__`` without ``**``). Worked out once per class
+    (a world builds its obstacles' motions every episode); the caller only reads them."""
     names: list[str] = []
     hints: dict[str, Any] = {}
     for init in ([k.__init__ for k in cls.__mro__] if isinstance(cls, type) else [cls]):  # type: ignore[misc]
