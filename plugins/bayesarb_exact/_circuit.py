@@ -36,7 +36,7 @@ queries and batches alike.
 from __future__ import annotations
 
 import dataclasses
-from collections.abc import Collection, Sequence
+from collections.abc import Collection, Mapping, Sequence
 from typing import Any
 
 import numpy as np
@@ -186,11 +186,16 @@ class Circuit:
         # first half of them): one query reads every row of [rows of B; K] @ (A ⊗ B) as
         # ((that matrix as (rows × |A|, |B|)) @ B) @ A, never building D
         self.lone: tuple[np.ndarray, np.ndarray, int] | None = None
+        self._lone_in_order = False
         c = cliques[0]
         if len(cliques) == 1 and c.fold and not c.children and c.lam_index is not None and not c.split:
             half = len(c.lam_slices) // 2
             self.lone = (_kron_rows(c.lam_slices[:half]), _kron_rows(c.lam_slices[half:]),
                          int(np.prod([b - a for a, b in c.lam_slices[:half]])))
+        # the one-clique reading's rows are the output's, in its order
+        a, b = c.rows
+        self._lone_in_order = a == 0 and b + (c.k_rows[1] - c.k_rows[0] if c.k_axes is not None else 0) == n_rows \
+            and (c.k_axes is None or c.k_rows[0] == b)
         self._bound: dict[tuple[int, ...], list[tuple[Any, ...]]] = {}
         self._seen: set[tuple[int, ...]] = set()
         self.info: dict[str, Any] = {}
@@ -340,10 +345,9 @@ class Circuit:
         c = self.cliques[0]
         ia, ib, na = self.lone  # type: ignore[misc]
         y = (entry[4] @ lam[ib].prod(axis=0)).reshape(-1, na) @ lam[ia].prod(axis=0)
+        if self._lone_in_order:
+            return y, y[0]
         a, b = c.rows
-        if a == 0 and b + (c.k_rows[1] - c.k_rows[0] if c.k_axes is not None else 0) == self.n_rows and \
-                (c.k_axes is None or c.k_rows[0] == b):
-            return y, y[0]  # the rows in the output's order already
         out = np.empty(self.n_rows)
         out[a:b] = y[:b - a]
         if c.k_axes is not None:
@@ -359,7 +363,8 @@ def _kron_rows(slices: Sequence[tuple[int, int]]) -> np.ndarray:
 
 
 def compile_circuit(trees: Sequence[Structure], evidence_vars: Sequence[int], limit: int,
-                    hard: Sequence[int] = (), batch: int = 1, reads: Collection[int] | None = None) -> Circuit:
+                    hard: Sequence[int] = (), batch: int = 1, reads: Collection[int] | None = None,
+                    lam_at: Mapping[int, int] | None = None) -> Circuit:
     """The circuit for evidence on ``evidence_vars`` (their λ stacked in that order), on
     whichever of the junction trees ``trees`` (and root) makes it cheapest for
     evaluations of ``batch`` rows at a time: an array operation counts as
@@ -368,7 +373,9 @@ def compile_circuit(trees: Sequence[Structure], evidence_vars: Sequence[int], li
     operations than a single query's). The posteriors of the ``hard`` nodes are not
     computed (they are their one-hot λ); a node of ``evidence_vars`` not in ``hard``
     enters through its λ, one-hot or not. With ``reads`` only those nodes' posteriors
-    are (P(evidence) always is): the circuit has no rows for the others.
+    are (P(evidence) always is): the circuit has no rows for the others. ``lam_at``
+    gives each evidence node's first row in a λ buffer of the caller's (a larger one, of
+    which the circuit reads those rows only); by default they are stacked in order.
 
     Raises :class:`TooLarge` when its constant tables would hold more than ``limit``
     entries in all (or a compile-time contraction is too wide for numpy).
@@ -399,7 +406,7 @@ def compile_circuit(trees: Sequence[Structure], evidence_vars: Sequence[int], li
     if best is None:
         raise TooLarge(f"every circuit holds more than {limit} table entries")
     _, st, homed, lay = best
-    circ = _build(st, ev, tuple(hard), homed, lay)
+    circ = _build(st, ev, tuple(hard), homed, lay, lam_at)
     circ.bind(tuple(0 for _ in hard))  # builds one set of tables: checks the contractions
     return circ
 
@@ -467,13 +474,14 @@ def _layout(st: Structure, homed: dict[int, list[int]], root: int, hard: set[int
             "sep": sep, "q": q, "read_b": read_b, "read_z": read_z, "cost": cost, "ops": ops}
 
 
-def _build(st: Structure, ev: Vars, hard: Vars, homed: dict[int, list[int]], lay: dict[str, Any]) -> Circuit:
+def _build(st: Structure, ev: Vars, hard: Vars, homed: dict[int, list[int]], lay: dict[str, Any],
+           given: Mapping[int, int] | None = None) -> Circuit:
     parent, order, dynamic, dyn, host = lay["parent"], lay["order"], lay["dynamic"], lay["dyn"], lay["host"]
     sep, q, read_b, read_z = lay["sep"], lay["q"], lay["read_b"], lay["read_z"]
     lam_at: dict[int, int] = {}
     row = 0
     for v in ev:
-        lam_at[v] = row
+        lam_at[v] = row if given is None else given[v]
         row += st.cards[v]
     pos = {c: i for i, c in enumerate(dyn)}
     # the constant factors of each dynamic clique: its potential and every clique of the

@@ -196,7 +196,6 @@ class Factored:
         self.const_out: slice = slice(0, 0)
         self.const_val = np.zeros(0)
         self.const_col = np.zeros((0, 1))
-        self.core_lam: Any = None
         self.core_src: Any = np.zeros(0, dtype=np.intp)  # rows (or a slice) of the core's output
         self.core_out: slice = slice(0, 0)
         self.core_tables: list[Any] | None = None
@@ -236,7 +235,7 @@ class Factored:
                 f = sums.prod(axis=0)
         if self.core is not None:
             assert self.core_tables is not None
-            u, fc = self.core.run(lam[self.core_lam], self.core_tables)
+            u, fc = self.core.run(lam, self.core_tables)
             np.divide(u[self.core_src], max(float(fc), _FLOOR) if not tail else np.maximum(fc, _FLOOR),
                       out=out[self.core_out])
             f = f * fc
@@ -389,12 +388,12 @@ def compile_factored(model: BayesianNetwork, trees: Callable[[BayesianNetwork], 
         sub_index = {v: i for i, v in enumerate(core)}
         sub = BayesianNetwork([nodes[v] for v in core], name=f"{model.name} (core)", source=model.source)
         sub_soft = [v for v in soft if v in sub_index]
+        # the core reads its λ straight from the plan's buffer
         circ = compile_circuit(trees(sub), [sub_index[v] for v in sub_soft], limit, batch=batch,
-                               reads=None if reads is None else [sub_index[v] for v in core if v in needed])
+                               reads=None if reads is None else [sub_index[v] for v in core if v in needed],
+                               lam_at={sub_index[v]: lam_at[v] for v in sub_soft})
         fac.core = circ
         fac.core_tables = circ.bind(())
-        fac.core_lam = _rows_or_slice(
-            np.concatenate([np.arange(lam_at[v], lam_at[v] + nodes[v].cardinality) for v in sub_soft]))
         first = at
         crow = {v: (a, b) for v, a, b in circ.node_rows}
         src_rows: list[int] = []
