@@ -4,6 +4,7 @@ per-piece breakdown, against the reference implementation, and the wall time of
 
     .venv/bin/python benchmarks/bench_controller.py [--scenario scenarios/paper.yaml] [--trials 20]
         [--rounds 3] [--reference COMMIT] [--no-reference] [--no-frozen] [--compare-trials 60] [--no-compare]
+        [--clock wall|cpu]
 
 A tick is the whole of DESIGN §3: IR and light reads (16 IR rays, 8 light values),
 perception, exact inference and β (proposed arm), the behavior network step, the
@@ -33,7 +34,10 @@ and within a tree the two arms take turns seed by seed; per tree, arm and seed t
 fastest round counts, so that a change in the machine's load during the run does not
 favour whichever tree or arm ran first. Run on an otherwise idle
 machine: other processes on the cores show up in the figures (the ratios, measured in
-the same run, suffer less).
+the same run, suffer less). ``--clock cpu`` times the ticks by this thread's CPU time
+instead of the wall clock, so that the time the process waits for a core shared with
+others does not count (what they do to the caches still does); ``bayesarb compare``'s
+wall time is always the wall clock's.
 """
 
 from __future__ import annotations
@@ -72,8 +76,13 @@ FROZEN = REPO / "benchmarks" / "frozen" / "loop-02cd873.tar.gz"
 PIECES = ("sensors", "perception", "inference+beta", "behavior network", "world step", "loop")
 
 
+#: what times a tick (``--clock``): the wall clock, or this thread's CPU time
+CLOCKS = {"wall": time.perf_counter, "cpu": time.thread_time}
+_clock = CLOCKS["wall"]
+
+
 def _timed(fn: Any, acc: dict[str, float], key: str) -> Any:
-    clock = time.perf_counter
+    clock = _clock
 
     def wrapper(*args: Any, **kwargs: Any) -> Any:
         t0 = clock()
@@ -109,9 +118,9 @@ def measure(scenario_path: str, trials: int, repeats: int) -> dict[str, Any]:
         outcomes = {arm: [] for arm in arms}
         for i, s in enumerate(seeds):
             for arm, controller in controllers.items():
-                start = time.perf_counter()
+                start = _clock()
                 summary = controller.run(s).summary
-                per_seed[arm][i] = min(per_seed[arm][i], time.perf_counter() - start)
+                per_seed[arm][i] = min(per_seed[arm][i], _clock() - start)
                 ticks[arm] += summary["ticks"]
                 outcomes[arm].append(summary["outcome"])
     for arm, controller in controllers.items():
@@ -132,10 +141,10 @@ def measure(scenario_path: str, trials: int, repeats: int) -> dict[str, Any]:
         queries = [q for q in ("posteriors", "marginals") if hasattr(controller.engine, q)]
         for q in queries:
             setattr(controller.engine, q, _timed(getattr(controller.engine, q), acc, "inference+beta"))
-        start = time.perf_counter()
+        start = _clock()
         for s in seeds:
             controller.run(s)
-        total = time.perf_counter() - start
+        total = _clock() - start
         # undo the timers
         del world.step, controller.network.step, controller.perception.perceive
         for sensor in controller.sensors.values():
@@ -184,12 +193,16 @@ def measure_tree(root: Path, scenario: str, trials: int, repeats: int) -> dict[s
     """:func:`measure` on a :func:`reference_tree`, in a subprocess; ``None`` if it fails."""
     env = dict(os.environ, PYTHONPATH=os.pathsep.join([str(root / "framework"), str(root / "plugins")]))
     cmd = [sys.executable, __file__, "--measure-only", "--scenario", scenario, "--trials", str(trials),
-           "--repeats", str(repeats), "--expect-root", str(root)]
+           "--repeats", str(repeats), "--expect-root", str(root), "--clock", _clock_name()]
     proc = subprocess.run(cmd, cwd=REPO, env=env, capture_output=True, text=True)
     if proc.returncode != 0:
         print(f"(baseline run failed: {proc.stderr.strip()[-400:]})")
         return None
     return json.loads(proc.stdout)
+
+
+def _clock_name() -> str:
+    return next(name for name, clock in CLOCKS.items() if clock is _clock)
 
 
 def _keep_best(best: dict[str, Any] | None, new: dict[str, Any] | None) -> dict[str, Any] | None:
@@ -238,9 +251,13 @@ def main() -> int:
     ap.add_argument("--no-frozen", action="store_true", help="skip the frozen copy's run")
     ap.add_argument("--compare-trials", type=int, default=60)
     ap.add_argument("--no-compare", action="store_true", help="skip timing `bayesarb compare`")
+    ap.add_argument("--clock", choices=sorted(CLOCKS), default="wall",
+                    help="time ticks by the wall clock (default) or by this thread's CPU time (a shared machine)")
     ap.add_argument("--measure-only", action="store_true", help=argparse.SUPPRESS)
     ap.add_argument("--expect-root", help=argparse.SUPPRESS)
     args = ap.parse_args()
+    global _clock
+    _clock = CLOCKS[args.clock]
 
     if args.measure_only:
         import bayesarb.control
@@ -253,8 +270,8 @@ def main() -> int:
     os.chdir(REPO)
     import numpy
 
-    print(f"scenario {args.scenario}, {args.trials} seeds per arm, untraced, one core; numpy {numpy.__version__}, "
-          f"python {sys.version.split()[0]}")
+    print(f"scenario {args.scenario}, {args.trials} seeds per arm, untraced, one core, {args.clock} clock; "
+          f"numpy {numpy.__version__}, python {sys.version.split()[0]}, load average {os.getloadavg()[0]:.2f}")
     # every tree is measured once per round, in turn, so that a change in the machine's
     # load during the run hits all of them alike; the best of the rounds counts
     with tempfile.TemporaryDirectory(prefix="bayesarb-ref-") as tmp:
