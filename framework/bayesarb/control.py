@@ -11,7 +11,8 @@
     readings = {sensor: sensor.read(world, rng)}
     percept  = perception.perceive(readings, previous behavior)      -> propositions P, evidence E
     beta     = compute_bias(model, engine.posteriors(E), ξ)          (bias "bayes"; β ≡ 0 with bias "off";
-                                                                       bias "oracle" infers from the ground truth)
+                                                                       bias "oracle" infers from the ground truth;
+                                                                       untraced: engine.marginals(E, β's nodes))
     record   = behavior_network.step(P, beta)                        -> the selected module, or none
     command  = the running behavior's motor command on the current readings
     world.step(command)                                              -> observation, contacts
