@@ -57,6 +57,9 @@ CIRCUIT_LIMIT = 2**18
 #: most one tuple per this many rows (plus one); each tuple costs a set of tables and a pass.
 GROUP_ROWS = 16
 
+#: A plan keeps the narrowed plans (``marginals``) of at most this many tuples of nodes.
+SUBSETS_KEPT = 64
+
 #: Below this P(evidence) a row is recomputed in the rescaled (underflow-safe) mode.
 TINY = 1e-250
 _INF = float("inf")
@@ -282,6 +285,8 @@ class Plan:
             circuit = self._compile_single(sorted(wanted))[0] if self.circuit is not None else None
             rows = self._rows_of(circuit, wanted) if circuit is not None else []
             got = (circuit, rows, [r for r in self.node_rows if known[r[0]] in wanted])
+            if len(self._subsets) >= SUBSETS_KEPT:
+                self._subsets.clear()
             self._subsets[nodes] = got
         return got
 
