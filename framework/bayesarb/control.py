@@ -426,7 +426,8 @@ class Episode:
         # the nodes to ask the engine for, when not every posterior (None: all of them)
         self._reads = None if detail or self._infer is None else c.bias_reads
         self._detail = detail
-        self._marginals = c.engine.marginals if self._reads is not None else None
+        self._marginals: Callable[..., dict[str, np.ndarray]] | None = \
+            c.engine.marginals if self._reads is not None and c.engine is not None else None
         self._filter_evidence = c.filter_evidence
         self._model, self._xi, self._module_names = c.model, c.xi, c.module_names
         self._network_step = c.network.step if c.network is not None else None
@@ -458,7 +459,7 @@ class Episode:
             if self._reads is None:
                 posteriors = self._infer(self._filter_evidence(evidence))
             else:
-                posteriors = self._marginals(self._filter_evidence(evidence), self._reads)
+                posteriors = self._marginals(self._filter_evidence(evidence), self._reads)  # type: ignore[misc]
             bias, effects = compute_bias(self._model, posteriors, self._xi, self._module_names,  # type: ignore[arg-type]
                                          self._detail)
         if self._network_step is not None:

@@ -259,10 +259,10 @@ class Plan:
         else:
             tables = circuit.ready(states) if circuit is not None else None  # type: ignore[union-attr]
         if tables is not None:
-            q = self._evaluate(circuit, lam, tables)  # type: ignore[arg-type]
-            if q is not None:
+            u = self._evaluate(circuit, lam, tables)  # type: ignore[arg-type]
+            if u is not None:
                 self.last_path = COMPILED
-                return {name: (q if mine else lam)[a:b] for name, mine, a, b in rows}
+                return {name: (u if mine else lam)[a:b] for name, mine, a, b in rows}
         self.last_path = JUNCTION_TREE
         lams = [lam[a:b, None] for a, b in self._lam_bounds]
         p = self._run(lams, 1)
