@@ -104,6 +104,7 @@ class _Level:
         strides = np.cumprod([1] + cards[::-1])[:-1][::-1].tolist() if cards else []
         self.hard = list(zip(positions, strides))
         self.table = _level_table(steps, positions, cards, self.index.shape[1], self.rows[1] - self.rows[0])
+        self.tables = list(self.table)  # one per tuple of hard states, picked by a list index
         # one step of many parents: the Kronecker products of the two halves A, B of its
         # parents only, and its rows as x_A @ (split table @ x_B) (see _Step)
         self.halves: tuple[np.ndarray, np.ndarray, int] | None = None
@@ -258,7 +259,7 @@ class Factored:
                 h = 0
                 for p, stride in lv.hard:
                     h += states[p] * stride
-                np.matmul(out[lv.index].prod(axis=0), lv.table[h], out=out[lv.rows[0]:lv.rows[1]])
+                np.matmul(out[lv.index].prod(axis=0), lv.tables[h], out=out[lv.rows[0]:lv.rows[1]])
             return out, f
         for s in self.steps:
             if s.split:  # two half products; the second meets the table in one matmul

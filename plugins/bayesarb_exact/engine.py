@@ -320,8 +320,10 @@ class Plan:
             # a dozen peaks: checked as floats (a comparison with NaN is false)
             if not all(0.0 < x < _INF for x in peak.tolist()):
                 self._soft_error(vecs)
-            if not np.divide(flat, peak[self._soft_owner], out=lam[self._soft_at:]).min() >= 0.0:
+            # no NaN is left (its peak would be NaN): the smallest value as a float
+            if not min(flat.tolist()) >= 0.0:
                 self._soft_error(vecs)
+            np.divide(flat, peak[self._soft_owner], out=lam[self._soft_at:])
         return lam, tuple(states)
 
     def _soft_error(self, vecs: Sequence[Any]) -> None:
