@@ -110,7 +110,8 @@ def compute_bias(
     effects, gates = _effects(model)
     held: list[bool | None] = [None] * len(gates)
     for node, states, g, behaviors, weight in effects:
-        p = _as_list(posteriors[node])
+        p = posteriors[node]
+        p = p.tolist() if p.__class__ is np.ndarray else _as_list(p)
         top = states[_argmax(p)]
         gate = held[g]
         if gate is None:

@@ -237,7 +237,9 @@ class Factored:
         if self.core is not None:
             assert self.core_tables is not None
             u, fc = self.core.run(lam, self.core_tables)
-            np.divide(u[self.core_src], max(float(fc), _FLOOR) if not tail else np.maximum(fc, _FLOOR),
+            if not tail:
+                fc = float(fc)  # one query's P(evidence) stays a float
+            np.divide(u[self.core_src], max(fc, _FLOOR) if not tail else np.maximum(fc, _FLOOR),
                       out=out[self.core_out])
             f = f * fc
         if tail and self.hard_terms:  # states: (hard nodes, n)
