@@ -27,7 +27,8 @@ Arrays are batch-last like the circuit's: ``(rows,)`` for one query, ``(rows, n)
 
 from __future__ import annotations
 
-from collections.abc import Callable, Sequence
+import math
+from collections.abc import Callable, Collection, Sequence
 from typing import Any
 
 import numpy as np
@@ -103,6 +104,7 @@ class _Level:
         strides = np.cumprod([1] + cards[::-1])[:-1][::-1].tolist() if cards else []
         self.hard = list(zip(positions, strides))
         self.table = _level_table(steps, positions, cards, self.index.shape[1], self.rows[1] - self.rows[0])
+        self.tables = list(self.table)  # one per tuple of hard states, picked by a list index
         # one step of many parents: the Kronecker products of the two halves A, B of its
         # parents only, and its rows as x_A @ (split table @ x_B) (see _Step)
         self.halves: tuple[np.ndarray, np.ndarray, int] | None = None
@@ -195,7 +197,6 @@ class Factored:
         self.const_out: slice = slice(0, 0)
         self.const_val = np.zeros(0)
         self.const_col = np.zeros((0, 1))
-        self.core_lam: Any = None
         self.core_src: Any = np.zeros(0, dtype=np.intp)  # rows (or a slice) of the core's output
         self.core_out: slice = slice(0, 0)
         self.core_tables: list[Any] | None = None
@@ -224,16 +225,21 @@ class Factored:
             if self.root_k:  # one cardinality: a (roots, k) view
                 x = x.reshape((-1, self.root_k) + tail)
                 sums = x.sum(axis=1, keepdims=True)
-                np.divide(x, np.maximum(sums, _FLOOR), out=out[self.root_out].reshape(x.shape))
-                f = sums.prod(axis=0)[0]
+                # one query's f as a float (multiplied in numpy's order); f > 0 means no
+                # sum is zero, and an f too small for the caller is never read anyway
+                f = sums.prod(axis=0)[0] if tail else math.prod(sums.ravel().tolist())
+                safe = sums if not tail and f > 0.0 else np.maximum(sums, _FLOOR)
+                np.divide(x, safe, out=out[self.root_out].reshape(x.shape))
             else:
                 sums = np.add.reduceat(x, self.root_starts, axis=0)
                 np.divide(x, np.repeat(np.maximum(sums, _FLOOR), self.root_repeat, axis=0), out=out[self.root_out])
                 f = sums.prod(axis=0)
         if self.core is not None:
             assert self.core_tables is not None
-            u, fc = self.core.run(lam[self.core_lam], self.core_tables)
-            np.divide(u[self.core_src], max(float(fc), _FLOOR) if not tail else np.maximum(fc, _FLOOR),
+            u, fc = self.core.run(lam, self.core_tables)
+            if not tail:
+                fc = float(fc)  # one query's P(evidence) stays a float
+            np.divide(u[self.core_src], max(fc, _FLOOR) if not tail else np.maximum(fc, _FLOOR),
                       out=out[self.core_out])
             f = f * fc
         if tail and self.hard_terms:  # states: (hard nodes, n)
@@ -255,7 +261,7 @@ class Factored:
                 h = 0
                 for p, stride in lv.hard:
                     h += states[p] * stride
-                np.matmul(out[lv.index].prod(axis=0), lv.table[h], out=out[lv.rows[0]:lv.rows[1]])
+                np.matmul(out[lv.index].prod(axis=0), lv.tables[h], out=out[lv.rows[0]:lv.rows[1]])
             return out, f
         for s in self.steps:
             if s.split:  # two half products; the second meets the table in one matmul
@@ -277,11 +283,15 @@ class Factored:
 
 
 def compile_factored(model: BayesianNetwork, trees: Callable[[BayesianNetwork], list[Structure]],
-                     hard: Sequence[int], soft: Sequence[int], limit: int, batch: int = 1) -> Factored:
+                     hard: Sequence[int], soft: Sequence[int], limit: int, batch: int = 1,
+                     reads: Collection[int] | None = None) -> Factored:
     """The factored plan for hard evidence on ``hard`` and soft evidence on ``soft``
     (node ids; the λ buffer stacks them in that order), for evaluations of ``rows`` rows
     at a time (see :func:`compile_circuit`). ``trees(sub)`` gives the junction trees a
-    core sub-network's circuit may be compiled on.
+    core sub-network's circuit may be compiled on. With ``reads`` the plan gives the
+    posteriors of those nodes (and of the closed-form roots, one operation for all):
+    the core circuit reads only the ones it holds and those that a downward read
+    needs, and only the barren nodes that ``reads`` needs are read downward.
 
     Raises :class:`NotFactored` when the pattern does not split as described in the
     module docstring, :class:`TooLarge` when the core's circuit exceeds ``limit``.
@@ -342,6 +352,12 @@ def compile_factored(model: BayesianNetwork, trees: Callable[[BayesianNetwork], 
             seen |= src[p]
         src[v] = frozenset(seen | {("b", v)})
 
+    # the nodes whose posteriors the plan computes: those asked for, and the parents of
+    # every barren node among them, in turn
+    needed = set(range(len(nodes))) if reads is None else set(reads)
+    for v in reversed(barren):
+        if v in needed:
+            needed.update(parents[v])
     fac = Factored()
     lam_at: dict[int, int] = {}
     row = 0
@@ -375,15 +391,17 @@ def compile_factored(model: BayesianNetwork, trees: Callable[[BayesianNetwork], 
         sub_index = {v: i for i, v in enumerate(core)}
         sub = BayesianNetwork([nodes[v] for v in core], name=f"{model.name} (core)", source=model.source)
         sub_soft = [v for v in soft if v in sub_index]
-        circ = compile_circuit(trees(sub), [sub_index[v] for v in sub_soft], limit, batch=batch)
+        # the core reads its λ straight from the plan's buffer
+        circ = compile_circuit(trees(sub), [sub_index[v] for v in sub_soft], limit, batch=batch,
+                               reads=None if reads is None else [sub_index[v] for v in core if v in needed],
+                               lam_at={sub_index[v]: lam_at[v] for v in sub_soft})
         fac.core = circ
         fac.core_tables = circ.bind(())
-        fac.core_lam = _rows_or_slice(
-            np.concatenate([np.arange(lam_at[v], lam_at[v] + nodes[v].cardinality) for v in sub_soft]))
         first = at
         crow = {v: (a, b) for v, a, b in circ.node_rows}
         src_rows: list[int] = []
-        for v in sorted(core, key=lambda v: crow[sub_index[v]]):  # in the core's order: often one slice
+        read = [v for v in core if sub_index[v] in crow]
+        for v in sorted(read, key=lambda v: crow[sub_index[v]]):  # in the core's order: often one slice
             place(v)
             a, b = crow[sub_index[v]]
             src_rows.extend(range(a, b))
@@ -407,6 +425,8 @@ def compile_factored(model: BayesianNetwork, trees: Callable[[BayesianNetwork], 
     # tables
     const: dict[int, np.ndarray] = {}
     for v in barren:
+        if v not in needed:
+            continue
         ps = parents[v]
         if all(p in const for p in ps):
             t = np.asarray(nodes[v].cpt, dtype=float)
@@ -426,7 +446,7 @@ def compile_factored(model: BayesianNetwork, trees: Callable[[BayesianNetwork], 
     groups: dict[tuple[tuple[int, ...], tuple[int, ...]], list[tuple[int, np.ndarray]]] = {}
     for v in barren:
         ps = parents[v]
-        if v in const:
+        if v in const or v not in needed:
             continue
         hp = tuple(p for p in ps if p in hard_set)
         sp = tuple(p for p in ps if p not in hard_set and p not in const)
