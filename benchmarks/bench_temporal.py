@@ -10,10 +10,16 @@ Networks (paper-sized):
   carried ``obstacle`` node, ``motion_seen`` and ``yield_to``), one tick of the filter
   with the same evidence plus ``motion_seen`` — one static query on the slice with the
   previous joint as soft evidence on ``@prev``, then the joint handed on;
-* ``temporal, junction tree``: the same with ``compiled=False``.
+* ``temporal, junction tree``: the same with ``compiled=False``;
+* ``static, the motion network``: the motion-aware network made static (each
+  ``NODE@prev`` parent summed out against its initial distribution, so nothing is
+  carried), with the same evidence: the same slice without the filtering, so
+  ``temporal`` against it is what filtering itself costs.
 
-Printed: median microseconds per call over ``--repeats`` calls cycling over distinct
-evidence rows, and the ratio to ``static`` (the aim: at most 2).
+The evidence is the control loop's: the paper's nodes plus ``motion_seen``,
+``ahead_seen``, ``behind_seen`` and ``receding`` for the motion network. Printed: median
+microseconds per call over ``--repeats`` calls cycling over distinct evidence rows, and
+the ratios to ``static`` and to the motion network's static query (the aim: at most 2).
 
 Run: ``.venv/bin/python benchmarks/bench_temporal.py [--repeats N] [--json]``.
 """
@@ -72,27 +78,57 @@ def timed(engine, evs, repeats):
     return statistics.median(times) * 1e6
 
 
+def without_carry(model):
+    """The temporal model as a static network: every ``NODE@prev`` parent summed out
+    against ``NODE``'s initial distribution."""
+    from bayesarb.bayesnet import bayesnet_from_dict
+
+    doc = model.to_dict()
+    initial = doc.pop("temporal")["initial"]
+    for node in doc["nodes"]:
+        parents = node.get("parents", [])
+        cpt = np.asarray(node["cpt"], dtype=float)
+        for p in [p for p in parents if p.endswith("@prev")]:
+            axis = parents.index(p)
+            cpt = np.tensordot(np.asarray(initial[p[: -len("@prev")]]), cpt, axes=([0], [axis]))
+            parents = parents[:axis] + parents[axis + 1:]
+        node["parents"], node["cpt"] = parents, cpt.tolist()
+        if not parents:
+            del node["parents"]
+    return bayesnet_from_dict(doc)
+
+
 def main() -> int:
     args = ARGS
     rng = np.random.default_rng(args.seed)
     paper = load_bayesnet("bayesarb:paper_bayes")
     motion = load_bayesnet("bayesarb:motion_bayes")
     static_rows = rows(paper, rng, 500)
-    temporal_rows = rows(motion, rng, 500, extra=("motion_seen",))
-    results = {
-        "static": timed(ExactEngine(paper), static_rows, args.repeats),
-        "temporal": timed(ExactEngine(motion), temporal_rows, args.repeats),
-        "temporal, junction tree": timed(ExactEngine(motion, compiled=False), temporal_rows, args.repeats),
+    temporal_rows = rows(motion, rng, 500, extra=("motion_seen", "ahead_seen", "behind_seen", "receding"))
+    flat = without_carry(motion)
+    engines = {
+        "static": (ExactEngine(paper), static_rows),
+        "static, the motion network": (ExactEngine(flat), temporal_rows),
+        "temporal": (ExactEngine(motion), temporal_rows),
+        "temporal, junction tree": (ExactEngine(motion, compiled=False), temporal_rows),
     }
-    base = results["static"]
+    runs: dict[str, list[float]] = {k: [] for k in engines}
+    for _ in range(3):  # the queries take turns, so a change in load hits all alike
+        for k, (engine, evs) in engines.items():
+            runs[k].append(timed(engine, evs, args.repeats))
+    results = {k: min(v) for k, v in runs.items()}
+    base, own = results["static"], results["static, the motion network"]
+    load = ", ".join(f"{v:.1f}" for v in os.getloadavg())
     if args.json:
         import json
-        print(json.dumps({k: {"us_per_call": v, "ratio": v / base} for k, v in results.items()}, indent=2))
+        print(json.dumps({k: {"us_per_call": v, "ratio": v / base, "ratio_same_network": v / own}
+                          for k, v in results.items()} | {"load_average": load}, indent=2))
         return 0
-    print(f"exact engine, one core, median of {args.repeats} calls, seed {args.seed}")
-    print(f"{'query':<28}{'us/call':>10}{'vs static':>11}")
+    print(f"exact engine, one core, median of {args.repeats} calls, fastest of 3 turns, seed {args.seed}, "
+          f"load average {load}")
+    print(f"{'query':<30}{'us/call':>10}{'vs static':>11}{'vs motion static':>18}")
     for k, v in results.items():
-        print(f"{k:<28}{v:>10.1f}{v / base:>10.2f}x")
+        print(f"{k:<30}{v:>10.1f}{v / base:>10.2f}x{v / own:>17.2f}x")
     return 0
 
 
