@@ -154,18 +154,25 @@ def test_compiled_equals_junction_tree_on_shipped_networks(path):
                 np.testing.assert_allclose(got_b[name], want_b[name], atol=TOL, rtol=0, err_msg=name)
 
 
+def _controller_rows(model, seed, n):
+    """The control loop's evidence pattern on the paper network, ``n`` rows: soft on
+    distance0..7, distance_of_obstacles and the four direction nodes, hard on
+    previous_behavior (cycling through its states)."""
+    rng = np.random.default_rng(seed)
+    soft_nodes = [f"distance{i}" for i in range(8)] + ["distance_of_obstacles", "left_object", "right_object",
+                                                        "front_object", "rear_object"]
+    states = model.node("previous_behavior").states
+    for t in range(n):
+        yield Evidence(hard={"previous_behavior": states[t % len(states)]},
+                       soft={k: rng.uniform(0.05, 1, model.node(k).cardinality).tolist() for k in soft_nodes})
+
+
 def test_the_controller_pattern_is_compiled_and_cached():
     model = load_bayesnet(ROOT / "framework" / "bayesarb" / "models" / "paper_bayes.yaml")
     engine = ExactEngine(model)
     assert engine.metadata["path"] is None
     off = ExactEngine(model, compiled=False)
-    rng = np.random.default_rng(1)
-    soft_nodes = [f"distance{i}" for i in range(8)] + ["distance_of_obstacles", "left_object", "right_object",
-                                                        "front_object", "rear_object"]
-    states = model.node("previous_behavior").states
-    for t in range(30):
-        ev = Evidence(hard={"previous_behavior": states[t % len(states)]},
-                      soft={n: rng.uniform(0.05, 1, model.node(n).cardinality).tolist() for n in soft_nodes})
+    for ev in _controller_rows(model, 1, 30):
         got = engine.posteriors(ev)
         # the objects are independent of the rest (their children have no evidence below
         # them) and previous_behavior only selects slices: every query, including the
@@ -192,6 +199,20 @@ def _root_evidence(model: BayesianNetwork, rng: np.random.Generator) -> tuple[li
     return hard, [r for r in picked if r not in hard]
 
 
+def _root_row(model, rng, hard_nodes, soft_nodes, soft_zeros):
+    """One row of root evidence: a random state per hard node, a random likelihood per
+    soft node with a share ``soft_zeros`` of its entries zero (never all)."""
+    hard = {k: model.node(k).states[int(rng.integers(model.node(k).cardinality))] for k in hard_nodes}
+    soft = {}
+    for k in soft_nodes:
+        v = rng.random(model.node(k).cardinality) + 0.01
+        v[rng.random(v.size) < soft_zeros] = 0.0
+        if not v.any():
+            v[0] = 1.0
+        soft[k] = v.tolist()
+    return hard, soft
+
+
 @settings(max_examples=50)
 @given(networks, st.integers(0, 2**31), st.integers(1, 30), st.sampled_from([0.0, 0.3]))
 def test_factored_path_matches_brute_force(net, ev_seed, n_rows, soft_zeros):
@@ -201,17 +222,7 @@ def test_factored_path_matches_brute_force(net, ev_seed, n_rows, soft_zeros):
     engine = ExactEngine(model)
     rng = np.random.default_rng(ev_seed)
     hard_nodes, soft_nodes = _root_evidence(model, rng)
-    rows = []
-    for _ in range(n_rows):
-        hard = {k: model.node(k).states[int(rng.integers(model.node(k).cardinality))] for k in hard_nodes}
-        soft = {}
-        for k in soft_nodes:
-            v = rng.random(model.node(k).cardinality) + 0.01
-            v[rng.random(v.size) < soft_zeros] = 0.0
-            if not v.any():
-                v[0] = 1.0
-            soft[k] = v.tolist()
-        rows.append(Evidence(hard=hard, soft=soft))
+    rows = [Evidence(*_root_row(model, rng, hard_nodes, soft_nodes, soft_zeros)) for _ in range(n_rows)]
     for r in rows[:3]:
         _check(engine, model, dict(r.hard), dict(r.soft))
     _check_batch(engine, model, rows)
@@ -533,14 +544,7 @@ def test_marginals_on_the_factored_path_match_brute_force(net, ev_seed, soft_zer
     rng = np.random.default_rng(ev_seed)
     hard_nodes, soft_nodes = _root_evidence(model, rng)
     for _ in range(3):
-        hard = {k: model.node(k).states[int(rng.integers(model.node(k).cardinality))] for k in hard_nodes}
-        soft = {}
-        for k in soft_nodes:
-            v = rng.random(model.node(k).cardinality) + 0.01
-            v[rng.random(v.size) < soft_zeros] = 0.0
-            if not v.any():
-                v[0] = 1.0
-            soft[k] = v.tolist()
+        hard, soft = _root_row(model, rng, hard_nodes, soft_nodes, soft_zeros)
         parents = {p for n in model.nodes for p in n.parents}
         pick = [n for n in model.node_names if n not in parents]  # leaves: the barren nodes' end
         nodes = tuple(str(n) for n in rng.choice(pick, int(rng.integers(1, len(pick) + 1)), replace=False))
@@ -557,13 +561,7 @@ def test_the_controller_pattern_narrowed_to_what_beta_reads():
     engine = ExactEngine(model)
     reads = bias_nodes(model)
     assert reads == ("distance_of_obstacles", "left_turn", "right_turn", "go_ahead")
-    rng = np.random.default_rng(3)
-    soft_nodes = [f"distance{i}" for i in range(8)] + ["distance_of_obstacles", "left_object", "right_object",
-                                                        "front_object", "rear_object"]
-    states = model.node("previous_behavior").states
-    for t in range(20):
-        ev = Evidence(hard={"previous_behavior": states[t % len(states)]},
-                      soft={n: rng.uniform(0.05, 1, model.node(n).cardinality).tolist() for n in soft_nodes})
+    for ev in _controller_rows(model, 3, 20):
         got, full = engine.marginals(ev, reads), engine.posteriors(ev)
         assert engine.metadata["path"] == COMPILED
         assert list(got) == list(reads)
