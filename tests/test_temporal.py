@@ -197,3 +197,73 @@ def test_infer_sequence_cli_matches_brute_force(tmp_path):
     assert out.returncode == 2 and "[1].sen" in out.stderr and "Traceback" not in out.stderr
     out = _cli("infer", TRACKER, "--sequence", seq, "--engine", "pomegranate")
     assert out.returncode == 2 and "not exact" in out.stderr
+
+
+def _two_chains(rng, tie):
+    """Carried chains a and b, each with its own observed child; ``tie`` adds a node
+    with both as parents (which joins them into one group)."""
+    def cpt(*shape):
+        t = rng.uniform(0.1, 1.0, shape)
+        return (t / t.sum(axis=-1, keepdims=True)).tolist()
+
+    nodes = [{"name": "a", "states": ["a0", "a1"], "parents": ["a@prev"], "cpt": cpt(2, 2)},
+             {"name": "b", "states": ["b0", "b1"], "parents": ["b@prev"], "cpt": cpt(2, 2)},
+             {"name": "oa", "states": ["n", "y"], "parents": ["a"], "cpt": cpt(2, 2)},
+             {"name": "ob", "states": ["n", "y"], "parents": ["b"], "cpt": cpt(2, 2)}]
+    if tie:
+        nodes.append({"name": "both", "states": ["n", "y"], "parents": ["a", "b"], "cpt": cpt(2, 2, 2)})
+    return bayesnet_from_dict({"name": "two chains", "temporal": {"carried": ["a", "b"], "initial": {
+        "a": cpt(2), "b": cpt(2)}}, "nodes": nodes})
+
+
+def test_carried_nodes_no_path_joins_are_carried_apart():
+    """The motion model's chains: the motion class alone, the encounter filter with
+    moving_away (yield_to joins them); the tracker's two nodes share a child."""
+    from bayesarb.temporal import carried_groups
+
+    motion = load_bayesnet("bayesarb:motion_bayes").temporal
+    assert [[motion.carried[i] for i in g] for g in motion.groups] == [["obstacle"], ["encounter", "moving_away"]]
+    assert motion.virtual == ((PREV, NEXT), ("@prev2", "@next2"))
+    tracker = load_bayesnet(TRACKER)
+    assert tracker.temporal.groups == ((0, 1),)
+    rng = np.random.default_rng(0)
+    for tie, want in ((False, ((0,), (1,))), (True, ((0, 1),))):
+        model = _two_chains(rng, tie)
+        assert model.temporal.groups == want
+        assert carried_groups(model.temporal.slice_nodes, model.temporal.carried) == want
+
+
+@settings(max_examples=20, deadline=None)
+@given(seed=st.integers(0, 2**31 - 1), ticks=st.integers(1, 4), tie=st.booleans())
+def test_chains_carried_apart_filter_as_the_unrolled_network(seed, ticks, tie):
+    """Filtered marginals and the joint handed on, against brute force on the unrolled
+    network (up to 4 ticks apart, 3 tied: the unrolled joint stays enumerable): the
+    joint over both carried nodes at the last tick is read from a deterministic child of
+    the two added to the unrolled network (so the check does not assume the product form
+    it tests)."""
+    from bayesarb.bayesnet import BayesianNetwork, Node
+
+    ticks = min(ticks, 3) if tie else ticks
+    rng = np.random.default_rng(seed)
+    model = _two_chains(rng, tie)
+    rows = []
+    for _ in range(ticks):
+        soft = {k: rng.uniform(0.05, 1.0, 2).tolist() for k in ("oa", "ob", "both")[: 3 if tie else 2]
+                if rng.random() < 0.8}
+        rows.append(Evidence(soft=soft))
+    want = brute_force_filter(model, rows)
+    engine = ExactEngine(model)
+    engine.reset()
+    for t, ev in enumerate(rows):
+        got = engine.posteriors(ev)
+        assert set(got) == {n.name for n in model.slice_nodes}
+        for name, p in want[t].items():
+            assert np.max(np.abs(got[name] - p)) <= 1e-9, (t, name)
+    flat = unroll(model, ticks)
+    last = ticks - 1
+    pair = Node("pair", ("00", "01", "10", "11"), (f"a#{last}", f"b#{last}"), np.eye(4).reshape(2, 2, 4))
+    joined = BayesianNetwork(list(flat.nodes) + [pair], name="unrolled with the pair")
+    post = brute_force_posteriors(joined, Evidence(soft={f"{k}#{i}": v for i, e in enumerate(rows)
+                                                         for k, v in e.soft.items()}))
+    assert engine.carried_joint.shape == (2, 2)
+    assert np.max(np.abs(engine.carried_joint.reshape(-1) - post["pair"])) <= 1e-9

@@ -26,6 +26,14 @@ virtual nodes:
   and, as its parents are married, they share a clique of the junction tree: the same
   query that gives this tick's marginals gives next tick's prior.
 
+Carried nodes that no path of the slice joins (the two-slice graph taken undirected,
+``X@prev`` as ``X``) stay independent whatever the evidence, and their initial
+distributions are independent: their joint is the product of the groups' joints at
+every tick, exactly. Each such *group* gets its own pair of virtual nodes (``@prev`` and
+``@next`` for the first, ``@prev2`` and ``@next2`` for the second, ...), so a tick hands
+on the groups' joints (say 5 + 8 states) instead of their product (40), and the slice's
+cliques stay that small.
+
 An engine that filters sets ``temporal = True`` and inherits :class:`TemporalFilter`
 (``reset()`` at episode start; ``posteriors(evidence)`` is then one tick). The
 independent truth is :func:`unroll`: the same network written out over T ticks as one
@@ -40,11 +48,12 @@ from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from typing import Any
 
+import networkx as nx
 import numpy as np
 
 from .errors import EvidenceError, InputError, ModelError
 
-__all__ = ["Temporal", "TemporalFilter", "PREV", "NEXT", "PREV_SUFFIX", "parse_temporal", "build_slice",
+__all__ = ["Temporal", "TemporalFilter", "PREV", "NEXT", "PREV_SUFFIX", "parse_temporal", "carried_groups", "build_slice",
            "unroll", "is_prev"]
 
 #: The virtual nodes of a temporal model.
@@ -66,22 +75,36 @@ class Temporal:
     cards: tuple[int, ...]
     initial: Mapping[str, np.ndarray]
     slice_nodes: tuple[Any, ...]
+    #: the independent groups of carried nodes (indices into ``carried``, in its order)
+    groups: tuple[tuple[int, ...], ...] = ()
+    #: per group, its virtual nodes ``(@prev…, @next…)``
+    virtual: tuple[tuple[str, str], ...] = ((PREV, NEXT),)
 
     @property
     def size(self) -> int:
-        """Joint states of the carried nodes (the states of ``@prev`` and ``@next``)."""
+        """Joint states of the carried nodes."""
         return math.prod(self.cards)
 
-    def initial_joint(self) -> np.ndarray:
-        """The first tick's prior over the previous slice, flattened in C order."""
-        joint = np.ones(())
-        for name in self.carried:
-            joint = np.multiply.outer(joint, self.initial[name])
-        return joint.reshape(-1)
+    def initial_joint(self) -> list[np.ndarray]:
+        """The first tick's prior over the previous slice: per group, its joint
+        flattened in C order (the product of its nodes' initial distributions)."""
+        out = []
+        for group in self.groups:
+            joint = np.ones(())
+            for i in group:
+                joint = np.multiply.outer(joint, self.initial[self.carried[i]])
+            out.append(joint.reshape(-1))
+        return out
 
-    def joint_table(self, flat: np.ndarray) -> np.ndarray:
-        """A flat joint (``@next``'s posterior) as an array with one axis per carried node."""
-        return np.asarray(flat).reshape(self.cards)
+    def joint_table(self, flats: Sequence[np.ndarray]) -> np.ndarray:
+        """The groups' flat joints (their ``@next`` posteriors) as the joint over every
+        carried node, one axis per node in ``carried`` order (their outer product)."""
+        joint = np.ones(())
+        order: list[int] = []
+        for group, flat in zip(self.groups, flats):
+            joint = np.multiply.outer(joint, np.asarray(flat).reshape([self.cards[i] for i in group]))
+            order.extend(group)
+        return joint.transpose(np.argsort(order))
 
 
 def parse_temporal(raw: Any, states_of: Mapping[str, Sequence[str]], file: str | None) -> tuple[tuple[str, ...], dict[str, np.ndarray]]:
@@ -133,25 +156,48 @@ def parse_temporal(raw: Any, states_of: Mapping[str, Sequence[str]], file: str |
     return tuple(names), initial
 
 
+def carried_groups(nodes: Sequence[Any], carried: Sequence[str]) -> tuple[tuple[int, ...], ...]:
+    """The carried nodes split into groups no path of the slice joins (the two-slice
+    graph undirected, ``X@prev`` taken as ``X``); each group's indices into ``carried``
+    in order, the groups in the order of their first node."""
+    graph = nx.Graph()
+    graph.add_nodes_from(n.name for n in nodes)
+    graph.add_edges_from((n.name, p[: -len(PREV_SUFFIX)] if is_prev(p) else p) for n in nodes for p in n.parents)
+    component = {name: k for k, names in enumerate(nx.connected_components(graph)) for name in names}
+    groups: dict[int, list[int]] = {}
+    for i, c in enumerate(carried):
+        groups.setdefault(component[c], []).append(i)
+    return tuple(tuple(g) for g in groups.values())
+
+
 def build_slice(nodes: Sequence[Any], carried: Sequence[str], initial: Mapping[str, np.ndarray],
                 node_cls: Any) -> tuple[list[Any], Temporal]:
-    """The static model of one slice: ``X@prev`` parents folded into ``@prev``, plus
-    ``@next`` (see the module docstring)."""
+    """The static model of one slice: ``X@prev`` parents folded into their group's
+    ``@prev`` node, plus the group's ``@next`` (see the module docstring)."""
     by_name = {n.name: n for n in nodes}
     cards = tuple(by_name[c].cardinality for c in carried)
-    size = math.prod(cards)
-    joint_states = tuple("|".join(combo) for combo in itertools.product(*(by_name[c].states for c in carried)))
-    # component index of each joint state, per carried node
-    comp = {c: np.array(idx, dtype=np.intp) for c, idx in
-            zip(carried, zip(*itertools.product(*(range(k) for k in cards))))}
+    groups = carried_groups(nodes, carried)
+    virtual = tuple((PREV, NEXT) if g == 0 else (f"{PREV}{g + 1}", f"{NEXT}{g + 1}") for g in range(len(groups)))
+    group_of = {carried[i]: g for g, members in enumerate(groups) for i in members}
+    # per group: its joint states' names and the component index of each joint state,
+    # per carried node of the group
+    joint_states, comp = [], {}
+    for members in groups:
+        names = [carried[i] for i in members]
+        joint_states.append(tuple("|".join(combo) for combo in itertools.product(*(by_name[c].states for c in names))))
+        comp.update({c: np.array(idx, dtype=np.intp) for c, idx in
+                     zip(names, zip(*itertools.product(*(range(by_name[c].cardinality) for c in names))))})
     out: list[Any] = []
     for n in nodes:
         prev_axes = [i for i, p in enumerate(n.parents) if is_prev(p)]
         if not prev_axes:
             out.append(n)
             continue
+        g = group_of[n.parents[prev_axes[0]][: -len(PREV_SUFFIX)]]  # one path joins them all: one group
+        prev = virtual[g][0]
+        size = len(joint_states[g])
         keep = [i for i, p in enumerate(n.parents) if not is_prev(p)]
-        # new parent order: @prev where the first NODE@prev was, the others in place
+        # new parent order: the group's @prev where the first NODE@prev was, the others in place
         order: list[Any] = []
         for i, p in enumerate(n.parents):
             if i in keep:
@@ -169,15 +215,18 @@ def build_slice(nodes: Sequence[Any], carried: Sequence[str], initial: Mapping[s
             dest[at] = j
             table[tuple(dest)] = rows
         table.setflags(write=False)
-        parents = tuple(PREV if o == PREV else n.parents[o] for o in order)
+        parents = tuple(prev if o == PREV else n.parents[o] for o in order)
         out.append(node_cls(n.name, n.states, parents, table))
-    uniform = np.full(size, 1.0 / size)
-    uniform.setflags(write=False)
-    ident = np.eye(size).reshape(*cards, size)
-    ident.setflags(write=False)
-    out.insert(0, node_cls(PREV, joint_states, (), uniform))
-    out.append(node_cls(NEXT, joint_states, tuple(carried), ident))
-    return out, Temporal(tuple(carried), cards, dict(initial), tuple(nodes))
+    for g in reversed(range(len(groups))):
+        size = len(joint_states[g])
+        uniform = np.full(size, 1.0 / size)
+        uniform.setflags(write=False)
+        out.insert(0, node_cls(virtual[g][0], joint_states[g], (), uniform))
+    for g, members in enumerate(groups):
+        ident = np.eye(len(joint_states[g])).reshape(*(cards[i] for i in members), len(joint_states[g]))
+        ident.setflags(write=False)
+        out.append(node_cls(virtual[g][1], joint_states[g], tuple(carried[i] for i in members), ident))
+    return out, Temporal(tuple(carried), cards, dict(initial), tuple(nodes), groups, virtual)
 
 
 def unroll(model: Any, ticks: int) -> Any:
@@ -204,7 +253,7 @@ class TemporalFilter:
     the transition CPTs. ``reset()`` starts an episode."""
 
     model: Any
-    _joint: np.ndarray | None = None
+    _joint: list[np.ndarray] | None = None  # per group of carried nodes, its flat joint
 
     def reset(self) -> None:
         """Forget the past: the next tick starts from the initial distributions."""
@@ -231,16 +280,19 @@ class TemporalFilter:
         t = self.model.temporal
         hard = {} if evidence is None else dict(evidence.hard)
         soft = {} if evidence is None else dict(evidence.soft)
+        virtual = {v for pair in t.virtual for v in pair}
         for name in list(hard) + list(soft):
-            if name in (PREV, NEXT):
+            if name in virtual:
                 raise EvidenceError(f"'{name}' is a virtual node of the temporal network; "
                                     "give evidence on the slice's own nodes")
         if self._joint is None:
             self.reset()
-        soft[PREV] = self._joint
+        assert self._joint is not None
+        for (prev, _), joint in zip(t.virtual, self._joint):
+            soft[prev] = joint
         post = self._static_posteriors(Evidence(hard=hard, soft=soft))
-        self._joint = np.asarray(post[NEXT], dtype=float).copy()
-        return {k: v for k, v in post.items() if k not in (PREV, NEXT)}
+        self._joint = [np.asarray(post[nxt], dtype=float).copy() for _, nxt in t.virtual]
+        return {k: v for k, v in post.items() if k not in virtual}
 
     def filter_sequence(self, rows: Sequence[Any]) -> list[dict[str, np.ndarray]]:
         """``reset()``, then one tick per evidence row; the marginals of every tick."""
