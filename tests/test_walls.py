@@ -80,10 +80,21 @@ def test_cone_distance_to_a_disc_is_the_nearest_point_in_the_cone(cx, cy, r, axi
         return
     exact = cone_distance(0.0, 0.0, axis, half, [], [(cx, cy, r)])
     sampled = _brute(axis, half, [], [(cx, cy, r)], n=2001)
-    if math.isinf(sampled):
+    if not math.isinf(sampled):
+        assert exact <= sampled + 1e-9  # never further than a point of the disc in the cone
+    # and no nearer than where the cone's rays enter the disc (each ray's entry by the
+    # quadratic, 20001 rays edge to edge: the sampled points above are too sparse when
+    # the apex nearly touches the rim)
+    phi = np.linspace(axis - half, axis + half, 20001)
+    along = cx * np.cos(phi) + cy * np.sin(phi)
+    disc = along ** 2 - (cx * cx + cy * cy - r * r)
+    hit = (disc >= 0) & (along > 0)
+    if not hit.any():
+        assert math.isinf(exact) or exact >= math.hypot(cx, cy) - r - 1e-9
         return
-    assert exact <= sampled + 1e-9
-    assert exact >= sampled - 2 * math.pi * r / 2000 - r / 100 - 1e-9
+    entry = float((along[hit] - np.sqrt(disc[hit])).min())
+    assert exact <= entry + 1e-9
+    assert exact >= entry - 1e-6 * math.hypot(cx, cy)
 
 
 # -- the sensor against a wall at every angle of approach, in both worlds ----------------
@@ -155,8 +166,14 @@ def bullet_stub():
         yield w
 
 
+#: the pybullet wall is a box: its nearest point lies up to about 1.5° off the segment's
+#: (which ``bearing`` places; measured over a grid of these approaches), so the bearings
+#: stay well inside the sectors' ±112.5° (at 111.9° a box point fell outside)
+bullet_approach = {**approach, "bearing": st.floats(-math.radians(100.0), math.radians(100.0))}
+
+
 @settings(max_examples=40, deadline=None)
-@given(**approach)
+@given(**bullet_approach)
 def test_cone_ir_reads_the_true_gap_to_a_wall_side_or_end_pybullet(bullet_stub, s, side, gap, bearing, turn):
     from bayesarb_pybullet.world import INNER_WALL_THICKNESS
 
