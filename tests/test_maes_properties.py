@@ -185,8 +185,20 @@ def test_bad_bias_is_an_input_error():
     net = make_maes(spec)
     with pytest.raises(InputError, match="did you mean 'm1'"):
         net.step(set(), {"m11": 1.0})
-    with pytest.raises(InputError, match="finite number"):
-        net.step(set(), {"m1": float("nan")})
+    # a float, the common case, is checked for finiteness only; other values for their type too
+    for bad in (float("nan"), float("inf"), -float("inf"), np.float64("nan"), True, "1.0", None):
+        with pytest.raises(InputError, match="finite number"):
+            net.step(set(), {"m1": bad})
+
+
+def test_bias_of_every_number_type_enters_as_its_float_value():
+    """int, numpy and Python floats give the same β: the tick's "bias" array holds them."""
+    spec = random_behavior_network(5, seed=0)
+    net = make_maes(spec)
+    names = list(net.module_names)
+    given = {names[0]: 2, names[1]: np.float64(-1.5), names[2]: 0.25, names[3]: np.int64(3)}
+    record = net.step(set(), given)
+    assert [record.components[m]["bias"] for m in names] == [2.0, -1.5, 0.25, 3.0, 0.0]
     with pytest.raises(InputError, match="not the string"):
         net.step("p1", None)
 

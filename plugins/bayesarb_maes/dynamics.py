@@ -222,12 +222,15 @@ class _NetworkArrays(BehaviorNetwork):
         beta = np.zeros(self.n)
         if not bias:
             return beta
+        index = self.index
         for name, value in bias.items():
-            i = self.index.get(name)
+            i = index.get(name)
             if i is None:
                 raise UnknownNameError("module", str(name), self.names, key_path="bias")
-            if isinstance(value, bool) or not isinstance(value, (int, float, np.floating, np.integer)) \
-                    or not math.isfinite(value):
+            # a Python float (what compute_bias gives, every module every tick) needs only
+            # the finiteness check; anything else is checked for its type first
+            if (value.__class__ is not float and (isinstance(value, bool) or not isinstance(
+                    value, (int, float, np.floating, np.integer)))) or not math.isfinite(value):
                 # β is ξ or 0 in the paper (equation 4); a model may also ask for a negative
                 # β (an effect with a negative weight), which maes clips at 0 like every activation
                 raise InputError(f"bias of module '{name}' must be a finite number, got {value!r}",
