@@ -82,15 +82,16 @@ def without_carry(model):
     """The temporal model as a static network: every ``NODE@prev`` parent summed out
     against ``NODE``'s initial distribution."""
     from bayesarb.bayesnet import bayesnet_from_dict
+    from bayesarb.temporal import PREV_SUFFIX, is_prev
 
     doc = model.to_dict()
     initial = doc.pop("temporal")["initial"]
     for node in doc["nodes"]:
         parents = node.get("parents", [])
         cpt = np.asarray(node["cpt"], dtype=float)
-        for p in [p for p in parents if p.endswith("@prev")]:
+        for p in [p for p in parents if is_prev(p)]:
             axis = parents.index(p)
-            cpt = np.tensordot(np.asarray(initial[p[: -len("@prev")]]), cpt, axes=([0], [axis]))
+            cpt = np.tensordot(np.asarray(initial[p[: -len(PREV_SUFFIX)]]), cpt, axes=([0], [axis]))
             parents = parents[:axis] + parents[axis + 1:]
         node["parents"], node["cpt"] = parents, cpt.tolist()
         if not parents:

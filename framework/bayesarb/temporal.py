@@ -42,6 +42,7 @@ static network, queried by brute-force enumeration (``bayesarb.testing.engine``)
 
 from __future__ import annotations
 
+import functools
 import itertools
 import math
 from collections.abc import Mapping, Sequence
@@ -76,14 +77,14 @@ class Temporal:
     initial: Mapping[str, np.ndarray]
     slice_nodes: tuple[Any, ...]
     #: the independent groups of carried nodes (indices into ``carried``, in its order)
-    groups: tuple[tuple[int, ...], ...] = ()
+    groups: tuple[tuple[int, ...], ...]
     #: per group, its virtual nodes ``(@prev…, @next…)``
-    virtual: tuple[tuple[str, str], ...] = ((PREV, NEXT),)
+    virtual: tuple[tuple[str, str], ...]
 
-    @property
-    def size(self) -> int:
-        """Joint states of the carried nodes."""
-        return math.prod(self.cards)
+    @functools.cached_property
+    def virtual_names(self) -> frozenset[str]:
+        """Every virtual node's name (no evidence may name them; outputs leave them out)."""
+        return frozenset(v for pair in self.virtual for v in pair)
 
     def initial_joint(self) -> list[np.ndarray]:
         """The first tick's prior over the previous slice: per group, its joint
@@ -280,7 +281,7 @@ class TemporalFilter:
         t = self.model.temporal
         hard = {} if evidence is None else dict(evidence.hard)
         soft = {} if evidence is None else dict(evidence.soft)
-        virtual = {v for pair in t.virtual for v in pair}
+        virtual = t.virtual_names
         for name in list(hard) + list(soft):
             if name in virtual:
                 raise EvidenceError(f"'{name}' is a virtual node of the temporal network; "

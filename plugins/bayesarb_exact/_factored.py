@@ -103,8 +103,8 @@ class _Level:
         cards = [hard_cards[p] for p in positions]
         strides = np.cumprod([1] + cards[::-1])[:-1][::-1].tolist() if cards else []
         self.hard = list(zip(positions, strides))
-        self.table = _level_table(steps, positions, cards, self.index.shape[1], self.rows[1] - self.rows[0])
-        self.tables = list(self.table)  # one per tuple of hard states, picked by a list index
+        # one table per tuple of hard states, picked by a list index
+        self.tables = list(_level_table(steps, positions, cards, self.index.shape[1], self.rows[1] - self.rows[0]))
         # one step of many parents: the Kronecker products of the two halves A, B of its
         # parents only, and its rows as x_A @ (split table @ x_B) (see _Step)
         self.halves: tuple[np.ndarray, np.ndarray, int] | None = None
