@@ -234,6 +234,8 @@ def test_no_browser_skips_with_the_reason_but_fails_under_ci(monkeypatch: pytest
     from browser import require_browser
 
     monkeypatch.setenv("BAYESARB_CHROMIUM", "/nonexistent/chromium")
+    # named too, so the test does not depend on a chromedriver on PATH
+    monkeypatch.setenv("BAYESARB_CHROMEDRIVER", "/nonexistent/chromedriver")
     monkeypatch.delenv("CI", raising=False)
     with pytest.raises(pytest.skip.Exception, match="/nonexistent/chromium is not an executable"):
         require_browser()
