@@ -1,6 +1,6 @@
 """Wall following composed onto other models: ``extends: add_preconditions``, the walls
-networks against the networks they extend, the ``motion-walls`` arm (built from the
-``motion`` arm, end to end from the command line), and ``light_blocked`` never holding
+networks against the networks they extend, the ``motion`` arm (built from the
+``motion-nowalls`` arm's model, end to end from the command line), and ``light_blocked`` never holding
 where nothing is toward the light."""
 
 from __future__ import annotations
@@ -140,12 +140,12 @@ def test_a_walls_bayesian_network_reads_wall_follow_as_go_straight(walls, base):
     assert children > 0
 
 
-# -- the motion-walls arm ------------------------------------------------------------------
+# -- the motion arm: the motion-aware model plus wall following ----------------------------
 
 
-def test_the_motion_walls_arm_is_the_motion_arm_plus_wall_following():
+def test_the_motion_arm_is_the_nowalls_arm_plus_wall_following():
     s = load_scenario(ROOT / "scenarios/walls/report_0.yaml")
-    motion, composed = build_arm(s, "motion"), build_arm(s, "motion-walls")
+    motion, composed = build_arm(s, "motion-nowalls"), build_arm(s, "motion")
     try:
         m, c = motion.scenario.controller, composed.scenario.controller
         assert (c.perception, c.engine, c.engine_options) == (m.perception, m.engine, m.engine_options)
@@ -161,13 +161,13 @@ def test_the_motion_walls_arm_is_the_motion_arm_plus_wall_following():
         composed.close()
 
 
-def test_the_motion_walls_arm_runs_end_to_end(tmp_path):
+def test_the_motion_arms_run_end_to_end(tmp_path):
     out = subprocess.run([sys.executable, "-m", "bayesarb", "compare", str(ROOT / "scenarios/walls/report_0.yaml"),
-                          "--arms", "motion,motion-walls", "--reference", "motion", "--trials", "2", "--no-progress",
+                          "--arms", "motion-nowalls,motion", "--reference", "motion-nowalls", "--trials", "2", "--no-progress",
                           "--jobs", "1", "--set", "time_limit=5", "--out", str(tmp_path / "r")],
                          capture_output=True, text=True)
     assert out.returncode == 0, out.stderr
-    assert "motion-walls" in out.stdout and "seed" in out.stdout
+    assert "motion-nowalls" in out.stdout and "seed" in out.stdout
     rows = (tmp_path / "r" / "trials.jsonl").read_text().splitlines()
     assert len(rows) == 4
 
@@ -206,7 +206,7 @@ def test_light_blocked_holds_exactly_when_an_obstacle_has_been_toward_the_light_
 
 
 @settings(max_examples=4, deadline=None)
-@given(seed=st.integers(0, 2**31 - 1), arm=st.sampled_from(["walls", "motion-walls"]))
+@given(seed=st.integers(0, 2**31 - 1), arm=st.sampled_from(["walls", "motion"]))
 def test_in_an_open_pen_with_nothing_toward_the_light_wall_follow_never_runs(seed, arm):
     """The paper's pen without cylinders or moving robots: only the outer walls, which
     the robot meets only at the goal."""
@@ -217,7 +217,7 @@ def test_in_an_open_pen_with_nothing_toward_the_light_wall_follow_never_runs(see
     assert "wall_follow" not in result.summary["behaviors"]
 
 
-@pytest.mark.parametrize("arm, base", [("walls", "proposed"), ("motion-walls", "motion")])
+@pytest.mark.parametrize("arm, base", [("walls", "proposed"), ("motion", "motion-nowalls")])
 def test_on_the_paper_pen_a_wall_following_arm_runs_its_base_arm_tick_for_tick(arm, base):
     """Cylinders and wandering robots, nothing wall-like toward the light: the same
     selections, commands and poses, tick for tick (seed 3 of paper.yaml)."""

@@ -14,8 +14,8 @@ Registered items (``docs/robot-kit.md`` describes each):
 
 * the arm ``reactive``: the ``reactive`` behavior driving alone, no networks (the
   reference a robotics reader expects beside the paper's arms); the arm ``motion`` (the
-  motion-aware model) and ``motion-walls`` (it with ``wall_follow``, composed by
-  :mod:`bayesarb_khepera.wall_arms`).
+  motion-aware model with ``wall_follow``, composed by :mod:`bayesarb_khepera.wall_arms`)
+  and ``motion-nowalls`` (the model without it, for ablation).
 
 Everything here needs numpy only.
 """
@@ -34,9 +34,9 @@ from .motions import Still, Straight, Waypoints, Wander, make_motion
 from .perception import EVIDENCE_NODES, PROPOSITIONS, KheperaPerception, make_perception
 from .odometry import ODOMETRY_FULL_SCALE, OdometrySensor, make_odometry
 from .sensors import SENSOR_ANGLES_DEG, IRSensor, LightSensor, ir_response, make_ir, make_light
-from .wall_arms import make_motion_walls_arm
+from .wall_arms import make_motion_arm
 from .wall_follow import WallFollow
-from .yielding import BackAway, Wait, make_motion_arm
+from .yielding import BackAway, Wait, make_motion_nowalls_arm
 from .truth import Situation, TruthTracker, situation, situation_states
 
 __all__ = [
@@ -123,6 +123,7 @@ def bayesarb_register_arms(register: ArmRegister) -> None:
     register("reactive", make_reactive_arm,
              description="Braitenberg avoidance plus light following, no networks")
     register("motion", make_motion_arm,
-             description="motion-aware model: khepera-motion perception, temporal network, back_away (docs/models.md)")
-    register("motion-walls", make_motion_walls_arm,
-             description="the motion arm plus wall_follow (follows a wall blocking the light; docs/models.md)")
+             description="motion-aware model: khepera-motion perception, temporal network, back_away, wall_follow "
+                         "(docs/models.md)")
+    register("motion-nowalls", make_motion_nowalls_arm,
+             description="the motion arm without wall_follow (its ablation; docs/models.md)")

@@ -1,4 +1,4 @@
-"""Wall following added to an arm: the ``walls`` and ``motion-walls`` arms.
+"""Wall following added to an arm: the ``walls`` and ``motion`` arms.
 
 :func:`with_wall_following` changes a scenario's controller the one way both arms need:
 the given behavior and Bayesian networks (ones that add ``wall_follow``, such as
@@ -7,10 +7,10 @@ the given behavior and Bayesian networks (ones that add ``wall_follow``, such as
 idle ``wall_follow`` leaves the other modules' activations as in the network without it;
 everything else (the perception, its other parameters, the engine, the sensors) is kept.
 
-``motion-walls`` is the ``motion`` arm with wall following. It is composed, not copied:
-the motion arm's own factory (:func:`~bayesarb_khepera.yielding.make_motion_arm`) builds
-its controller, and the scenario that controller runs (its perception, engine and
-perception parameters, whatever they are) gets wall following on top, with
+``motion`` is the motion-aware model with wall following. It is composed, not copied:
+the model's own scenario (:func:`~bayesarb_khepera.yielding.motion_scenario`, which
+``motion-nowalls`` runs alone: its perception, engine and perception parameters,
+whatever they are) gets wall following on top, with
 ``bayesarb:motion_walls_bn`` / ``bayesarb:motion_walls_bayes``, which extend the motion
 model's networks (``extends: bayesarb:motion_bn`` plus the ``wall_follow`` module, so a
 module the motion network gains is there too; it is gated while the way is blocked as
@@ -22,7 +22,7 @@ from __future__ import annotations
 from typing import Any
 
 __all__ = ["WALLS_BN", "WALLS_BAYES", "MOTION_WALLS_BN", "MOTION_WALLS_BAYES", "with_wall_following",
-           "make_motion_walls_arm"]
+           "make_motion_arm"]
 
 WALLS_BN, WALLS_BAYES = "bayesarb:walls_bn", "bayesarb:walls_bayes"
 MOTION_WALLS_BN, MOTION_WALLS_BAYES = "bayesarb:motion_walls_bn", "bayesarb:motion_walls_bayes"
@@ -53,16 +53,11 @@ def with_wall_following(scenario: Any, behavior_network: str, bayesian_network: 
         "controller.parameters": {**ctrl.parameters, "pi": pi * (n - 1) / n}})
 
 
-def make_motion_walls_arm(scenario: Any, host: Any) -> Any:
-    """The ``motion-walls`` arm: the ``motion`` arm's controller with wall following."""
+def make_motion_arm(scenario: Any, host: Any) -> Any:
+    """The ``motion`` arm: the motion-aware model (``motion-nowalls``) with wall following."""
     from bayesarb.control import Controller
 
-    from .yielding import make_motion_arm
+    from .yielding import motion_scenario
 
-    motion = make_motion_arm(scenario, host)
-    try:
-        variant = with_wall_following(motion.scenario, MOTION_WALLS_BN, MOTION_WALLS_BAYES)
-        bias = motion.bias
-    finally:
-        motion.close()
-    return Controller(variant, arm="motion-walls", host=host, bias=bias)
+    variant = with_wall_following(motion_scenario(scenario), MOTION_WALLS_BN, MOTION_WALLS_BAYES)
+    return Controller(variant, arm="motion", host=host, bias="bayes")

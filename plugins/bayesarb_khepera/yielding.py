@@ -22,7 +22,7 @@ from bayesarb.interfaces import Behavior, MotorCommand
 
 from ._params import in_range
 
-__all__ = ["Wait", "BackAway", "make_motion_arm", "MOTION_BAYES", "MOTION_BN"]
+__all__ = ["Wait", "BackAway", "motion_scenario", "make_motion_nowalls_arm", "MOTION_BAYES", "MOTION_BN"]
 
 
 class Wait(Behavior):
@@ -57,19 +57,16 @@ class BackAway(Behavior):
 MOTION_BAYES, MOTION_BN = "bayesarb:motion_bayes", "bayesarb:motion_bn"
 
 
-def make_motion_arm(scenario: Any, host: Any) -> Any:
-    """The ``motion`` arm: the scenario with the motion-aware model — the
-    ``khepera-motion`` perception (the scenario's perception parameters kept), the
-    temporal network ``bayesarb:motion_bayes`` on the exact engine (its encounter filter
-    needs the joint carried from tick to tick, which pomegranate's loopy belief
-    propagation cannot hand on) and the behavior network ``bayesarb:motion_bn`` (the
-    paper's plus ``back_away``)."""
-    from bayesarb.control import Controller
-
+def motion_scenario(scenario: Any) -> Any:
+    """``scenario`` with the motion-aware model — the ``khepera-motion`` perception (the
+    scenario's perception parameters kept), the temporal network ``bayesarb:motion_bayes``
+    on the exact engine (its encounter filter needs the joint carried from tick to tick,
+    which pomegranate's loopy belief propagation cannot hand on) and the behavior network
+    ``bayesarb:motion_bn`` (the paper's plus ``back_away``)."""
     ctrl = scenario.controller
     params = dict(ctrl.perception_params or {})
     params["behaviors"] = [*params.get("behaviors", []), *(b for b in ("back_away",) if b not in params.get("behaviors", []))]
-    variant = scenario.with_overrides(**{
+    return scenario.with_overrides(**{
         "controller.behavior_network": MOTION_BN,
         "controller.bayesian_network": MOTION_BAYES,
         "controller.perception": "khepera-motion",
@@ -77,4 +74,11 @@ def make_motion_arm(scenario: Any, host: Any) -> Any:
         "controller.engine": "exact",
         "controller.engine_options": {},
     })
-    return Controller(variant, arm="motion", host=host, bias="bayes")
+
+
+def make_motion_nowalls_arm(scenario: Any, host: Any) -> Any:
+    """The ``motion-nowalls`` arm: the motion-aware model without wall following
+    (:func:`motion_scenario`), the ablation of the ``motion`` arm's ``wall_follow``."""
+    from bayesarb.control import Controller
+
+    return Controller(motion_scenario(scenario), arm="motion-nowalls", host=host, bias="bayes")
