@@ -331,7 +331,7 @@ def test_receding_reader_beats_the_papers_go_away_against_ground_truth(ground_tr
     """On ticks with an obstacle in range (same_direction_left, crossing; 3 episodes
     each), khepera-motion's receding evidence tells an obstacle moving away on its own
     from one that does not better than the paper's distance_of_obstacles (balanced
-    accuracy; over every scenario 0.71 against 0.47, benchmarks/motion_perception.py)."""
+    accuracy; over every scenario 0.76 against 0.43, benchmarks/motion_perception.py)."""
     total, bench = ground_truth_scores
     s = bench.summarise(total, ("away", "not_away"), bench.AWAY_READERS)
     assert s["paper-go_away"]["away_ticks"] > 50
@@ -388,3 +388,48 @@ def test_the_paper_turns_act_only_while_nothing_ahead_is_believed_to_move_away()
     assert gates[:3] == [True] * 3        # nothing known to move away: the paper's turns act
     assert gates[4:7] == [False] * 3      # it keeps moving away: they do not
     assert gates[-20:] == [True] * 20     # no more news: they act again
+
+
+@pytest.mark.parametrize("own_step, left", [(0.0002, True), (-0.002, False)])
+def test_an_obstacle_left_behind_by_a_reverse_reads_sharply_at_the_near_threshold(own_step, left):
+    """Reversing from a front obstacle until its reading drops below near_threshold: if
+    the range grew by the robot's own reverse travel (own_step ≈ 0, a static cylinder)
+    ahead_seen is the logistic of width left_softness / 2 (hand-computed) and stays so
+    while it is in sight, also when the robot drives back into it; if it approached on
+    its own (own_step < 0: a robot coming head-on, slower than the reverse) ahead_seen
+    keeps the perception's softness. Out of sight (at most track_threshold) ends it."""
+    p = make_motion_perception(near_threshold=120, softness=50, near_sensors=[1, 2, 3, 4], floor=0.05,
+                               left_softness=10, left_margin=0.0)
+    bearing = math.radians(SENSOR_ANGLES_DEG[2])
+    travel = 0.005                                   # metres reversed per tick
+    step = travel * math.cos(bearing) + own_step     # the range's growth per tick
+    d_last = float(ir_distance(105.0))
+    light = np.full(8, 300.0)
+
+    def tick(value, x, previous):
+        ir = np.zeros(8)
+        ir[2] = value
+        return p.perceive({"ir": ir, "light": light, "odometry": np.array([x, 0.5, 0.0])}, previous).evidence.soft
+
+    def logistic(value, softness):
+        near = 0.5 * (1 + math.tanh(0.5 * (value - 120) / (0.5 * softness)))
+        return [1 - near, near]
+
+    for k in range(5):                               # the last reading is 105, below near
+        value = float(ir_response(d_last - (4 - k) * step))
+        soft = tick(value, 0.5 - travel * k, "back_away")
+    width = 10 if left else 50
+    assert soft["ahead_seen"] == pytest.approx(logistic(value, width), abs=1e-6)
+    closer = (d_last - float(ir_distance(150.0))) / math.cos(bearing)  # driven back into it
+    again = tick(150.0, 0.5 - travel * 4 + closer + 1e-5, "follow_light")
+    assert again["ahead_seen"] == pytest.approx(logistic(150.0, width), abs=1e-6)
+    tick(40.0, 0.5 - travel * 4 + closer, "follow_light")     # out of sight: no longer left behind
+    assert tick(105.0, 0.5 - travel * 4 + closer, "follow_light")["ahead_seen"] == pytest.approx(logistic(105.0, 50), abs=1e-6)
+
+
+def test_left_softness_none_keeps_the_perceptions_softness_and_bad_values_are_refused():
+    p = make_motion_perception(near_threshold=120, softness=50, left_softness=None)
+    assert p.left_softness == 50
+    for bad in ({"left_softness": 0}, {"left_softness": -1.0}, {"left_margin": 2.0}):
+        with pytest.raises((InputError, ValueError)):
+            make_motion_perception(**bad)

@@ -97,6 +97,19 @@ class MotionPerception(KheperaPerception):
             nothing (default 30; 0 turns the check off).
         follow_margin: IR units the front reading must fall by over ``follow_ticks``
             (default 30).
+        left_softness: the width ``ahead_seen`` is read with while the obstacle ahead is
+            *left behind* (default 10, against the perception's ``softness``; ``None``
+            reads it with ``softness``, which turns the rule off): a tick of
+            ``back_away`` brought the front reading below ``near_threshold``, and the
+            range track's residual (:meth:`receding_likelihood`) is at least
+            ``-left_margin``: it did not approach on its own. It holds until the front
+            reading drops to ``track_threshold`` or the residual falls below
+            ``-left_margin``. Without it, a static cylinder ahead kept the encounter
+            filter on *fresh*: each reverse took the reading just below the near
+            threshold, where the soft ``ahead_seen`` says little, light following drove
+            the robot back into it, and the robot went back and forth for seconds.
+        left_margin: metres per tick of own approach along the line of sight that end
+            *left behind* (default 0: any approach on its own).
 
     Besides ``motion_seen`` it gives ``ahead_seen`` (a front sensor reads near),
     ``behind_seen`` (a rear sensor reads near, a reverse stalled, or a reverse that does
@@ -112,7 +125,8 @@ class MotionPerception(KheperaPerception):
                  bearing_spread: tuple[float, float] | list[float] = (0.08, 0.25), range_sigma: float = 0.003,
                  turn_spread: float = 3.0, stall_distance: float = 0.001, track_threshold: float = 60.0,
                  recede_ticks: int = 3, recede_step: float = 0.0015, follow_ticks: int = 30,
-                 follow_margin: float = 30.0, **params: Any) -> None:
+                 follow_margin: float = 30.0, left_softness: float | None = 10.0,
+                 left_margin: float = 0.0, **params: Any) -> None:
         super().__init__(**params)
         self.motion_window = int(in_range("motion_window", motion_window, 1, MAX_WINDOW))
         self.moving_step = float(in_range("moving_step", moving_step, 0, 1, lo_open=True))
@@ -136,6 +150,11 @@ class MotionPerception(KheperaPerception):
         self.follow_margin = float(in_range("follow_margin", follow_margin, 0, 2 * 1023.0))
         self._front_history: deque[float] = deque(maxlen=self.follow_ticks + 1)
         self._reversing = 0
+        self.left_softness = self.softness if left_softness is None else \
+            float(in_range("left_softness", left_softness, 0, 2 * 1023.0, lo_open=True))
+        self.left_margin = float(in_range("left_margin", left_margin, -1, 1))
+        self._left = False
+        self._residual: float | None = None
         self.evidence_nodes = {**self.evidence_nodes, MOTION_NODE: MOTION_STATES, AHEAD_NODE: ("no", "yes"), BEHIND_NODE: ("no", "yes"),
                                RECEDING_NODE: ("no", "yes")}
         self._track: deque[tuple[int, float, float, float, float, float]] = deque(maxlen=self.motion_window + 1)
@@ -153,6 +172,8 @@ class MotionPerception(KheperaPerception):
         self._front_history.clear()
         self._reversing = 0
         self.last_motion = None
+        self._left = False
+        self._residual = None
 
     def perceive(self, readings: Mapping[str, np.ndarray], previous_behavior: str | None) -> Percept:
         percept = super().perceive(readings, previous_behavior)
@@ -160,7 +181,18 @@ class MotionPerception(KheperaPerception):
         ir = np.asarray(readings["ir"], dtype=float)
         odometry = np.asarray(readings["odometry"], dtype=float)
         soft[MOTION_NODE] = self.motion_likelihood(ir, odometry)
-        soft[AHEAD_NODE] = self.near_likelihood(ir, self.near_sensors)
+        soft[RECEDING_NODE] = self.receding_likelihood(ir, odometry)
+        front = float(ir[self.near_sensors].max())
+        # left behind: a reverse brought the front reading below near_threshold while what
+        # it sees did not approach on its own; until it is out of sight or approaches,
+        # ahead_seen is read sharply (left_softness), so the encounter filter learns within
+        # a tick or two that it is out of reach instead of backing off again and again
+        approaching = self._residual is not None and self._residual < -self.left_margin
+        if front <= self.track_threshold or approaching:
+            self._left = False
+        elif previous_behavior == "back_away" and front < self.near_threshold and self._residual is not None:
+            self._left = True
+        soft[AHEAD_NODE] = self.near_likelihood(ir, self.near_sensors, self.left_softness if self._left else None)
         behind = self.near_likelihood(ir, _REAR)
         # reversing that moved the robot less than ``stall_distance`` over the tick: it is
         # held from behind by something its rear sensors miss (a wall met at an angle)
@@ -169,14 +201,12 @@ class MotionPerception(KheperaPerception):
             behind = [self.floor, 1.0]
         # reversing for ``follow_ticks`` ticks without the front reading falling: it
         # follows at the robot's own reversing speed, and backing off gains nothing
-        front = float(ir[self.near_sensors].max())
         self._reversing = self._reversing + 1 if previous_behavior == "back_away" else 0
         self._front_history.append(front)
         if self.follow_ticks and self._reversing >= self.follow_ticks and \
                 front >= self._front_history[0] - self.follow_margin:
             behind = [self.floor, 1.0]
         soft[BEHIND_NODE] = behind
-        soft[RECEDING_NODE] = self.receding_likelihood(ir, odometry)
         self._last_pose = (float(odometry[0]), float(odometry[1]), float(odometry[2]))
         return Percept(percept.propositions, Evidence(hard=dict(percept.evidence.hard), soft=soft))
 
@@ -193,6 +223,7 @@ class MotionPerception(KheperaPerception):
         wide."""
         front = ir[self.near_sensors]
         k = int(np.argmax(front))
+        self._residual = None
         if front[k] <= self.track_threshold:
             self._range_track.clear()
             return [1.0, 1.0]
@@ -205,14 +236,15 @@ class MotionPerception(KheperaPerception):
             return [1.0, 1.0]
         t = list(self._range_track)
         residual = sum(t[i][0] - t[i - 1][0] + t[i][2] * math.cos(t[i - 1][1]) for i in range(1, len(t))) / (len(t) - 1)
+        self._residual = residual
         z = (residual - self.recede_step) / (0.5 * self.recede_step)
         p = 0.5 * (1.0 + math.tanh(0.5 * max(min(z, 50.0), -50.0)))
         return [self.floor + (1.0 - p), self.floor + p]
 
-    def near_likelihood(self, ir: np.ndarray, sensors: np.ndarray) -> list[float]:
+    def near_likelihood(self, ir: np.ndarray, sensors: np.ndarray, softness: float | None = None) -> list[float]:
         """``[no, yes]``: a logistic in the highest reading of ``sensors``, centred on
-        ``near_threshold``, ``softness / 2`` wide."""
-        z = (float(ir[sensors].max()) - self.near_threshold) / (0.5 * self.softness)
+        ``near_threshold``, ``softness / 2`` wide (default: the perception's ``softness``)."""
+        z = (float(ir[sensors].max()) - self.near_threshold) / (0.5 * (self.softness if softness is None else softness))
         near = 0.5 * (1.0 + math.tanh(0.5 * z))
         return [1.0 - near, near]
 
