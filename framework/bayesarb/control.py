@@ -39,6 +39,7 @@ the robot kit's (:mod:`bayesarb.kit`); the core names no robot.
 
 from __future__ import annotations
 
+import functools
 import math
 from collections import Counter, defaultdict
 from collections.abc import Callable
@@ -422,12 +423,13 @@ class Episode:
         self._sensors = list(c.sensors.items())
         self._perceive = c.perception.perceive
         self._perceive_with_command = c.perception.receives_command
-        self._infer = c.engine.posteriors if c.engine is not None and c.model is not None else None
-        # the nodes to ask the engine for, when not every posterior (None: all of them)
-        self._reads = None if detail or self._infer is None else c.bias_reads
+        # the query β needs: every posterior when the steps are shown in detail, else the
+        # marginals of the nodes β reads only
+        self._infer: Callable[[Evidence], dict[str, np.ndarray]] | None = None
+        if c.engine is not None and c.model is not None:
+            self._infer = c.engine.posteriors if detail else functools.partial(c.engine.marginals,
+                                                                                nodes=c.bias_reads)
         self._detail = detail
-        self._marginals: Callable[..., dict[str, np.ndarray]] | None = \
-            c.engine.marginals if self._reads is not None and c.engine is not None else None
         self._filter_evidence = c.filter_evidence
         self._model, self._xi, self._module_names = c.model, c.xi, c.module_names
         self._network_step = c.network.step if c.network is not None else None
@@ -456,10 +458,7 @@ class Episode:
                 evidence = Evidence(hard={**percept.evidence.hard, **self.tracker.states(situation)})
             else:
                 evidence = percept.evidence
-            if self._reads is None:
-                posteriors = self._infer(self._filter_evidence(evidence))
-            else:
-                posteriors = self._marginals(self._filter_evidence(evidence), self._reads)  # type: ignore[misc]
+            posteriors = self._infer(self._filter_evidence(evidence))
             bias, effects = compute_bias(self._model, posteriors, self._xi, self._module_names,  # type: ignore[arg-type]
                                          self._detail)
         if self._network_step is not None:
