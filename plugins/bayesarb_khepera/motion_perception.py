@@ -101,7 +101,7 @@ class MotionPerception(KheperaPerception):
             *left behind* (default 10, against the perception's ``softness``; ``None``
             reads it with ``softness``, which turns the rule off): a tick of
             ``back_away`` brought the front reading below ``near_threshold``, and the
-            range track's residual (:meth:`receding_likelihood`) is at least
+            range track's residual (:meth:`line_of_sight_residual`) is at least
             ``-left_margin``: it did not approach on its own. It holds until the front
             reading drops to ``track_threshold`` or the residual falls below
             ``-left_margin``. Without it, a static cylinder ahead kept the encounter
@@ -154,7 +154,6 @@ class MotionPerception(KheperaPerception):
             float(in_range("left_softness", left_softness, 0, 2 * 1023.0, lo_open=True))
         self.left_margin = float(in_range("left_margin", left_margin, -1, 1))
         self._left = False
-        self._residual: float | None = None
         self.evidence_nodes = {**self.evidence_nodes, MOTION_NODE: MOTION_STATES, AHEAD_NODE: ("no", "yes"), BEHIND_NODE: ("no", "yes"),
                                RECEDING_NODE: ("no", "yes")}
         self._track: deque[tuple[int, float, float, float, float, float]] = deque(maxlen=self.motion_window + 1)
@@ -173,7 +172,6 @@ class MotionPerception(KheperaPerception):
         self._reversing = 0
         self.last_motion = None
         self._left = False
-        self._residual = None
 
     def perceive(self, readings: Mapping[str, np.ndarray], previous_behavior: str | None) -> Percept:
         percept = super().perceive(readings, previous_behavior)
@@ -181,16 +179,16 @@ class MotionPerception(KheperaPerception):
         ir = np.asarray(readings["ir"], dtype=float)
         odometry = np.asarray(readings["odometry"], dtype=float)
         soft[MOTION_NODE] = self.motion_likelihood(ir, odometry)
-        soft[RECEDING_NODE] = self.receding_likelihood(ir, odometry)
+        residual = self.line_of_sight_residual(ir, odometry)
+        soft[RECEDING_NODE] = self.receding_likelihood(residual)
         front = float(ir[self.near_sensors].max())
         # left behind: a reverse brought the front reading below near_threshold while what
         # it sees did not approach on its own; until it is out of sight or approaches,
         # ahead_seen is read sharply (left_softness), so the encounter filter learns within
         # a tick or two that it is out of reach instead of backing off again and again
-        approaching = self._residual is not None and self._residual < -self.left_margin
-        if front <= self.track_threshold or approaching:
+        if front <= self.track_threshold or (residual is not None and residual < -self.left_margin):
             self._left = False
-        elif previous_behavior == "back_away" and front < self.near_threshold and self._residual is not None:
+        elif previous_behavior == "back_away" and front < self.near_threshold and residual is not None:
             self._left = True
         soft[AHEAD_NODE] = self.near_likelihood(ir, self.near_sensors, self.left_softness if self._left else None)
         behind = self.near_likelihood(ir, _REAR)
@@ -210,33 +208,38 @@ class MotionPerception(KheperaPerception):
         self._last_pose = (float(odometry[0]), float(odometry[1]), float(odometry[2]))
         return Percept(percept.propositions, Evidence(hard=dict(percept.evidence.hard), soft=soft))
 
-    def receding_likelihood(self, ir: np.ndarray, odometry: np.ndarray) -> list[float]:
-        """``[no, yes]``: whether what the front sensors see moves away on its own.
+    def line_of_sight_residual(self, ir: np.ndarray, odometry: np.ndarray) -> float | None:
+        """What the front sensors see, its own motion along the line of sight (metres per
+        tick, positive away), or ``None`` while the range track is too short.
 
         Each tick a front sensor (``near_sensors``) reads above ``track_threshold``, the
-        strongest gives a range (its inverted IR distance) and a bearing (its axis). For
-        a static obstacle the range shrinks by the robot's own forward travel times the
-        cosine of the bearing (odometry); the *residual* — the range change plus that
-        travel — is the obstacle's own motion along the line of sight. Its mean over the
-        track's ticks (at least ``recede_ticks`` sightings; uninformative before) goes
-        through a logistic centred on ``recede_step`` metres per tick, ``recede_step / 2``
-        wide."""
+        strongest gives a range (its inverted IR distance) and a bearing (its axis); the
+        track is cleared on a tick with none. For a static obstacle the range shrinks by
+        the robot's own forward travel times the cosine of the bearing (odometry); the
+        *residual* — the range change plus that travel — is the obstacle's own motion.
+        Returned is its mean over the track's ticks, once it holds ``recede_ticks``
+        sightings."""
         front = ir[self.near_sensors]
         k = int(np.argmax(front))
-        self._residual = None
         if front[k] <= self.track_threshold:
             self._range_track.clear()
-            return [1.0, 1.0]
+            return None
         travel = 0.0
         if self._last_pose is not None:
             lx, ly, lh = self._last_pose
             travel = (float(odometry[0]) - lx) * math.cos(lh) + (float(odometry[1]) - ly) * math.sin(lh)
         self._range_track.append((float(ir_distance(front[k])), float(_ANGLES[self.near_sensors[k]]), travel))
         if len(self._range_track) < self.recede_ticks:
-            return [1.0, 1.0]
+            return None
         t = list(self._range_track)
-        residual = sum(t[i][0] - t[i - 1][0] + t[i][2] * math.cos(t[i - 1][1]) for i in range(1, len(t))) / (len(t) - 1)
-        self._residual = residual
+        return sum(t[i][0] - t[i - 1][0] + t[i][2] * math.cos(t[i - 1][1]) for i in range(1, len(t))) / (len(t) - 1)
+
+    def receding_likelihood(self, residual: float | None) -> list[float]:
+        """``[no, yes]``: whether what the front sensors see moves away on its own — the
+        :meth:`line_of_sight_residual` through a logistic centred on ``recede_step``
+        metres per tick, ``recede_step / 2`` wide; uninformative without one."""
+        if residual is None:
+            return [1.0, 1.0]
         z = (residual - self.recede_step) / (0.5 * self.recede_step)
         p = 0.5 * (1.0 + math.tanh(0.5 * max(min(z, 50.0), -50.0)))
         return [self.floor + (1.0 - p), self.floor + p]
