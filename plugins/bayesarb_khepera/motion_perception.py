@@ -154,7 +154,7 @@ class MotionPerception(KheperaPerception):
             float(in_range("left_softness", left_softness, 0, 2 * 1023.0, lo_open=True))
         self.left_margin = float(in_range("left_margin", left_margin, -1, 1))
         self._left = False
-        self.evidence_nodes = {**self.evidence_nodes, MOTION_NODE: MOTION_STATES, AHEAD_NODE: ("no", "yes"), BEHIND_NODE: ("no", "yes"),
+        self.evidence_nodes = {**(self.evidence_nodes or {}), MOTION_NODE: MOTION_STATES, AHEAD_NODE: ("no", "yes"), BEHIND_NODE: ("no", "yes"),
                                RECEDING_NODE: ("no", "yes")}
         self._track: deque[tuple[int, float, float, float, float, float]] = deque(maxlen=self.motion_window + 1)
         self._tick = 0

@@ -16,7 +16,7 @@ import math
 from collections import deque
 from collections.abc import Sequence
 from collections.abc import Mapping
-from typing import Any
+from typing import Any, ClassVar
 
 import numpy as np
 
@@ -134,7 +134,7 @@ class KheperaPerception(Perception):
     """
 
     name = "khepera"
-    sensors = ("ir", "light")
+    sensors: ClassVar[Sequence[str]] = ("ir", "light")
     propositions = PROPOSITIONS
     previous_behavior_node = "previous_behavior"
 

@@ -375,7 +375,7 @@ class MaesNetwork(_NetworkArrays):
             # of two modules inhibiting each other only the stronger one takes away; within
             # TIE_TOLERANCE they are equal and both take (float noise must not break the tie)
             amount[terms.mutual & (a_src < a_dst - TIE_TOLERANCE * np.maximum(1.0, a_dst))] = 0.0
-            taken = np.bincount(pairs.dst, weights=amount, minlength=n)
+            taken: np.ndarray = np.bincount(pairs.dst, weights=amount, minlength=n)
         else:
             taken = np.zeros(n)
 
