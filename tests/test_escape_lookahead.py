@@ -1,0 +1,106 @@
+"""benchmarks/escape_lookahead.py: its kinematics and gaps against hand-computed
+geometry, and the shield it builds acting on a real episode."""
+
+from __future__ import annotations
+
+import math
+import sys
+from pathlib import Path
+
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT / "benchmarks"))
+
+import numpy as np  # noqa: E402
+from escape_lookahead import _RING, _runs, min_gap, predict, run, static_gap  # noqa: E402
+
+
+def test_equal_wheels_drive_a_straight_line_and_opposite_wheels_turn_on_the_spot():
+    path = predict(0.2, 0.3, math.pi / 2, 0.1, 0.1, 0.053, 5, 0.1)
+    assert math.isclose(path[-1][0], 0.2, abs_tol=1e-12) and math.isclose(path[-1][1], 0.35)
+    spin = predict(0.2, 0.3, 0.0, -0.05, 0.05, 0.053, 7, 0.1)
+    assert all(p == (0.2, 0.3) for p in spin)
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.floats(-1.0, 1.0), st.floats(0.01, 0.1), st.floats(-1.0, 1.0))
+def test_each_tick_moves_v_dt_along_a_heading_turned_by_w_dt(heading, speed, ratio):
+    """Wheels (v_l, v_r): each tick the robot turns by (v_r - v_l) / axle * dt, then moves
+    (v_l + v_r) / 2 * dt along the new heading."""
+    axle, dt, left, right = 0.053, 0.1, speed, speed * ratio
+    v, w = 0.5 * (left + right), (right - left) / axle
+    path = [(0.5, 0.5)] + predict(0.5, 0.5, heading, left, right, axle, 8, dt)
+    for k in range(1, len(path)):
+        dx, dy = path[k][0] - path[k - 1][0], path[k][1] - path[k - 1][1]
+        assert math.isclose(math.hypot(dx, dy), abs(v) * dt, rel_tol=1e-9, abs_tol=1e-15)
+        if abs(v) > 1e-9:
+            h = heading + w * dt * k
+            assert math.isclose(dx, v * dt * math.cos(h), abs_tol=1e-12)
+            assert math.isclose(dy, v * dt * math.sin(h), abs_tol=1e-12)
+
+
+def test_the_gap_to_a_body_on_a_collision_course_is_the_hand_computed_one():
+    """Robot still at the origin; a body 0.2 m east coming west at 0.05 m/s: after k
+    ticks of 0.1 s it is 0.2 - 0.005 k away, so over 10 ticks the least gap is 0.15 minus
+    the contact distance; one moving north at 0.05 m/s from (0.2, -0.05) passes closest
+    (0.2 m) at tick 10."""
+    still = [(0.0, 0.0)] * 10
+    assert math.isclose(min_gap(still, [(0.2, 0.0, -0.05, 0.0)], 0.1, 0.07), 0.15 - 0.07)
+    assert math.isclose(min_gap(still, [(0.2, -0.05, 0.0, 0.05)], 0.1, 0.07), 0.2 - 0.07)
+    assert min_gap(still, [], 0.1, 0.07) == math.inf
+
+
+def test_the_static_gap_is_the_nearest_wall_or_cylinder_surface():
+    path = [(0.5, 0.5), (0.5, 0.9)]
+    assert math.isclose(static_gap(path, [], 1.0, 1.0, 0.035), 0.1 - 0.035)
+    assert math.isclose(static_gap(path, [(0.6, 0.5, 0.03)], 1.0, 1.0, 0.035), 0.1 - 0.03 - 0.035)
+
+
+def test_the_truth_shield_acts_and_leaves_no_collision_with_a_moving_robot_in_head_on_slow():
+    """head_on_slow.yaml: one robot coming straight at the robot's line. The shield that
+    knows the true poses acts in every trial; without it the baseline meets the robot."""
+    from bayesarb.experiment import trial_seeds
+    from bayesarb.scenario import load_scenario
+
+    s = load_scenario(ROOT / "scenarios" / "head_on_slow.yaml")
+    seeds = trial_seeds(int(s.seed), 3)
+    bare = run(s, "baseline", "none", "all", 1.0, 0.01, 0.0, seeds)
+    shielded = run(s, "baseline", "truth", "all", 1.0, 0.01, 0.0, seeds)
+    assert bare["collision"] == 3 and bare["fired"] == 0
+    assert shielded["fired"] > 0
+    assert shielded["collision"] < bare["collision"]
+
+
+@given(st.lists(st.booleans(), min_size=8, max_size=8))
+def test_runs_split_the_seen_sensors_into_neighbours_around_the_ring(mask):
+    """Every seen sensor is in exactly one run, each run is consecutive around the ring
+    (sensor order 0 1 2 3 4 5 7 6, then back to 0), and the sensors either side of a run
+    see nothing."""
+    seen = np.array(mask)
+    runs = _runs(seen)
+    flat = [int(i) for r in runs for i in r]
+    assert sorted(flat) == [i for i in range(8) if mask[i]]
+    pos = {sensor: k for k, sensor in enumerate(_RING)}
+    for r in runs:
+        ks = [pos[int(i)] for i in r]
+        assert all((b - a) % 8 == 1 for a, b in zip(ks, ks[1:]))
+        if len(r) < 8:
+            assert not seen[_RING[(ks[0] - 1) % 8]] and not seen[_RING[(ks[-1] + 1) % 8]]
+
+
+def test_the_estimate_error_sees_the_crossing_robot_move_at_about_its_speed():
+    """crossing.yaml's robot crosses at 0.05 m/s: on the ticks it is in IR range the
+    motion perception's speed for it is of that order, its centre within centimetres."""
+    from bayesarb.experiment import trial_seeds
+    from bayesarb.scenario import load_scenario
+
+    from escape_lookahead import estimate_error
+
+    s = load_scenario(ROOT / "scenarios" / "crossing.yaml")
+    e = estimate_error(s, "motion", trial_seeds(int(s.seed), 4))
+    assert e["ticks"] > 10
+    assert 0.02 < e["speed"] < 0.1
+    assert e["position"][0] < 0.03
+    assert 0.0 < e["velocity"][0] <= e["velocity"][1]
