@@ -100,6 +100,26 @@ def test_layout_has_no_overlaps_and_stays_inside(seed: int) -> None:
     assert len(lay.moving) == 2 and len(lay.cylinders) == 4
 
 
+@given(seed=st.integers(0, 2**32 - 1))
+def test_a_random_robot_start_keeps_clear_of_a_moving_obstacle_with_a_fixed_start(seed: int) -> None:
+    """The robot is drawn from a region that holds a fixed moving-obstacle start: every
+    seed's robot starts at least both radii plus the placement gap (0.05 m) from it, and
+    so do the random cylinders."""
+    doc = {"name": "t", "arena": {"width": 1.0, "height": 1.0}, "static_obstacles": {"count": 3, "radius": 0.03},
+           "moving_obstacles": [{"name": "a", "motion": "straight", "speed": 0.05,
+                                 "start": {"x": 0.3, "y": 0.3, "heading": 0.0}}],
+           "goal": {"x": 0.9, "y": 0.9, "radius": 0.1},
+           "robot": {"start": {"x": [0.2, 0.5], "y": [0.2, 0.5]}},
+           "controller": {"behavior_network": "bayesarb:paper_bn"}}
+    s = scenario_from_dict(doc)
+    lay = sample_layout(s, seed)
+    (m,) = lay.moving
+    assert (m.x, m.y) == (0.3, 0.3)
+    assert math.hypot(lay.robot[0] - 0.3, lay.robot[1] - 0.3) >= 0.035 + 0.035 + 0.05
+    for c in lay.cylinders:
+        assert math.hypot(c.x - 0.3, c.y - 0.3) >= c.radius + 0.035
+
+
 def test_overrides_replace_only_what_is_given(tmp_path: Path) -> None:
     s = scenario_from_dict(base_doc(tmp_path), file=tmp_path / "x.yaml")
     t = s.with_overrides(world="pybullet", **{"controller.engine": "pomegranate"})

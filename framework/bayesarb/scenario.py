@@ -610,6 +610,10 @@ def sample_layout(s: Scenario, seed: int) -> Layout:
     placer.discs.extend((c.x, c.y, c.radius) for c in cylinders)
     # the goal area is kept free of random cylinders so that success stays possible
     placer.discs.append((s.goal.x, s.goal.y, min(s.goal.radius, 0.1)))
+    # moving obstacles with a fixed start hold their place before anything is drawn, so a
+    # random robot start (or cylinder) cannot land on one
+    placer.discs.extend((spec.start.x, spec.start.y, spec.diameter / 2) for spec in s.moving_obstacles
+                        if isinstance(spec.start, PoseSpec) for _ in range(spec.count))
     r_robot = s.robot.diameter / 2
     if isinstance(s.robot.start, PoseSpec):
         robot = (s.robot.start.x, s.robot.start.y, s.robot.start.heading)
@@ -623,7 +627,6 @@ def sample_layout(s: Scenario, seed: int) -> Layout:
             name = next(names)
             if isinstance(spec.start, PoseSpec):
                 pose = (spec.start.x, spec.start.y, spec.start.heading)
-                placer.discs.append((pose[0], pose[1], spec.diameter / 2))
             else:
                 region = spec.start if isinstance(spec.start, RegionSpec) else None
                 pose = placer.place(region, spec.diameter / 2, 0.1, f"moving obstacle {name}",
