@@ -139,3 +139,32 @@ def test_an_extension_cycle_is_an_error(tmp_path: Path) -> None:
     write(tmp_path / "b.yaml", {"extends": "a.yaml", "nodes": [{"name": "y", "states": ["s"], "cpt": [1.0]}]})
     with pytest.raises(ModelError, match="cycle"):
         load_bayesnet(tmp_path / "a.yaml")
+
+
+def test_the_shared_model_is_reloaded_when_a_file_it_extends_changes(tmp_path: Path) -> None:
+    """shared_bayesnet parses a file once while it is unchanged; a change to the file it
+    extends (or the parent's parent) is a change too."""
+    import os
+
+    from bayesarb.bayesnet import shared_bayesnet
+
+    def put(path: Path, text: str, when: int) -> None:
+        path.write_text(text)
+        os.utime(path, ns=(when, when))
+
+    root, parent, child = tmp_path / "root.yaml", tmp_path / "parent.yaml", tmp_path / "child.yaml"
+    put(root, "nodes:\n  - {name: a, states: [x, y], cpt: [0.2, 0.8]}\n", 10**18)
+    put(parent, "extends: root.yaml\nnodes:\n  - {name: b, states: [u, v], parents: [a], cpt: [[0.5, 0.5], [0.1, 0.9]]}\n", 10**18)
+    put(child, "extends: parent.yaml\nnodes: []\n", 10**18)
+    first = shared_bayesnet(child)
+    assert shared_bayesnet(child) is first
+    assert np.allclose(first.node("a").cpt, [0.2, 0.8])
+    # same size, new content and time: the grandparent's prior changes
+    put(root, "nodes:\n  - {name: a, states: [x, y], cpt: [0.7, 0.3]}\n", 10**18 + 10**9)
+    second = shared_bayesnet(child)
+    assert second is not first
+    assert np.allclose(second.node("a").cpt, [0.7, 0.3])
+    put(parent, "extends: root.yaml\nnodes:\n  - {name: b, states: [u, v], parents: [a], cpt: [[0.5, 0.5], [0.3, 0.7]]}\n", 10**18 + 2 * 10**9)
+    third = shared_bayesnet(child)
+    assert np.allclose(third.node("b").cpt, [[0.5, 0.5], [0.3, 0.7]])
+    assert shared_bayesnet(child) is third

@@ -25,7 +25,7 @@ nodes and effects (:mod:`bayesarb.extends`). Paths may be package resources
 
 from __future__ import annotations
 
-import functools
+import collections
 import itertools
 import math
 import os
@@ -38,7 +38,7 @@ import networkx as nx
 import numpy as np
 
 from .errors import EvidenceError, ModelError, UnknownNameError, quote_hint
-from .extends import BAYESNET_EXTEND_KEYS, EXTENDS_KEY, extend_bayesnet_doc
+from .extends import BAYESNET_EXTEND_KEYS, EXTENDS_KEY, extend_bayesnet_doc, recording_bases
 from .fileio import load_yaml
 from .limits import limit
 from .resources import resolve_model_path
@@ -318,23 +318,50 @@ def load_bayesnet(path: str | os.PathLike[str]) -> BayesianNetwork:
     return bayesnet_from_dict(doc, file=str(path))
 
 
-@functools.lru_cache(maxsize=16)
-def _load_unchanged(path: str, mtime_ns: int, size: int) -> BayesianNetwork:
-    return load_bayesnet(path)
+#: path -> (the file and every file it extends, each with its mtime and size; the model)
+_SHARED: collections.OrderedDict[str, tuple[tuple[tuple[str, int, int], ...], BayesianNetwork]] = \
+    collections.OrderedDict()
+_SHARED_MAX = 16
+
+
+def _stamp(path: str | os.PathLike[str]) -> tuple[str, int, int]:
+    st = Path(path).stat()
+    return str(path), st.st_mtime_ns, st.st_size
 
 
 def shared_bayesnet(path: str | os.PathLike[str]) -> BayesianNetwork:
-    """:func:`load_bayesnet`, parsed once per process while the file is unchanged.
+    """:func:`load_bayesnet`, parsed once per process while the file and every file it
+    ``extends:`` are unchanged (their modification times and sizes; the 16 latest).
 
     Controllers share the model (nothing modifies a :class:`BayesianNetwork`): a sweep
     builds controllers for every point, and reading the paper's 57 kB network takes
     longer than most of its trials. Worker processes forked after the first load inherit it.
     """
+    key = str(path)
     try:
-        st = Path(path).stat()
+        stamp = _stamp(path)
     except OSError:
         return load_bayesnet(path)  # the loader's error names the file
-    return _load_unchanged(str(path), st.st_mtime_ns, st.st_size)
+    hit = _SHARED.get(key)
+    if hit is not None:
+        try:
+            fresh = hit[0][0] == stamp and all(_stamp(p) == (p, m, z) for p, m, z in hit[0][1:])
+        except OSError:
+            fresh = False
+        if fresh:
+            _SHARED.move_to_end(key)
+            return hit[1]
+    with recording_bases() as bases:
+        model = load_bayesnet(path)
+    try:
+        stamps = (stamp, *(_stamp(b) for b in bases))
+    except OSError:
+        return model
+    _SHARED[key] = (stamps, model)
+    _SHARED.move_to_end(key)
+    while len(_SHARED) > _SHARED_MAX:
+        _SHARED.popitem(last=False)
+    return model
 
 
 def _err(msg: str, file: str | None, *key_path: object) -> ModelError:

@@ -28,7 +28,8 @@ an error naming the files.
 
 from __future__ import annotations
 
-from collections.abc import Callable, Mapping
+import contextlib
+from collections.abc import Callable, Iterator, Mapping
 from pathlib import Path
 from typing import Any
 
@@ -38,7 +39,7 @@ from .errors import ModelError, UnknownNameError
 from .resources import resolve_model_path
 
 __all__ = ["EXTENDS_KEY", "BAYESNET_EXTEND_KEYS", "BEHAVIORNET_EXTEND_KEYS", "extend_bayesnet_doc",
-           "extend_behaviornet_doc"]
+           "extend_behaviornet_doc", "recording_bases"]
 
 EXTENDS_KEY = "extends"
 BAYESNET_EXTEND_KEYS = ("remove_nodes", "remove_effects", "add_states")
@@ -52,6 +53,20 @@ class UnknownNameInExtensionError(UnknownNameError, ModelError):
 
 # files being extended right now, innermost last (a cycle check across nested loads)
 _CHAIN: list[Path] = []
+# the lists :func:`recording_bases` hands out, each collecting every extended file
+_RECORDERS: list[list[Path]] = []
+
+
+@contextlib.contextmanager
+def recording_bases() -> Iterator[list[Path]]:
+    """Within the block, every file an ``extends:`` loads (at any depth) is appended to
+    the list this yields: what a cache of the loaded model must watch besides the file."""
+    seen: list[Path] = []
+    _RECORDERS.append(seen)
+    try:
+        yield seen
+    finally:
+        _RECORDERS.remove(seen)
 
 
 def _base(doc: Mapping[str, Any], file: str | None, load: Callable[[Path], Any]) -> Any:
@@ -69,6 +84,8 @@ def _base(doc: Mapping[str, Any], file: str | None, load: Callable[[Path], Any])
     if path in _CHAIN:
         names = " -> ".join(str(p) for p in _CHAIN[_CHAIN.index(path):] + [path])
         raise ModelError(f"extends: forms a cycle: {names}", file=file, key_path=EXTENDS_KEY)
+    for seen in _RECORDERS:
+        seen.append(path)
     _CHAIN.append(path)
     try:
         return load(path)
