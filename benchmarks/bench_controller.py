@@ -189,6 +189,16 @@ def reference_tree(commit: str | None, dest: Path) -> Path:
     return dest
 
 
+def _shim_old_model() -> None:
+    """A baseline's ``bayesnet.py`` may predate temporal networks, while the exact engine
+    (the current one in every tree) asks its model for ``temporal``: for such a model,
+    which has no carried nodes, that is ``None``, as a static network's is today."""
+    import bayesarb.bayesnet as bn
+
+    if not hasattr(bn.BayesianNetwork, "temporal"):
+        bn.BayesianNetwork.temporal = None  # type: ignore[attr-defined]
+
+
 def measure_tree(root: Path, scenario: str, trials: int, repeats: int) -> dict[str, Any] | None:
     """:func:`measure` on a :func:`reference_tree`, in a subprocess; ``None`` if it fails."""
     env = dict(os.environ, PYTHONPATH=os.pathsep.join([str(root / "framework"), str(root / "plugins")]))
@@ -264,6 +274,7 @@ def main() -> int:
 
         if args.expect_root and not Path(bayesarb.control.__file__).resolve().is_relative_to(Path(args.expect_root)):
             sys.exit(f"reference tree not on the path: bayesarb.control is {bayesarb.control.__file__}")
+        _shim_old_model()
         print(json.dumps(measure(args.scenario, args.trials, args.repeats)))
         return 0
 
