@@ -69,6 +69,8 @@ def bias_nodes(model: BayesianNetwork) -> tuple[str, ...]:
 def _as_list(p: Any) -> list[float]:
     """A posterior vector as Python floats (per-element work on a few states is cheaper
     in plain Python than in numpy)."""
+    if p.__class__ is np.ndarray:  # the engines' posteriors: the per-tick case, first
+        return p.tolist()
     return p.tolist() if isinstance(p, np.ndarray) else np.asarray(p, dtype=float).tolist()
 
 
@@ -110,8 +112,7 @@ def compute_bias(
     effects, gates = _effects(model)
     held: list[bool | None] = [None] * len(gates)
     for node, states, g, behaviors, weight in effects:
-        p = posteriors[node]
-        p = p.tolist() if p.__class__ is np.ndarray else _as_list(p)
+        p = _as_list(posteriors[node])
         top = states[_argmax(p)]
         gate = held[g]
         if gate is None:
