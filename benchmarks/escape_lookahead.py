@@ -21,9 +21,15 @@ candidate whose predicted gap is largest; the arm never learns of it. Sources:
   says it moves (faster than ``moving_step``) and, with ``--flank DEG``, only when it is
   more than DEG off the heading. Ahead is ruled out while a front sensor reads above the
   near threshold, back while a rear one does. Candidates: full speed ahead and back.
+* ``ir-tracks`` / ``ir-fit``: one track per run of neighbouring sensors that see
+  something, placed at the readings' weighted centre or at the disc whose noiseless
+  readings best match them (:meth:`Shield.tracks_choice`), the same gates and
+  candidates as ``ir``.
 
 A perfect-information shield bounds what any controller with these wheels can do; the
-IR shield is how much of that a controller acting on these sensors gets. The shield
+IR shields are how much of that a controller acting on these sensors gets. With
+``--estimate ir,ir-tracks,ir-fit`` it also prints how far off each estimate's centre and
+velocity are while a moving robot is in IR range. The shield
 reaches into the episode (it wraps ``Episode._world_step``): a probe, not an arm.
 
 Run: ``.venv/bin/python benchmarks/escape_lookahead.py --scenarios paper,crossing
@@ -44,10 +50,64 @@ import numpy as np
 ROOT = Path(__file__).resolve().parents[1]
 #: the IR ring in angular order (sensor indices) and each sensor's angle (radians)
 _RING = (0, 1, 2, 3, 4, 5, 7, 6)
-_RING_ANGLES = np.radians([90.0, 45.0, 10.0, -10.0, -45.0, -90.0, 160.0, -160.0])
-#: ir-tracks: metres a body may move between ticks and stay the same one; ticks of velocity
+_SENSOR_ANGLES = np.radians([90.0, 45.0, 10.0, -10.0, -45.0, -90.0, 160.0, -160.0])
+#: ir-tracks / ir-fit: metres a body may move between ticks and stay the same one; ticks
+#: its velocity is fitted over
 TRACK_GATE = 0.03
-TRACK_SPAN = 3
+TRACK_SPAN = 8
+
+
+def _slope(track: list[tuple[float, float]]) -> tuple[float, float]:
+    """Least-squares velocity (per tick) through equally spaced points."""
+    n = len(track)
+    ts = np.arange(n) - (n - 1) / 2
+    pts = np.asarray(track)
+    return float(ts @ pts[:, 0] / (ts @ ts)), float(ts @ pts[:, 1] / (ts @ ts))
+
+
+def _weighted_centre(ir: np.ndarray, run_: np.ndarray, body: float, radius: float) -> tuple[float, float]:
+    """ir-tracks: the readings' weighted axis at the inverted IR distance (robot frame)."""
+    from bayesarb_khepera.motion_perception import ir_distance
+
+    w = ir[run_]
+    reach = body + ir_distance(w) + radius
+    a = _SENSOR_ANGLES[run_]
+    return float(np.dot(w, reach * np.cos(a)) / w.sum()), float(np.dot(w, reach * np.sin(a)) / w.sum())
+
+
+_FIT_GRIDS: dict[tuple[float, float], tuple[np.ndarray, np.ndarray, np.ndarray]] = {}
+
+
+def _fit_grid(body: float, radius: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Candidate centres (robot frame: every 3° around, 0-50 mm of gap in 2 mm steps) and
+    the eight noiseless readings a disc of ``radius`` there gives: each sensor's two rays
+    from the rim at ±7.5° off its axis, the nearer hit through the IR curve."""
+    key = (body, radius)
+    if key not in _FIT_GRIDS:
+        from bayesarb_khepera.sensors import ir_response
+
+        bearing, reach = np.meshgrid(np.radians(np.arange(-180.0, 180.0, 3.0)),
+                                     body + radius + np.arange(0.0, 0.052, 0.002), indexing="ij")
+        cx, cy = (reach * np.cos(bearing)).ravel(), (reach * np.sin(bearing)).ravel()
+        axis = np.repeat(_SENSOR_ANGLES, 2)
+        ray = axis + np.tile(np.radians([-7.5, 7.5]), 8)
+        ox, oy = body * np.cos(axis)[None, :] - cx[:, None], body * np.sin(axis)[None, :] - cy[:, None]
+        b = ox * np.cos(ray)[None, :] + oy * np.sin(ray)[None, :]
+        disc = b * b - (ox * ox + oy * oy - radius * radius)
+        t = -b - np.sqrt(np.maximum(disc, 0.0))
+        d = np.where((disc >= 0) & (t >= 0), t, np.inf)
+        _FIT_GRIDS[key] = (cx, cy, ir_response(d).reshape(len(cx), 8, 2).max(axis=2))
+    return _FIT_GRIDS[key]
+
+
+def _fitted_centre(ir: np.ndarray, run_: np.ndarray, body: float, radius: float) -> tuple[float, float]:
+    """ir-fit: the grid's centre whose readings best match (least squares) the run's
+    sensors and their two neighbours around the ring."""
+    cx, cy, expected = _fit_grid(body, radius)
+    ks = [_RING.index(int(i)) for i in run_]
+    idx = sorted({_RING[(k + d) % 8] for k in ks for d in (-1, 0, 1)})
+    j = int(np.argmin(((expected[:, idx] - ir[idx][None, :]) ** 2).sum(axis=1)))
+    return float(cx[j]), float(cy[j])
 
 
 def _runs(seen: np.ndarray) -> list[np.ndarray]:
@@ -143,6 +203,7 @@ class Shield:
         from bayesarb.interfaces import MotorCommand
 
         choose = {"truth": self.truth_choice, "ir": self.ir_choice, "ir-tracks": self.tracks_choice,
+                  "ir-fit": self.tracks_choice,
                   "none": lambda _: None}[self.source]
         chosen = choose(command)
         if chosen is not None:
@@ -174,36 +235,34 @@ class Shield:
 
     def tracks_choice(self, command: Any) -> tuple[float, float] | None:
         """Each run of neighbouring sensors that see something is one body, placed in the
-        world with the odometry (centre: ``body_radius`` + IR distance + ``obstacle_radius``
-        along the readings' weighted axis); matched to last tick's nearest within
-        ``TRACK_GATE``; its velocity is the mean displacement over its last ``TRACK_SPAN``
-        ticks. Bodies faster than ``moving_step`` per tick are the moving ones."""
-        from bayesarb_khepera.motion_perception import ir_distance
-
+        world with the odometry: ``ir-tracks`` puts its centre at ``body_radius`` + IR
+        distance + ``obstacle_radius`` along the readings' weighted axis, ``ir-fit`` at the
+        disc (``obstacle_radius``) whose noiseless readings, through the IR sensors' two
+        rays at ±7.5° (their defaults), best match the run's and its two neighbours' (a
+        grid of 3° by 2 mm). A body is matched to last tick's nearest within
+        ``TRACK_GATE``; its velocity is the least-squares slope over its last
+        ``TRACK_SPAN`` ticks (three at least); those faster than ``moving_step`` per tick
+        are the moving ones."""
         p, readings = self.perception, self.readings
         if readings is None:
             return None
         x, y, h = (float(v) for v in readings["odometry"])
         ir = np.asarray(readings["ir"], dtype=float)
-        seen = ir > p.presence_threshold
-        bodies = []
-        for run_ in _runs(seen):
-            w = ir[run_]
-            reach = p.body_radius + ir_distance(w) + p.obstacle_radius
-            a = _RING_ANGLES[run_] + h
-            bodies.append((x + float(np.dot(w, reach * np.cos(a)) / w.sum()),
-                           y + float(np.dot(w, reach * np.sin(a)) / w.sum())))
+        place = _fitted_centre if self.source == "ir-fit" else _weighted_centre
+        c, s_ = math.cos(h), math.sin(h)
         tracks = []
-        for bx, by in bodies:
-            near = min(self.tracks, key=lambda t: math.dist(t[-1], (bx, by)), default=None)
-            hist = near + [(bx, by)] if near is not None and math.dist(near[-1], (bx, by)) < TRACK_GATE else [(bx, by)]
-            tracks.append(hist[-(TRACK_SPAN + 1):])
+        for run_ in _runs(ir > p.presence_threshold):
+            lx, ly = place(ir, run_, p.body_radius, p.obstacle_radius)
+            body = (x + lx * c - ly * s_, y + lx * s_ + ly * c)
+            near = min(self.tracks, key=lambda t: math.dist(t[-1], body), default=None)
+            hist = near + [body] if near is not None and math.dist(near[-1], body) < TRACK_GATE else [body]
+            tracks.append(hist[-TRACK_SPAN:])
         self.tracks = tracks
         others = []
         for t in tracks:
-            if len(t) < 2:
+            if len(t) < 3:
                 continue
-            vx, vy = (t[-1][0] - t[0][0]) / (len(t) - 1), (t[-1][1] - t[0][1]) / (len(t) - 1)
+            vx, vy = _slope(t)
             bearing = abs(math.remainder(math.atan2(t[-1][1] - y, t[-1][0] - x) - h, 2 * math.pi))
             if math.hypot(vx, vy) > p.moving_step and bearing > self.flank:
                 others.append((t[-1][0], t[-1][1], vx / self.dt, vy / self.dt))
@@ -262,11 +321,13 @@ def run(scenario: Any, arm: str, source: str, candidates: str, horizon: float, m
     return {**counts, "time": float(np.mean(times)) if times else float("nan"), "fired": fired}
 
 
-def estimate_error(scenario: Any, arm: str, seeds: list[int]) -> dict[str, Any]:
+def estimate_error(scenario: Any, arm: str, seeds: list[int], source: str = "ir") -> dict[str, Any]:
     """On every tick a moving robot has been within the IR presence range for three ticks
-    or more and the ``khepera-motion`` perception has a motion estimate (no shield acts):
-    the distance from its fitted centre to the robot's true centre, and from its velocity
-    to the true one (from the poses one tick apart)."""
+    or more and the estimate has it (no shield acts): the distance from the estimated
+    centre to the robot's true centre, and from the estimated velocity to the true one
+    (from the poses one tick apart). ``source``: ``ir``, the ``khepera-motion``
+    perception's one track; ``ir-tracks`` / ``ir-fit``, the shield's track nearest the
+    robot, once it holds three ticks."""
     from bayesarb.arms import build_arm
     from bayesarb.plugins import get_host
 
@@ -275,7 +336,8 @@ def estimate_error(scenario: Any, arm: str, seeds: list[int]) -> dict[str, Any]:
     position, velocity, speed = [], [], []
     for seed in seeds:
         episode = ctrl.start(seed, detail=False)
-        shield = Shield(episode, "none", "axis", 1.0, 0.0, 0.0)  # only to keep the readings
+        # a shield that never acts (margin -inf) keeps the readings and its tracks
+        shield = Shield(episode, source, "axis", 1.0, -math.inf, 0.0)
         contact, in_sight = shield.contact, dict.fromkeys(episode.observation.obstacles, 0)
         seen_at = dict(episode.observation.obstacles)  # the bodies when the readings were taken
         result = episode.step()
@@ -283,14 +345,25 @@ def estimate_error(scenario: Any, arm: str, seeds: list[int]) -> dict[str, Any]:
             r, after = result.before, episode.observation
             for n, o in seen_at.items():
                 in_sight[n] = in_sight[n] + 1 if math.hypot(o.x - r.x, o.y - r.y) - contact <= reach else 0
-                motion = p.last_motion
-                if in_sight[n] >= 3 and motion is not None and p._track and shield.readings is not None:
+                if in_sight[n] < 3 or shield.readings is None:
+                    continue
+                if source == "ir":
+                    motion = p.last_motion
+                    if motion is None or not p._track:
+                        continue
                     h = float(shield.readings["odometry"][2])
-                    vx, vy = (after.obstacles[n].x - o.x) / dt, (after.obstacles[n].y - o.y) / dt
+                    centre = (p._track[-1][1], p._track[-1][2])
                     ex, ey = motion[0] * math.cos(motion[1] + h) / dt, motion[0] * math.sin(motion[1] + h) / dt
-                    position.append(math.hypot(p._track[-1][1] - o.x, p._track[-1][2] - o.y))
-                    velocity.append(math.hypot(ex - vx, ey - vy))
-                    speed.append(math.hypot(ex, ey))
+                else:
+                    track = min(shield.tracks, key=lambda t: math.dist(t[-1], (o.x, o.y)), default=[])
+                    if len(track) < 3:
+                        continue
+                    centre = track[-1]
+                    ex, ey = (v / dt for v in _slope(track))
+                vx, vy = (after.obstacles[n].x - o.x) / dt, (after.obstacles[n].y - o.y) / dt
+                position.append(math.dist(centre, (o.x, o.y)))
+                velocity.append(math.hypot(ex - vx, ey - vy))
+                speed.append(math.hypot(ex, ey))
             seen_at = dict(after.obstacles)
             result = episode.step()
     q = lambda v: (float(np.median(v)), float(np.percentile(v, 90))) if v else (math.nan, math.nan)  # noqa: E731
@@ -312,7 +385,7 @@ def main() -> int:
     p.add_argument("--scenarios", default="paper", help="comma-separated names under scenarios/")
     p.add_argument("--arm", default="motion")
     p.add_argument("--source", default="truth,ir,none",
-                   help="comma-separated: truth, ir, ir-tracks, none (no shield)")
+                   help="comma-separated: truth, ir, ir-tracks, ir-fit, none (no shield)")
     p.add_argument("--candidates", choices=("all", "axis"), default="all", help="the truth shield's commands")
     p.add_argument("--horizon", type=float, default=1.0, help="seconds predicted")
     p.add_argument("--margin", type=float, default=0.01, help="metres of predicted gap below which it acts")
@@ -322,8 +395,9 @@ def main() -> int:
                         "sensors' presence range (the gap at which a reading reaches presence_threshold)")
     p.add_argument("--delay", type=int, default=0,
                    help="ticks a moving robot must have been within --sight before the truth shield knows it")
-    p.add_argument("--estimate", action="store_true",
-                   help="also how far off the khepera-motion perception's centre and velocity are")
+    p.add_argument("--estimate", nargs="?", const="ir", default="",
+                   help="also how far off the estimated centre and velocity are: comma-separated ir "
+                        "(khepera-motion's, the default), ir-tracks, ir-fit")
     p.add_argument("--trials", type=int, default=200)
     p.add_argument("--seed", type=int, default=None, help="base seed (default: the scenario's)")
     args = p.parse_args()
@@ -346,9 +420,9 @@ def main() -> int:
             time = f"{r['time']:>7.1f}s" if r["success"] else f"{'-':>8}"
             print(f"{name:<22}{base:>6}  {source:<9}{r['success']:>8}{r['collision']:>11}{r['timeout']:>9}"
                   f"{time}{r['fired']:>8}", flush=True)
-        if args.estimate:
-            e = estimate_error(s, args.arm, seeds)
-            print(f"{'':<22}{'':>6}  khepera-motion's estimate of a moving robot in IR range for 3+ ticks, "
+        for est in args.estimate.split(",") if args.estimate else []:
+            e = estimate_error(s, args.arm, seeds, est)
+            print(f"{'':<22}{'':>6}  {est} estimate of a moving robot in IR range for 3+ ticks, "
                   f"{e['ticks']} ticks: centre off by {e['position'][0]:.3f} m median ({e['position'][1]:.3f} p90), "
                   f"velocity by {e['velocity'][0]:.3f} m/s ({e['velocity'][1]:.3f}); its speed {e['speed']:.3f} m/s "
                   f"median", flush=True)

@@ -104,3 +104,39 @@ def test_the_estimate_error_sees_the_crossing_robot_move_at_about_its_speed():
     assert 0.02 < e["speed"] < 0.1
     assert e["position"][0] < 0.03
     assert 0.0 < e["velocity"][0] <= e["velocity"][1]
+
+
+@settings(max_examples=40, deadline=None)
+@given(st.integers(0, 120 * 26 - 1))
+def test_the_fit_grid_readings_are_the_rays_first_hits_found_by_marching(k):
+    """Each candidate disc's eight expected readings are, per sensor, the larger IR
+    response of its two rays (from the rim, ±7.5° off the axis): the first hit found by
+    stepping along each ray in 0.05 mm steps agrees with the closed form to within the IR
+    curve's slope over one step; and the fit recovers the candidate from those readings."""
+    from bayesarb_khepera.sensors import IR_RANGE, ir_response
+
+    from escape_lookahead import _SENSOR_ANGLES, _fit_grid, _fitted_centre
+
+    body, radius = 0.035, 0.035
+    cx, cy, expected = _fit_grid(body, radius)
+    steps = np.arange(0.0, IR_RANGE + 1e-9, 0.00005)
+    marched = np.zeros(8)
+    for sensor in range(8):
+        axis = _SENSOR_ANGLES[sensor]
+        ox, oy = body * math.cos(axis), body * math.sin(axis)
+        for off in (-7.5, 7.5):
+            a = axis + math.radians(off)
+            px, py = ox + steps * math.cos(a), oy + steps * math.sin(a)
+            inside = np.flatnonzero(np.hypot(px - cx[k], py - cy[k]) <= radius)
+            if inside.size:
+                marched[sensor] = max(marched[sensor], float(ir_response(steps[inside[0]])))
+    assert np.allclose(marched, expected[k], atol=3.0)  # the curve falls at most 40 units per mm
+    seen = expected[k] > 100
+    if seen.any():
+        from escape_lookahead import _runs
+
+        for run_ in _runs(seen):
+            fx, fy = _fitted_centre(expected[k], run_, body, radius)
+            if len(_runs(seen)) == 1:
+                assert math.hypot(fx - cx[k], fy - cy[k]) < 1e-9 or \
+                    np.allclose(expected[int(np.argmin(np.hypot(cx - fx, cy - fy)))][run_], expected[k][run_])
