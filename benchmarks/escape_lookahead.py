@@ -48,7 +48,8 @@ from typing import Any
 import numpy as np
 
 ROOT = Path(__file__).resolve().parents[1]
-#: the IR ring in angular order (sensor indices) and each sensor's angle (radians)
+#: the IR sensors in angular order around the ring (left, front, right, rear), and each
+#: sensor's angle from the heading by index (radians)
 _RING = (0, 1, 2, 3, 4, 5, 7, 6)
 _SENSOR_ANGLES = np.radians([90.0, 45.0, 10.0, -10.0, -45.0, -90.0, 160.0, -160.0])
 #: ir-tracks / ir-fit: metres a body may move between ticks and stay the same one; ticks
