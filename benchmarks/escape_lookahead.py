@@ -20,7 +20,9 @@ candidate whose predicted gap is largest; the arm never learns of it. Sources:
   odometry: ``MotionPerception.last_motion`` and its track), acting only when the fit
   says it moves (faster than ``moving_step``) and, with ``--flank DEG``, only when it is
   more than DEG off the heading. Ahead is ruled out while a front sensor reads above the
-  near threshold, back while a rear one does. Candidates: full speed ahead and back.
+  near threshold, back while a rear one does. Candidates: full speed ahead and back
+  (``--ir-candidates axis``, the default), or the nine (``all``; a spin or a stop is
+  never ruled out).
 * ``ir-tracks`` / ``ir-fit``: one track per run of neighbouring sensors that see
   something, placed at the readings' weighted centre or at the disc whose noiseless
   readings best match them (:meth:`Shield.tracks_choice`), the same gates and
@@ -183,7 +185,7 @@ class Shield:
         self.cylinders = [(k.x, k.y, k.radius) for k in episode.layout.cylinders]
         vm = float(s.robot.max_speed)
         full = [(vm, vm), (-vm, -vm)]
-        self.candidates = full if candidates == "axis" or source.startswith("ir") else full + [
+        self.candidates = full if candidates == "axis" else full + [
             (0.0, 0.0), (-0.5 * vm, 0.5 * vm), (0.5 * vm, -0.5 * vm), (vm, 0.3 * vm), (0.3 * vm, vm),
             (-vm, -0.3 * vm), (-0.3 * vm, -vm)]
         self.perception = c.perception
@@ -280,8 +282,9 @@ class Shield:
         now = gap(command.left, command.right)
         if now >= self.margin:
             return None
+        front_clear, rear_clear = ir[self.front].max() < self.near, ir[[6, 7]].max() < self.near
         open_ = [c for c in self.candidates
-                 if (c[0] > 0 and ir[self.front].max() < self.near) or (c[0] < 0 and ir[[6, 7]].max() < self.near)]
+                 if (c[0] + c[1] > 0 and front_clear) or (c[0] + c[1] < 0 and rear_clear) or c[0] + c[1] == 0]
         if not open_:
             return None
         best = max(open_, key=lambda cand: gap(*cand))
@@ -388,6 +391,8 @@ def main() -> int:
     p.add_argument("--source", default="truth,ir,none",
                    help="comma-separated: truth, ir, ir-tracks, ir-fit, none (no shield)")
     p.add_argument("--candidates", choices=("all", "axis"), default="all", help="the truth shield's commands")
+    p.add_argument("--ir-candidates", choices=("all", "axis"), default="axis",
+                   help="the IR shields' commands (a move ahead needs the front sensors clear, back the rear)")
     p.add_argument("--horizon", type=float, default=1.0, help="seconds predicted")
     p.add_argument("--margin", type=float, default=0.01, help="metres of predicted gap below which it acts")
     p.add_argument("--flank", type=float, default=0.0, help="the IR shield ignores obstacles within DEG of the heading")
@@ -406,7 +411,8 @@ def main() -> int:
     from bayesarb.scenario import load_scenario
 
     print(f"arm {args.arm}, {args.trials} trials per scenario (bayesarb compare's seeds), horizon "
-          f"{args.horizon} s, margin {args.margin} m, truth candidates {args.candidates}, truth sight "
+          f"{args.horizon} s, margin {args.margin} m, truth candidates {args.candidates}, IR candidates "
+          f"{args.ir_candidates}, truth sight "
           f"{args.sight}, delay {args.delay}, IR flank {args.flank}°")
     print(f"{'scenario':<22}{'seed':>6}  {'shield':<9}{'success':>8}{'collision':>11}{'timeout':>9}"
           f"{'time':>8}{'acted':>8}")
@@ -416,7 +422,8 @@ def main() -> int:
         seeds = trial_seeds(base, args.trials)
         sight = ir_range(s) if args.sight == "ir" else float(args.sight)
         for source in args.source.split(","):
-            r = run(s, args.arm, source, args.candidates, args.horizon, args.margin, args.flank, seeds, sight,
+            cands = args.candidates if source == "truth" else args.ir_candidates
+            r = run(s, args.arm, source, cands, args.horizon, args.margin, args.flank, seeds, sight,
                     args.delay)
             time = f"{r['time']:>7.1f}s" if r["success"] else f"{'-':>8}"
             print(f"{name:<22}{base:>6}  {source:<9}{r['success']:>8}{r['collision']:>11}{r['timeout']:>9}"
