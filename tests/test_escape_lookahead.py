@@ -140,3 +140,32 @@ def test_the_fit_grid_readings_are_the_rays_first_hits_found_by_marching(k):
             if len(_runs(seen)) == 1:
                 assert math.hypot(fx - cx[k], fy - cy[k]) < 1e-9 or \
                     np.allclose(expected[int(np.argmin(np.hypot(cx - fx, cy - fy)))][run_], expected[k][run_])
+
+
+def test_the_ir_escape_never_drives_into_what_the_sensors_see_near():
+    """A robot closing in from behind at 0.05 m/s: with nothing near ahead, the escape
+    drives ahead; with the front sensors reading near, no candidate moving ahead is taken
+    (a spin, a stop or nothing instead); with the rear near as well, only a spin or a stop."""
+    from bayesarb.arms import build_arm
+    from bayesarb.interfaces import MotorCommand
+    from bayesarb.plugins import get_host
+    from bayesarb.scenario import load_scenario
+
+    from escape_lookahead import Shield
+
+    s = load_scenario(ROOT / "scenarios" / "paper.yaml")
+    episode = build_arm(s, "motion", get_host()).start(int(s.seed), detail=False)
+    shield = Shield(episode, "ir-fit", "all", 1.0, 0.01, 0.0)
+    behind = [(0.5 - 0.09, 0.5, 0.05, 0.0)]  # 9 cm behind a robot at (0.5, 0.5) facing +x
+    still = MotorCommand(0.0, 0.0)
+    clear = np.zeros(8)
+    chosen = shield._escape(still, 0.5, 0.5, 0.0, clear, behind)
+    assert chosen is not None and chosen[0] + chosen[1] > 0
+    front = clear.copy()
+    front[[2, 3]] = 600.0
+    chosen = shield._escape(still, 0.5, 0.5, 0.0, front, behind)
+    assert chosen is None or chosen[0] + chosen[1] <= 0
+    both = front.copy()
+    both[[6, 7]] = 600.0
+    chosen = shield._escape(still, 0.5, 0.5, 0.0, both, behind)
+    assert chosen is None or chosen[0] + chosen[1] == 0
