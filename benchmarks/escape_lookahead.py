@@ -48,12 +48,14 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+from bayesarb_khepera.motion_perception import ir_distance
+from bayesarb_khepera.sensors import SENSOR_ANGLES_DEG
 
 ROOT = Path(__file__).resolve().parents[1]
 #: the IR sensors in angular order around the ring (left, front, right, rear), and each
 #: sensor's angle from the heading by index (radians)
 _RING = (0, 1, 2, 3, 4, 5, 7, 6)
-_SENSOR_ANGLES = np.radians([90.0, 45.0, 10.0, -10.0, -45.0, -90.0, 160.0, -160.0])
+_SENSOR_ANGLES = np.radians(SENSOR_ANGLES_DEG)
 #: ir-tracks / ir-fit: metres a body may move between ticks and stay the same one; ticks
 #: its velocity is fitted over
 TRACK_GATE = 0.03
@@ -70,8 +72,6 @@ def _slope(track: list[tuple[float, float]]) -> tuple[float, float]:
 
 def _weighted_centre(ir: np.ndarray, run_: np.ndarray, body: float, radius: float) -> tuple[float, float]:
     """ir-tracks: the readings' weighted axis at the inverted IR distance (robot frame)."""
-    from bayesarb_khepera.motion_perception import ir_distance
-
     w = ir[run_]
     reach = body + ir_distance(w) + radius
     a = _SENSOR_ANGLES[run_]
@@ -115,7 +115,7 @@ def _fitted_centre(ir: np.ndarray, run_: np.ndarray, body: float, radius: float)
 
 def _runs(seen: np.ndarray) -> list[np.ndarray]:
     """Sensor indices of each run of neighbours (around the ring) that see something."""
-    order = [i for i in _RING]
+    order = list(_RING)
     if all(seen[i] for i in order):
         return [np.array(order)]
     start = next(k for k in range(len(order)) if not seen[order[k]])
@@ -130,6 +130,18 @@ def _runs(seen: np.ndarray) -> list[np.ndarray]:
     if cur:
         runs.append(np.array(cur))
     return runs
+
+
+def perceived(p: Any, heading: float, dt: float) -> tuple[tuple[float, float], tuple[float, float]] | None:
+    """The ``khepera-motion`` perception's one track, in the world: its last centre and
+    its fitted velocity (m/s; ``last_motion`` is per tick in the robot frame), or ``None``
+    while it has no estimate."""
+    motion = getattr(p, "last_motion", None)
+    if motion is None or not p._track:
+        return None
+    speed, course = motion
+    return (p._track[-1][1], p._track[-1][2]), (speed * math.cos(course + heading) / dt,
+                                                speed * math.sin(course + heading) / dt)
 
 
 def predict(x: float, y: float, h: float, left: float, right: float, axle: float, steps: int,
@@ -195,6 +207,8 @@ class Shield:
         self.tracks: list[list[tuple[float, float]]] = []
         self.readings: dict[str, np.ndarray] | None = None
         self.fired = 0
+        self._choose = {"truth": self.truth_choice, "ir": self.ir_choice, "ir-tracks": self.tracks_choice,
+                        "ir-fit": self.tracks_choice, "none": lambda _: None}[source]
         self._step, self._perceive = episode._world_step, episode._perceive
         episode._world_step, episode._perceive = self.step, self.perceive
 
@@ -205,10 +219,7 @@ class Shield:
     def step(self, command: Any) -> Any:
         from bayesarb.interfaces import MotorCommand
 
-        choose = {"truth": self.truth_choice, "ir": self.ir_choice, "ir-tracks": self.tracks_choice,
-                  "ir-fit": self.tracks_choice,
-                  "none": lambda _: None}[self.source]
-        chosen = choose(command)
+        chosen = self._choose(command)
         if chosen is not None:
             command = MotorCommand(*chosen)
             self.episode.command = command
@@ -287,18 +298,19 @@ class Shield:
                  if (c[0] + c[1] > 0 and front_clear) or (c[0] + c[1] < 0 and rear_clear) or c[0] + c[1] == 0]
         if not open_:
             return None
-        best = max(open_, key=lambda cand: gap(*cand))
-        return best if gap(*best) > now else None
+        gaps = [gap(*cand) for cand in open_]
+        k = max(range(len(open_)), key=gaps.__getitem__)  # the first of equals, as max() keeps
+        return open_[k] if gaps[k] > now else None
 
     def ir_choice(self, command: Any) -> tuple[float, float] | None:
         p, readings = self.perception, self.readings
-        motion = getattr(p, "last_motion", None)
-        if motion is None or readings is None or not p._track or motion[0] <= p.moving_step:
+        if readings is None:
             return None
         x, y, h = (float(v) for v in readings["odometry"])
-        speed, course = motion
-        vx, vy = speed * math.cos(course + h) / self.dt, speed * math.sin(course + h) / self.dt
-        ox, oy = p._track[-1][1], p._track[-1][2]
+        seen = perceived(p, h, self.dt)
+        if seen is None or p.last_motion[0] <= p.moving_step:
+            return None
+        (ox, oy), (vx, vy) = seen
         if abs(math.remainder(math.atan2(oy - y, ox - x) - h, 2 * math.pi)) <= self.flank:
             return None
         return self._escape(command, x, y, h, np.asarray(readings["ir"], dtype=float), [(ox, oy, vx, vy)])
@@ -352,12 +364,10 @@ def estimate_error(scenario: Any, arm: str, seeds: list[int], source: str = "ir"
                 if in_sight[n] < 3 or shield.readings is None:
                     continue
                 if source == "ir":
-                    motion = p.last_motion
-                    if motion is None or not p._track:
+                    seen = perceived(p, float(shield.readings["odometry"][2]), dt)
+                    if seen is None:
                         continue
-                    h = float(shield.readings["odometry"][2])
-                    centre = (p._track[-1][1], p._track[-1][2])
-                    ex, ey = motion[0] * math.cos(motion[1] + h) / dt, motion[0] * math.sin(motion[1] + h) / dt
+                    centre, (ex, ey) = seen
                 else:
                     track = min(shield.tracks, key=lambda t: math.dist(t[-1], (o.x, o.y)), default=[])
                     if len(track) < 3:
@@ -378,10 +388,8 @@ def estimate_error(scenario: Any, arm: str, seeds: list[int], source: str = "ir"
 def ir_range(scenario: Any) -> float:
     """The gap (metres) at which a noiseless IR reading reaches the scenario's
     ``presence_threshold`` (default 100: about 35 mm)."""
-    from bayesarb_khepera.sensors import IR_TABLE_MM, IR_TABLE_VALUES
-
     threshold = float((scenario.controller.perception_params or {}).get("presence_threshold", 100.0))
-    return float(np.interp(threshold, IR_TABLE_VALUES[::-1], IR_TABLE_MM[::-1])) / 1000.0
+    return float(ir_distance(threshold))
 
 
 def main() -> int:
