@@ -52,7 +52,7 @@ def main() -> int:
     from bayesarb.arms import build_arm
     from bayesarb.plugins import get_host
     from bayesarb.scenario import load_scenario
-    from bayesarb_khepera.sensors import IR_TABLE_MM, IR_TABLE_VALUES
+    from bayesarb_khepera.motion_perception import ir_distance
 
     host = get_host()
     how = "bayesarb compare's trial seeds" if args.compare_seeds else f"seeds = scenario seed + {args.seed} + k"
@@ -64,7 +64,7 @@ def main() -> int:
         s = load_scenario(ROOT / "scenarios" / f"{name}.yaml")
         ctrl = build_arm(s, args.arm, host)
         threshold = float((s.controller.perception_params or {}).get("presence_threshold", 100.0))
-        seeing = float(np.interp(threshold, IR_TABLE_VALUES[::-1], IR_TABLE_MM[::-1])) / 1000.0
+        seeing = float(ir_distance(threshold))
         margins = []
         seeds = trial_seeds(int(s.seed) + args.seed, args.episodes) if args.compare_seeds else \
             [int(s.seed) + args.seed + k for k in range(args.episodes)]
