@@ -131,15 +131,12 @@ def test_the_fit_grid_readings_are_the_rays_first_hits_found_by_marching(k):
             if inside.size:
                 marched[sensor] = max(marched[sensor], float(ir_response(steps[inside[0]])))
     assert np.allclose(marched, expected[k], atol=3.0)  # the curve falls at most 40 units per mm
-    seen = expected[k] > 100
-    if seen.any():
-        from escape_lookahead import _runs
-
-        for run_ in _runs(seen):
-            fx, fy = _fitted_centre(expected[k], run_, body, radius)
-            if len(_runs(seen)) == 1:
-                assert math.hypot(fx - cx[k], fy - cy[k]) < 1e-9 or \
-                    np.allclose(expected[int(np.argmin(np.hypot(cx - fx, cy - fy)))][run_], expected[k][run_])
+    runs = _runs(expected[k] > 100)
+    if len(runs) == 1:
+        (run_,) = runs
+        fx, fy = _fitted_centre(expected[k], run_, body, radius)
+        assert math.hypot(fx - cx[k], fy - cy[k]) < 1e-9 or \
+            np.allclose(expected[int(np.argmin(np.hypot(cx - fx, cy - fy)))][run_], expected[k][run_])
 
 
 def test_the_ir_escape_never_drives_into_what_the_sensors_see_near():
