@@ -48,7 +48,7 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-from bayesarb_khepera.motion_perception import ir_distance
+from bayesarb_khepera.motion_perception import ir_distance, sighting_centre
 from bayesarb_khepera.sensors import SENSOR_ANGLES_DEG
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -68,14 +68,6 @@ def _slope(track: list[tuple[float, float]]) -> tuple[float, float]:
     ts = np.arange(n) - (n - 1) / 2
     pts = np.asarray(track)
     return float(ts @ pts[:, 0] / (ts @ ts)), float(ts @ pts[:, 1] / (ts @ ts))
-
-
-def _weighted_centre(ir: np.ndarray, run_: np.ndarray, body: float, radius: float) -> tuple[float, float]:
-    """ir-tracks: the readings' weighted axis at the inverted IR distance (robot frame)."""
-    w = ir[run_]
-    reach = body + ir_distance(w) + radius
-    a = _SENSOR_ANGLES[run_]
-    return float(np.dot(w, reach * np.cos(a)) / w.sum()), float(np.dot(w, reach * np.sin(a)) / w.sum())
 
 
 _FIT_GRIDS: dict[tuple[float, float], tuple[np.ndarray, np.ndarray, np.ndarray]] = {}
@@ -262,7 +254,7 @@ class Shield:
             return None
         x, y, h = (float(v) for v in readings["odometry"])
         ir = np.asarray(readings["ir"], dtype=float)
-        place = _fitted_centre if self.source == "ir-fit" else _weighted_centre
+        place = _fitted_centre if self.source == "ir-fit" else sighting_centre
         c, s_ = math.cos(h), math.sin(h)
         tracks = []
         for run_ in _runs(ir > p.presence_threshold):

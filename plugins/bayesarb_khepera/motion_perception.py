@@ -46,7 +46,7 @@ from .perception import MAX_WINDOW, KheperaPerception
 from .sensors import IR_TABLE_MM, IR_TABLE_VALUES, KHEPERA_RADIUS, SENSOR_ANGLES_DEG
 
 __all__ = ["MOTION_STATES", "MOTION_NODE", "MotionPerception", "make_motion_perception", "ir_distance",
-           "motion_class"]
+           "motion_class", "sighting_centre"]
 
 MOTION_NODE = "motion_seen"
 AHEAD_NODE = "ahead_seen"
@@ -65,6 +65,16 @@ _MM_UP = IR_TABLE_MM[::-1]
 def ir_distance(value: np.ndarray) -> np.ndarray:
     """Distance (metres) from the sensor at which the noiseless IR response is ``value``."""
     return np.interp(np.asarray(value, dtype=float), _VALUES_UP, _MM_UP) / 1000.0
+
+
+def sighting_centre(ir: np.ndarray, sensors: np.ndarray, body_radius: float,
+                    obstacle_radius: float) -> tuple[float, float]:
+    """Where the sensors ``sensors`` (indices or a mask) place what they see, in the robot
+    frame: each at ``body_radius`` + its inverted IR distance + ``obstacle_radius`` along
+    its axis, weighted by its reading."""
+    w = ir[sensors]
+    reach = body_radius + ir_distance(w) + obstacle_radius
+    return float(np.dot(w, reach * _COS[sensors]) / w.sum()), float(np.dot(w, reach * _SIN[sensors]) / w.sum())
 
 
 def motion_class(state: str) -> str:
@@ -295,10 +305,7 @@ class MotionPerception(KheperaPerception):
             self._track.clear()
             self.last_motion = None
             return [f, 1.0, 1.0, 1.0, 1.0]
-        w = ir[seen]
-        reach = self.body_radius + ir_distance(w) + self.obstacle_radius
-        cx = float(np.dot(w, reach * _COS[seen]) / w.sum())
-        cy = float(np.dot(w, reach * _SIN[seen]) / w.sum())
+        cx, cy = sighting_centre(ir, seen, self.body_radius, self.obstacle_radius)
         # how well the sighting fixes the centre: along the line of sight to the IR
         # distance's precision; across it, one sensor leaves it anywhere in that sensor's
         # share of the ring
