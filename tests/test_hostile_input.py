@@ -433,3 +433,25 @@ def test_numeric_options_are_finite_and_in_range_before_any_work(argv: list[str]
                                                                   capsys: pytest.CaptureFixture[str]) -> None:
     code, message = _cli(capsys, *argv)
     assert code == 2 and needle in message and "Traceback" not in message
+
+
+# -- command-line values read as YAML go through the input files' loader -------------------
+
+
+@pytest.mark.parametrize("argv", [
+    ["run", str(OK / "scenario.yaml"), "--set", "noise=&a [*a]"],
+    ["engines", "compare", str(OK / "bayes.yaml"), "--repeats", "1", "--engine-option", "exact.merge_limit=&a [*a]"],
+], ids=["set", "engine-option"])
+def test_a_recursive_alias_in_a_command_line_value_is_refused_at_once(argv: list[str],
+                                                                       capsys: pytest.CaptureFixture[str]) -> None:
+    code, message = _cli(capsys, *argv)
+    item = argv[-1]
+    assert code == 2 and f"{item!r}: the value is not valid YAML" in message and "recursive alias" in message
+
+
+def test_set_values_are_yaml_1_2_scalars_as_in_a_file() -> None:
+    from bayesarb.overrides import parse_override
+
+    assert parse_override("controller.parameters.theta=1e3").value == 1000.0  # YAML 1.1 read '1e3'
+    assert parse_override("name=yes").value == "yes"  # YAML 1.1 read True
+    assert parse_override("noise=").value == ""

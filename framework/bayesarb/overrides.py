@@ -2,8 +2,9 @@
 
 The key path uses the notation of error messages: mapping keys joined by dots, list
 items by index (``moving_obstacles[0].speed`` or ``moving_obstacles.0.speed``). VALUE is
-read as YAML, so ``0.1`` is a number, ``[1, 2]`` a list, ``null`` null and ``exact``
-a string. Overrides apply to the file's document
+read as YAML by the loader every input file goes through
+(:func:`bayesarb.fileio.parse_yaml`: YAML 1.2 scalars, aliases bounded), so ``0.1`` and
+``1e-3`` are numbers, ``[1, 2]`` a list, ``null`` null and ``exact`` or ``yes`` a string. Overrides apply to the file's document
 before it is checked, in the order given, so the result is checked exactly like a file
 that says the same thing; paths set this way resolve relative to the scenario file.
 """
@@ -15,11 +16,9 @@ import re
 from collections.abc import Mapping, Sequence
 from typing import Any
 
-import yaml
-
 from .errors import InputError
 
-__all__ = ["Override", "parse_override", "apply_overrides"]
+__all__ = ["Override", "parse_override", "parse_value", "apply_overrides"]
 
 _PART = re.compile(r"([^.\[\]]+)|\[(\d+)\]")
 
@@ -56,11 +55,21 @@ def parse_override(text: str) -> Override:
         pos = m.end()
     if key[pos:] or not path:
         raise InputError(f"--set {text!r}: cannot read the key path {key!r}")
+    return Override(text, path, parse_value(raw, f"--set {text!r}"))
+
+
+def parse_value(raw: str, item: str) -> Any:
+    """A command-line VALUE read as YAML by the input files' loader (an empty one is
+    ``""``); a bad one is an :class:`InputError` naming ``item``."""
+    from .fileio import parse_yaml
+
+    if not raw.strip():
+        return ""
     try:
-        value = yaml.safe_load(raw) if raw.strip() else ""
-    except yaml.YAMLError as exc:
-        raise InputError(f"--set {text!r}: the value is not valid YAML ({getattr(exc, 'problem', exc)})") from None
-    return Override(text, path, value)
+        return parse_yaml(raw)
+    except InputError as exc:
+        problem = exc.problem.removeprefix("invalid YAML: ")
+        raise InputError(f"{item}: the value is not valid YAML ({problem})") from None
 
 
 def apply_overrides(doc: Any, overrides: Sequence[str], file: object | None = None) -> Any:

@@ -157,9 +157,8 @@ def _measure(engine: Any, model: BayesianNetwork, rows: Sequence[Evidence], batc
 
 def parse_engine_options(items: Sequence[str], engines: Sequence[str]) -> dict[str, dict[str, Any]]:
     """``NAME.KEY=VALUE`` items (VALUE read as YAML) to ``{engine: {key: value}}``."""
-    import yaml
-
     from ..errors import InputError, UnknownNameError
+    from ..overrides import parse_value
 
     out: dict[str, dict[str, Any]] = {}
     for text in items:
@@ -169,11 +168,7 @@ def parse_engine_options(items: Sequence[str], engines: Sequence[str]) -> dict[s
             raise InputError(f"--engine-option {text!r}: expected NAME.KEY=VALUE, e.g. pomegranate.max_iter=50")
         if name not in engines:
             raise UnknownNameError("engine in --engine-option", name, engines, key_path="--engine-option")
-        try:
-            value = yaml.safe_load(raw) if raw.strip() else ""
-        except yaml.YAMLError:
-            raise InputError(f"--engine-option {text!r}: the value is not valid YAML") from None
-        out.setdefault(name, {})[option] = value
+        out.setdefault(name, {})[option] = parse_value(raw, f"--engine-option {text!r}")
     return out
 
 
