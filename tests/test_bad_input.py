@@ -159,6 +159,9 @@ CASES += [
     Case("scenario_region_outside.yaml", "validate", ("static_obstacles.region", "outside the 1.0 x 1.0 m arena")),
     Case("scenario_network_is_dir.yaml", "validate", ("controller.behavior_network", "is a directory")),
     Case("scenario_utf16.yaml", "validate", ("UTF-16", "save it as UTF-8")),
+    # found by hostile input: an internal error, or nonsense that validated
+    Case("scenario_min_gap_huge.yaml", "validate", ("static_obstacles.min_gap", "less than or equal to 1000",
+                                                    "1e+300")),
 ]
 # the bn_unproduced_precondition case above is the network alone: it is valid without a perception
 CASES.remove(Case("bn_unproduced_precondition.yaml", "spread", ("near_light",), ("--state", "near_light")))

@@ -124,11 +124,13 @@ class CylinderSpec(_Strict):
 class StaticObstaclesSpec(_Strict):
     """Either explicit ``positions`` or a ``count`` placed at random without overlap."""
 
-    radius: Num = Field(0.03, gt=0)
+    # lengths bounded by the largest pen: the check that random cylinders fit squares them
+    radius: Num = Field(0.03, gt=0, le=MAX_ARENA)
     positions: list[Union[CylinderSpec, Point]] = Field(default_factory=list)
     count: Int = Field(0, ge=0, le=200)
     region: RegionSpec | None = None
-    min_gap: Num = Field(0.1, ge=0, description="free space kept between random cylinders and other bodies")
+    min_gap: Num = Field(0.1, ge=0, le=MAX_ARENA,
+                         description="free space kept between random cylinders and other bodies")
 
 
 class MovingObstacleSpec(_Strict):
