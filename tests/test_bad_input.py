@@ -162,6 +162,9 @@ CASES += [
     # found by hostile input: an internal error, or nonsense that validated
     Case("scenario_min_gap_huge.yaml", "validate", ("static_obstacles.min_gap", "less than or equal to 1000",
                                                     "1e+300")),
+    Case("scenario_expect_arm_typo.yaml", "validate", ("expect.arm", "unknown arm 'propsed'",
+                                                       "did you mean 'proposed'")),
+    Case("scenario_expect_arm_typo.yaml", "run", ("expect.arm", "unknown arm 'propsed'")),
 ]
 # the bn_unproduced_precondition case above is the network alone: it is valid without a perception
 CASES.remove(Case("bn_unproduced_precondition.yaml", "spread", ("near_light",), ("--state", "near_light")))

@@ -10,9 +10,10 @@ from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from typing import Any
 
+from .errors import ScenarioError
 from .scenario import ExpectSpec, Scenario
 
-__all__ = ["single_run_failures", "trial_failures", "ExpectBatch", "plan_batches", "RATE_KEYS"]
+__all__ = ["single_run_failures", "trial_failures", "ExpectBatch", "plan_batches", "check_expect", "RATE_KEYS"]
 
 #: expectations that only make sense over many seeded trials
 RATE_KEYS = ("min_success_rate", "min_margin")
@@ -89,8 +90,9 @@ def plan_batches(scenario: Scenario) -> list[ExpectBatch]:
     - otherwise → one single-run item per seed in ``seeds`` (default: ``[seed]``).
 
     ``min_margin`` runs ``margin_over`` and ``arm`` on the same seeds. Raises
-    :class:`ValueError` for a rate expectation without ``trials`` or ``seeds``, and for an
-    arm no plugin registers and the scenario does not define (with "did you mean").
+    :class:`~bayesarb.errors.ScenarioError` (a :class:`ValueError`) with the key path for a
+    rate expectation without ``trials`` or ``seeds``, and for an arm no plugin registers
+    and the scenario does not define (with "did you mean").
     """
     e = scenario.expect
     if e is None:
@@ -103,20 +105,32 @@ def plan_batches(scenario: Scenario) -> list[ExpectBatch]:
     known = arm_names(scenario)
     for key, name in (("arm", e.arm), ("margin_over", e.margin_over if e.min_margin is not None else None)):
         if name is not None and name not in known:
-            raise ValueError(f"expect.{key}: unknown arm '{name}'{did_you_mean(name, known)}; "
-                             f"known: {', '.join(known)}")
+            raise ScenarioError(f"unknown arm '{name}'{did_you_mean(name, known)}; known: {', '.join(known)}",
+                                key_path=["expect", key])
     if len(set(arms)) != len(arms):
-        raise ValueError(f"expect.min_margin: expect.arm and expect.margin_over are the same arm '{e.arm}'")
+        raise ScenarioError(f"expect.arm and expect.margin_over are the same arm '{e.arm}'",
+                            key_path="expect.min_margin")
     if e.trials is not None:
         from .experiment import trial_seeds  # the seeds `bayesarb compare --trials N --seed S` uses
 
         return [ExpectBatch("trials", tuple(trial_seeds(first, e.trials)), arms, first)]
     if _has_rate_checks(e):
         if not e.seeds:
-            raise ValueError("expect.min_success_rate / expect.min_margin need expect.trials (or a list in expect.seeds)")
+            raise ScenarioError("expect.min_success_rate / expect.min_margin need expect.trials (or a list in "
+                                "expect.seeds)", key_path="expect")
         return [ExpectBatch("trials", tuple(e.seeds), arms)]
     seeds = e.seeds if e.seeds else [first]
     return [ExpectBatch("single", (int(s),), (e.arm,)) for s in seeds]
+
+
+def check_expect(scenario: Scenario) -> None:
+    """Refuse, as bad input naming the scenario file, an ``expect:`` block whose items
+    could not be planned (:func:`plan_batches`): an unknown arm would otherwise make
+    ``bayesarb run`` skip the expectations and ``bayesarb validate`` pass."""
+    try:
+        plan_batches(scenario)
+    except ScenarioError as exc:
+        raise ScenarioError(exc.problem, file=scenario.source, key_path=exc.key_path) from None
 
 
 def _rate(summaries: Sequence[Mapping[str, Any]], outcome: str) -> float:

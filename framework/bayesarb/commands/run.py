@@ -20,6 +20,9 @@ def run(args: argparse.Namespace) -> int:
     seed = scenario.seed if args.seed is None else args.seed
     if args.truth and not args.out:
         raise InputError("--truth records the ground truth in the trace: it needs --out DIR")
+    from ..expect import check_expect, single_run_failures  # light module
+
+    check_expect(scenario)  # before the episode: a misspelt expect.arm would skip the checks
     result = run_episode(scenario, seed=seed, arm=args.arm, trace=args.out is not None, truth=args.truth)
     summary = result.summary
     if args.out:
@@ -37,8 +40,6 @@ def run(args: argparse.Namespace) -> int:
         print("behaviors: " + ", ".join(f"{k} {v}" for k, v in summary["behaviors"].items()))
         if args.out:
             print(f"wrote {Path(args.out) / 'summary.json'} and trace.jsonl")
-    from ..expect import single_run_failures  # light module
-
     failures = single_run_failures(scenario, summary)
     for f in failures:
         print(f"expectation failed: {f}")

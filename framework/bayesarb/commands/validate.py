@@ -66,8 +66,10 @@ def _check_scenario(path: Path) -> None:
     from ..scenario import load_scenario
 
     from ..arms import build_arm, check_arms
+    from ..expect import check_expect
 
     scenario = load_scenario(path)
+    check_expect(scenario)
     arm = "proposed" if scenario.controller.bayesian_network is not None else "baseline"
     controller = Controller(scenario, arm=arm)  # builds and cross-checks everything; runs nothing
     try:
