@@ -165,6 +165,12 @@ CASES += [
     Case("scenario_expect_arm_typo.yaml", "validate", ("expect.arm", "unknown arm 'propsed'",
                                                        "did you mean 'proposed'")),
     Case("scenario_expect_arm_typo.yaml", "run", ("expect.arm", "unknown arm 'propsed'")),
+    Case("bn_parameter_tiny.yaml", "validate", ("parameters.gamma", "must be at least 1e-06", "1e-308")),
+    Case("bn_goal_strength_huge.yaml", "validate", ("goals.reach_goal", "at most 1e+06", "1e+308")),
+    Case("bn_goal_strength_huge.yaml", "spread", ("goals.reach_goal", "at most 1e+06"), ("--state", "nothing")),
+    Case("bayes_effect_weight_huge.yaml", "validate", ("effects[0].weight", "[-1e+06, 1e+06]", "1e+308")),
+    Case("ok/bn.yaml", "spread", ("--bias", "'go_straight'", "at most 1e+06", "'1e308'"),
+         ("--state", "nothing", "--bias", "go_straight=1e308")),
 ]
 # the bn_unproduced_precondition case above is the network alone: it is valid without a perception
 CASES.remove(Case("bn_unproduced_precondition.yaml", "spread", ("near_light",), ("--state", "near_light")))

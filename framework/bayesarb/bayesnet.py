@@ -37,6 +37,7 @@ from typing import Any
 import networkx as nx
 import numpy as np
 
+from .behaviornet import PARAMETER_SCALE
 from .errors import EvidenceError, ModelError, UnknownNameError, quote_hint
 from .extends import BAYESNET_EXTEND_KEYS, EXTENDS_KEY, extend_bayesnet_doc, recording_bases
 from .fileio import load_yaml
@@ -582,6 +583,9 @@ def _parse_effects(raw: Any, states_of: Mapping[str, tuple[str, ...]], file: str
         weight = item.get("weight", 1.0)
         if isinstance(weight, bool) or not isinstance(weight, (int, float)) or not math.isfinite(weight):
             raise _err(f"must be a finite number (negative suppresses), got {weight!r}", file, "effects", i, "weight")
+        if abs(weight) > PARAMETER_SCALE:  # β = weight · ξ enters every activation: it must stay finite
+            raise _err(f"must lie in [-{PARAMETER_SCALE:g}, {PARAMETER_SCALE:g}], got {weight!r}", file, "effects", i,
+                       "weight")
         out.append(Effect(node, tuple(gate), mapping, float(weight)))
     return out
 

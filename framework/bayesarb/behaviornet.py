@@ -50,6 +50,7 @@ __all__ = [
     "load_behavior_network",
     "behavior_network_from_dict",
     "UnachievableGoalWarning",
+    "PARAMETER_SCALE",
     "UnknownNameInNetworkError",
 ]
 
@@ -119,6 +120,12 @@ class Parameters:
         return {f.name: getattr(self, f.name) for f in dataclasses.fields(self)}
 
 
+#: the largest parameter, goal strength or bias, and the inverse of the smallest γ, π and θ:
+#: an activation sums products and ratios of them (γ·g, φ/γ, δ/γ), which must stay finite
+#: (a φ of 1e308 or a γ of 1e-308 made every activation NaN)
+PARAMETER_SCALE = 1e6
+
+
 def _parameter_problem(name: str, value: Any) -> str:
     if isinstance(value, bool) or not isinstance(value, (int, float)):
         return f"must be a number, got {value!r}"
@@ -127,8 +134,12 @@ def _parameter_problem(name: str, value: Any) -> str:
     if name in Parameters.POSITIVE:
         if value <= 0:
             return f"must be > 0, got {value!r}"
+        if value < 1 / PARAMETER_SCALE:
+            return f"must be at least {1 / PARAMETER_SCALE:g}, got {value!r}"
     elif value < 0:
         return f"must be >= 0, got {value!r}"
+    if value > PARAMETER_SCALE:
+        return f"must be at most {PARAMETER_SCALE:g}, got {value!r}"
     return ""
 
 
@@ -403,6 +414,8 @@ def behavior_network_from_dict(
                 raise _err(f"goal strength must be a number, got {strength!r}", file, "goals", g)
             if not math.isfinite(strength) or strength < 0:
                 raise _err(f"goal strength must be finite and >= 0, got {strength!r}", file, "goals", g)
+            if strength > PARAMETER_SCALE:
+                raise _err(f"goal strength must be at most {PARAMETER_SCALE:g}, got {strength!r}", file, "goals", g)
             goals[g] = float(strength)
     else:
         raise _err(f"must be a mapping of proposition: strength, got {type(raw_goals).__name__}", file, "goals")

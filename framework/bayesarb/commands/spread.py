@@ -20,7 +20,7 @@ import sys
 import warnings
 from collections.abc import Iterable
 
-from ..behaviornet import BehaviorNetworkSpec, UnachievableGoalWarning, load_behavior_network
+from ..behaviornet import PARAMETER_SCALE, BehaviorNetworkSpec, UnachievableGoalWarning, load_behavior_network
 from ..errors import InputError, UnknownNameError
 from ..interfaces import TickRecord
 from ..plugins import get_host
@@ -66,6 +66,9 @@ def parse_bias(items: Iterable[str], spec: BehaviorNetworkSpec) -> dict[str, flo
             raise InputError(f"bias of '{module}' must be a number, got {value.strip()!r}", key_path="--bias") from None
         if not math.isfinite(x) or x < 0:
             raise InputError(f"bias of '{module}' must be finite and >= 0, got {value.strip()!r}", key_path="--bias")
+        if x > PARAMETER_SCALE:
+            raise InputError(f"bias of '{module}' must be at most {PARAMETER_SCALE:g}, got {value.strip()!r}",
+                             key_path="--bias")
         if module in bias:
             raise InputError(f"module '{module}' is given twice", key_path="--bias")
         bias[module] = x
