@@ -171,6 +171,9 @@ CASES += [
     Case("bayes_effect_weight_huge.yaml", "validate", ("effects[0].weight", "[-1e+06, 1e+06]", "1e+308")),
     Case("ok/bn.yaml", "spread", ("--bias", "'go_straight'", "at most 1e+06", "'1e308'"),
          ("--state", "nothing", "--bias", "go_straight=1e308")),
+    Case("bayes_cpt_quoted_numbers.yaml", "validate", ("nodes[0] (a).cpt", "must be nested lists of numbers",
+                                                       "got '0.5'")),
+    Case("bayes_cpt_booleans.yaml", "validate", ("nodes[0] (a).cpt", "got True", "true/false is not a number")),
 ]
 # the bn_unproduced_precondition case above is the network alone: it is valid without a perception
 CASES.remove(Case("bn_unproduced_precondition.yaml", "spread", ("near_light",), ("--state", "near_light")))

@@ -156,6 +156,8 @@ BASE = {"name": "t", "temporal": {"carried": ["a"]}, "nodes": [
     (lambda d: d["temporal"].update(carried=["zz"]), "unknown carried node"),
     (lambda d: d["temporal"].update(initial={"a": [0.5, 0.6]}), "summing to 1"),
     (lambda d: d["temporal"].update(initial={"a": [1.0]}), "has 1 values"),
+    (lambda d: d["temporal"].update(initial={"a": [True, False]}), r"temporal.initial.a: .*got \[True, False\]"),
+    (lambda d: d["temporal"].update(initial={"a": ["0.5", "0.5"]}), r"temporal.initial.a: .*got \['0.5', '0.5'\]"),
     (lambda d: d["temporal"].update(bogus=1), "unknown key"),
     (lambda d: d["nodes"][0].update(cpt=[0.5, 0.5]), "expected \\[2, 2\\]"),
     (lambda d: d["nodes"][1].update(name="b@x"), "may not contain '@'"),
@@ -195,6 +197,10 @@ def test_infer_sequence_cli_matches_brute_force(tmp_path):
     bad.write_text("- {seen: \"yes\"}\n- {sen: \"no\"}\n")
     out = _cli("infer", TRACKER, "--sequence", str(bad))
     assert out.returncode == 2 and "[1].sen" in out.stderr and "Traceback" not in out.stderr
+    bad.write_text("- {seen: [true, false]}\n")  # booleans are not likelihoods (they were read as 1 and 0)
+    out = _cli("infer", TRACKER, "--sequence", str(bad))
+    assert out.returncode == 2 and "Traceback" not in out.stderr, out.stderr
+    assert "bad.yaml: [0].seen: soft evidence on 'seen' is not a list of numbers: [True, False]" in out.stderr
     out = _cli("infer", TRACKER, "--sequence", seq, "--engine", "pomegranate")
     assert out.returncode == 2 and "not exact" in out.stderr
 

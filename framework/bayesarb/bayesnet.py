@@ -212,6 +212,8 @@ class BayesianNetwork:
     def check_likelihood(self, node: str, vec: Any) -> np.ndarray:
         n = self.node(node)
         try:
+            if _not_a_number(vec) is not _NUMBERS:
+                raise ValueError
             arr = np.asarray(vec, dtype=float)
         except (TypeError, ValueError):
             raise EvidenceError(f"soft evidence on '{node}' is not a list of numbers: {vec!r}") from None
@@ -501,12 +503,18 @@ def _check_cpt(spec: dict[str, Any], states_of: Mapping[str, tuple[str, ...]], f
     nname = spec["name"]
     expected = tuple(len(states_of[p]) for p in spec["parents"]) + (len(spec["states"]),)
     raw = spec["cpt"]
+    culprit = _not_a_number(raw)
     try:
+        if culprit is not _NUMBERS:
+            raise ValueError
         arr = np.array(raw, dtype=float)
     except (TypeError, ValueError):
+        got = "" if culprit is _NUMBERS or isinstance(culprit, (Mapping, np.ndarray)) else f", got {culprit!r}"
+        if isinstance(culprit, bool):
+            got += "; true/false is not a number"
         raise _err(
             f"CPT of node '{nname}' must be nested lists of numbers with shape {list(expected)} "
-            f"({_shape_hint(spec, states_of)})",
+            f"({_shape_hint(spec, states_of)}){got}",
             file, *key,
         ) from None
     if arr.shape != expected:
@@ -531,6 +539,27 @@ def _check_cpt(spec: dict[str, Any], states_of: Mapping[str, tuple[str, ...]], f
             )
     arr.setflags(write=False)
     return arr
+
+
+#: what :func:`_not_a_number` returns when every leaf is a number
+_NUMBERS = object()
+
+
+def _not_a_number(value: Any) -> Any:
+    """The first leaf of nested lists (or arrays) that is not a real number -- a string
+    such as ``'0.5'``, a boolean, null, a mapping -- which ``np.array(..., dtype=float)``
+    would convert or misread; :data:`_NUMBERS` when there is none."""
+    stack = [value]
+    while stack:
+        item = stack.pop()
+        if isinstance(item, (list, tuple)):
+            stack.extend(reversed(item))
+        elif isinstance(item, np.ndarray):
+            if item.dtype.kind not in "iuf":
+                return item
+        elif isinstance(item, (bool, np.bool_)) or not isinstance(item, (int, float, np.integer, np.floating)):
+            return item
+    return _NUMBERS
 
 
 def _shape_hint(spec: dict[str, Any], states_of: Mapping[str, tuple[str, ...]]) -> str:

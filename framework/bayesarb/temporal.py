@@ -144,10 +144,14 @@ def parse_temporal(raw: Any, states_of: Mapping[str, Sequence[str]], file: str |
     for c, vec in initial_raw.items():
         if c not in names:
             raise UnknownNameError("carried node", str(c), names, file=file, key_path=["temporal", "initial"])
+        from .bayesnet import _NUMBERS, _not_a_number  # loaded: the network loader calls this
+
         try:
+            if _not_a_number(vec) is not _NUMBERS:  # '0.5' or true would be converted
+                raise ValueError
             arr = np.array(vec, dtype=float)
         except (TypeError, ValueError):
-            raise err(f"must be a list of {len(states_of[c])} probabilities", "initial", c) from None
+            raise err(f"must be a list of {len(states_of[c])} probabilities, got {vec!r}", "initial", c) from None
         if arr.shape != (len(states_of[c]),):
             raise err(f"has {arr.size} values, node '{c}' has {len(states_of[c])} states "
                       f"{list(states_of[c])}", "initial", c)
