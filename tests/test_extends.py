@@ -141,6 +141,26 @@ def test_an_extension_cycle_is_an_error(tmp_path: Path) -> None:
         load_bayesnet(tmp_path / "a.yaml")
 
 
+@pytest.mark.parametrize("case", ["cycle", "self", "missing", "directory", "not a name"])
+def test_validate_reports_a_broken_behavior_network_extension_as_such(
+        case: str, tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    """When the base cannot be read, the file's own keys (``parameters``) say it is a
+    behavior network: validate used to check it as a Bayesian network and report
+    "unknown key(s) ['parameters']" (or, for ``extends: 5``, a scenario's missing keys)."""
+    (tmp_path / "folder").mkdir()
+    ref = {"cycle": "b.yaml", "self": "a.yaml", "missing": "nope.yaml", "directory": "folder",
+           "not a name": 5}[case]
+    write(tmp_path / "a.yaml", {"extends": ref, "parameters": {"theta": 40}})
+    write(tmp_path / "b.yaml", {"extends": "a.yaml", "parameters": {"theta": 30}})
+    assert main(["validate", str(tmp_path / "a.yaml")]) == 2
+    out = capsys.readouterr().out
+    want = {"cycle": "forms a cycle: ", "self": f"forms a cycle: {tmp_path / 'a.yaml'} -> {tmp_path / 'a.yaml'}",
+            "missing": "the extended file does not exist", "directory": "the extended file is a directory, not a file",
+            "not a name": "must name a file or a package resource (PACKAGE:NAME), got 5"}[case]
+    assert f"{tmp_path / 'a.yaml'}: extends: " in out and want in out, out
+    assert "unknown key" not in out and "required key" not in out and "extends: extends:" not in out
+
+
 def test_the_shared_model_is_reloaded_when_a_file_it_extends_changes(tmp_path: Path) -> None:
     """shared_bayesnet parses a file once while it is unchanged; a change to the file it
     extends (or the parent's parent) is a change too."""

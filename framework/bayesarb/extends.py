@@ -80,10 +80,12 @@ def _base(doc: Mapping[str, Any], file: str | None, load: Callable[[Path], Any])
     except ModelError as exc:  # an unknown package or resource: blame this file's key
         raise ModelError(exc.problem, file=file, key_path=EXTENDS_KEY) from None
     if not path.is_file():
-        raise ModelError(f"the extended file does not exist: {path}", file=file, key_path=EXTENDS_KEY)
+        problem = ("does not exist" if not path.exists() else
+                   "is a directory, not a file" if path.is_dir() else "is not a regular file")
+        raise ModelError(f"the extended file {problem}: {path}", file=file, key_path=EXTENDS_KEY)
     if path in _CHAIN:
         names = " -> ".join(str(p) for p in _CHAIN[_CHAIN.index(path):] + [path])
-        raise ModelError(f"extends: forms a cycle: {names}", file=file, key_path=EXTENDS_KEY)
+        raise ModelError(f"forms a cycle: {names}", file=file, key_path=EXTENDS_KEY)
     for seen in _RECORDERS:
         seen.append(path)
     _CHAIN.append(path)

@@ -28,6 +28,7 @@ from typing import Any
 
 from ..bayesnet import load_bayesnet
 from ..errors import BayesarbError, InputError
+from ..behaviornet import _TOP_KEYS as _BEHAVIORNET_TOP_KEYS
 from ..extends import BAYESNET_EXTEND_KEYS, BEHAVIORNET_EXTEND_KEYS, EXTENDS_KEY
 from ..fileio import load_yaml
 from ..resources import resolve_model_path
@@ -46,12 +47,17 @@ def detect_kind(doc: Any, file: str | None = None) -> str:
         return KIND_BAYESNET
     if isinstance(doc, Mapping) and ("modules" in doc or any(k in doc for k in BEHAVIORNET_EXTEND_KEYS)):
         return KIND_BEHAVIORNET
-    if isinstance(doc, Mapping) and isinstance(doc.get(EXTENDS_KEY), str) and "controller" not in doc:
-        try:
-            base = resolve_model_path(doc[EXTENDS_KEY], Path(file).parent if file else None)
-            return detect_kind(load_yaml(base), str(base))
-        except (BayesarbError, RecursionError):
-            return KIND_BAYESNET  # the loader reports what is wrong with the base
+    if isinstance(doc, Mapping) and EXTENDS_KEY in doc and "controller" not in doc:
+        if isinstance(doc[EXTENDS_KEY], str):
+            try:
+                base = resolve_model_path(doc[EXTENDS_KEY], Path(file).parent if file else None)
+                return detect_kind(load_yaml(base), str(base))
+            except (BayesarbError, RecursionError):
+                pass
+        # the base cannot tell (missing, a cycle, not a name): the file's own keys do, and
+        # that kind's loader reports what is wrong with its extends:
+        own = set(_BEHAVIORNET_TOP_KEYS) - {"name", "description"}
+        return KIND_BEHAVIORNET if any(k in doc for k in own) else KIND_BAYESNET
     return KIND_SCENARIO
 
 
