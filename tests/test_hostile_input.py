@@ -177,6 +177,35 @@ def test_plot_draws_a_complete_folder(tmp_path: Path, capsys: pytest.CaptureFixt
     assert code == 0 and (res / "fig2_success.png").exists(), message
 
 
+@pytest.mark.parametrize("change, key, needle", [
+    ({"success_rate": "x"}, "arms.baseline.success_rate", "must be a number in [0, 1], got 'x'"),
+    ({"success_rate": 2.5}, "arms.baseline.success_rate", "must be a number in [0, 1], got 2.5"),
+    ({"ci95": None}, "arms.baseline.ci95", "must be [lo, hi]"),
+    ({"ci95": [0.1]}, "arms.baseline.ci95", "got [0.1]"),
+    ({"ci95": "ab"}, "arms.baseline.ci95", "got 'ab'"),
+    ({"ci95": [0.9, 0.1]}, "arms.baseline.ci95", "0 <= lo <= success_rate (0.5) <= hi <= 1, got [0.9, 0.1]"),
+])
+def test_plot_refuses_a_summary_whose_rates_are_not_rates(change: dict, key: str, needle: str, tmp_path: Path,
+                                                           capsys: pytest.CaptureFixture[str]) -> None:
+    # each used to end in an internal error (a TypeError, IndexError or matplotlib's ValueError)
+    res = _finished_folder(tmp_path / "res")
+    summary = json.loads((res / "summary.json").read_text())
+    summary["arms"]["baseline"].update(change)
+    (res / "summary.json").write_text(json.dumps(summary))
+    code, message = _cli(capsys, "plot", str(res))
+    assert code == 2 and f"{res / 'summary.json'}: {key}: " in message and needle in message, message
+    assert not list(res.glob("*.png"))
+
+
+def test_plot_refuses_an_empty_trace(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    res = _finished_folder(tmp_path / "res")
+    (res / "traces").mkdir()
+    (res / "traces" / "proposed-7.jsonl").write_text("")  # cut short: it was drawn as an empty figure
+    code, message = _cli(capsys, "plot", str(res))
+    assert code == 2 and f"{res / 'traces' / 'proposed-7.jsonl'}: empty trace" in message
+    assert not list(res.glob("*.png"))
+
+
 def test_plot_refuses_a_folder_marked_incomplete(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     res = _finished_folder(tmp_path / "res")  # an earlier comparison finished here ...
     mark_incomplete(res, "bayesarb compare started writing here and has not finished")  # ... a new one did not

@@ -159,7 +159,24 @@ def _read_jsonl(path: Path) -> list[dict[str, Any]]:
         if not isinstance(row, dict) or "pose" not in row or "time" not in row:
             raise PlotInputError("not a trace row (needs 'time' and 'pose')", file=path, key_path=f"line {k}")
         rows.append(row)
+    if not rows:  # a trial's trace has a row per tick: an empty one was cut short
+        raise PlotInputError("empty trace: no tick to plot (re-run the trial to rewrite its trace)", file=path)
     return rows
+
+
+def _check_rate(arm: Mapping[str, Any], file: Path, key: str) -> None:
+    """An arm's ``success_rate`` and ``ci95`` are what Figure 2 draws: a rate in [0, 1]
+    inside its interval [lo, hi] (a Wilson interval always holds the rate)."""
+    def number(v: Any) -> bool:
+        return isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v)
+
+    rate, ci = arm["success_rate"], arm["ci95"]
+    if not number(rate) or not 0 <= rate <= 1:
+        raise PlotInputError(f"must be a number in [0, 1], got {rate!r}", file=file, key_path=f"{key}.success_rate")
+    if (not isinstance(ci, list) or len(ci) != 2 or not all(number(v) for v in ci)
+            or not 0 <= ci[0] <= rate + 1e-9 or not rate - 1e-9 <= ci[1] <= 1):
+        raise PlotInputError(f"must be [lo, hi] with 0 <= lo <= success_rate ({rate}) <= hi <= 1, got {ci!r}",
+                             file=file, key_path=f"{key}.ci95")
 
 
 def load_results(folder: str | Path) -> ResultsFolder:
@@ -182,6 +199,7 @@ def load_results(folder: str | Path) -> ResultsFolder:
         for key in ("success_rate", "ci95"):
             if not isinstance(a, dict) or key not in a:
                 raise PlotInputError("missing", file=path / "summary.json", key_path=f"arms.{arm}.{key}")
+        _check_rate(a, path / "summary.json", f"arms.{arm}")
     res = ResultsFolder(path, summary)
     tdir = path / "traces"
     if tdir.is_dir():
