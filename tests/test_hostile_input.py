@@ -206,6 +206,44 @@ def test_plot_refuses_an_empty_trace(tmp_path: Path, capsys: pytest.CaptureFixtu
     assert not list(res.glob("*.png"))
 
 
+def _sweep_folder(folder: Path, summary: dict) -> Path:
+    """A minimal finished sweep folder: its sweep.json and the summary the figures read."""
+    folder.mkdir(parents=True)
+    (folder / "sweep.json").write_text("{}")
+    (folder / "summary.json").write_text(json.dumps(summary))
+    return folder
+
+
+def _sweep_summary() -> dict:
+    point = lambda i, v: {"point": i, "values": {"noise": v},  # noqa: E731
+                          "arms": {arm: {"successes": i, "trials": 2} for arm in ("baseline", "proposed")}}
+    return {"sweep": "s", "arms": ["baseline", "proposed"], "parameters": ["noise"],
+            "points": [point(0, 0.02), point(1, 0.08)]}
+
+
+@pytest.mark.parametrize("change, key, needle", [
+    (lambda d: d.update(points="x"), "points", "must be a non-empty list of points"),
+    (lambda d: d.update(arms="baseline"), "arms", "must be a non-empty list of names, got 'baseline'"),
+    (lambda d: d["points"][1].pop("values"), "points[1].values", "must map every parameter (noise)"),
+    (lambda d: d["points"][1]["arms"].pop("proposed"), "points[1].arms.proposed", "got None"),
+    (lambda d: d["points"][1]["arms"]["proposed"].update(successes="x"), "points[1].arms.proposed",
+     "got successes 'x', trials 2"),
+    (lambda d: d["points"][1]["arms"]["proposed"].update(successes=5), "points[1].arms.proposed",
+     "successes <= trials), got successes 5, trials 2"),
+])
+def test_plot_refuses_a_sweep_summary_it_cannot_draw(change: object, key: str, needle: str, tmp_path: Path,
+                                                     capsys: pytest.CaptureFixture[str]) -> None:
+    # each used to end in an internal error (a TypeError or KeyError), or drew a rate above 1
+    summary = _sweep_summary()
+    assert cli.main(["plot", str(_sweep_folder(tmp_path / "good", summary))]) == 0
+    capsys.readouterr()
+    change(summary)  # type: ignore[operator]
+    res = _sweep_folder(tmp_path / "res", summary)
+    code, message = _cli(capsys, "plot", str(res))
+    assert code == 2 and f"{res / 'summary.json'}: {key}: " in message and needle in message, message
+    assert not list(res.glob("*.png"))
+
+
 def test_plot_refuses_a_folder_marked_incomplete(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     res = _finished_folder(tmp_path / "res")  # an earlier comparison finished here ...
     mark_incomplete(res, "bayesarb compare started writing here and has not finished")  # ... a new one did not

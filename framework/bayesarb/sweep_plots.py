@@ -21,6 +21,7 @@ from pathlib import Path
 from typing import Any
 
 from .errors import InputError
+from .fileio import read_text
 
 __all__ = ["plot_sweep", "pooled_rates"]
 
@@ -49,14 +50,37 @@ def pooled_rates(summary: Mapping[str, Any], params: Sequence[str]) -> dict[str,
 
 
 def _load(folder: Path) -> dict[str, Any]:
+    """``summary.json`` of a sweep folder, checked for what the figures read: the arms
+    and parameters (lists of names) and, per point, its values and every arm's
+    successes out of its trials."""
     file = folder / "summary.json"
     try:
-        summary = json.loads(file.read_text(encoding="utf-8"))
-    except (OSError, ValueError) as exc:
+        summary = json.loads(read_text(file))
+    except ValueError as exc:
         raise InputError(f"unreadable: {exc}", file=file) from None
+    if not isinstance(summary, dict):
+        raise InputError(f"must be a JSON object, got {type(summary).__name__}: not a sweep summary", file=file)
     for key in ("arms", "parameters", "points"):
         if key not in summary:
             raise InputError("missing: not a sweep summary", file=file, key_path=key)
+    for key in ("arms", "parameters"):
+        if not isinstance(summary[key], list) or not summary[key] or not all(isinstance(v, str) for v in summary[key]):
+            raise InputError(f"must be a non-empty list of names, got {summary[key]!r}", file=file, key_path=key)
+    if not isinstance(summary["points"], list) or not summary["points"]:
+        raise InputError("must be a non-empty list of points", file=file, key_path="points")
+    for i, point in enumerate(summary["points"]):
+        values = point.get("values") if isinstance(point, dict) else None
+        if not isinstance(values, dict) or any(p not in values for p in summary["parameters"]):
+            raise InputError(f"must map every parameter ({', '.join(summary['parameters'])}) to its value",
+                             file=file, key_path=["points", i, "values"])
+        for arm in summary["arms"]:
+            a = point["arms"].get(arm) if isinstance(point.get("arms"), dict) else None
+            counts = [a.get(k) for k in ("successes", "trials")] if isinstance(a, dict) else [None, None]
+            if not all(isinstance(c, int) and not isinstance(c, bool) and c >= 0 for c in counts) \
+                    or counts[0] > counts[1]:
+                got = f"successes {counts[0]!r}, trials {counts[1]!r}" if isinstance(a, dict) else repr(a)
+                raise InputError(f"must hold the arm's successes out of its trials (whole numbers, successes "
+                                 f"<= trials), got {got}", file=file, key_path=["points", i, "arms", arm])
     return summary
 
 
