@@ -232,6 +232,39 @@ def test_an_empty_trace_set_is_refused(tmp_path: Path, capsys) -> None:
     _fails(capsys, ["learn", str(SPRINKLER), str(bad), "--out", str(tmp_path / "o.yaml")], "bad.jsonl:1")
 
 
+@pytest.mark.parametrize("vec", [[float("nan"), 1.0], [-1.0, 1.0], [0.0, 0.0], [True, False], [1e400, 1.0]])
+def test_soft_evidence_that_is_not_a_likelihood_is_refused_with_its_row(tmp_path: Path, capsys, vec) -> None:
+    # NaN, negative and all-zero ones failed later without the file, booleans were learned as 1 and 0
+    t = write_trace(tmp_path / "a.jsonl", ROWS_A[:2] + ["tfft"], truth_nodes=("cloudy", "sprinkler"))
+    lines = t.read_text().splitlines()
+    row = json.loads(lines[2])
+    row["evidence"]["soft"]["rain"] = vec
+    lines[2] = json.dumps(row)
+    t.write_text("\n".join(lines) + "\n")
+    for argv in (["learn", str(SPRINKLER), str(t)], ["learn", str(SPRINKLER), str(write_trace(tmp_path / "b.jsonl",
+                                                                                               ROWS_A)),
+                                                       "--evaluate", str(t)]):
+        _fails(capsys, [*argv, "--out", str(tmp_path / "o.yaml")], f"{t}:3: evidence.soft.rain: likelihoods must be",
+               f"got {json.loads(json.dumps(vec))!r}")
+        assert not (tmp_path / "o.yaml").exists()
+
+
+def test_a_trace_that_is_not_utf8_is_refused(tmp_path: Path, capsys) -> None:
+    t = write_trace(tmp_path / "a.jsonl", ROWS_A)
+    t.write_bytes(t.read_bytes() + b"caf\xe9\n")  # used to end in an internal UnicodeDecodeError
+    _fails(capsys, ["learn", str(SPRINKLER), str(t), "--out", str(tmp_path / "o.yaml")], f"{t}: not UTF-8 text")
+
+
+@pytest.mark.parametrize("where", ["TRACES", "--evaluate"])
+def test_out_onto_a_trace_is_refused_and_the_trace_kept(tmp_path: Path, capsys, where: str) -> None:
+    t = write_trace(tmp_path / "a.jsonl", ROWS_A)
+    before = t.read_text()
+    argv = ["learn", str(SPRINKLER), str(t)] if where == "TRACES" else [
+        "learn", str(SPRINKLER), str(write_trace(tmp_path / "b.jsonl", ROWS_B)), "--evaluate", str(tmp_path)]
+    _fails(capsys, [*argv, "--out", str(t)], f"{t}: --out is one of the {where} trace files", "overwrite")
+    assert t.read_text() == before  # the learned network used to replace the trace
+
+
 def test_bad_options_are_refused(tmp_path: Path, capsys) -> None:
     t = write_trace(tmp_path / "a.jsonl", ROWS_A)
     o = str(tmp_path / "o.yaml")

@@ -212,7 +212,7 @@ class BayesianNetwork:
     def check_likelihood(self, node: str, vec: Any) -> np.ndarray:
         n = self.node(node)
         try:
-            if _not_a_number(vec) is not _NUMBERS:
+            if first_non_number(vec) is not ALL_NUMBERS:
                 raise ValueError
             arr = np.asarray(vec, dtype=float)
         except (TypeError, ValueError):
@@ -503,13 +503,13 @@ def _check_cpt(spec: dict[str, Any], states_of: Mapping[str, tuple[str, ...]], f
     nname = spec["name"]
     expected = tuple(len(states_of[p]) for p in spec["parents"]) + (len(spec["states"]),)
     raw = spec["cpt"]
-    culprit = _not_a_number(raw)
+    culprit = first_non_number(raw)
     try:
-        if culprit is not _NUMBERS:
+        if culprit is not ALL_NUMBERS:
             raise ValueError
         arr = np.array(raw, dtype=float)
     except (TypeError, ValueError):
-        got = "" if culprit is _NUMBERS or isinstance(culprit, (Mapping, np.ndarray)) else f", got {culprit!r}"
+        got = "" if culprit is ALL_NUMBERS or isinstance(culprit, (Mapping, np.ndarray)) else f", got {culprit!r}"
         if isinstance(culprit, bool):
             got += "; true/false is not a number"
         raise _err(
@@ -541,14 +541,14 @@ def _check_cpt(spec: dict[str, Any], states_of: Mapping[str, tuple[str, ...]], f
     return arr
 
 
-#: what :func:`_not_a_number` returns when every leaf is a number
-_NUMBERS = object()
+#: what :func:`first_non_number` returns when every leaf is a number
+ALL_NUMBERS = object()
 
 
-def _not_a_number(value: Any) -> Any:
+def first_non_number(value: Any) -> Any:
     """The first leaf of nested lists (or arrays) that is not a real number -- a string
     such as ``'0.5'``, a boolean, null, a mapping -- which ``np.array(..., dtype=float)``
-    would convert or misread; :data:`_NUMBERS` when there is none."""
+    would convert or misread; :data:`ALL_NUMBERS` when there is none."""
     stack = [value]
     while stack:
         item = stack.pop()
@@ -559,7 +559,7 @@ def _not_a_number(value: Any) -> Any:
                 return item
         elif isinstance(item, (bool, np.bool_)) or not isinstance(item, (int, float, np.integer, np.floating)):
             return item
-    return _NUMBERS
+    return ALL_NUMBERS
 
 
 def _shape_hint(spec: dict[str, Any], states_of: Mapping[str, tuple[str, ...]]) -> str:

@@ -144,10 +144,10 @@ def parse_temporal(raw: Any, states_of: Mapping[str, Sequence[str]], file: str |
     for c, vec in initial_raw.items():
         if c not in names:
             raise UnknownNameError("carried node", str(c), names, file=file, key_path=["temporal", "initial"])
-        from .bayesnet import _NUMBERS, _not_a_number  # loaded: the network loader calls this
+        from .bayesnet import ALL_NUMBERS, first_non_number  # loaded: the network loader calls this
 
         try:
-            if _not_a_number(vec) is not _NUMBERS:  # '0.5' or true would be converted
+            if first_non_number(vec) is not ALL_NUMBERS:  # '0.5' or true would be converted
                 raise ValueError
             arr = np.array(vec, dtype=float)
         except (TypeError, ValueError):

@@ -11,6 +11,7 @@ A trace argument may be a ``.jsonl`` file, a ``run --out`` folder (``trace.jsonl
 from __future__ import annotations
 
 import json
+import math
 import os
 import re
 from collections.abc import Mapping, Sequence
@@ -20,8 +21,9 @@ from typing import Any
 
 import numpy as np
 
-from .bayesnet import BayesianNetwork, EvidenceBatch
+from .bayesnet import ALL_NUMBERS, BayesianNetwork, EvidenceBatch, first_non_number
 from .errors import InputError
+from .fileio import regular_file
 
 __all__ = ["TraceData", "read_traces", "trace_files", "TRUTH_KEY"]
 
@@ -135,12 +137,13 @@ def read_traces(model: BayesianNetwork, paths: Sequence[str | os.PathLike[str]],
         seed = _seed_of(path)
         if seed is not None:
             seeds.append(seed)
+        regular_file(path)  # a FIFO among a folder's files would block
         try:
             fh = open(path, encoding="utf-8")
         except OSError as exc:
             raise InputError(f"cannot read: {exc.strerror or exc}", file=path) from None
         with fh:
-            for line_no, line in enumerate(fh, 1):
+            for line_no, line in _lines(fh, path):
                 if not line.strip():
                     continue
                 where = f"{path}:{line_no}"
@@ -176,6 +179,10 @@ def read_traces(model: BayesianNetwork, paths: Sequence[str | os.PathLike[str]],
                         raise InputError(f"{where}: evidence.soft.{name}: expected {cards[name]} likelihoods "
                                          f"(the states {list(model.node(name).states)}), got {vec!r}: "
                                          "traces from another network?")
+                    if (first_non_number(vec) is not ALL_NUMBERS or not all(math.isfinite(v) and v >= 0 for v in vec)
+                            or not any(v > 0 for v in vec)):
+                        raise InputError(f"{where}: evidence.soft.{name}: likelihoods must be finite numbers >= 0, "
+                                         f"not all zero, got {vec!r}")
                     if min(vec) == max(vec) and vec[0] > 0:
                         continue  # a constant likelihood is no evidence (the perception's "nothing seen")
                     soft[name] = vec
@@ -222,6 +229,14 @@ def read_traces(model: BayesianNetwork, paths: Sequence[str | os.PathLike[str]],
     return TraceData(files=[str(f) for f in files], seeds=sorted(set(seeds)), ticks=ticks,
                      learning=[r.batch() for r in learning.values()], perception=p_groups, truth=p_truth,
                      truth_nodes=sorted(truth_nodes, key=model.index.__getitem__))
+
+
+def _lines(fh: Any, path: Path) -> Any:
+    """``enumerate(fh, 1)``, with a byte that is not UTF-8 bad input naming the file."""
+    try:
+        yield from enumerate(fh, 1)
+    except UnicodeDecodeError as exc:
+        raise InputError(f"not UTF-8 text ({exc.reason}): not a trace written by bayesarb", file=path) from None
 
 
 def _truth_states(raw: Mapping[str, Any]) -> dict[str, Any]:

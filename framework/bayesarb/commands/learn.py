@@ -22,7 +22,7 @@ from ..errors import InputError, UnknownNameError
 from ..fileio import atomic_write_text
 from ..learning import Iteration, LearnResult, Prior, learn, log_likelihood
 from ..plugins import get_host
-from ..tracedata import TraceData, read_traces
+from ..tracedata import TraceData, read_traces, trace_files
 
 __all__ = ["run", "evaluate", "network_text"]
 
@@ -155,6 +155,10 @@ def run(args: argparse.Namespace) -> int:
     out = Path(args.out)
     if out.is_dir():
         raise InputError("--out must be a file name, a folder of that name exists", file=out)
+    for option, given in (("TRACES", args.traces), ("--evaluate", args.evaluate or [])):
+        if any(out.resolve() == f.resolve() for f in trace_files(given)):
+            raise InputError(f"--out is one of the {option} trace files: the learned network would overwrite "
+                             "that trace; give another file name", file=out)
     data = read_traces(start, args.traces)
     heldout = read_traces(start, args.evaluate) if args.evaluate else None
     factory = _engine_factory()
