@@ -159,6 +159,24 @@ def test_draw_out_onto_a_folder_is_refused(tmp_path: Path, capsys: pytest.Captur
     assert code == 2 and "is a file, not a directory" in message
 
 
+@pytest.mark.parametrize("option", ["--out", "--gif"])
+def test_replay_never_writes_onto_what_it_replays(option: str, tmp_path: Path,
+                                                  capsys: pytest.CaptureFixture[str]) -> None:
+    # the page (or animation) used to replace the trace or the summary it was made from
+    res = tmp_path / "res"
+    assert cli.main(["run", str(OK / "scenario.yaml"), "--out", str(res)]) == 0
+    capsys.readouterr()
+    kept = {f: f.read_bytes() for f in (res / "trace.jsonl", res / "summary.json")}
+    for source, target, named in ((res / "trace.jsonl", res / "trace.jsonl", "the trace"),
+                                  (res, res / "summary.json", "summary.json"),
+                                  (res, res / "trace.jsonl", "trace.jsonl")):
+        code, message = _cli(capsys, "replay", str(source), option, str(target))
+        assert code == 2 and f"{target}: {option}: would overwrite {named} of the results" in message, message
+    assert all(f.read_bytes() == data for f, data in kept.items())
+    code, message = _cli(capsys, "replay", str(res), "--out", str(res / "page.html"))
+    assert code == 0 and (res / "page.html").is_file()  # a page beside the results is fine
+
+
 # -- results folders that lie -------------------------------------------------------------
 
 

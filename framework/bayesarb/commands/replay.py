@@ -8,7 +8,7 @@ import time
 from pathlib import Path
 
 from ..errors import InputError
-from ..fileio import atomic_write_text
+from ..fileio import atomic_write_text, check_output_file
 from ..replay import load_replay, write_animation
 from ..replay_page import render_page
 
@@ -19,6 +19,9 @@ def run(args: argparse.Namespace) -> int:
     arms = [a.strip() for a in args.arms.split(",") if a.strip()] if args.arms else None
     if args.arms is not None and not arms:
         raise InputError("--arms needs at least one arm name, e.g. --arms baseline,proposed", key_path="--arms")
+    for option in ("--out", "--gif"):  # before any work, and never onto what is replayed
+        if getattr(args, option[2:]):
+            _check_output(Path(getattr(args, option[2:])), option, Path(args.source))
     started = time.perf_counter()
     doc = load_replay(args.source, seed=args.seed, arms=arms)
     arms_text = ", ".join(f"{ep['arm']} ({ep['ticks']} ticks, {ep['outcome']})" for ep in doc["episodes"])
@@ -26,8 +29,6 @@ def run(args: argparse.Namespace) -> int:
     print(f"{doc['scenario']}: {seed}: {arms_text}")
     if args.out:
         out = Path(args.out)
-        if out.is_dir():
-            raise InputError("--out must be a file (PAGE.html); a folder of that name exists", file=out)
         page = render_page(doc)
         atomic_write_text(out, page)
         print(f"wrote {out} ({len(page.encode('utf-8')) / 1e6:.2f} MB, {time.perf_counter() - started:.2f} s); "
@@ -36,3 +37,14 @@ def run(args: argparse.Namespace) -> int:
         path, frames = write_animation(doc, args.gif, every=args.every)
         print(f"wrote {path} ({frames} frames)")
     return 0
+
+
+def _check_output(out: Path, option: str, source: Path) -> None:
+    """``out`` can be written, and is neither the trace replayed nor a results file
+    (``.json``/``.jsonl``) of the folder replayed: writing the page or the animation
+    there would destroy what it shows."""
+    check_output_file(out, option)
+    target, src = out.resolve(), source.resolve()
+    if target == src or (src.is_dir() and src in target.parents and target.suffix.lower() in (".json", ".jsonl")):
+        raise InputError(f"would overwrite {target.relative_to(src) if target != src else 'the trace'} of the "
+                         "results being replayed; write it elsewhere", file=out, key_path=option)
