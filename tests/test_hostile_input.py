@@ -513,6 +513,8 @@ def test_fixed_starts_are_refused_exactly_when_the_bodies_overlap(x: float, y: f
     (["learn", "bayesarb:paper_bayes", "nowhere", "--out", "x.yaml", "--iterations", "0"], "--iterations: must be at least 1"),
     (["replay", "nowhere", "--every", "-2"], "--every: must be at least 1"),
     (["compare", str(OK / "scenario.yaml"), "--traces", "-1"], "--traces: must be at least 0"),
+    (["compare", str(OK / "scenario.yaml"), "--traces", "5"], "--traces keeps per-tick traces in the results "
+     "folder: it needs --out DIR"),  # it used to run every trial and keep no trace
 ])
 def test_numeric_options_are_finite_and_in_range_before_any_work(argv: list[str], needle: str,
                                                                   capsys: pytest.CaptureFixture[str]) -> None:

@@ -99,6 +99,8 @@ def run(args: argparse.Namespace) -> int:
     check_arms(scenario, arms, reference=reference)
     if args.truth and not args.out:
         raise InputError("--truth records the ground truth in the traces: it needs --out DIR")
+    if getattr(args, "traces", None) is not None and not args.out:
+        raise InputError("--traces keeps per-tick traces in the results folder: it needs --out DIR")
     executor = make_executor(args.executor, args.jobs, args.scheduler)
     out = Path(args.out) if args.out else None
     traces_wanted = TRACE_TRIALS if getattr(args, "traces", None) is None else int(args.traces)
