@@ -174,6 +174,8 @@ CASES += [
     Case("bayes_cpt_quoted_numbers.yaml", "validate", ("nodes[0] (a).cpt", "must be nested lists of numbers",
                                                        "got '0.5'")),
     Case("bayes_cpt_booleans.yaml", "validate", ("nodes[0] (a).cpt", "got True", "true/false is not a number")),
+    Case("scenario_arm_parameter_bool.yaml", "validate", ("arms.cautious.parameters.theta", "valid number",
+                                                          "got True")),
 ]
 # the bn_unproduced_precondition case above is the network alone: it is valid without a perception
 CASES.remove(Case("bn_unproduced_precondition.yaml", "spread", ("near_light",), ("--state", "near_light")))

@@ -193,7 +193,7 @@ class ArmSpec(_Strict):
     dynamics: str | None = None
     perception: str | None = None
     perception_params: dict[str, Any] = Field(default_factory=dict)
-    parameters: dict[str, float] = Field(default_factory=dict)
+    parameters: dict[str, Num] = Field(default_factory=dict)
     behavior_params: dict[str, dict[str, Any]] = Field(default_factory=dict)
     bias: bool = True
 
