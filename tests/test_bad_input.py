@@ -176,6 +176,12 @@ CASES += [
     Case("bayes_cpt_booleans.yaml", "validate", ("nodes[0] (a).cpt", "got True", "true/false is not a number")),
     Case("scenario_arm_parameter_bool.yaml", "validate", ("arms.cautious.parameters.theta", "valid number",
                                                           "got True")),
+    # an arm's value that the built controller refuses is named at the arm's key, not controller.*
+    Case("scenario_arm_bad_values.yaml", "validate", ("arms.cautious.parameters.theta", "must be > 0, got -5.0")),
+    Case("scenario_arm_bad_values.yaml", "run", ("arms.quick.engine", "unknown engine 'exakt'",
+                                                 "did you mean 'exact'"), ("--arm", "quick")),
+    Case("scenario_arm_bad_values.yaml", "run", ("arms.chatty.behavior_params.go_straight.sped",
+                                                 "did you mean 'speed'"), ("--arm", "chatty")),
 ]
 # the bn_unproduced_precondition case above is the network alone: it is valid without a perception
 CASES.remove(Case("bn_unproduced_precondition.yaml", "spread", ("near_light",), ("--state", "near_light")))

@@ -105,6 +105,29 @@ def build_arm(scenario: Scenario, name: str, host: PluginHost | None = None) -> 
         from .control import Controller  # the control loop pulls in the plugin host
 
         changed, options = scenario_arm(scenario, name)
-        return Controller(changed, arm=name, host=host, **options)
+        try:
+            return Controller(changed, arm=name, host=host, **options)
+        except InputError as exc:
+            _blame_the_arm(exc, scenario, name)
+            raise
     item = host.get("arm", name, file=scenario.source, key_path="--arms")
     return item.factory(scenario, host)
+
+
+def _blame_the_arm(exc: InputError, scenario: Scenario, name: str) -> None:
+    """An error the changed controller reports at ``controller.KEY...`` of the scenario
+    file is about the arm when the arm sets that key: name the arm's key instead
+    (``arms.cautious.parameters.theta``), since the file's controller has no such value."""
+    rest = exc.key_path.removeprefix("controller.")
+    if rest == exc.key_path or exc.file != (None if scenario.source is None else str(scenario.source)):
+        return
+    spec: ArmSpec = scenario.arms[name]
+    key, _, sub = rest.partition(".")
+    value = getattr(spec, key, None)
+    if isinstance(value, dict):
+        sets = sub.split(".")[0] in value if sub else bool(value)
+    else:
+        sets = value is not None
+    if sets:
+        exc.key_path = f"arms.{name}.{rest}"
+        exc.args = (exc._render(),)

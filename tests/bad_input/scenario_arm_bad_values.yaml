@@ -1,0 +1,26 @@
+# arms whose values the built controller refuses: the errors named controller.parameters.theta
+name: corpus
+world: kinematic
+seed: 1
+arena: {width: 1.0, height: 1.0}
+static_obstacles:
+  radius: 0.03
+  positions: [[0.5, 0.5], [0.3, 0.7]]
+moving_obstacles:
+  - name: obstacle
+    motion: straight
+    speed: 0.08
+    start: {x: 0.7, y: 0.3, heading: 3.14159}
+goal: {x: 0.9, y: 0.9, radius: 0.1}
+robot:
+  start: {x: 0.1, y: 0.1, heading: 0.0}
+  max_speed: 0.12
+noise: 0.05
+time_limit: 5
+arms:
+  cautious: {parameters: {theta: -5}}
+  quick: {engine: exakt}
+  chatty: {behavior_params: {go_straight: {sped: 1}}}
+controller:
+  behavior_network: ok/bn.yaml
+  bayesian_network: ok/bayes.yaml
