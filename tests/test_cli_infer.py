@@ -89,6 +89,10 @@ def test_plain_output_is_a_table(capsys):
     (["--soft", "rain=0.5,x"], "--soft rain=0.5,x: 'x' is not a number"),
     (["--soft", "rain=0,0"], "likelihoods are all zero"),
     (["--soft", "rain=-1,2"], "must be finite and non-negative"),
+    # Python's float() reads these; a file may not hold them, and 1_0 would be ten
+    (["--soft", "rain=1_0,1"], "--soft rain=1_0,1: '1_0' is not a number"),
+    (["--soft", "rain=inf,1"], "'inf' is not a number"),
+    (["--soft", "rain=nan,1"], "'nan' is not a number"),
     (["--evidence", "rain=true", "--soft", "rain=1,2"], "node 'rain' is given evidence twice"),
     (["--engine", "exakt"], "--engine: unknown engine 'exakt' (did you mean 'exact'?)"),
     (["--evidence", "sprinkler=false", "--evidence", "rain=false", "--evidence", "wet_grass=true"],

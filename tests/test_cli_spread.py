@@ -64,6 +64,8 @@ def test_the_shipped_example_runs(capsys):
     (["--bias", "a"], "expected MODULE=x"),
     (["--bias", "a=lots"], "must be a number"),
     (["--bias", "a=-1"], "must be finite and >= 0"),
+    (["--bias", "a=1_0"], "bias of 'a' must be a number, got '1_0'"),
+    (["--bias", "a=inf"], "bias of 'a' must be a number, got 'inf'"),
     (["--bias", "a=1", "--bias", "a=2"], "given twice"),
     (["--ticks", "0"], "--ticks: must be at least 1"),
     (["--dynamics", "mae"], "unknown dynamics 'mae' (did you mean 'maes'?)"),

@@ -14,6 +14,7 @@ from collections.abc import Sequence
 
 from .bayesnet import BayesianNetwork, Evidence
 from .errors import EvidenceError, UnknownNameError
+from .fileio import parse_number
 
 __all__ = ["parse_evidence", "parse_hard_item", "parse_soft_item"]
 
@@ -47,10 +48,9 @@ def parse_soft_item(model: BayesianNetwork, item: str, option: str = "--soft") -
     states = model.node(node).states
     values: list[float] = []
     for part in raw.split(","):
-        try:
-            v = float(part)
-        except ValueError:
-            raise EvidenceError(f"{part.strip()!r} is not a number", file=model.source, key_path=where) from None
+        v = parse_number(part)
+        if v is None:
+            raise EvidenceError(f"{part.strip()!r} is not a number", file=model.source, key_path=where)
         if not math.isfinite(v) or v < 0:
             raise EvidenceError(f"likelihood {part.strip()} must be finite and non-negative", file=model.source,
                                 key_path=where)

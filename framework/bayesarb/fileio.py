@@ -29,6 +29,7 @@ __all__ = [
     "regular_file",
     "read_text",
     "load_yaml",
+    "parse_number",
     "check_output_dir",
     "check_output_file",
     "INCOMPLETE_MARKER",
@@ -140,6 +141,17 @@ for _tag, _regexp, _first in (
     ("tag:yaml.org,2002:merge", re.compile(r"^(?:<<)$"), "<"),
 ):
     _Loader.add_implicit_resolver(_tag, _regexp, list(_first))
+
+
+_DECIMAL = re.compile(r"^[-+]?(?:\.[0-9]+|[0-9]+(?:\.[0-9]*)?)(?:[eE][-+]?[0-9]+)?$")
+
+
+def parse_number(text: str) -> float | None:
+    """A number on the command line written as in an input file (``0.5``, ``1e-3``,
+    ``-2``), or ``None``: Python's ``float`` would also take ``1_0`` (ten), ``inf`` or
+    ``nan``, which no file may hold."""
+    text = text.strip()
+    return float(text) if _DECIMAL.match(text) else None
 
 
 def _construct_int(loader: Any, node: yaml.ScalarNode) -> int:

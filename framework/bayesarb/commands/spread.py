@@ -22,6 +22,7 @@ from collections.abc import Iterable
 
 from ..behaviornet import PARAMETER_SCALE, BehaviorNetworkSpec, UnachievableGoalWarning, load_behavior_network
 from ..errors import InputError, UnknownNameError
+from ..fileio import parse_number
 from ..interfaces import TickRecord
 from ..plugins import get_host
 
@@ -60,10 +61,9 @@ def parse_bias(items: Iterable[str], spec: BehaviorNetworkSpec) -> dict[str, flo
             raise InputError(f"expected MODULE=x, got {item!r}", key_path="--bias")
         if module not in names:
             raise UnknownNameError("module", module, names, key_path="--bias")
-        try:
-            x = float(value)
-        except ValueError:
-            raise InputError(f"bias of '{module}' must be a number, got {value.strip()!r}", key_path="--bias") from None
+        x = parse_number(value)
+        if x is None:
+            raise InputError(f"bias of '{module}' must be a number, got {value.strip()!r}", key_path="--bias")
         if not math.isfinite(x) or x < 0:
             raise InputError(f"bias of '{module}' must be finite and >= 0, got {value.strip()!r}", key_path="--bias")
         if x > PARAMETER_SCALE:
