@@ -14,6 +14,7 @@ from pathlib import Path
 import pytest
 
 from bayesarb.cli import main
+from interrupt import default_ctrl_c
 
 REPO = Path(__file__).resolve().parent.parent
 HEAD_ON = REPO / "scenarios" / "head_on.yaml"
@@ -28,7 +29,8 @@ def test_ctrl_c_keeps_finished_trials_and_no_old_summary(tmp_path: Path, capsys:
 
     proc = subprocess.Popen([sys.executable, "-m", "bayesarb", "compare", str(HEAD_ON), "--trials", "2000",
                              "--jobs", "2", "--no-progress", "--out", str(out)],
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, start_new_session=True)
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, start_new_session=True,
+                            preexec_fn=default_ctrl_c)
     partial = out / "trials.partial.jsonl"
     deadline = time.monotonic() + 60
     while time.monotonic() < deadline and proc.poll() is None:

@@ -22,6 +22,7 @@ from bayesarb.cli import main
 from bayesarb.executors import Job, LocalExecutor, Trial
 from bayesarb.experiment import trial_seeds, wilson_interval
 from bayesarb.sweep import load_sweep, parse_key_path, point_seed, set_key_path
+from interrupt import default_ctrl_c
 
 REPO = Path(__file__).resolve().parent.parent
 HEAD_ON = REPO / "scenarios" / "head_on.yaml"
@@ -288,7 +289,7 @@ def _spawn_sweep(args: list[str], **kw: Any) -> subprocess.Popen:
     env = dict(os.environ, PYTHONUNBUFFERED="1")
     return subprocess.Popen([sys.executable, "-m", "bayesarb", "sweep", *args, "--no-progress"],
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env,
-                            start_new_session=True, **kw)
+                            start_new_session=True, preexec_fn=default_ctrl_c, **kw)
 
 
 def _wait_for_lines(file: Path, n: int, proc: subprocess.Popen, limit_s: float = 60.0) -> None:
