@@ -183,6 +183,13 @@ CASES += [
     Case("scenario_arm_bad_values.yaml", "run", ("arms.chatty.behavior_params.go_straight.sped",
                                                  "did you mean 'speed'"), ("--arm", "chatty")),
 ]
+CASES += [
+    # --state is a list of propositions: an empty item or a repeated one is a slip, not a state
+    Case("ok/bn.yaml", "spread", ("--state", "proposition 'nothing' is given twice"), ("--state", "nothing,nothing")),
+    Case("ok/bn.yaml", "spread", ("--state", "item 1 of ',,' is empty"), ("--state", ",,")),
+    Case("ok/bn.yaml", "spread", ("--state", "item 2 of 'nothing,,near_light' is empty"),
+         ("--state", "nothing,,near_light")),
+]
 # the bn_unproduced_precondition case above is the network alone: it is valid without a perception
 CASES.remove(Case("bn_unproduced_precondition.yaml", "spread", ("near_light",), ("--state", "near_light")))
 

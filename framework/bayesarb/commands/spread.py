@@ -35,8 +35,16 @@ _TABLE_COMPONENTS = ("state", "goals", "protected", "backward", "forward", "conf
 
 
 def parse_state(text: str, spec: BehaviorNetworkSpec) -> tuple[frozenset[str], list[str]]:
-    """``"P,Q"`` → the set of propositions, and the warnings for unused ones."""
-    names = [p.strip() for p in text.split(",") if p.strip()]
+    """``"P,Q"`` → the set of propositions, and the warnings for unused ones. An empty
+    text is the empty state; an empty item (``P,,Q``, ``,``) or a proposition named twice
+    is refused: it is a slip in the list, not a state."""
+    names = [p.strip() for p in text.split(",")] if text.strip() else []
+    for i, p in enumerate(names):
+        if not p:
+            raise InputError(f"item {i + 1} of {text!r} is empty; give propositions separated by commas, "
+                             "e.g. --state nothing,near_light", key_path="--state")
+        if p in names[:i]:
+            raise InputError(f"proposition '{p}' is given twice in {text!r}", key_path="--state")
     notes: list[str] = []
     known = sorted(spec.propositions)
     for p in names:
