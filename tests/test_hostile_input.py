@@ -177,6 +177,18 @@ def test_replay_never_writes_onto_what_it_replays(option: str, tmp_path: Path,
     assert code == 0 and (res / "page.html").is_file()  # a page beside the results is fine
 
 
+def test_replay_refuses_an_animation_format_before_reading_the_traces(
+        tmp_path: Path, capsys: pytest.CaptureFixture[str], monkeypatch: pytest.MonkeyPatch) -> None:
+    from bayesarb.commands import replay
+
+    def load(*args: object, **kw: object) -> None:
+        raise AssertionError("the traces were read before --gif was checked")
+
+    monkeypatch.setattr(replay, "load_replay", load)
+    code, message = _cli(capsys, "replay", str(tmp_path / "absent"), "--gif", str(tmp_path / "anim.bmp"))
+    assert code == 2 and "anim.bmp: --gif: the animation must be a .gif or an .mp4" in message
+
+
 # -- results folders that lie -------------------------------------------------------------
 
 

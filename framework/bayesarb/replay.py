@@ -472,6 +472,24 @@ def load_replay(source: str | Path, seed: int | None = None, arms: Sequence[str]
 MAX_FRAMES = 150
 
 
+def animation_writer(path: str | Path) -> str:
+    """The matplotlib writer for an animation at ``path`` ("pillow" for .gif, "ffmpeg" for
+    .mp4), or :class:`ReplayInputError` (``--gif``) for another extension or a missing
+    ffmpeg: checked before the replay is loaded, not after."""
+    from matplotlib import animation
+
+    out = Path(path)
+    suffix = out.suffix.lower()
+    if suffix == ".gif":
+        return "pillow"
+    if suffix == ".mp4":
+        if not animation.writers.is_available("ffmpeg"):
+            raise ReplayInputError("an .mp4 needs ffmpeg, which is not installed here; write a .gif instead",
+                                   file=out, key_path="--gif")
+        return "ffmpeg"
+    raise ReplayInputError("the animation must be a .gif or an .mp4", file=out, key_path="--gif")
+
+
 def write_animation(doc: Mapping[str, Any], path: str | Path, every: int | None = None) -> tuple[Path, int]:
     """The arena of each arm and the behavior over time, as a GIF (Pillow) or an MP4
     (ffmpeg), through matplotlib's animation writers. Returns (path, frames written)."""
@@ -483,16 +501,7 @@ def write_animation(doc: Mapping[str, Any], path: str | Path, every: int | None 
     from .plotting import _behavior_axis
 
     out = Path(path)
-    suffix = out.suffix.lower()
-    if suffix == ".gif":
-        writer_name = "pillow"
-    elif suffix == ".mp4":
-        writer_name = "ffmpeg"
-        if not animation.writers.is_available("ffmpeg"):
-            raise ReplayInputError("an .mp4 needs ffmpeg, which is not installed here; write a .gif instead",
-                                   file=out, key_path="--gif")
-    else:
-        raise ReplayInputError("the animation must be a .gif or an .mp4", file=out, key_path="--gif")
+    writer_name = animation_writer(out)
     eps = list(doc["episodes"])
     n = max(ep["ticks"] for ep in eps)
     step = max(1, int(every) if every else math.ceil(n / MAX_FRAMES))

@@ -9,7 +9,7 @@ from pathlib import Path
 
 from ..errors import InputError
 from ..fileio import atomic_write_text, check_output_file
-from ..replay import load_replay, write_animation
+from ..replay import animation_writer, load_replay, write_animation
 from ..replay_page import render_page
 
 
@@ -22,6 +22,8 @@ def run(args: argparse.Namespace) -> int:
     for option in ("--out", "--gif"):  # before any work, and never onto what is replayed
         if getattr(args, option[2:]):
             _check_output(Path(getattr(args, option[2:])), option, Path(args.source))
+    if args.gif:
+        animation_writer(args.gif)  # a .bmp is refused before the traces are read
     started = time.perf_counter()
     doc = load_replay(args.source, seed=args.seed, arms=arms)
     arms_text = ", ".join(f"{ep['arm']} ({ep['ticks']} ticks, {ep['outcome']})" for ep in doc["episodes"])
