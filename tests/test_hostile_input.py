@@ -73,6 +73,19 @@ def test_a_limit_variable_that_is_not_a_number_is_bad_input(
     assert code == 2 and "BAYESARB_MAX_TICKS" in message and "'lots'" in message
 
 
+def test_an_evidence_sequence_over_the_row_limit_is_refused_before_any_row_is_read(
+        tmp_path: Path, capsys: pytest.CaptureFixture[str], monkeypatch: pytest.MonkeyPatch) -> None:
+    rows = tmp_path / "rows.yaml"
+    rows.write_text("- {}\n" * 4)
+    monkeypatch.setenv("BAYESARB_MAX_SEQUENCE_ROWS", "3")
+    code, message = _cli(capsys, "infer", str(OK / "bayes.yaml"), "--sequence", str(rows))
+    assert code == 2 and str(rows) in message and "the number of rows is 4" in message
+    assert "evidence sequence rows" in message and "BAYESARB_MAX_SEQUENCE_ROWS" in message
+    monkeypatch.setenv("BAYESARB_MAX_SEQUENCE_ROWS", "4")
+    code, message = _cli(capsys, "infer", str(OK / "bayes.yaml"), "--sequence", str(rows))
+    assert code == 0
+
+
 def test_raising_the_ticks_limit_admits_a_long_episode(
         tmp_path: Path, capsys: pytest.CaptureFixture[str], monkeypatch: pytest.MonkeyPatch) -> None:
     text = (OK / "scenario.yaml").read_text().replace("time_limit: 5", "time_limit: 20000")

@@ -91,6 +91,8 @@ _ALL = (
           "spread prints a table per tick", "BAYESARB_MAX_SPREAD_TICKS"),
     Limit("random evidence rows", 100_000, "rows (engines compare --random-evidence)",
           "every row is answered by every engine and by the reference", "BAYESARB_MAX_EVIDENCE_ROWS"),
+    Limit("evidence sequence rows", 100_000, "rows (infer --sequence)",
+          "every row is one query answered and printed", "BAYESARB_MAX_SEQUENCE_ROWS"),
     Limit("timed repeats", 1_000_000, "repeats (engines compare --repeats)",
           "each repeat is one timed query per engine", "BAYESARB_MAX_REPEATS"),
     Limit("worker processes", 256, "worker processes (--jobs)",

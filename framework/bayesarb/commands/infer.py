@@ -23,6 +23,7 @@ from ..bayesnet import BayesianNetwork, Evidence, load_bayesnet
 from ..errors import EvidenceError, InputError
 from ..evidence_cli import parse_evidence
 from ..fileio import load_yaml
+from ..limits import check_limit
 from ..plugins import get_host
 
 __all__ = ["run", "infer", "infer_sequence", "load_sequence"]
@@ -62,6 +63,7 @@ def load_sequence(model: BayesianNetwork, path: str) -> list[Evidence]:
                          f"{type(doc).__name__}", file=path)
     if not doc:
         raise InputError("the evidence sequence is empty", file=path)
+    check_limit("evidence sequence rows", len(doc), what="the number of rows", file=path)
     names = [n.name for n in model.slice_nodes]
     rows: list[Evidence] = []
     for i, raw in enumerate(doc):
