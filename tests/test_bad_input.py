@@ -178,6 +178,9 @@ CASES += [
                                                           "got True")),
     # an arm's value that the built controller refuses is named at the arm's key, not controller.*
     Case("scenario_arm_bad_values.yaml", "validate", ("arms.cautious.parameters.theta", "must be > 0, got -5.0")),
+    # ... and compare refuses the file whichever arms it is asked to run
+    Case("scenario_arm_bad_values.yaml", "compare", ("arms.cautious.parameters.theta", "must be > 0, got -5.0"),
+         ("--arms", "baseline", "--trials", "1")),
     Case("scenario_arm_bad_values.yaml", "run", ("arms.quick.engine", "unknown engine 'exakt'",
                                                  "did you mean 'exact'"), ("--arm", "quick")),
     Case("scenario_arm_bad_values.yaml", "run", ("arms.chatty.behavior_params.go_straight.sped",

@@ -24,8 +24,8 @@ from .errors import InputError, ScenarioError, UnknownNameError, did_you_mean
 from .plugins import PluginHost, get_host
 from .scenario import ArmSpec, Scenario
 
-__all__ = ["DEFAULT_ARMS", "DEFAULT_REFERENCE", "arm_names", "describe_arm", "check_arms", "build_arm",
-           "scenario_arm", "parse_arm_list"]
+__all__ = ["DEFAULT_ARMS", "DEFAULT_REFERENCE", "arm_names", "describe_arm", "check_arms", "check_scenario_arms",
+           "build_arm", "scenario_arm", "parse_arm_list"]
 
 #: the arms ``compare`` runs when none are asked for: the paper's two
 DEFAULT_ARMS: tuple[str, ...] = ("baseline", "proposed")
@@ -87,6 +87,14 @@ def check_arms(scenario: Scenario, arms: Sequence[str], host: PluginHost | None 
     if reference is not None and reference not in seen:
         raise InputError(f"the reference arm '{reference}' is not among the arms ({', '.join(arms)})"
                          + did_you_mean(reference, arms), file=src, key_path="--reference")
+
+
+def check_scenario_arms(scenario: Scenario, host: PluginHost | None = None) -> None:
+    """Build (and close) every arm the scenario's ``arms:`` block defines, so that a broken
+    arm is bad input naming its key (``arms.NAME...``) even when it is not among the arms
+    a command runs: a scenario file with a broken arm is a broken file."""
+    for name in scenario.arms:
+        build_arm(scenario, name, host).close()
 
 
 def scenario_arm(scenario: Scenario, name: str) -> tuple[Scenario, dict[str, Any]]:

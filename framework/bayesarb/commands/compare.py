@@ -30,7 +30,7 @@ from pathlib import Path
 from typing import Any, TextIO
 
 from .. import results as results_folder
-from ..arms import DEFAULT_ARMS, DEFAULT_REFERENCE, check_arms, describe_arm, parse_arm_list
+from ..arms import DEFAULT_ARMS, DEFAULT_REFERENCE, check_arms, check_scenario_arms, describe_arm, parse_arm_list
 from ..errors import InputError
 from ..kit import terms_of
 from ..executors import make_executor
@@ -97,6 +97,7 @@ def run(args: argparse.Namespace) -> int:
     if reference is None:
         reference = DEFAULT_REFERENCE if DEFAULT_REFERENCE in arms else arms[0]
     check_arms(scenario, arms, reference=reference)
+    check_scenario_arms(scenario)  # every declared arm, not only those run: before any trial
     if args.truth and not args.out:
         raise InputError("--truth records the ground truth in the traces: it needs --out DIR")
     if getattr(args, "traces", None) is not None and not args.out:

@@ -71,7 +71,7 @@ def _check_scenario(path: Path) -> None:
     from ..control import Controller
     from ..scenario import load_scenario
 
-    from ..arms import build_arm, check_arms
+    from ..arms import check_arms, check_scenario_arms
     from ..expect import check_expect
 
     scenario = load_scenario(path)
@@ -84,8 +84,7 @@ def _check_scenario(path: Path) -> None:
         controller.close()
     # every arm the scenario defines is a change of that controller: built and checked too
     check_arms(scenario, list(scenario.arms), option="arms")
-    for name in scenario.arms:
-        build_arm(scenario, name).close()
+    check_scenario_arms(scenario)
 
 
 def validate_file(path: str) -> dict[str, Any]:
