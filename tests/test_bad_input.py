@@ -193,6 +193,14 @@ CASES += [
     Case("ok/bn.yaml", "spread", ("--state", "item 2 of 'nothing,,near_light' is empty"),
          ("--state", "nothing,,near_light")),
 ]
+CASES += [
+    # contradictions: an expectation no run can meet, an effect that decides its own winner (goals nobody achieves or threatens are warnings:
+    # tests/test_cli_validate.py)
+    Case("scenario_expect_present_and_absent.yaml", "validate", (
+        "expect.behaviors_absent[0]", "'go_straight' is also in expect.behaviors_present (at [1])")),
+    Case("scenario_expect_present_and_absent.yaml", "run", ("expect.behaviors_absent[0]", "no run can both")),
+    Case("bayes_effect_gates_itself.yaml", "validate", ("effects[0].gate.turn", "'turn' gates itself")),
+]
 # the bn_unproduced_precondition case above is the network alone: it is valid without a perception
 CASES.remove(Case("bn_unproduced_precondition.yaml", "spread", ("near_light",), ("--state", "near_light")))
 

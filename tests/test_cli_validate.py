@@ -63,6 +63,42 @@ def test_behavior_network_kind(capsys, tmp_path):
     assert rc == 2
 
 
+def test_behavior_network_warnings_are_printed_and_do_not_fail_the_file(capsys, tmp_path):
+    doc = {"goals": {"done": 1.0, "nowhere": 1.0}, "protected_goals": ["done", "safe"],
+           "modules": [{"name": "work", "behavior": "go_straight", "preconditions": [], "add": ["done"]},
+                       {"name": "undo", "behavior": "wait", "preconditions": [], "add": ["idle"],
+                        "delete": ["done"]}]}
+    net = tmp_path / "bn.yaml"
+    net.write_text(yaml.safe_dump(doc))
+    rc, results = validate_json(capsys, net)
+    assert rc == 0 and results[0]["ok"]
+    assert results[0]["warnings"] == [
+        f"{net}: goals.nowhere: no module has 'nowhere' in its add list, so no module can achieve this goal",
+        f"{net}: protected_goals[1]: no module has 'safe' in its delete list, so protecting it takes activation "
+        "from no module"]
+    assert main(["validate", str(net)]) == 0
+    out, err = capsys.readouterr()
+    assert out.startswith("OK") and len(out.splitlines()) == 1
+    assert err.splitlines() == [f"bayesarb validate: warning: {w}" for w in results[0]["warnings"]]
+    # a scenario's network: each warning once, though every arm builds the network again
+    path = _scenario_copy(tmp_path, behavior_network=str(net), bayesian_network=None)
+    doc = yaml.safe_load(path.read_text())
+    doc["arms"] = {"calm": {"bias": False, "parameters": {"theta": 40}}}
+    path.write_text(yaml.safe_dump(doc))
+    expected = results[0]["warnings"]
+    rc, results = validate_json(capsys, path)
+    assert rc == 0 and results[0]["warnings"] == expected
+
+
+def test_a_module_named_twice_in_an_expected_behaviors_list_is_refused(capsys, tmp_path):
+    path = _scenario_copy(tmp_path)
+    doc = yaml.safe_load(path.read_text())
+    doc["expect"] = {"behaviors_present": ["go_straight", "go_straight"]}
+    path.write_text(yaml.safe_dump(doc))
+    rc, results = validate_json(capsys, path)
+    assert rc == 2 and "expect.behaviors_present[1]: module 'go_straight' is listed twice" in results[0]["error"]
+
+
 def _scenario_copy(tmp_path: Path, **controller: object) -> Path:
     if not SCENARIO.is_file():
         pytest.skip("no shipped scenario to start from")

@@ -18,8 +18,9 @@ from bayesarb_maes import make_maes, make_min_cho
 from bayesarb_maes.reference import ReferenceMaes, ReferenceMinCho
 
 PROPS = [f"p{j}" for j in range(6)]
-# random goals are often in no add list: that warning is the loader's business, not these tests
-pytestmark = pytest.mark.filterwarnings("ignore::bayesarb.behaviornet.UnachievableGoalWarning")
+# random goals are often in no add list (and protected goals in no delete list): those warnings
+# are the loader's business, not these tests
+pytestmark = pytest.mark.filterwarnings("ignore::bayesarb.behaviornet.BehaviorNetworkWarning")
 
 FACTORIES = {"maes": make_maes, "min-cho": make_min_cho}
 REFERENCES = {"maes": ReferenceMaes, "min-cho": ReferenceMinCho}

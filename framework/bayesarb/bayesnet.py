@@ -590,6 +590,10 @@ def _parse_effects(raw: Any, states_of: Mapping[str, tuple[str, ...]], file: str
         for gnode, gstate in gate_raw.items():
             if gnode not in states_of:
                 raise UnknownNameError("gate node", str(gnode), states_of, file=file, key_path=["effects", i, "gate"])
+            if gnode == node:
+                raise _err(f"the effect node '{node}' gates itself: the gate would fix which of its states wins, "
+                           f"so only the module mapped to '{gstate}' could ever get the bias; gate on another node, "
+                           f"or map only that state and drop the gate", file, "effects", i, "gate", gnode)
             if gstate not in states_of[gnode]:
                 raise UnknownNameError(
                     f"state of gate node '{gnode}'", str(gstate), states_of[gnode], file=file,

@@ -49,7 +49,9 @@ __all__ = [
     "LINK_KINDS",
     "load_behavior_network",
     "behavior_network_from_dict",
+    "BehaviorNetworkWarning",
     "UnachievableGoalWarning",
+    "IdleProtectedGoalWarning",
     "PARAMETER_SCALE",
     "UnknownNameInNetworkError",
 ]
@@ -69,8 +71,17 @@ class UnknownNameInNetworkError(UnknownNameError, ModelError):
     :class:`~bayesarb.errors.ModelError`."""
 
 
-class UnachievableGoalWarning(UserWarning):
+class BehaviorNetworkWarning(UserWarning):
+    """A behavior network that is valid but does something its author likely did not
+    mean; each is also kept in ``spec.warnings``, and the commands print them one a line."""
+
+
+class UnachievableGoalWarning(BehaviorNetworkWarning):
     """A goal proposition that no module's add list contains: it can never spread."""
+
+
+class IdleProtectedGoalWarning(BehaviorNetworkWarning):
+    """A protected goal that no module's delete list contains: it takes no activation."""
 
 
 @dataclass(frozen=True)
@@ -449,11 +460,15 @@ def behavior_network_from_dict(
 
     found: list[str] = []
     achievable = {j for m in modules for j in m.add}
-    for g in goals:
-        if g not in achievable:
-            msg = f"goals.{g}: no module has '{g}' in its add list, so no module can achieve this goal"
-            found.append(msg)
-            warnings.warn(f"{file}: {msg}" if file else msg, UnachievableGoalWarning, stacklevel=2)
+    threatened = {j for m in modules for j in m.delete}
+    notes = [(f"goals.{g}: no module has '{g}' in its add list, so no module can achieve this goal",
+              UnachievableGoalWarning) for g in goals if g not in achievable]
+    notes += [(f"protected_goals[{k}]: no module has '{g}' in its delete list, so protecting it takes "
+               "activation from no module", IdleProtectedGoalWarning)
+              for k, g in enumerate(protected) if g not in threatened]
+    for msg, category in notes:
+        found.append(msg)
+        warnings.warn(f"{file}: {msg}" if file else msg, category, stacklevel=2)
     return BehaviorNetworkSpec(
         name=name, modules=tuple(modules), goals=goals, protected_goals=protected,
         parameters=params, source=file, warnings=tuple(found),

@@ -598,15 +598,25 @@ _NO_BIAS: dict[str, float] = {}
 
 def _check_expected_modules(scenario: Scenario, spec: Any) -> None:
     """``expect.behaviors_present`` / ``behaviors_absent`` name modules of the network: a
-    typo would pass (or fail) vacuously."""
+    typo would pass (or fail) vacuously. A module in both lists is an expectation no run
+    can meet, and one named twice in a list is a slip: both are bad input too."""
     if scenario.expect is None:
         return
     names = spec.module_names
+    present = scenario.expect.behaviors_present
     for key in ("behaviors_present", "behaviors_absent"):
-        for i, name in enumerate(getattr(scenario.expect, key)):
+        listed = getattr(scenario.expect, key)
+        for i, name in enumerate(listed):
             if name not in names:
                 raise UnknownNameError(f"module (of {spec.source})", name, names, file=scenario.source,
                                        key_path=["expect", key, i])
+            if name in listed[:i]:
+                raise ScenarioError(f"module '{name}' is listed twice", file=scenario.source,
+                                    key_path=["expect", key, i])
+            if key == "behaviors_absent" and name in present:
+                raise ScenarioError(f"module '{name}' is also in expect.behaviors_present "
+                                    f"(at [{present.index(name)}]): no run can both run it and never run it",
+                                    file=scenario.source, key_path=["expect", key, i])
 
 
 def run_episode(scenario: Scenario, seed: int | None = None, arm: str = "proposed", trace: bool = False,

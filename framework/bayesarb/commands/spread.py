@@ -20,7 +20,7 @@ import sys
 import warnings
 from collections.abc import Iterable
 
-from ..behaviornet import PARAMETER_SCALE, BehaviorNetworkSpec, UnachievableGoalWarning, load_behavior_network
+from ..behaviornet import PARAMETER_SCALE, BehaviorNetworkSpec, BehaviorNetworkWarning, load_behavior_network
 from ..errors import InputError, UnknownNameError
 from ..fileio import parse_number
 from ..interfaces import TickRecord
@@ -113,7 +113,7 @@ def _table(rec: TickRecord, names: list[str]) -> str:
 def load_quietly(path: str, command: str) -> BehaviorNetworkSpec:
     """Load a network, printing its warnings as one line each instead of Python's format."""
     with warnings.catch_warnings():
-        warnings.simplefilter("ignore", UnachievableGoalWarning)
+        warnings.simplefilter("ignore", BehaviorNetworkWarning)
         spec = load_behavior_network(path)
     for w in spec.warnings:
         print(f"bayesarb {command}: warning: {spec.source}: {w}", file=sys.stderr)

@@ -15,13 +15,17 @@ unknown option with its key path), the networks it references, and every
 cross-reference between them: an effect's module, the perception's propositions for
 every precondition, its evidence nodes' states, and the behaviors it can report as the
 previous behavior. Exit code 0 when every file is valid, 2 otherwise; one line per
-file either way. ``--json`` prints ``{"files": [{"file", "kind", "ok", "error"}]}``.
+file either way. A behavior network warning (a goal no module achieves, a protected goal
+no module threatens) does not fail the file: it is printed on stderr, one a line.
+``--json`` prints ``{"files": [{"file", "kind", "ok", "error", "warnings"}]}``.
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+import sys
+import warnings
 from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
@@ -29,6 +33,7 @@ from typing import Any
 from ..bayesnet import load_bayesnet
 from ..errors import BayesarbError, InputError
 from ..behaviornet import _TOP_KEYS as _BEHAVIORNET_TOP_KEYS
+from ..behaviornet import BehaviorNetworkWarning
 from ..extends import BAYESNET_EXTEND_KEYS, BEHAVIORNET_EXTEND_KEYS, EXTENDS_KEY
 from ..fileio import load_yaml
 from ..resources import resolve_model_path
@@ -88,8 +93,23 @@ def _check_scenario(path: Path) -> None:
 
 
 def validate_file(path: str) -> dict[str, Any]:
-    """Validate one file: ``{"file", "kind", "ok", "error"}`` (``error`` is ``None`` when ok)."""
-    result: dict[str, Any] = {"file": str(path), "kind": None, "ok": False, "error": None}
+    """Validate one file: ``{"file", "kind", "ok", "error", "warnings"}`` (``error`` is
+    ``None`` when ok; ``warnings`` lists the behavior network warnings, of the file or of
+    the networks a scenario refers to, each once)."""
+    result: dict[str, Any] = {"file": str(path), "kind": None, "ok": False, "error": None, "warnings": []}
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always", BehaviorNetworkWarning)
+        _validate_into(result, path)
+    for w in caught:
+        if issubclass(w.category, BehaviorNetworkWarning):
+            if str(w.message) not in result["warnings"]:
+                result["warnings"].append(str(w.message))
+        else:  # not ours to report: shown as Python would have
+            warnings.showwarning(w.message, w.category, w.filename, w.lineno)
+    return result
+
+
+def _validate_into(result: dict[str, Any], path: str) -> None:
     try:
         full = resolve_model_path(path)
         doc = load_yaml(full, InputError)
@@ -103,9 +123,8 @@ def validate_file(path: str) -> dict[str, Any]:
             _check_scenario(full)
     except BayesarbError as exc:
         result["error"] = str(exc)
-        return result
+        return
     result["ok"] = True
-    return result
 
 
 def run(args: argparse.Namespace) -> int:
@@ -114,6 +133,8 @@ def run(args: argparse.Namespace) -> int:
         print(json.dumps({"files": results}, indent=2))
     else:
         for r in results:
+            for w in r["warnings"]:
+                print(f"bayesarb validate: warning: {w}", file=sys.stderr)
             kind = (r["kind"] or "unreadable").replace("_", " ")
             if r["ok"]:
                 print(f"OK    {r['file']} ({kind})")

@@ -37,13 +37,14 @@ A failure raises ``AssertionError`` naming the network, the tick and the module.
 from __future__ import annotations
 
 import math
+import warnings
 from collections.abc import Callable, Iterable, Mapping
 from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
 
-from ..behaviornet import BehaviorNetworkSpec, behavior_network_from_dict
+from ..behaviornet import BehaviorNetworkSpec, BehaviorNetworkWarning, behavior_network_from_dict
 from ..errors import InputError
 from ..interfaces import BehaviorNetwork, TickRecord
 
@@ -153,7 +154,9 @@ def random_behavior_network(
         "protected_goals": protected,
         "modules": modules,
     }
-    return behavior_network_from_dict(doc, behaviors=["noop"])
+    with warnings.catch_warnings():  # random protected goals are often in no delete list: not news here
+        warnings.simplefilter("ignore", BehaviorNetworkWarning)
+        return behavior_network_from_dict(doc, behaviors=["noop"])
 
 
 def example_networks() -> list[BehaviorNetworkSpec]:
