@@ -192,6 +192,10 @@ CASES += [
     Case("ok/bn.yaml", "spread", ("--state", "item 1 of ',,' is empty"), ("--state", ",,")),
     Case("ok/bn.yaml", "spread", ("--state", "item 2 of 'nothing,,near_light' is empty"),
          ("--state", "nothing,,near_light")),
+    # ... and so is --engines: a repeat used to be merged silently, an empty item dropped
+    Case("ok/bayes.yaml", "engines", ("--engines", "engine 'exact' is given twice"), ("--engines", "exact,exact")),
+    Case("ok/bayes.yaml", "engines", ("--engines", "item 2 of 'exact,,pomegranate' is empty"),
+         ("--engines", "exact,,pomegranate")),
 ]
 CASES += [
     # contradictions: an expectation no run can meet, an effect that decides its own winner (goals nobody achieves or threatens are warnings:

@@ -30,6 +30,7 @@ __all__ = [
     "read_text",
     "load_yaml",
     "parse_number",
+    "parse_name_list",
     "check_output_dir",
     "check_output_file",
     "INCOMPLETE_MARKER",
@@ -152,6 +153,20 @@ def parse_number(text: str) -> float | None:
     ``nan``, which no file may hold."""
     text = text.strip()
     return float(text) if _DECIMAL.match(text) else None
+
+
+def parse_name_list(text: str, option: str, what: str, example: str) -> list[str]:
+    """A comma-separated list of names on the command line (``--state P,Q``), stripped;
+    an empty text is the empty list. An empty item (``P,,Q``, ``,``, a trailing comma) or
+    a name given twice is bad input naming ``option``: a slip in the list, not a choice."""
+    names = [n.strip() for n in text.split(",")] if text.strip() else []
+    for i, name in enumerate(names):
+        if not name:
+            raise InputError(f"item {i + 1} of {text!r} is empty; give {what} names separated by commas, "
+                             f"e.g. {option} {example}", key_path=option)
+        if name in names[:i]:
+            raise InputError(f"{what} '{name}' is given twice in {text!r}", key_path=option)
+    return names
 
 
 def _construct_int(loader: Any, node: yaml.ScalarNode) -> int:

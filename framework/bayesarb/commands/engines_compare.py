@@ -38,6 +38,7 @@ import numpy as np
 from ..bayesnet import BayesianNetwork, Evidence, EvidenceBatch, load_bayesnet
 from ..errors import BayesarbError, EvidenceError
 from ..evidence_cli import parse_evidence
+from ..fileio import parse_name_list
 from ..plugins import get_host
 
 __all__ = ["run", "compare_engines", "random_evidence_rows"]
@@ -251,7 +252,7 @@ def run(args: argparse.Namespace) -> int:
     if args.engines is None:
         engines = host.names("engine")
     else:
-        engines = [e.strip() for e in args.engines.split(",") if e.strip()]
+        engines = parse_name_list(args.engines, "--engines", "engine", "exact,pomegranate")
         if not engines:
             raise EvidenceError("must name at least one engine", key_path="--engines")
         for name in engines:

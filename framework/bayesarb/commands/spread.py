@@ -22,7 +22,7 @@ from collections.abc import Iterable
 
 from ..behaviornet import PARAMETER_SCALE, BehaviorNetworkSpec, BehaviorNetworkWarning, load_behavior_network
 from ..errors import InputError, UnknownNameError
-from ..fileio import parse_number
+from ..fileio import parse_name_list, parse_number
 from ..interfaces import TickRecord
 from ..plugins import get_host
 
@@ -38,13 +38,7 @@ def parse_state(text: str, spec: BehaviorNetworkSpec) -> tuple[frozenset[str], l
     """``"P,Q"`` → the set of propositions, and the warnings for unused ones. An empty
     text is the empty state; an empty item (``P,,Q``, ``,``) or a proposition named twice
     is refused: it is a slip in the list, not a state."""
-    names = [p.strip() for p in text.split(",")] if text.strip() else []
-    for i, p in enumerate(names):
-        if not p:
-            raise InputError(f"item {i + 1} of {text!r} is empty; give propositions separated by commas, "
-                             "e.g. --state nothing,near_light", key_path="--state")
-        if p in names[:i]:
-            raise InputError(f"proposition '{p}' is given twice in {text!r}", key_path="--state")
+    names = parse_name_list(text, "--state", "proposition", "nothing,near_light")
     notes: list[str] = []
     known = sorted(spec.propositions)
     for p in names:
