@@ -172,6 +172,15 @@ def test_draw_out_onto_a_folder_is_refused(tmp_path: Path, capsys: pytest.Captur
     assert code == 2 and "is a file, not a directory" in message
 
 
+def test_draw_never_writes_onto_the_network_it_draws(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    net = tmp_path / "net.dot"  # a network file may have any name; the drawing used to replace it
+    net.write_text((OK / "bn.yaml").read_text())
+    kept = net.read_bytes()
+    code, message = _cli(capsys, "draw", str(net), "--out", str(net))
+    assert code == 2 and f"{net}: --out: would overwrite the network being drawn" in message
+    assert net.read_bytes() == kept
+
+
 @pytest.mark.parametrize("option", ["--out", "--gif"])
 def test_replay_never_writes_onto_what_it_replays(option: str, tmp_path: Path,
                                                   capsys: pytest.CaptureFixture[str]) -> None:

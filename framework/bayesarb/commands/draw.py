@@ -230,6 +230,9 @@ def run(args: argparse.Namespace) -> int:
     if suffix not in (".png", ".dot", ".gv"):
         raise InputError(f"the output must end in .png or .dot, got {out.name!r}", key_path="--out")
     check_output_file(out)
+    if spec.source is not None and out.resolve() == Path(spec.source).resolve():
+        raise InputError("would overwrite the network being drawn; write the drawing elsewhere",
+                         file=out, key_path="--out")
     state = None
     if args.state.strip():
         state, notes = parse_state(args.state, spec)
