@@ -95,6 +95,10 @@ def test_a_type_error_against_the_register_protocol_is_caught(tmp_path: Path) ->
     (["wait", "--kind", "behaviour"], "unknown plugin kind 'behaviour' (did you mean 'behavior'?)"),
     (["Wait!", "--kind", "behavior"], "lowercase letters"),
     (["bayesarb-wait", "--kind", "behavior"], "not the package's"),
+    # pip refuses a distribution name (bayesarb-NAME) that does not end in a letter or digit
+    (["wait-", "--kind", "behavior"], "ending with a letter or digit, got 'wait-'"),
+    (["wait_", "--kind", "behavior"], "ending with a letter or digit, got 'wait_'"),
+    (["../wait", "--kind", "behavior"], "lowercase letters"),
 ])
 def test_bad_input_is_exit_2(argv: list[str], message: str, tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     code = main(["new-plugin", *argv, "--dir", str(tmp_path / "out")])
@@ -109,6 +113,16 @@ def test_refuses_a_folder_that_is_not_empty(tmp_path: Path, capsys: pytest.Captu
     assert (tmp_path / "keep.txt").read_text() == "mine"
     assert main(["new-plugin", "wait", "--kind", "behavior", "--dir", str(tmp_path), "--force"]) == 0
     assert (tmp_path / "src" / "bayesarb_wait" / "behavior.py").is_file()
+
+
+def test_a_name_an_installed_plugin_registers_is_a_warning(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    # the built-in khepera plugin registers the behavior 'go_straight': a second
+    # one would be ignored once installed, so the command says so
+    assert main(["new-plugin", "go_straight", "--kind", "behavior", "--dir", str(tmp_path / "a")]) == 0
+    err = capsys.readouterr().err
+    assert "warning: NAME: behavior 'go_straight' is already registered by plugin 'khepera'" in err
+    assert main(["new-plugin", "go_straight", "--kind", "motion", "--dir", str(tmp_path / "b")]) == 0
+    assert "warning" not in capsys.readouterr().err
 
 
 def test_the_templates_ship_inside_the_package() -> None:

@@ -21,6 +21,7 @@ from __future__ import annotations
 import argparse
 import importlib.resources
 import re
+import sys
 from pathlib import Path
 from string import Template
 from typing import Any
@@ -47,7 +48,8 @@ KINDS: dict[str, dict[str, str]] = {
     "arm": {"hook": "bayesarb_register_arms", "check": "an episode run twice", "factory": "make_${ident}",
             "description": "the proposed arm with the Bayesian bias at half strength"},
 }
-_NAME = re.compile(r"^[a-z][a-z0-9_\-]*$")
+# a distribution name (bayesarb-NAME) must end in a letter or digit, or pip refuses it
+_NAME = re.compile(r"^[a-z](?:[a-z0-9_\-]*[a-z0-9])?$")
 _TEMPLATES = ("templates", "plugin")
 
 
@@ -86,8 +88,8 @@ def write_plugin(name: str, kind: str, target: Path, force: bool = False) -> lis
     if kind not in KINDS:
         raise UnknownNameError("plugin kind", kind, KINDS, key_path="--kind")
     if not _NAME.match(name):
-        raise InputError(f"the name must be lowercase letters, digits, '-' and '_', starting with a letter, "
-                         f"got {name!r}", key_path="NAME")
+        raise InputError(f"the name must be lowercase letters, digits, '-' and '_', starting with a letter "
+                         f"and ending with a letter or digit, got {name!r}", key_path="NAME")
     if name.startswith("bayesarb"):
         raise InputError(f"give the plugin's own name ('wait'), not the package's ({name!r}): the package "
                          "becomes bayesarb-NAME", key_path="NAME")
@@ -134,9 +136,23 @@ def write_plugin(name: str, kind: str, target: Path, force: bool = False) -> lis
     return written
 
 
+def _registered(kind: str, name: str) -> str | None:
+    """What already registers the item ``name`` of ``kind`` among the installed plugins."""
+    from ..plugins import get_host
+
+    item = get_host().items.get(kind, {}).get(name)
+    if item is None:
+        return None
+    return f"{kind} '{name}' is already registered by plugin '{item.plugin}' ({item.distribution or 'no distribution'})"
+
+
 def run(args: argparse.Namespace) -> int:
     target = Path(args.dir) if args.dir else Path.cwd() / f"bayesarb-{args.name.replace('_', '-')}"
     written = write_plugin(args.name, args.kind, target, force=args.force)
+    clash = _registered(args.kind, args.name)
+    if clash:
+        print(f"bayesarb new-plugin: warning: NAME: {clash}; once both are installed, the one loaded second is "
+              "ignored: rename the item before installing the package", file=sys.stderr)
     values: dict[str, Any] = _values(args.name, args.kind)
     print(f"wrote {len(written)} files for the {args.kind} plugin {values['project']} in {target}:")
     for path in written:
