@@ -149,6 +149,7 @@ random:
     ("trials: 2\ngrid: {noise: {from: 0.2, to: 0.1, num: 3}}\n", "grid.noise", "below 'from'"),
     ("trials: 2\ngrid: {noise: {from: 0.1, to: 0.2}}\n", "grid.noise", "'num'"),
     ("trials: 2\ngrid: {noise: []}\n", "grid.noise", "empty"),
+    ("trials: 2\ngrid: {noise: [0.1, 0.2, 0.1]}\n", "grid.noise[2]", "0.1 is listed twice (first at [0])"),
     ("trials: 0\ngrid: {noise: [0.1]}\n", "trials", "greater than or equal to 1"),
     ("trials: 2\n", "", "exactly one of 'grid'"),
     ("trials: 2\ngrid: {noise: [0.1]}\narms: [baseline, propsed]\n", "arms[1]", "did you mean 'proposed'"),

@@ -301,6 +301,13 @@ def _values(spec: GridValues, where: str, file: Path) -> list[Any]:
         return vals
     if not spec:
         raise SweepError("an empty list of values", file=file, key_path=where)
+    seen: dict[str, int] = {}
+    for i, value in enumerate(spec):  # a repeat would run the same value as two points
+        text = json.dumps(value, sort_keys=True)  # typed: 1, 1.0 and true are different values
+        if text in seen:
+            raise SweepError(f"the value {text} is listed twice (first at [{seen[text]}])",
+                             file=file, key_path=f"{where}[{i}]")
+        seen[text] = i
     return list(spec)
 
 
