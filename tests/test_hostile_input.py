@@ -140,6 +140,42 @@ def test_out_is_checked_before_the_run(command: str, where: str, tmp_path: Path,
     assert no_work == []
 
 
+@pytest.mark.parametrize("command, holds, signature", [
+    ("run", "compare", "trials.jsonl"), ("run", "sweep", "sweep.json"),
+    ("compare", "run", "trace.jsonl"), ("compare", "sweep", "sweep.json"),
+    ("run", "compare-interrupted", "trials.partial.jsonl"),
+])
+def test_out_onto_another_commands_results_is_refused_before_the_run(
+        command: str, holds: str, signature: str, tmp_path: Path, no_work: list[str],
+        capsys: pytest.CaptureFixture[str]) -> None:
+    # a run's summary used to replace a comparison's, and a comparison's start deleted a sweep's trials
+    res = tmp_path / "res"
+    res.mkdir()
+    files = {"summary.json": '{"kept": true}\n', signature: '{"kept": true}\n'}
+    if holds == "sweep":
+        files["trials.jsonl"] = '{"kept": true}\n'
+    for name, text in files.items():
+        (res / name).write_text(text)
+    code, message = _cli(capsys, command, str(OK / "scenario.yaml"), "--out", str(res))
+    kind = holds.split("-")[0]
+    assert code == 2 and f"{res}: --out: the folder holds the results of 'bayesarb {kind}' ({signature})" in message
+    assert no_work == [] and {p.name: p.read_text() for p in res.iterdir()} == files
+
+
+@pytest.mark.parametrize("command, first", [("run", "trace.jsonl"), ("compare", "trials.jsonl")])
+def test_a_rerun_replaces_the_same_commands_results(command: str, first: str, tmp_path: Path,
+                                                    capsys: pytest.CaptureFixture[str]) -> None:
+    res = tmp_path / "res"
+    extra = ("--trials", "2", "--no-progress") if command == "compare" else ()
+    assert cli.main([command, str(OK / "scenario.yaml"), "--out", str(res), "--seed", "1", *extra]) == 0
+    assert (res / first).is_file()
+    before = json.loads((res / "summary.json").read_text())
+    assert cli.main([command, str(OK / "scenario.yaml"), "--out", str(res), "--seed", "2", *extra]) == 0
+    after = json.loads((res / "summary.json").read_text())
+    assert before["seed"] == 1 and after["seed"] == 2 and not (res / "INCOMPLETE").exists()
+    capsys.readouterr()
+
+
 @pytest.mark.skipif(os.geteuid() == 0, reason="root can write into any folder")
 def test_out_in_an_unwritable_folder_is_checked_before_the_run(tmp_path: Path, no_work: list[str],
                                                                 capsys: pytest.CaptureFixture[str]) -> None:

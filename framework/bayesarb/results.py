@@ -8,6 +8,11 @@ folder, mark it incomplete, and only then remove the files an earlier finished r
 (its summary and what derives from it). An interruption at any moment therefore leaves
 either the earlier complete folder untouched or a marked one, never an old summary
 beside new trials.
+
+A folder holds one command's results. :func:`check` (called before any work) refuses to
+write a run into a comparison's folder, a comparison into a sweep's, and so on: the new
+summary would replace the other's and, for a comparison, its start would delete the
+other's ``trials.jsonl``. A rerun of the same command replaces its own results.
 """
 
 from __future__ import annotations
@@ -18,14 +23,37 @@ from collections.abc import Iterable
 from pathlib import Path
 
 from .errors import InputError
-from .fileio import SUMMARY_FILE, mark_incomplete
+from .fileio import SUMMARY_FILE, check_output_dir, mark_incomplete
 
-__all__ = ["begin"]
+__all__ = ["begin", "check", "written_by"]
+
+#: the file that tells which command wrote a results folder, in the order they are asked
+_SIGNATURES: tuple[tuple[str, str], ...] = (("sweep.json", "sweep"), ("trials.jsonl", "compare"),
+                                            ("trials.partial.jsonl", "compare"), ("trace.jsonl", "run"))
+
+
+def written_by(folder: str | os.PathLike[str]) -> str | None:
+    """The command whose results ``folder`` holds (``run``, ``compare``, ``sweep``), or None."""
+    path = Path(folder)
+    return next((command for name, command in _SIGNATURES if (path / name).exists()), None)
+
+
+def check(folder: str | os.PathLike[str], command: str, option: str = "--out") -> Path:
+    """Before any work: ``folder`` can be written (:func:`~bayesarb.fileio.check_output_dir`)
+    and holds no other command's results."""
+    path = check_output_dir(folder, option)
+    other = written_by(path) if path.is_dir() else None
+    if other is not None and other != command:
+        signature = next(name for name, c in _SIGNATURES if c == other and (path / name).exists())
+        raise InputError(f"the folder holds the results of 'bayesarb {other}' ({signature}); the results of "
+                         f"{command} would replace its summary.json: choose another folder",
+                         file=path, key_path=option)
+    return path
 
 
 def begin(folder: str | os.PathLike[str], command: str, stale: Iterable[str] = ()) -> Path:
     """Mark ``folder`` incomplete (creating it), then remove ``summary.json`` and ``stale``."""
-    path = Path(folder)
+    path = check(folder, command)  # again at the moment of writing: the folder may have changed
     try:
         if path.exists() and not path.is_dir():
             raise InputError("--out must be a directory; a file of that name exists", file=path)

@@ -35,7 +35,7 @@ from ..errors import InputError
 from ..kit import terms_of
 from ..executors import make_executor
 from ..experiment import TrialResult, compare_statistics, run_trials, trial_seeds
-from ..fileio import atomic_write_json, atomic_write_jsonl, check_output_dir, mark_complete
+from ..fileio import atomic_write_json, atomic_write_jsonl, mark_complete
 from ..scenario import Scenario, load_scenario, sample_layout
 
 __all__ = ["run", "TRACE_TRIALS", "comparison_document", "scene_context"]
@@ -89,7 +89,7 @@ def _open_partial(out: Path) -> TextIO:
 
 def run(args: argparse.Namespace) -> int:
     if args.out:
-        check_output_dir(args.out)  # before the trials, not after them
+        results_folder.check(args.out, "compare")  # before the trials, not after them
     scenario = load_scenario(args.scenario, args.overrides).with_overrides(world=args.world, **{"controller.engine": args.engine})
     seed = scenario.seed if args.seed is None else int(args.seed)
     arms = parse_arm_list(args.arms) or list(DEFAULT_ARMS)

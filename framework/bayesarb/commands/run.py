@@ -6,16 +6,17 @@ import argparse
 import json
 from pathlib import Path
 
+from .. import results as results_folder
 from ..control import run_episode
 from ..errors import InputError
-from ..fileio import atomic_write_json, atomic_write_jsonl, check_output_dir
+from ..fileio import atomic_write_json, atomic_write_jsonl, mark_complete
 from ..scenario import load_scenario
 from .compare import scene_context
 
 
 def run(args: argparse.Namespace) -> int:
     if args.out:
-        check_output_dir(args.out)  # before the episode, not after it
+        results_folder.check(args.out, "run")  # before the episode, not after it
     scenario = load_scenario(args.scenario, args.overrides).with_overrides(world=args.world, **{"controller.engine": args.engine})
     seed = scenario.seed if args.seed is None else args.seed
     if args.truth and not args.out:
@@ -26,10 +27,11 @@ def run(args: argparse.Namespace) -> int:
     result = run_episode(scenario, seed=seed, arm=args.arm, trace=args.out is not None, truth=args.truth)
     summary = result.summary
     if args.out:
-        out = Path(args.out)
-        # the trace first, the summary last: a summary on disk means the run finished
+        # marked incomplete, the old summary gone; the trace first, the summary last
+        out = results_folder.begin(args.out, "run", stale=("trace.jsonl",))
         atomic_write_jsonl(out / "trace.jsonl", result.trace)
         atomic_write_json(out / "summary.json", {**summary, **scene_context(scenario, args.scenario, [seed])})
+        mark_complete(out)
     if args.json:
         print(json.dumps(summary, indent=2))
     else:
