@@ -265,6 +265,20 @@ def test_out_onto_a_trace_is_refused_and_the_trace_kept(tmp_path: Path, capsys, 
     assert t.read_text() == before  # the learned network used to replace the trace
 
 
+@pytest.mark.parametrize("onto", ["network", "base"])
+def test_out_onto_the_starting_network_is_refused_and_kept(tmp_path: Path, capsys, onto: str) -> None:
+    base = tmp_path / "base.yaml"
+    base.write_text(SPRINKLER.read_text())
+    child = tmp_path / "child.yaml"
+    child.write_text(f"extends: {base.name}\n")
+    t = write_trace(tmp_path / "a.jsonl", ROWS_A)
+    target = child if onto == "network" else base
+    before = target.read_text()
+    needle = "--out is NETWORK" if onto == "network" else f"--out is a file NETWORK extends ({base})"
+    _fails(capsys, ["learn", str(child), str(t), "--out", str(target)], f"{target}: {needle}", "replace")
+    assert target.read_text() == before  # the learned network used to replace the one it started from
+
+
 def test_bad_options_are_refused(tmp_path: Path, capsys) -> None:
     t = write_trace(tmp_path / "a.jsonl", ROWS_A)
     o = str(tmp_path / "o.yaml")

@@ -19,9 +19,11 @@ import yaml
 
 from ..bayesnet import BayesianNetwork, load_bayesnet
 from ..errors import InputError, UnknownNameError
+from ..extends import recording_bases
 from ..fileio import atomic_write_text
 from ..learning import Iteration, LearnResult, Prior, learn, log_likelihood
 from ..plugins import get_host
+from ..resources import resolve_model_path
 from ..tracedata import TraceData, read_traces, trace_files
 
 __all__ = ["run", "evaluate", "network_text"]
@@ -145,7 +147,8 @@ def _format_evaluation(ev: dict[str, Any], names: tuple[str, str]) -> str:
 
 
 def run(args: argparse.Namespace) -> int:
-    start = load_bayesnet(args.network)
+    with recording_bases() as bases:
+        start = load_bayesnet(args.network)
     chosen = _names(start, args.learn, "--learn")
     keep = _names(start, args.keep, "--keep") or []
     names = [n for n in (chosen or start.node_names) if n not in keep]
@@ -155,6 +158,12 @@ def run(args: argparse.Namespace) -> int:
     out = Path(args.out)
     if out.is_dir():
         raise InputError("--out must be a file name, a folder of that name exists", file=out)
+    network_file = resolve_model_path(args.network).resolve()
+    for source in (network_file, *bases):  # the learned network must not replace what it started from
+        if out.resolve() == source.resolve():
+            what = "NETWORK" if source == network_file else f"a file NETWORK extends ({source})"
+            raise InputError(f"--out is {what}: the learned network would replace the starting one; "
+                             "give another file name", file=out)
     for option, given in (("TRACES", args.traces), ("--evaluate", args.evaluate or [])):
         if any(out.resolve() == f.resolve() for f in trace_files(given)):
             raise InputError(f"--out is one of the {option} trace files: the learned network would overwrite "
