@@ -79,6 +79,7 @@ def _fit_grid(body: float, radius: float) -> tuple[np.ndarray, np.ndarray, np.nd
     from the rim at ±7.5° off its axis, the nearer hit through the IR curve."""
     key = (body, radius)
     if key not in _FIT_GRIDS:
+        from bayesarb_kinematic.geometry import _ray_disc  # the world's ray cast, one ray at a time
         from bayesarb_khepera.sensors import ir_response
 
         bearing, reach = np.meshgrid(np.radians(np.arange(-180.0, 180.0, 3.0)),
@@ -86,11 +87,8 @@ def _fit_grid(body: float, radius: float) -> tuple[np.ndarray, np.ndarray, np.nd
         cx, cy = (reach * np.cos(bearing)).ravel(), (reach * np.sin(bearing)).ravel()
         axis = np.repeat(_SENSOR_ANGLES, 2)
         ray = axis + np.tile(np.radians([-7.5, 7.5]), 8)
-        ox, oy = body * np.cos(axis)[None, :] - cx[:, None], body * np.sin(axis)[None, :] - cy[:, None]
-        b = ox * np.cos(ray)[None, :] + oy * np.sin(ray)[None, :]
-        disc = b * b - (ox * ox + oy * oy - radius * radius)
-        t = -b - np.sqrt(np.maximum(disc, 0.0))
-        d = np.where((disc >= 0) & (t >= 0), t, np.inf)
+        d = np.vectorize(_ray_disc)(body * np.cos(axis)[None, :], body * np.sin(axis)[None, :],
+                                    np.cos(ray)[None, :], np.sin(ray)[None, :], cx[:, None], cy[:, None], radius)
         _FIT_GRIDS[key] = (cx, cy, ir_response(d).reshape(len(cx), 8, 2).max(axis=2))
     return _FIT_GRIDS[key]
 
