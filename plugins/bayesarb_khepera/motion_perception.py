@@ -46,7 +46,7 @@ from .perception import MAX_WINDOW, KheperaPerception
 from .sensors import IR_TABLE_MM, IR_TABLE_VALUES, KHEPERA_RADIUS, SENSOR_ANGLES_DEG
 
 __all__ = ["MOTION_STATES", "MOTION_NODE", "MotionPerception", "make_motion_perception", "ir_distance",
-           "motion_class", "sighting_centre"]
+           "motion_class", "sighting_centre", "RangeTrack"]
 
 MOTION_NODE = "motion_seen"
 AHEAD_NODE = "ahead_seen"
@@ -80,6 +80,49 @@ def sighting_centre(ir: np.ndarray, sensors: np.ndarray, body_radius: float,
 def motion_class(state: str) -> str:
     """``none``, ``static`` or ``moving`` for a :data:`MOTION_STATES` state."""
     return state if state in ("none", "static") else "moving"
+
+
+class RangeTrack:
+    """The range to what the front sensors see, tick by tick, against the robot's own travel.
+
+    Each :meth:`update` (one a tick) where a sensor of ``sensors`` reads above
+    ``threshold``, the strongest gives a range (its inverted IR distance) and a bearing
+    (its axis); the track is cleared on a tick with none. For a static obstacle the range
+    shrinks by the robot's own forward travel (odometry, since the last update) times the
+    cosine of the bearing; the *residual* — the range change plus that travel — is the
+    obstacle's own motion along the line of sight (metres per tick, positive away).
+    :meth:`update` returns its mean over the track's ticks once it holds ``ticks``
+    sightings, else ``None``. The perception's ``receding`` and ``left behind`` read it
+    (:meth:`MotionPerception.line_of_sight_residual`), and so does ``back_away``'s swing.
+    """
+
+    def __init__(self, sensors: np.ndarray, threshold: float, ticks: int) -> None:
+        self.sensors = np.asarray(sensors, dtype=int)
+        self.threshold = float(threshold)
+        self._track: deque[tuple[float, float, float]] = deque(maxlen=int(ticks))
+        self._pose: tuple[float, float, float] | None = None
+
+    def clear(self) -> None:
+        """Forget the track and the last pose (a new episode, or a gap in the updates)."""
+        self._track.clear()
+        self._pose = None
+
+    def update(self, ir: np.ndarray, odometry: np.ndarray) -> float | None:
+        last, self._pose = self._pose, (float(odometry[0]), float(odometry[1]), float(odometry[2]))
+        front = ir[self.sensors]
+        k = int(np.argmax(front))
+        if front[k] <= self.threshold:
+            self._track.clear()
+            return None
+        travel = 0.0
+        if last is not None:
+            lx, ly, lh = last
+            travel = (self._pose[0] - lx) * math.cos(lh) + (self._pose[1] - ly) * math.sin(lh)
+        self._track.append((float(ir_distance(front[k])), float(_ANGLES[self.sensors[k]]), travel))
+        if len(self._track) < (self._track.maxlen or 0):
+            return None
+        t = list(self._track)
+        return sum(t[i][0] - t[i - 1][0] + t[i][2] * math.cos(t[i - 1][1]) for i in range(1, len(t))) / (len(t) - 1)
 
 
 class MotionPerception(KheperaPerception):
@@ -155,7 +198,7 @@ class MotionPerception(KheperaPerception):
         self.track_threshold = float(in_range("track_threshold", track_threshold, 0, 2 * 1023.0))
         self.recede_ticks = int(in_range("recede_ticks", recede_ticks, 2, MAX_WINDOW))
         self.recede_step = float(in_range("recede_step", recede_step, 0, 1, lo_open=True))
-        self._range_track: deque[tuple[float, float, float]] = deque(maxlen=self.recede_ticks)
+        self._range_track = RangeTrack(self.near_sensors, self.track_threshold, self.recede_ticks)
         self.follow_ticks = int(in_range("follow_ticks", follow_ticks, 0, MAX_WINDOW))
         self.follow_margin = float(in_range("follow_margin", follow_margin, 0, 2 * 1023.0))
         self._front_history: deque[float] = deque(maxlen=self.follow_ticks + 1)
@@ -219,30 +262,11 @@ class MotionPerception(KheperaPerception):
         return Percept(percept.propositions, Evidence(hard=dict(percept.evidence.hard), soft=soft))
 
     def line_of_sight_residual(self, ir: np.ndarray, odometry: np.ndarray) -> float | None:
-        """What the front sensors see, its own motion along the line of sight (metres per
-        tick, positive away), or ``None`` while the range track is too short.
-
-        Each tick a front sensor (``near_sensors``) reads above ``track_threshold``, the
-        strongest gives a range (its inverted IR distance) and a bearing (its axis); the
-        track is cleared on a tick with none. For a static obstacle the range shrinks by
-        the robot's own forward travel times the cosine of the bearing (odometry); the
-        *residual* — the range change plus that travel — is the obstacle's own motion.
-        Returned is its mean over the track's ticks, once it holds ``recede_ticks``
-        sightings."""
-        front = ir[self.near_sensors]
-        k = int(np.argmax(front))
-        if front[k] <= self.track_threshold:
-            self._range_track.clear()
-            return None
-        travel = 0.0
-        if self._last_pose is not None:
-            lx, ly, lh = self._last_pose
-            travel = (float(odometry[0]) - lx) * math.cos(lh) + (float(odometry[1]) - ly) * math.sin(lh)
-        self._range_track.append((float(ir_distance(front[k])), float(_ANGLES[self.near_sensors[k]]), travel))
-        if len(self._range_track) < self.recede_ticks:
-            return None
-        t = list(self._range_track)
-        return sum(t[i][0] - t[i - 1][0] + t[i][2] * math.cos(t[i - 1][1]) for i in range(1, len(t))) / (len(t) - 1)
+        """What the front sensors (``near_sensors``, above ``track_threshold``) see, its own
+        motion along the line of sight (metres per tick, positive away), averaged over the
+        last ``recede_ticks`` sightings, or ``None`` while the track is shorter: the
+        perception's :class:`RangeTrack`, updated every tick."""
+        return self._range_track.update(ir, odometry)
 
     def receding_likelihood(self, residual: float | None) -> list[float]:
         """``[no, yes]``: whether what the front sensors see moves away on its own — the
