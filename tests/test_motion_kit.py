@@ -134,6 +134,76 @@ def test_back_away_and_wait_commands():
     assert (w.left, w.right) == (0.0, 0.0)
 
 
+def _reverse_readings(own_steps: list[float], sensor: int = 1, d0: float = 0.012):
+    """Readings of one tick per ``own_steps`` entry reversing at 5 mm per tick (heading 0)
+    from an obstacle seen by ``sensor`` alone, whose range grows by the robot's travel
+    times cos(bearing) plus that tick's entry (its own motion away): 0 is static."""
+    bearing = math.radians(SENSOR_ANGLES_DEG[sensor])
+    d, out = d0, []
+    for tick, own in enumerate(own_steps):
+        ir = np.zeros(8)
+        ir[sensor] = float(ir_response(d))
+        out.append({"ir": ir, "light": np.full(8, 300.0), "odometry": np.array([0.5 - 0.005 * tick, 0.5, 0.0])})
+        d += 0.005 * math.cos(bearing) + own
+    return out
+
+
+FOLLOW = -0.005 * math.cos(math.radians(45.0))  # the range stays put: it follows the reverse
+
+
+def test_back_away_swings_off_a_static_obstacle_only_once_its_range_says_static():
+    """Hand-computed: an obstacle on sensor 1 (45° left) alone gives side = sin 45°; at
+    swing 1 and max speed 0.1, s = 0.0707, the wheels (-0.05 + s, -0.05 - s) capped at
+    0.1. Straight back until the track holds swing_ticks (3) sightings, and straight back
+    from an obstacle that follows (its range does not grow with the travel)."""
+    s = 0.1 * math.sin(math.radians(45.0))
+    b = BackAway(swing=1.0)
+    assert b.sensors == ("ir", "odometry")
+    b.reset()
+    b.on_selected()
+    got = [(c.left, c.right) for c in (b.command(r, 0.1) for r in _reverse_readings([0.0] * 5))]
+    assert got[:2] == [(-0.05, -0.05)] * 2
+    assert got[2:] == [pytest.approx((-0.05 + s, -0.1))] * 3
+    b.on_selected()  # a new reverse starts a new track
+    assert [(c.left, c.right) for c in (b.command(r, 0.1) for r in _reverse_readings([FOLLOW] * 5))] == \
+        [(-0.05, -0.05)] * 5
+    right = BackAway(swing=0.5)  # on sensor 4 (45° right) the swing turns the other way
+    right.on_selected()
+    last = [right.command(r, 0.1) for r in _reverse_readings([0.0] * 3, sensor=4)][-1]
+    half = 0.05 * math.sin(math.radians(45.0))
+    assert (last.left, last.right) == pytest.approx((-0.05 - half, -0.05 + half))
+
+
+@pytest.mark.parametrize("hold", [True, False])
+def test_back_away_swing_hold_keeps_swinging_once_the_range_said_static(hold: bool):
+    """Static for three ticks, then it follows: held, the swing goes on; not held, the
+    reverse is straight again once the track's mean leaves swing_tol."""
+    b = BackAway(swing=1.0, swing_hold=hold)
+    b.on_selected()
+    got = [b.command(r, 0.1) for r in _reverse_readings([0.0] * 3 + [FOLLOW] * 6)]
+    assert got[2].left != got[2].right and (got[-1].left != got[-1].right) == hold
+
+
+def test_back_away_without_swing_ignores_its_readings_and_needs_no_sensor():
+    b = BackAway()
+    assert b.sensors == () and (b.command({}, 0.1).left, b.command({}, 0.1).right) == (-0.05, -0.05)
+    with pytest.raises(ValueError, match="swing_hold"):
+        BackAway(swing=1.0, swing_hold=1)  # type: ignore[arg-type]
+
+
+def test_a_behavior_reading_a_sensor_the_run_lacks_is_refused_naming_its_parameters(capsys):
+    from bayesarb import cli
+
+    paper = Path(__file__).resolve().parents[1] / "scenarios" / "paper.yaml"
+    argv = ["run", str(paper), "--arm", "baseline", "--set", "controller.behavior_network=bayesarb:motion_bn",
+            "--set", "controller.bayesian_network=null", "--set", "controller.behavior_params={back_away: {swing: 0.5}}"]
+    assert cli.main(argv) == 2
+    err = capsys.readouterr().err
+    assert f"{paper}: controller.behavior_params.back_away: behavior 'back_away'" in err
+    assert "reads the sensor(s) odometry" in err and "its sensors: ir, light" in err
+    assert cli.main([*argv, "--set", "sensors={odometry: {}}"]) == 0  # with the sensor it runs
+
+
 def test_motion_model_is_temporal_and_keeps_the_paper_nodes():
     motion, paper = load_bayesnet("bayesarb:motion_bayes"), load_bayesnet("bayesarb:paper_bayes")
     assert motion.temporal is not None and motion.temporal.carried == ("obstacle", "encounter", "moving_away")

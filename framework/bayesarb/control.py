@@ -175,6 +175,14 @@ class Controller:
             item = host.get("behavior", m.behavior, file=spec.source, key_path=f"modules[{i}].behavior")
             self.behaviors[m.name] = item.build(options=ctrl.behavior_params.get(m.behavior, {}), file=src,
                                                 key_path=f"controller.behavior_params.{m.behavior}")
+            missing = [n for n in getattr(self.behaviors[m.name], "sensors", ()) if n not in self.sensors]
+            if missing:
+                raise ScenarioError(
+                    f"behavior '{m.behavior}' (module '{m.name}') reads the sensor(s) {', '.join(missing)}, which "
+                    f"this run does not have (its sensors: {', '.join(self.sensors)}, from perception "
+                    f"'{ctrl.perception}' and sensors:): add them under sensors:, or change these parameters",
+                    file=src,
+                    key_path=f"controller.behavior_params.{m.behavior}")
         if ctrl.bayesian_network is not None:
             try:
                 self.model = shared_bayesnet(ctrl.bayesian_network)

@@ -333,6 +333,9 @@ class Behavior(ABC):
     Attributes:
         name: registered name (``"go_straight"``).
         preconditions, add, delete: optional defaults for a module that runs it.
+        sensors: the sensor names it reads (class or instance attribute, default none
+            beyond what the perception reads): a run whose perception and ``sensors:``
+            block lack one is refused when it is built, naming the behavior's parameters.
 
     Lifecycle (the control loop calls these; the defaults do nothing): ``reset()`` at the
     start of every episode, before the first tick; ``on_selected()`` when the module
@@ -347,6 +350,7 @@ class Behavior(ABC):
     preconditions: ClassVar[Sequence[str]] = ()
     add: ClassVar[Sequence[str]] = ()
     delete: ClassVar[Sequence[str]] = ()
+    sensors: Sequence[str] = ()
 
     def reset(self) -> None:
         """A new episode starts: forget any state kept from the last one."""
