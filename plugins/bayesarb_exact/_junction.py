@@ -23,7 +23,7 @@ elementwise work runs over the contiguous batch axis.
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
+from collections.abc import Iterable, Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -61,7 +61,7 @@ class Structure:
         s = set(self.cliques[i]) & set(self.cliques[j])
         return tuple(sorted(s))
 
-    def size(self, variables: Sequence[int]) -> int:
+    def size(self, variables: Iterable[int]) -> int:
         return math.prod(self.cards[v] for v in variables)
 
     @property
@@ -119,7 +119,7 @@ def build_structure(model: BayesianNetwork, merge_limit: int = 1024, max_clique:
     """Triangulate, build and calibrate-ready junction tree of ``model``."""
     index = model.index
     cards = tuple(n.cardinality for n in model.nodes)
-    moral = nx.Graph()
+    moral: nx.Graph[int] = nx.Graph()
     moral.add_nodes_from(range(len(cards)))
     for n in model.nodes:
         fam = [index[p] for p in n.parents] + [index[n.name]]
@@ -127,13 +127,13 @@ def build_structure(model: BayesianNetwork, merge_limit: int = 1024, max_clique:
     elim = _min_fill_order(moral, cards)
     elim.sort(key=len, reverse=True)
     maximal: list[set[int]] = []
-    for c in elim:
-        if not any(c <= m for m in maximal):
-            maximal.append(c)
+    for clique in elim:
+        if not any(clique <= m for m in maximal):
+            maximal.append(clique)
 
     # junction tree: maximum spanning tree on separator sizes (empty separators join
     # the components of a disconnected network into one tree)
-    jt = nx.Graph()
+    jt: nx.Graph[int] = nx.Graph()
     jt.add_nodes_from(range(len(maximal)))
     for i in range(len(maximal)):
         for j in range(i + 1, len(maximal)):
@@ -179,10 +179,10 @@ def build_structure(model: BayesianNetwork, merge_limit: int = 1024, max_clique:
 
     potentials = [np.ones(tuple(cards[v] for v in c)) for c in cliques]
     for n in model.nodes:
-        fam = tuple(index[p] for p in n.parents) + (index[n.name],)
-        host = min((c for c in range(len(cliques)) if set(fam) <= set(cliques[c])),
+        family = tuple(index[p] for p in n.parents) + (index[n.name],)
+        host = min((c for c in range(len(cliques)) if set(family) <= set(cliques[c])),
                    key=lambda c: (size(set(cliques[c])), c))
-        subs = _letters([(cliques[host], False), (fam, False)], cliques[host], False)
+        subs = _letters([(cliques[host], False), (family, False)], cliques[host], False)
         potentials[host] = np.einsum(subs, potentials[host], n.cpt)
     for p in potentials:
         p.setflags(write=False)
@@ -209,9 +209,9 @@ def build_structure(model: BayesianNetwork, merge_limit: int = 1024, max_clique:
         candidates.append((size(set(vs)), 1, "clique", c, vs))
     for c in range(len(cliques)):
         if parent[c] >= 0:
-            s = tuple(sorted(set(cliques[c]) & set(cliques[parent[c]])))
-            if s:
-                candidates.append((size(set(s)), 0, "sep", (c, parent[c]), s))
+            sep = tuple(sorted(set(cliques[c]) & set(cliques[parent[c]])))
+            if sep:
+                candidates.append((size(set(sep)), 0, "sep", (c, parent[c]), sep))
     chosen: dict[Any, tuple[str, Any, list[int]]] = {}
     for v in range(len(cards)):
         best_c = min((cand for cand in candidates if v in cand[4]), key=lambda t: (t[0], t[1]))
@@ -220,8 +220,8 @@ def build_structure(model: BayesianNetwork, merge_limit: int = 1024, max_clique:
     places: list[tuple[str, Any, Vars]] = []
     offsets = [0] * len(cards)
     row = 0
-    for kind, where, vs in chosen.values():
-        vs_t = tuple(sorted(vs))
+    for kind, where, held in chosen.values():
+        vs_t = tuple(sorted(held))
         places.append((kind, where, vs_t))
         for v in vs_t:
             offsets[v] = row
