@@ -283,11 +283,12 @@ class Circuit:
             else:
                 x = None
             if c.split:  # the root's D = Λ ⊗ Y: keep the two factors apart
-                y = None
+                ys: np.ndarray | None = None
                 for pos, shape in c.children:
                     t = mu[pos].reshape(shape + tail)
-                    y = t if y is None else y * t
-                d[i] = (x.reshape(flat), y.reshape(flat))
+                    ys = t if ys is None else ys * t
+                assert ys is not None  # a split root has children (_build_split)
+                d[i] = (x.reshape(flat), ys.reshape(flat))
                 continue
             for pos, shape in c.children:
                 y = mu[pos].reshape(shape + tail)
@@ -310,6 +311,7 @@ class Circuit:
                 out[0] = bl.sum(axis=0)
                 np.matmul(m, bl, out=out[a:b])
                 bq = yq * (wt @ lq)  # Y ∘ ∂f/∂Y
+                assert c.m2 is not None  # _build_split sets it
                 np.matmul(c.m2, bq, out=out[c.rows2[0]:c.rows2[1]])
                 if k is not None:
                     z = (lq[:, None] * yq[None]).reshape(flat)

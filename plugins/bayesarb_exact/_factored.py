@@ -211,7 +211,7 @@ class Factored:
         self.levels: list[_Level] = []  # the steps as one query evaluates them
         self.info: dict[str, Any] = {}
 
-    def evaluate(self, lam: np.ndarray, states: Sequence[Any]) -> tuple[np.ndarray, Any]:
+    def evaluate(self, lam: np.ndarray, states: Sequence[Any] | np.ndarray) -> tuple[np.ndarray, Any]:
         """Posteriors ``(n_rows, ...)`` (already normalised) and f = P(evidence) for the λ
         buffer ``lam`` and the hard-evidence state indices ``states`` (ints for one
         query, an int array ``(hard nodes, n)`` for a batch)."""
@@ -236,6 +236,7 @@ class Factored:
                 f = sums.prod(axis=0)
         if self.core is not None:
             assert self.core_tables is not None
+            fc: np.ndarray | float  # (n,) for a batch, a float for one query
             u, fc = self.core.run(lam, self.core_tables)
             if not tail:
                 fc = float(fc)  # one query's P(evidence) stays a float
@@ -274,11 +275,11 @@ class Factored:
             if s.table_t is not None:
                 np.matmul(s.table_t, x, out=out[s.rows[0]:s.rows[1]])
             else:
-                h: Any = 0
+                hs: Any = 0  # each row's hard-evidence tuple
                 for p, stride in s.hard:
-                    h = h + states[p] * stride
+                    hs = hs + states[p] * stride
                 y = (s.table_all @ x).reshape((s.table.shape[0], -1) + tail)
-                out[s.rows[0]:s.rows[1]] = y[h, :, np.arange(tail[0])].T  # each row's own tuple
+                out[s.rows[0]:s.rows[1]] = y[hs, :, np.arange(tail[0])].T  # each row's own tuple
         return out, f
 
 
@@ -465,9 +466,9 @@ def compile_factored(model: BayesianNetwork, trees: Callable[[BayesianNetwork], 
         t = np.ascontiguousarray(np.concatenate([t for _, t in group], axis=2))
         t.setflags(write=False)
         hcards = [nodes[p].cardinality for p in hp]
-        strides = np.cumprod([1] + hcards[::-1])[:-1][::-1].tolist() if hp else []
+        hstrides = np.cumprod([1] + hcards[::-1])[:-1][::-1].tolist() if hp else []
         fac.steps.append(_Step((first, at), [rows[p] for p in sp], t,
-                               [(hard_pos[p], int(s)) for p, s in zip(hp, strides)]))
+                               [(hard_pos[p], int(s)) for p, s in zip(hp, hstrides)]))
     fac.n_rows = at
     fac.levels = _levels(fac.steps, {hard_pos[h]: nodes[h].cardinality for h in hard}, at)
     fac.node_rows = [(v, a, b) for v, (a, b) in rows.items()]

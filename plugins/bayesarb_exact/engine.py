@@ -27,7 +27,7 @@ from __future__ import annotations
 
 from collections.abc import Collection, Mapping, Sequence
 from itertools import chain
-from typing import Any
+from typing import Any, Literal, NoReturn
 
 import numpy as np
 
@@ -74,6 +74,7 @@ def _execute(program: Program, compiled: list[tuple[Any, ...]], lams: list[np.nd
     evidence is impossible."""
     vals: list[Any] = lams + [None] * (program.n_slots - len(lams))
     zero = None
+    d: Any  # the product of the step's dynamic factors; None when it has none
     for code, refs, shapes, const, subs, d_size, outs, plain in compiled:
         if not refs:
             d = None
@@ -163,7 +164,7 @@ class Plan:
         # _hard_state_col[r]
         self._hard_end = sum(self._hard_cards)
         self._hard_owner = np.repeat(np.arange(len(self._hard_cards)), self._hard_cards)
-        self._hard_state_col = np.concatenate([np.arange(k) for k in self._hard_cards] or [[]]).astype(np.intp)[:, None]
+        self._hard_state_col = np.concatenate([np.arange(k) for k in self._hard_cards] or [np.arange(0)]).astype(np.intp)[:, None]
         ks = [model.node(n).cardinality for n in self.soft_names]
         self._soft_cards = tuple(ks)
         self._uniform = bool(ks) and len(set(ks)) == 1
@@ -198,7 +199,7 @@ class Plan:
         self._subsets: dict[tuple[str, ...], tuple[Circuit | Factored | None, list[tuple[str, bool, int, int]],
                                                    list[tuple[str, int, int]]]] = {}
         # the batch plan, built at the first batch (False: there is none)
-        self._batch: Circuit | Factored | bool | None = None
+        self._batch: Circuit | Factored | Literal[False] | None = None
         self._batch_rows: list[tuple[str, bool, int, int]] = []
 
     @property
@@ -251,7 +252,7 @@ class Plan:
         else:
             circuit, rows, tree_rows = self._reads(nodes)
         if circuit.__class__ is Factored:
-            q, f = circuit.evaluate(lam, states)  # type: ignore[union-attr]
+            q, f = circuit.evaluate(lam, states)
             if f > TINY:
                 self.last_path = COMPILED
                 return {name: (q if mine else lam)[a:b] for name, mine, a, b in rows}
@@ -405,7 +406,7 @@ class Plan:
                 self._batch_rows = self._rows_of(self._batch)
         return self._batch or None
 
-    def _compile_batch(self) -> Circuit | Factored | bool:
+    def _compile_batch(self) -> Circuit | Factored | Literal[False]:
         engine = self._engine
         if not engine.compiled:
             return False
@@ -540,7 +541,7 @@ class Plan:
                 lam[where] = (arr / peak).reshape(g * k, n)
         return lam, states
 
-    def _batch_error(self, batch: EvidenceBatch, n: int) -> None:
+    def _batch_error(self, batch: EvidenceBatch, n: int) -> NoReturn:
         """Raise the error that names the first bad node of a batch and its rows."""
         for name, k in zip(self.hard_names, self._hard_cards):
             raw = np.asarray(batch.hard[name])
