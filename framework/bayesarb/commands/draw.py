@@ -61,9 +61,9 @@ def to_dot(spec: BehaviorNetworkSpec, state: Collection[str] | None = None) -> s
     ``p:NAME`` (ellipses); every edge carries ``kind`` and ``proposition`` attributes."""
     active, executable = _active(spec, state)
     lines = [f"digraph {_q(spec.name)} {{", "  rankdir=LR;", '  node [fontname="Helvetica"];']
-    for m in spec.modules:
-        fill = ', style=filled, fillcolor="#ffe9a8"' if m.name in executable else ""
-        lines.append(f"  {_q('m:' + m.name)} [shape=box, label={_q(m.name)}{fill}];")
+    for module in spec.modules:
+        fill = ', style=filled, fillcolor="#ffe9a8"' if module.name in executable else ""
+        lines.append(f"  {_q('m:' + module.name)} [shape=box, label={_q(module.name)}{fill}];")
     props = _environment_props(spec)
     for j in props:
         on = ', style=filled, fillcolor="#dfefff"' if state is not None and j in state else ""
@@ -101,9 +101,9 @@ def _layout(spec: BehaviorNetworkSpec) -> dict[tuple[str, str], tuple[float, flo
     column ordered by the mean height of the modules it touches, to cut crossings."""
     n = len(spec.modules)
     pos: dict[tuple[str, str], tuple[float, float]] = {}
-    for i, m in enumerate(spec.modules):
+    for i, module in enumerate(spec.modules):
         # a zigzag, so a link between non-neighbours does not run through the box between
-        pos[("m", m.name)] = (0.8 * (-1) ** i if n > 2 else 0.0, float(n - 1 - i) * 1.6)
+        pos[("m", module.name)] = (0.8 * (-1) ** i if n > 2 else 0.0, float(n - 1 - i) * 1.6)
     height = max(1.0, (n - 1) * 1.6)
 
     def column(names: list[str], touches: dict[str, list[str]], x: float) -> None:
@@ -183,10 +183,10 @@ def draw_png(spec: BehaviorNetworkSpec, out: str | Path, state: Collection[str] 
         if ("p", r) in pos:
             arrow(pos[("m", m)], pos[("p", r)], "protected", 0.0, False)
 
-    for m in spec.modules:
-        x, y = pos[("m", m.name)]
-        fc = "#ffe9a8" if m.name in executable else "white"
-        ax.text(x, y, m.name.replace("_", " ").title(), ha="center", va="center", fontsize=10, zorder=4,
+    for module in spec.modules:
+        x, y = pos[("m", module.name)]
+        fc = "#ffe9a8" if module.name in executable else "white"
+        ax.text(x, y, module.name.replace("_", " ").title(), ha="center", va="center", fontsize=10, zorder=4,
                 bbox=dict(boxstyle="square,pad=0.5", fc=fc, ec="black", lw=1.4))
     for (kind, j), (x, y) in pos.items():
         if kind != "p":
