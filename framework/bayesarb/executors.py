@@ -733,8 +733,9 @@ class Progress:
     def wall_s(self) -> float:
         return time.perf_counter() - self.started
 
-    def cost(self, workers: int) -> dict[str, float]:
-        """Trials this run, wall time, trials per second and parallel efficiency."""
+    def cost(self, workers: int) -> dict[str, Any]:
+        """Trials this run, wall time, trials per second and parallel efficiency (a
+        summary's numbers, to which the caller adds the executor's name)."""
         wall = max(self.wall_s, 1e-9)
         return {"trials": self.count, "wall_time_s": round(wall, 3), "trials_per_s": round(self.count / wall, 3),
                 "busy_s": round(self.busy, 3), "workers": int(workers),

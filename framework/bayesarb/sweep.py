@@ -288,13 +288,13 @@ def _loc(loc: Iterable[Any]) -> str:
 
 def _values(spec: GridValues, where: str, file: Path) -> list[Any]:
     if isinstance(spec, RangeSpec):
-        if spec.num is None and spec.step is None:
-            raise SweepError("a grid range needs 'num' (how many values) or 'step'", file=file, key_path=where)
         if spec.num is not None:
             vals = [float(v) for v in np.linspace(spec.from_, spec.to, spec.num)]
-        else:
+        elif spec.step is not None:
             n = int(math.floor((spec.to - spec.from_) / spec.step + 1e-9)) + 1
             vals = [spec.from_ + k * spec.step for k in range(n)]
+        else:
+            raise SweepError("a grid range needs 'num' (how many values) or 'step'", file=file, key_path=where)
         vals = [round(v, 12) for v in vals]
         if spec.integer:
             vals = sorted({int(round(v)) for v in vals})
@@ -380,8 +380,9 @@ def load_sweep(path: str | os.PathLike[str]) -> SweepPlan:
     except InputError as exc:
         # the arms and the reference are the sweep file's keys, whatever file defines the arms
         key = "reference" if exc.key_path == "--reference" else "arms"
-        if key == "arms" and isinstance(getattr(exc, "name", None), str) and exc.name in arms:
-            key = f"arms[{arms.index(exc.name)}]"
+        name = getattr(exc, "name", None)
+        if key == "arms" and isinstance(name, str) and name in arms:
+            key = f"arms[{arms.index(name)}]"
         raise SweepError(exc.problem, file=file, key_path=key) from None
 
     # the points, before any scenario is built (counts first: no huge lists)
@@ -389,8 +390,8 @@ def load_sweep(path: str | os.PathLike[str]) -> SweepPlan:
         section = "grid"
         columns: dict[str, list[Any]] = {}
         count = 1
-        for key, values in spec.grid.items():
-            columns[key] = _values(values, f"grid.{key}", file)
+        for key, grid_values in spec.grid.items():
+            columns[key] = _values(grid_values, f"grid.{key}", file)
             count *= len(columns[key])
             limit("sweep points").check(count, what="the number of grid points", file=file, key_path="grid")
         assignments = [dict(zip(columns, combo)) for combo in itertools.product(*columns.values())]

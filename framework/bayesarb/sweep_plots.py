@@ -18,7 +18,7 @@ import json
 import re
 from collections.abc import Mapping, Sequence
 from pathlib import Path
-from typing import Any
+from typing import Any, TypeGuard
 
 from .errors import InputError
 from .fileio import read_text
@@ -35,6 +35,11 @@ def _slug(name: str) -> str:
 
 def _key(v: Any) -> str:
     return json.dumps(v, sort_keys=True)
+
+
+def _whole(c: object) -> TypeGuard[int]:
+    """A count: a whole number >= 0 (not a bool)."""
+    return isinstance(c, int) and not isinstance(c, bool) and c >= 0
 
 
 def pooled_rates(summary: Mapping[str, Any], params: Sequence[str]) -> dict[str, dict[tuple[str, ...], tuple[int, int]]]:
@@ -76,8 +81,8 @@ def _load(folder: Path) -> dict[str, Any]:
         for arm in summary["arms"]:
             a = point["arms"].get(arm) if isinstance(point.get("arms"), dict) else None
             counts = [a.get(k) for k in ("successes", "trials")] if isinstance(a, dict) else [None, None]
-            if not all(isinstance(c, int) and not isinstance(c, bool) and c >= 0 for c in counts) \
-                    or counts[0] > counts[1]:
+            successes, trials = counts
+            if not (_whole(successes) and _whole(trials)) or successes > trials:
                 got = f"successes {counts[0]!r}, trials {counts[1]!r}" if isinstance(a, dict) else repr(a)
                 raise InputError(f"must hold the arm's successes out of its trials (whole numbers, successes "
                                  f"<= trials), got {got}", file=file, key_path=["points", i, "arms", arm])
@@ -124,11 +129,11 @@ def plot_sweep(folder: str | Path, out: str | Path | None = None) -> tuple[list[
             rates, lo, hi = [], [], []
             for k in keys:
                 s, n = pooled[arm][k]
-                a, b = wilson_interval(s, n)
+                low, high = wilson_interval(s, n)
                 r = s / n if n else float("nan")
                 rates.append(r)
-                lo.append(r - a)
-                hi.append(b - r)
+                lo.append(r - low)
+                hi.append(high - r)
             # arms side by side a little, so their intervals do not hide each other
             step = (max(xs) - min(xs)) / max(1, len(xs) - 1) if numeric and len(xs) > 1 else 1.0
             shift = (j - (len(arms) - 1) / 2) * 0.04 * step
