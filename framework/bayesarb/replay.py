@@ -99,7 +99,7 @@ def discover(source: str | Path) -> Holdings:
         else:
             summary_path = None
         summary = _read_summary(summary_path) if summary_path else None
-        named = _arm_seed_of(path)
+        named: tuple[str, int | None] | None = _arm_seed_of(path)
         if named is None and summary is not None and isinstance(summary.get("arm"), str):
             named = (summary["arm"], summary.get("seed") if isinstance(summary.get("seed"), int) else None)
         arm, seed = named if named is not None else (path.stem, None)
@@ -115,7 +115,8 @@ def discover(source: str | Path) -> Holdings:
                 held.traces[named] = f
     if not held.traces and (path / "trace.jsonl").is_file():
         s = summary or {}
-        arm = s.get("arm") if isinstance(s.get("arm"), str) else "trace"
+        named_arm = s.get("arm")
+        arm = named_arm if isinstance(named_arm, str) else "trace"
         held.traces[(arm, s.get("seed") if isinstance(s.get("seed"), int) else None)] = path / "trace.jsonl"
     if not held.traces:
         there = sorted(p.name + ("/" if p.is_dir() else "") for p in path.iterdir())
@@ -288,15 +289,18 @@ def _episode(arm: str, rows: list[dict[str, Any]], scene: Scene | None, r_robot:
         xs, ys = [], []
         for r in rows:
             p = (r.get("obstacles") or {}).get(name)
-            ok = isinstance(p, list) and len(p) >= 2
-            xs.append(_r(p[0], 4) if ok else None)
-            ys.append(_r(p[1], 4) if ok else None)
+            if isinstance(p, list) and len(p) >= 2:
+                xs.append(_r(p[0], 4))
+                ys.append(_r(p[1], 4))
+            else:
+                xs.append(None)
+                ys.append(None)
         obstacles[name] = {"x": xs, "y": ys}
     ep["obstacles"] = obstacles
     if not names:
         notes["obstacles"] = "this trace records no moving obstacles"
     # readings: each sensor's values per tick (rounded to a thousandth of full scale)
-    readings: dict[str, list[list[float] | None]] = {}
+    readings: dict[str, list[list[float | None] | None]] = {}
     for name in sorted({k for r in rows for k in (r.get("readings") or {})}):
         readings[name] = [[_r(v, 1) for v in (r.get("readings") or {}).get(name) or []] or None for r in rows]
     ep["readings"] = readings
@@ -373,7 +377,7 @@ def _episode(arm: str, rows: list[dict[str, Any]], scene: Scene | None, r_robot:
     if not any("propositions" in r for r in rows):
         notes["propositions"] = "this trace records no propositions"
     # events: avoidance starts (with what was nearest), collisions, the goal
-    events = []
+    events: list[dict[str, Any]] = []
     for e in avoidance_events(rows, scene, terms):
         what = f" ({e['nearest']} nearest)" if e.get("nearest") else ""
         events.append({"tick": int(e["tick"]) if e.get("tick") is not None else None, "kind": "avoidance",
@@ -590,7 +594,8 @@ def write_animation(doc: Mapping[str, Any], path: str | Path, every: int | None 
     anim = animation.FuncAnimation(fig, draw, frames=frames, blit=False)
     out.parent.mkdir(parents=True, exist_ok=True)
     tmp = out.with_name(f".{out.stem}.tmp{out.suffix}")
-    writer = animation.writers[writer_name](fps=fps)
+    # the writers take any frame rate (Animation.save passes 1000 / interval); the stubs say int
+    writer = animation.writers[writer_name](fps=fps)  # type: ignore[arg-type]
     anim.save(str(tmp), writer=writer)
     tmp.replace(out)
     return out, len(frames)
