@@ -101,7 +101,7 @@ def three_module_network(**parameters: float) -> BehaviorNetworkSpec:
     return behavior_network_from_dict(three_module_document(**parameters), behaviors=["a", "b", "c"])
 
 
-_KHEPERA = {
+_KHEPERA: dict[str, Any] = {
     "name": "khepera",
     "parameters": {"phi": 20, "gamma": 70, "delta": 50, "pi": 20, "theta": 45, "xi": 30},
     "goals": {"reach_goal": 1.0, "avoid_obstacle": 1.0},

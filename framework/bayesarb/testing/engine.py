@@ -485,11 +485,11 @@ def check_engine(
 
         batch = model.batch(rows)
         batched = engine.posteriors_batch(batch)
-        for node in model.nodes:
-            arr = np.asarray(batched.get(node.name))
-            assert arr.shape == (len(rows), node.cardinality), (
-                f"{where_net}: posteriors_batch gave shape {arr.shape} for '{node.name}', "
-                f"expected {(len(rows), node.cardinality)}"
+        for model_node in model.nodes:
+            arr = np.asarray(batched.get(model_node.name))
+            assert arr.shape == (len(rows), model_node.cardinality), (
+                f"{where_net}: posteriors_batch gave shape {arr.shape} for '{model_node.name}', "
+                f"expected {(len(rows), model_node.cardinality)}"
             )
         for r, ev in enumerate(rows):
             row = {k: np.asarray(batched[k])[r] for k in batched}

@@ -136,7 +136,8 @@ def check_behavior(factory: Callable[..., Behavior], params: Mapping[str, Any] |
             raise _fail(what, f"the factory must build a bayesarb.interfaces.Behavior, got {type(b).__name__}")
         commands = []
         for episode in range(2):
-            if b.reset() is not None:
+            reset: Callable[[], object] = b.reset  # typed to return None; a faulty plugin's may not
+            if reset() is not None:
                 raise _fail(what, "reset() must return None")
             b.on_selected()
             for t in range(ticks):

@@ -14,7 +14,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable, Iterable
-from typing import Any
+from typing import Any, NoReturn
 
 import numpy as np
 
@@ -52,7 +52,7 @@ def arena_scenario(**overrides: Any) -> Scenario:
     return scenario
 
 
-def _fail(world: Any, message: str) -> None:
+def _fail(world: Any, message: str) -> NoReturn:
     raise AssertionError(f"check_world({type(world).__name__}): {message}")
 
 
