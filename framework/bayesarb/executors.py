@@ -203,7 +203,7 @@ class Executor:
     def start(self) -> None:
         """Start what the executor needs (a cluster, a connection); :meth:`run` calls it too."""
 
-    def run(self, job: Job, trials: Sequence[Trial], on_result: Callable[[TrialOutcome], None]) -> None:
+    def run(self, job: Job, trials: Sequence[Trial], on_result: Callable[[TrialOutcome], bool | None]) -> None:
         raise NotImplementedError
 
     def describe(self) -> str:
@@ -334,7 +334,7 @@ class LocalExecutor(Executor):
     def __init__(self, jobs: int | None = None) -> None:
         self.workers = int(jobs) if jobs else (os.cpu_count() or 1)
 
-    def run(self, job: Job, trials: Sequence[Trial], on_result: Callable[[TrialOutcome], None]) -> None:
+    def run(self, job: Job, trials: Sequence[Trial], on_result: Callable[[TrialOutcome], bool | None]) -> None:
         trials = list(trials)
         if not trials:
             return
@@ -348,7 +348,7 @@ class LocalExecutor(Executor):
             return
         self._run_processes(job, trials, on_result)
 
-    def _run_processes(self, job: Job, trials: list[Trial], on_result: Callable[[TrialOutcome], None]) -> None:
+    def _run_processes(self, job: Job, trials: list[Trial], on_result: Callable[[TrialOutcome], bool | None]) -> None:
         global _FORK_JOB
         from multiprocessing.connection import wait
 
@@ -648,7 +648,7 @@ class DaskExecutor(Executor):
             if problem is not None:
                 raise InputError(f"Dask worker {address}: {problem['message']}; {hint}")
 
-    def run(self, job: Job, trials: Sequence[Trial], on_result: Callable[[TrialOutcome], None]) -> None:
+    def run(self, job: Job, trials: Sequence[Trial], on_result: Callable[[TrialOutcome], bool | None]) -> None:
         trials = list(trials)
         if not trials:
             return
