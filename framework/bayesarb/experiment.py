@@ -267,7 +267,8 @@ def fisher_exact_p(k1: int, n1: int, k2: int, n2: int) -> float:
 
     if n1 == 0 or n2 == 0:
         return 1.0
-    _, p = fisher_exact([[int(k1), int(n1 - k1)], [int(k2), int(n2 - k2)]], alternative="two-sided")
+    table = np.asarray([[int(k1), int(n1 - k1)], [int(k2), int(n2 - k2)]])
+    _, p = fisher_exact(table, alternative="two-sided")
     return float(min(1.0, p))
 
 
