@@ -180,10 +180,10 @@ def trial_failures(expect: ExpectSpec, summaries: Mapping[str, Sequence[Mapping[
             out.append(f"{len(slow)} {e.arm} trials reached the goal late ({what}), "
                        f"expected within {e.max_time_to_goal_s} s")
     if e.outcome is not None:
-        other = [s for s in runs if s["outcome"] != e.outcome]
-        if other:
-            what = ", ".join(f"seed {s['seed']} {s['outcome']}" for s in other[:5])
-            out.append(f"{len(other)} of {n} {e.arm} trials did not end in {e.outcome!r} ({what})")
+        mismatched = [s for s in runs if s["outcome"] != e.outcome]
+        if mismatched:
+            what = ", ".join(f"seed {s['seed']} {s['outcome']}" for s in mismatched[:5])
+            out.append(f"{len(mismatched)} of {n} {e.arm} trials did not end in {e.outcome!r} ({what})")
     totals: dict[str, int] = {}
     for s in runs:
         for b, c in s.get("behaviors", {}).items():

@@ -129,7 +129,7 @@ def run(args: argparse.Namespace) -> int:
                                  progress=not args.no_progress, trace_trials=n_traced, on_result=on_result,
                                  truth=args.truth)
     except BaseException:
-        if partial is not None:
+        if partial is not None and out is not None:  # (a partial file is only written to --out)
             partial.close()
             print(f"bayesarb compare: the finished trials are kept in {out / 'trials.partial.jsonl'}; "
                   f"the folder is marked incomplete", file=sys.stderr)

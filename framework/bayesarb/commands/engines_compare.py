@@ -118,11 +118,11 @@ def _measure(engine: Any, model: BayesianNetwork, rows: Sequence[Evidence], batc
     advance(1)
     if reference is not None:
         diff = 0.0
-        for r, got in enumerate(singles):
-            for name, p in reference[r].items():
+        for index, got in enumerate(singles):
+            for name, p in reference[index].items():
                 diff = max(diff, float(np.max(np.abs(np.asarray(got[name]) - p))))
                 if batched is not None:
-                    diff = max(diff, float(np.max(np.abs(np.asarray(batched[name])[r] - p))))
+                    diff = max(diff, float(np.max(np.abs(np.asarray(batched[name])[index] - p))))
         out["max_abs_diff"] = diff
     latencies = []
     for i in range(max(1, repeats)):
