@@ -157,7 +157,7 @@ class BayesianNetwork:
         self._by_name = {n.name: n for n in self.nodes}
         self.index = {n.name: i for i, n in enumerate(self.nodes)}
         self.effects: tuple[Effect, ...] = tuple(effects)
-        self.graph = nx.DiGraph()
+        self.graph: nx.DiGraph[str] = nx.DiGraph()
         self.graph.add_nodes_from(self._by_name)
         for n in self.nodes:
             self.graph.add_edges_from((p, n.name) for p in n.parents)
@@ -190,7 +190,7 @@ class BayesianNetwork:
                 key_path=key_path or node,
             )
         if state in n.states:
-            return n.states.index(state)  # type: ignore[arg-type]
+            return n.states.index(state)
         raise UnknownNameError(f"state of node '{node}'", str(state), n.states, key_path=key_path or node)
 
     def encode_evidence(self, evidence: Evidence | None) -> tuple[dict[str, int], dict[str, np.ndarray]]:
@@ -468,7 +468,7 @@ def bayesnet_from_dict(doc: Any, file: str | None = None) -> BayesianNetwork:
             if p == spec["name"]:
                 raise _err(f"node '{p}' is its own parent", file, _node_key(spec["i"], p), "parents", j)
 
-    graph = nx.DiGraph()
+    graph: nx.DiGraph[str] = nx.DiGraph()
     graph.add_nodes_from(seen)
     for spec in specs:
         graph.add_edges_from((p, spec["name"]) for p in spec["parents"] if not is_prev(p))

@@ -165,7 +165,7 @@ def carried_groups(nodes: Sequence[Any], carried: Sequence[str]) -> tuple[tuple[
     """The carried nodes split into groups no path of the slice joins (the two-slice
     graph undirected, ``X@prev`` taken as ``X``); each group's indices into ``carried``
     in order, the groups in the order of their first node."""
-    graph = nx.Graph()
+    graph: nx.Graph[str] = nx.Graph()
     graph.add_nodes_from(n.name for n in nodes)
     graph.add_edges_from((n.name, p[: -len(PREV_SUFFIX)] if is_prev(p) else p) for n in nodes for p in n.parents)
     component = {name: k for k, names in enumerate(nx.connected_components(graph)) for name in names}
@@ -216,7 +216,7 @@ def build_slice(nodes: Sequence[Any], carried: Sequence[str], initial: Mapping[s
                 index.append(int(comp[p[: -len(PREV_SUFFIX)]][j]) if i in prev_axes else slice(None))
             rows = n.cpt[tuple(index)]  # axes: kept parents in order, then own states
             at = order.index(PREV)
-            dest = [slice(None)] * table.ndim
+            dest: list[slice | int] = [slice(None)] * table.ndim
             dest[at] = j
             table[tuple(dest)] = rows
         table.setflags(write=False)

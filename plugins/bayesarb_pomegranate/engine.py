@@ -192,7 +192,7 @@ class PomegranateEngine(InferenceEngine):
         linking variables that share a factor (the moral graph), plus one for a virtual
         evidence child at each end, is enough on a polytree.
         """
-        moral = nx.Graph()
+        moral: nx.Graph[str] = nx.Graph()
         moral.add_nodes_from(self._kept)
         for n in self.model.nodes:
             family = [q for q in (*n.parents, n.name) if q in self._column]
