@@ -125,7 +125,7 @@ def decode_text(raw: bytes, path: object, error: type[InputError] = InputError) 
 _Base: Any = getattr(yaml, "CSafeLoader", yaml.SafeLoader)  # libyaml parses several times faster
 
 
-class _Loader(_Base):  # type: ignore[misc,valid-type]
+class _Loader(_Base):  # type: ignore[misc]  # libyaml's loader where there is one: a base of type Any
     """A safe loader with the YAML 1.2 core schema's scalars, merge keys and unique keys."""
 
     yaml_implicit_resolvers: dict = {}  # replaced, not inherited: YAML 1.1's yes/no/on/off are strings here

@@ -26,6 +26,7 @@ from typing import Any
 
 from bayesarb.hookspecs import (ArmRegister, BehaviorRegister, MotionRegister, PerceptionRegister, SensorRegister,
                                 hookimpl)
+from bayesarb.interfaces import Behavior
 
 from ._params import build
 from .behaviors import FollowLight, GoStraight, Reactive, TurnLeft, TurnRight
@@ -77,7 +78,7 @@ def bayesarb_register_sensors(register: SensorRegister) -> None:
              description="the robot's pose from its wheel encoders, [x, y, heading]")
 
 
-def _behavior_factory(cls: type) -> Any:
+def _behavior_factory(cls: type[Behavior]) -> Any:
     """A factory that checks parameter names ("did you mean"), types and ranges."""
 
     def factory(**params: Any) -> Any:

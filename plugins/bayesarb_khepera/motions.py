@@ -20,7 +20,7 @@ another world they see everything but their own body.
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from typing import Any
 
 import numpy as np
@@ -298,7 +298,7 @@ class Wander(_Sensing):
         return self._drive(self.speed, self._omega + side)
 
 
-def make_motion(cls: type, name: str):  # type: ignore[no-untyped-def]
+def make_motion(cls: type, name: str) -> Callable[..., Motion]:
     """A registered factory for ``cls`` that checks parameter names and values."""
 
     def factory(**params: Any) -> Motion:

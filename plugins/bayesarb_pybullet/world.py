@@ -735,7 +735,7 @@ class PybulletWorld(World):
             return None
         if isinstance(shape[0], _Mover):
             return shape[0].x, shape[0].y, shape[0].radius
-        return shape  # type: ignore[return-value]
+        return shape
 
     def _filter_of(self, body: int) -> tuple[int, int]:
         """A body's collision group and mask."""
