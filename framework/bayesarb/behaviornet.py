@@ -461,8 +461,9 @@ def behavior_network_from_dict(
     found: list[str] = []
     achievable = {j for m in modules for j in m.add}
     threatened = {j for m in modules for j in m.delete}
-    notes = [(f"goals.{g}: no module has '{g}' in its add list, so no module can achieve this goal",
-              UnachievableGoalWarning) for g in goals if g not in achievable]
+    notes: list[tuple[str, type[BehaviorNetworkWarning]]] = [
+        (f"goals.{g}: no module has '{g}' in its add list, so no module can achieve this goal",
+         UnachievableGoalWarning) for g in goals if g not in achievable]
     notes += [(f"protected_goals[{k}]: no module has '{g}' in its delete list, so protecting it takes "
                "activation from no module", IdleProtectedGoalWarning)
               for k, g in enumerate(protected) if g not in threatened]

@@ -158,8 +158,8 @@ def extend_bayesnet_doc(doc: Mapping[str, Any], file: str | None, load: Callable
     if not isinstance(raw_nodes, list):
         raise ModelError("must be a list of nodes", file=file, key_path="nodes")
     for raw in raw_nodes:
-        name = raw.get("name") if isinstance(raw, Mapping) else None
-        at = next((i for i, n in enumerate(nodes) if n["name"] == name), None)
+        raw_name = raw.get("name") if isinstance(raw, Mapping) else None
+        at = next((i for i, n in enumerate(nodes) if n["name"] == raw_name), None)
         if at is None:
             nodes.append(raw)
         else:
@@ -220,8 +220,8 @@ def extend_behaviornet_doc(doc: Mapping[str, Any], file: str | None, load: Calla
     if not isinstance(raw_modules, list):
         raise ModelError("must be a list of modules", file=file, key_path="modules")
     for raw in raw_modules:
-        name = raw.get("name") if isinstance(raw, Mapping) else None
-        at = next((i for i, m in enumerate(modules) if isinstance(m, Mapping) and m.get("name") == name), None)
+        raw_name = raw.get("name") if isinstance(raw, Mapping) else None
+        at = next((i for i, m in enumerate(modules) if isinstance(m, Mapping) and m.get("name") == raw_name), None)
         if at is None:
             modules.append(raw)
         else:

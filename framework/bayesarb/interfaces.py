@@ -242,11 +242,12 @@ class InferenceEngine(ABC):
     temporal: ClassVar[bool] = False
 
     def __init__(self, model: "BayesianNetwork", **options: Any) -> None:
-        if getattr(model, "temporal", None) is not None and not type(self).temporal:
+        temporal = getattr(model, "temporal", None)
+        if temporal is not None and not type(self).temporal:
             from .errors import ModelError
 
             raise ModelError(
-                f"network '{model.name}' is temporal (it carries {', '.join(model.temporal.carried)} from tick to "
+                f"network '{model.name}' is temporal (it carries {', '.join(temporal.carried)} from tick to "
                 f"tick) and engine '{self.name or type(self).__name__}' does not filter temporal networks: "
                 "use the exact engine", file=model.source)
         self.model = model

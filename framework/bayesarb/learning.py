@@ -454,6 +454,8 @@ def learn(start: BayesianNetwork, groups: Sequence[EvidenceBatch], engine_factor
     iterations: list[Iteration] = []
     converged = True
     # fully observed families need only counts; EM needs P(e) > 0 under the start
+    ll: float | None  # the log-likelihood and objective: None when the fit needs neither
+    obj: float | None
     counts, ll = expected_counts(model, engine_factory, groups, names, likelihood=em,
                                  where="the starting network on the traces (EM starts from it)")
     obj = _objective(model, alpha, ll)
