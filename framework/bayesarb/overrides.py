@@ -13,7 +13,7 @@ from __future__ import annotations
 
 import copy
 import re
-from collections.abc import Mapping, Sequence
+from collections.abc import MutableMapping, Sequence
 from typing import Any
 
 from .errors import InputError
@@ -96,7 +96,7 @@ def apply_overrides(doc: Any, overrides: Sequence[str], file: object | None = No
                 if not 0 <= part < len(node):
                     raise InputError(f"--set {item.key}: index {part} is out of range (the list has "
                                      f"{len(node)} item(s))", file=file, key_path=where)
-            elif isinstance(node, Mapping):
+            elif isinstance(node, MutableMapping):  # (the loader's dicts)
                 part = str(part)
                 if not last and part not in node:
                     node[part] = {}
