@@ -24,9 +24,15 @@ import re
 import sys
 from pathlib import Path
 from string import Template
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from ..errors import InputError, UnknownNameError
+
+if TYPE_CHECKING:
+    if sys.version_info >= (3, 11):
+        from importlib.resources.abc import Traversable
+    else:
+        from importlib.abc import Traversable
 
 __all__ = ["run", "KINDS", "write_plugin"]
 
@@ -53,13 +59,20 @@ _NAME = re.compile(r"^[a-z](?:[a-z0-9_\-]*[a-z0-9])?$")
 _TEMPLATES = ("templates", "plugin")
 
 
+def _entry(*parts: str) -> Traversable:
+    # one part per joinpath: Python 3.10's Traversable.joinpath takes a single name
+    entry = importlib.resources.files("bayesarb")
+    for part in (*_TEMPLATES, *parts):
+        entry = entry.joinpath(part)
+    return entry
+
+
 def _template(*parts: str) -> str:
-    entry = importlib.resources.files("bayesarb").joinpath(*_TEMPLATES, *parts)
-    return entry.read_text(encoding="utf-8")
+    return _entry(*parts).read_text(encoding="utf-8")
 
 
 def _has(*parts: str) -> bool:
-    return importlib.resources.files("bayesarb").joinpath(*_TEMPLATES, *parts).is_file()
+    return _entry(*parts).is_file()
 
 
 def _values(name: str, kind: str) -> dict[str, str]:
