@@ -215,7 +215,7 @@ class Sensor(ABC):
     full_scale: float = 1.0
     directions_deg: tuple[float, ...] | None = None
     range_m: float | None = None
-    requires: ClassVar[tuple[type, ...]] = ()
+    requires: tuple[type, ...] = ()  # a class's, or an instance's own (the ir sensor's cone)
 
     @abstractmethod
     def read(self, world: World, rng: np.random.Generator) -> np.ndarray:

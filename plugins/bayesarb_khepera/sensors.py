@@ -15,7 +15,7 @@ seeded run is reproducible.
 from __future__ import annotations
 
 import math
-from typing import Any
+from typing import Any, cast
 
 import numpy as np
 
@@ -208,10 +208,11 @@ class IRSensor(_NoisySensor):
     def distances(self, world: World) -> np.ndarray:
         """Nearest hit per sensor (``inf`` = none within range), metres, shape ``(8,)``."""
         if self.cone:
-            radius = self._radius_on(world)
+            radius = self._radius_on(world)  # which checks that the world is ConeSensing
             _, angles = _rim_points(world, 0.0, _SENSOR_RAD)
             pose = world.robot_pose
-            d = np.asarray(world.cone_distances(np.array([[pose.x, pose.y]]).repeat(8, axis=0), angles,  # type: ignore[attr-defined]
+            cones = cast(ConeSensing, world)
+            d = np.asarray(cones.cone_distances(np.array([[pose.x, pose.y]]).repeat(8, axis=0), angles,
                                                 self._half_angle, radius + IR_RANGE, exclude="robot"), dtype=float)
             return np.maximum(d - radius, 0.0)
         origins, angles = self.rays_of(world)
