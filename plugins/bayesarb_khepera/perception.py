@@ -135,7 +135,7 @@ class KheperaPerception(Perception):
 
     name = "khepera"
     sensors: ClassVar[Sequence[str]] = ("ir", "light")
-    propositions = PROPOSITIONS
+    propositions: tuple[str, ...] = PROPOSITIONS  # with light_blocked an instance's own
     previous_behavior_node = "previous_behavior"
 
     def __init__(self, near_threshold: float = 200.0, presence_threshold: float = 100.0, softness: float = 50.0,

@@ -58,7 +58,7 @@ of :func:`bayesarb.scenario.sample_layout`, moving discs named in the observatio
 from __future__ import annotations
 
 import math
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from dataclasses import asdict, dataclass
 from typing import Any
 
@@ -180,7 +180,7 @@ class Situation:
                 "static": None if self.static is None else self.static.to_json()}
 
 
-def _closest_on_segment(px: float, py: float, a: tuple[float, float], b: tuple[float, float]) -> tuple[float, float]:
+def _closest_on_segment(px: float, py: float, a: Sequence[float], b: Sequence[float]) -> tuple[float, float]:
     ex, ey = b[0] - a[0], b[1] - a[1]
     L2 = ex * ex + ey * ey
     t = 0.0 if L2 <= 0.0 else min(1.0, max(0.0, ((px - a[0]) * ex + (py - a[1]) * ey) / L2))
@@ -235,18 +235,19 @@ def situation(scenario: Scenario, layout: Layout, now: Observation, before: Obse
     moving: BodyTruth | None = None
     for name, pose in now.obstacles.items():
         prev = before.obstacles.get(name) if before is not None else None
-        b = _body(name, "moving", robot, v_robot, omega, pose.x, pose.y, _velocity(pose, prev, dt),
-                  r_robot + radii.get(name, _DEFAULT_MOVING_RADIUS))
-        if moving is None or b.distance < moving.distance:
-            moving = b
+        body = _body(name, "moving", robot, v_robot, omega, pose.x, pose.y, _velocity(pose, prev, dt),
+                     r_robot + radii.get(name, _DEFAULT_MOVING_RADIUS))
+        if moving is None or body.distance < moving.distance:
+            moving = body
 
     w, h = scenario.arena.width, scenario.arena.height
-    walls = [("wall:south", (0.0, 0.0), (w, 0.0)), ("wall:east", (w, 0.0), (w, h)),
-             ("wall:north", (w, h), (0.0, h)), ("wall:west", (0.0, h), (0.0, 0.0))]
+    walls: list[tuple[str, Sequence[float], Sequence[float]]] = [
+        ("wall:south", (0.0, 0.0), (w, 0.0)), ("wall:east", (w, 0.0), (w, h)),
+        ("wall:north", (w, h), (0.0, h)), ("wall:west", (0.0, h), (0.0, 0.0))]
     walls += [(f"wall:inner{i}", tuple(a), tuple(b)) for i, (a, b) in enumerate(scenario.arena.walls)]
     static: BodyTruth | None = None
     for name, a, b in walls:
-        cx, cy = _closest_on_segment(robot.x, robot.y, a, b)  # type: ignore[arg-type]
+        cx, cy = _closest_on_segment(robot.x, robot.y, a, b)
         body = _body(name, "static", robot, v_robot, omega, cx, cy, (0.0, 0.0), r_robot)
         if static is None or body.distance < static.distance:
             static = body
