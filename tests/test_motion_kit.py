@@ -344,62 +344,6 @@ def test_encounter_filter_matches_a_hand_written_forward_recursion_and_backs_off
     assert post["yield_to"][1] < 0.5
 
 
-def _motion_bias(prev: str, left: list[float], right: list[float]) -> dict[str, float]:
-    """β (ξ = 30) of the motion model after one tick: the previous behavior, and the
-    soft readings of the side sensors 0 (left) and 5 (right); nothing ahead."""
-    from bayesarb.bayesnet import Evidence, compute_bias
-    from bayesarb_exact.engine import ExactEngine
-
-    model = load_bayesnet("bayesarb:motion_bayes")
-    engine = ExactEngine(model)
-    engine.reset()
-    far = [0.12, 0.88]
-    soft = {f"distance{i}": far for i in range(8)} | {"distance0": left, "distance5": right,
-                                                      "ahead_seen": [0.99, 0.01], "behind_seen": [0.99, 0.01]}
-    post = engine.posteriors(Evidence(hard={"previous_behavior": prev}, soft=soft))
-    modules = ["follow_light", "go_straight", "turn_left", "turn_right", "back_away"]
-    return compute_bias(model, post, 30.0, modules)[0]
-
-
-def test_the_turn_that_ran_is_held_and_light_following_waits_while_something_is_beside():
-    """Hand-computed: after a turn, that turn gets 0.34 ξ = 10.2 (and the other nothing);
-    after anything else neither does; a side sensor reading near (either one) holds
-    follow_light down by 2 ξ = 60, two far ones leave it alone."""
-    far, near = [0.12, 0.88], [0.95, 0.05]
-    b = _motion_bias("turn_left", far, far)
-    assert b["turn_left"] == pytest.approx(10.2) and b["turn_right"] == 0.0 and b["follow_light"] == 0.0
-    b = _motion_bias("turn_right", far, far)
-    assert b["turn_right"] == pytest.approx(10.2) and b["turn_left"] == 0.0
-    b = _motion_bias("follow_light", far, far)
-    assert b["turn_left"] == b["turn_right"] == 0.0
-    for left, right in ((near, far), (far, near), (near, near)):
-        assert _motion_bias("go_straight", left, right)["follow_light"] == pytest.approx(-60.0)
-
-
-@pytest.mark.parametrize("weight, holds", [(0.0, False), (0.2, False), (0.34, True)])
-def test_holding_the_turn_outweighs_the_spent_activation_of_maes(weight: float, holds: bool):
-    """The paper's network with an obstacle ahead and no other bias: under ``maes`` the
-    turn that ran has its activation spent and the other turn wins the next tick (the
-    dither). β = weight · ξ for the turn that ran: 0.2 ξ is too little to stop it, the
-    model's 0.34 ξ holds the first turn for good."""
-    from bayesarb.behaviornet import load_behavior_network
-    from bayesarb_maes import make_maes
-
-    net = make_maes(load_behavior_network("bayesarb:paper_bn"))
-    net.reset()
-    state = {"near_obstacle", "shade_area", "near_light"}
-    ran: list[str] = []
-    for _ in range(40):
-        bias = {ran[-1]: weight * 30.0} if ran and ran[-1].startswith("turn_") else {}
-        rec = net.step(state, bias)
-        if rec.selected is not None:
-            ran.append(rec.selected)
-    turns = [m for m in ran if m.startswith("turn_")]
-    assert len(turns) >= 20
-    switches = sum(a != b for a, b in zip(turns, turns[1:]))
-    assert (switches == 0) == holds, turns
-
-
 def test_encounter_never_backs_into_something_behind():
     from bayesarb.bayesnet import Evidence
     from bayesarb_exact.engine import ExactEngine

@@ -102,29 +102,6 @@ def yield_cpt() -> list[list[list[list[float]]]]:
               for r in ("no", "yes")] for b in ("no", "yes")] for e in ENCOUNTER]
 
 
-#: the behaviors previous_behavior reports (the paper's, then back_away from add_states)
-PREVIOUS = ("go_straight", "turn_left", "turn_right", "follow_light", "none", "back_away")
-#: β for the turn that ran the tick before, in ξ: the turn that ran restarts from a spent
-#: activation while the other carries about a third of ξ, so below that nothing changes
-#: (0.2 did not, on the tuning seeds) and at it the turn holds instead of alternating
-KEEP_WEIGHT = 0.34
-#: β for follow_light while something is near at either side (sensors 0 and 5), in ξ:
-#: held down, so the robot drives on past it instead of steering into it toward the light
-FLANK_WEIGHT = -2
-
-
-def keep_cpt() -> list[list[float]]:
-    """keep_turning under previous_behavior: the turn that ran (0.9), else none (0.9)."""
-    rows = {"turn_left": [0.05, 0.9, 0.05], "turn_right": [0.05, 0.05, 0.9]}
-    return [rows.get(b, [0.9, 0.05, 0.05]) for b in PREVIOUS]
-
-
-def flank_cpt() -> list[list[list[float]]]:
-    """flank under distance0 (left) and distance5 (right): near when either is near."""
-    return [[[0.02, 0.98] if "near" in (left, right) else [0.98, 0.02] for right in ("near", "far")]
-            for left in ("near", "far")]
-
-
 def build() -> dict:
     return {
         "extends": "bayesarb:paper_bayes",
@@ -151,19 +128,12 @@ def build() -> dict:
              "description": "what the front sensors see moves away on its own (soft evidence)"},
             {"name": "yield_to", "states": ["no", "back_away"], "parents": ["encounter", "behind_seen", "receding"],
              "cpt": yield_cpt(), "description": "make room: back off from what has just come into sight ahead"},
-            {"name": "keep_turning", "states": ["none", "turn_left", "turn_right"], "parents": ["previous_behavior"],
-             "cpt": keep_cpt(), "description": "the turn that ran the tick before: hold it"},
-            {"name": "flank", "states": ["clear", "near"], "parents": ["distance0", "distance5"],
-             "cpt": flank_cpt(), "description": "something near at the robot's left or right side"},
         ],
         "effects": [
             *({"node": node, "gate": {"distance_of_obstacles": "approach", "moving_away": "no"}, "behaviors": {state: state}}
               for node, state in (("left_turn", "turn_left"), ("right_turn", "turn_right"), ("go_ahead", "go_straight"))),
             {"node": "yield_to", "gate": {}, "behaviors": {"back_away": "back_away"}, "weight": 2},
             {"node": "yield_to", "gate": {}, "behaviors": {"no": "back_away"}, "weight": -2},
-            {"node": "keep_turning", "gate": {}, "behaviors": {"turn_left": "turn_left", "turn_right": "turn_right"},
-             "weight": KEEP_WEIGHT},
-            {"node": "flank", "gate": {}, "behaviors": {"near": "follow_light"}, "weight": FLANK_WEIGHT},
         ],
     }
 

@@ -88,26 +88,6 @@ nodes:
     - - [0.98, 0.02]
       - [0.98, 0.02]
   description: 'make room: back off from what has just come into sight ahead'
-- name: keep_turning
-  states: [none, turn_left, turn_right]
-  parents: [previous_behavior]
-  cpt:
-  - [0.9, 0.05, 0.05]
-  - [0.05, 0.9, 0.05]
-  - [0.05, 0.05, 0.9]
-  - [0.9, 0.05, 0.05]
-  - [0.9, 0.05, 0.05]
-  - [0.9, 0.05, 0.05]
-  description: 'the turn that ran the tick before: hold it'
-- name: flank
-  states: [clear, near]
-  parents: [distance0, distance5]
-  cpt:
-  - - [0.02, 0.98]
-    - [0.02, 0.98]
-  - - [0.02, 0.98]
-    - [0.98, 0.02]
-  description: something near at the robot's left or right side
 effects:
 - node: left_turn
   gate: {distance_of_obstacles: approach, moving_away: 'no'}
@@ -125,12 +105,4 @@ effects:
 - node: yield_to
   gate: {}
   behaviors: {'no': back_away}
-  weight: -2
-- node: keep_turning
-  gate: {}
-  behaviors: {turn_left: turn_left, turn_right: turn_right}
-  weight: 0.34
-- node: flank
-  gate: {}
-  behaviors: {near: follow_light}
   weight: -2
