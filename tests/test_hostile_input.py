@@ -447,6 +447,25 @@ def test_true_false_null_and_floats_are_still_read() -> None:
     assert doc == {"a": True, "b": False, "c": None, "d": 1500.0, "e": float("inf"), "f": 31, "g": 15}
 
 
+@pytest.mark.parametrize("digits", ["1" + "0" * 400, "9" * 5000, "-" + "1" * 400, "0x" + "f" * 300])
+def test_an_integer_beyond_any_float_is_refused_by_the_loader(digits: str) -> None:
+    # 400 digits used to reach the checks and end in an OverflowError (int to float), 5,000 in
+    # Python's ValueError on integers of more than 4,300 digits: both were internal errors
+    from bayesarb.errors import InputError
+
+    with pytest.raises(InputError, match=r"line 1, column 4: the integer .* digits\) is too large"):
+        parse_yaml(f"v: {digits}\n")
+    assert parse_yaml("v: [" + "9" * 300 + ", 0012, -0]\n")["v"] == [int("9" * 300), 12, 0]
+
+
+def test_a_huge_integer_in_an_evidence_sequence_is_bad_input(tmp_path: Path,
+                                                             capsys: pytest.CaptureFixture[str]) -> None:
+    rows = tmp_path / "rows.yaml"
+    rows.write_text("- side: [" + "1" * 400 + ", 1]\n")
+    code, message = _cli(capsys, "infer", str(OK / "bayes.yaml"), "--sequence", str(rows))
+    assert code == 2 and f"{rows}: invalid YAML: line 1" in message and "too large" in message
+
+
 def test_a_duplicate_key_names_both_lines_but_a_merge_may_be_overridden() -> None:
     from bayesarb.errors import InputError
 

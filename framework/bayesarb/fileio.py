@@ -15,6 +15,7 @@ import json
 import os
 import re
 import stat
+import sys
 import tempfile
 from collections.abc import Iterable
 from pathlib import Path
@@ -169,13 +170,23 @@ def parse_name_list(text: str, option: str, what: str, example: str) -> list[str
     return names
 
 
+#: the largest integer a file may hold: beyond it no number converts to a float (every
+#: count, seed and size in an input is far below it)
+MAX_INTEGER = int(sys.float_info.max)
+
+
 def _construct_int(loader: Any, node: yaml.ScalarNode) -> int:
     value = loader.construct_scalar(node)
-    if value.startswith("0o"):
-        return int(value[2:], 8)
-    if value.startswith("0x"):
-        return int(value[2:], 16)
-    return int(value, 10)  # YAML 1.2: a leading zero is still decimal
+    digits = value.lstrip("+-")
+    base = 8 if digits.startswith("0o") else 16 if digits.startswith("0x") else 10  # YAML 1.2: 012 is twelve
+    digits = digits[2:] if base != 10 else digits
+    # bounded before int() reads it: Python refuses more than 4,300 decimal digits with a ValueError
+    number = int(digits, base) if len(digits.lstrip("0")) <= 310 else MAX_INTEGER + 1
+    if number > MAX_INTEGER:
+        raise yaml.constructor.ConstructorError(
+            None, None, f"the integer {value[:20]}... ({len(digits):,} digits) is too large: no input needs a "
+            f"number above {float(MAX_INTEGER):.3g}", node.start_mark)
+    return -number if value.startswith("-") else number
 
 
 def _construct_float(loader: Any, node: yaml.ScalarNode) -> float:
