@@ -11,6 +11,7 @@ from __future__ import annotations
 import json
 import os
 import re
+import stat
 import subprocess
 import sys
 from pathlib import Path
@@ -206,6 +207,42 @@ def test_draw_out_onto_a_folder_is_refused(tmp_path: Path, capsys: pytest.Captur
     (tmp_path / "file").write_text("x")
     code, message = _cli(capsys, "draw", str(OK / "bn.yaml"), "--out", str(tmp_path / "file" / "x.dot"))
     assert code == 2 and "is a file, not a directory" in message
+
+
+@pytest.mark.parametrize("where", ["fifo", "proc", "folder"])
+def test_learn_out_is_checked_before_the_traces_are_read(where: str, tmp_path: Path,
+                                                         capsys: pytest.CaptureFixture[str],
+                                                         monkeypatch: pytest.MonkeyPatch) -> None:
+    # learn wrote its network over whatever --out named once EM had run: as root, over a device
+    # node such as /dev/full (which the rename replaced with a regular file), and /proc failed last
+    from bayesarb.commands import learn
+
+    def read(*args: object, **kw: object) -> None:
+        raise AssertionError("the traces were read before --out was checked")
+
+    monkeypatch.setattr(learn, "read_traces", read)
+    out = {"fifo": tmp_path / "learned.yaml", "proc": Path("/proc/bayesarb-learned.yaml"),
+           "folder": tmp_path}[where]
+    if where == "fifo":
+        os.mkfifo(out)
+    elif where == "proc" and not Path("/proc/self").is_dir():
+        pytest.skip("needs a /proc file system")
+    code, message = _cli(capsys, "learn", str(OK / "bayes.yaml"), str(tmp_path), "--out", str(out))
+    needle = {"fifo": "is not a regular file", "proc": "refuses new files", "folder": "directory of that name"}[where]
+    assert code == 2 and f"{out}: --out: " in message and needle in message
+    if where == "fifo":
+        assert stat.S_ISFIFO(os.stat(out).st_mode)
+
+
+def test_an_atomic_write_never_replaces_a_special_file(tmp_path: Path) -> None:
+    from bayesarb.errors import InputError
+    from bayesarb.fileio import atomic_write_text
+
+    fifo = tmp_path / "pipe"
+    os.mkfifo(fifo)
+    with pytest.raises(InputError, match="is not a regular file"):
+        atomic_write_text(fifo, "x")
+    assert stat.S_ISFIFO(os.stat(fifo).st_mode)
 
 
 def test_draw_never_writes_onto_the_network_it_draws(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:

@@ -415,6 +415,8 @@ def atomic_write_text(path: str | os.PathLike[str], text: str) -> None:
     """Write ``text`` to ``path`` through a temporary file and a rename: a crash never
     leaves a half-written file under the final name."""
     path = Path(path)
+    if path.exists() and not path.is_file():  # the rename would replace a device, a FIFO or a socket
+        raise InputError("is not a regular file: it is not replaced by a written file", file=path)
     path.parent.mkdir(parents=True, exist_ok=True)
     fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
     try:

@@ -20,7 +20,7 @@ import yaml
 from ..bayesnet import BayesianNetwork, load_bayesnet
 from ..errors import InputError, UnknownNameError
 from ..extends import recording_bases
-from ..fileio import atomic_write_text
+from ..fileio import atomic_write_text, check_output_file
 from ..learning import Iteration, LearnResult, Prior, learn, log_likelihood
 from ..plugins import get_host
 from ..resources import resolve_model_path
@@ -155,9 +155,7 @@ def run(args: argparse.Namespace) -> int:
     if not names:
         raise InputError("--learn/--keep leave no node to learn")
     prior = Prior(float(args.prior), args.prior_mean)
-    out = Path(args.out)
-    if out.is_dir():
-        raise InputError("--out must be a file name, a folder of that name exists", file=out)
+    out = check_output_file(args.out)  # before the traces are read and EM runs
     network_file = resolve_model_path(args.network).resolve()
     for source in (network_file, *bases):  # the learned network must not replace what it started from
         if out.resolve() == source.resolve():
