@@ -157,6 +157,16 @@ random:
     ("trials: 2\ngrid: {noise: [0.1]}\ntrails: 3\n", "trails", "unknown key"),
     ("trials: 2\ngrid: {seed: [1, 2]}\n", "grid.seed", "cannot be swept"),
     ("trials: 100000\ngrid: {noise: {from: 0, to: 1, num: 1000}}\n", "trials", "limit"),
+    # a number is a number and a boolean a boolean: each of these used to be converted silently
+    ("trials: '2'\ngrid: {noise: [0.1]}\n", "trials", "valid integer (got '2')"),
+    ("trials: 2.0\ngrid: {noise: [0.1]}\n", "trials", "valid integer (got 2.0)"),
+    ("trials: 2\nseed: true\ngrid: {noise: [0.1]}\n", "seed", "true/false is not a number"),
+    ("trials: 2\ngrid: {noise: {from: '0.1', to: 0.2, num: 2}}\n", "grid.noise.from", "valid number (got '0.1')"),
+    ("trials: 2\ngrid: {noise: {from: 0.1, to: 0.2, num: true}}\n", "grid.noise.num", "true/false is not a number"),
+    ("trials: 2\ngrid: {noise: {from: 0, to: 1, num: 2, integer: 'no'}}\n", "grid.noise.integer",
+     "unquoted no is a string"),
+    ("trials: 2\nrandom: {samples: 2.0, ranges: {noise: {from: 0, to: 0.1}}}\n", "random.samples",
+     "valid integer (got 2.0)"),
 ])
 def test_bad_sweep_files_exit_2_naming_file_and_key(tmp_path: Path, capsys: pytest.CaptureFixture[str],
                                                     body: str, key: str, fragment: str) -> None:

@@ -56,6 +56,8 @@ class _Strict(BaseModel):
 Num = Annotated[float, Strict()]
 #: an integer (not a bool, not a float, not a string)
 Int = Annotated[int, Strict()]
+#: true or false (not 0 or 1, not a string such as "no": YAML 1.2 reads an unquoted no as one)
+Bool = Annotated[bool, Strict()]
 Point = tuple[Num, Num]
 
 #: the fastest a body may be asked to move (m/s): faster crosses the pen in a tick or two
@@ -195,7 +197,7 @@ class ArmSpec(_Strict):
     perception_params: dict[str, Any] = Field(default_factory=dict)
     parameters: dict[str, Num] = Field(default_factory=dict)
     behavior_params: dict[str, dict[str, Any]] = Field(default_factory=dict)
-    bias: bool = True
+    bias: Bool = True
 
     def controller_changes(self, ctrl: "ControllerSpec") -> dict[str, Any]:
         """The fields of ``ctrl`` this arm replaces, with the dictionaries merged."""

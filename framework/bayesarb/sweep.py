@@ -54,7 +54,7 @@ from .errors import InputError, format_key_path
 from .executors import Job, Trial, TrialOutcome
 from .fileio import atomic_write_json, load_yaml, mark_complete
 from .limits import limit
-from .scenario import Scenario, scenario_from_dict
+from .scenario import MAX_SEED, Bool, Int, Num, Scenario, _pydantic_message, scenario_from_dict
 
 __all__ = [
     "SweepError",
@@ -93,11 +93,11 @@ class RangeSpec(_Strict):
     """``{from, to}`` plus ``num`` (evenly spaced, both ends included) or ``step`` for a
     grid; for random samples, uniform in [from, to] (``integer: true``: whole numbers)."""
 
-    from_: float = Field(alias="from")
-    to: float
-    num: int | None = Field(None, ge=1, le=MAX_RANGE_VALUES)
-    step: float | None = Field(None, gt=0)
-    integer: bool = False
+    from_: Num = Field(alias="from")
+    to: Num
+    num: Int | None = Field(None, ge=1, le=MAX_RANGE_VALUES)
+    step: Num | None = Field(None, gt=0)
+    integer: Bool = False
 
     @model_validator(mode="after")
     def _check(self) -> "RangeSpec":
@@ -120,7 +120,7 @@ GridValues = list[Any] | RangeSpec
 
 
 class RandomSpec(_Strict):
-    samples: int = Field(ge=1)
+    samples: Int = Field(ge=1)
     ranges: dict[str, GridValues] = Field(min_length=1)
 
 
@@ -130,8 +130,8 @@ class SweepFile(_Strict):
     scenario: Path
     arms: list[str] | None = Field(None, min_length=1)
     reference: str | None = None
-    trials: int = Field(ge=1)
-    seed: int = Field(0, ge=0, le=2**63 - 1)
+    trials: Int = Field(ge=1)
+    seed: Int = Field(0, ge=0, le=MAX_SEED)
     grid: dict[str, GridValues] | None = Field(None, min_length=1)
     random: RandomSpec | None = None
 
@@ -266,18 +266,10 @@ def _fmt(v: Any) -> str:
 
 
 def _pydantic_problem(err: Mapping[str, Any]) -> str:
-    msg = str(err.get("msg", "invalid value"))
     if err.get("type") == "extra_forbidden":
         return "unknown key (known: name, description, scenario, arms, reference, trials, seed, grid, random; " \
                "ranges take from, to, num, step, integer)"
-    if err.get("type") == "missing":
-        return "required key is missing"
-    if msg.startswith("Value error, "):
-        msg = msg[len("Value error, "):]
-    value = err.get("input")
-    if isinstance(value, (int, float, str, bool)) or value is None:
-        return f"{msg} (got {value!r})"
-    return msg
+    return _pydantic_message(err)  # the scenario's wording, with its hints for true/false and yes/no
 
 
 def _loc(loc: Iterable[Any]) -> str:
