@@ -369,6 +369,23 @@ def test_plot_refuses_a_sweep_summary_it_cannot_draw(change: object, key: str, n
     assert not list(res.glob("*.png"))
 
 
+@pytest.mark.parametrize("where", ["a trace of the folder", "the source"])
+def test_replay_refuses_a_fifo_without_blocking(where: str, tmp_path: Path,
+                                                capsys: pytest.CaptureFixture[str]) -> None:
+    # replay opened a FIFO among a folder's traces and waited for a writer forever; a device
+    # as the source ended in an internal error (NotADirectoryError)
+    res = tmp_path / "res"
+    (res / "traces").mkdir(parents=True)
+    fifo = res / "traces" / "proposed-5.jsonl"
+    os.mkfifo(fifo)
+    source = [str(res), "--seed", "5"] if where == "a trace of the folder" else [str(fifo)]
+    code, message = _cli(capsys, "replay", *source, "--out", str(tmp_path / "page.html"))
+    assert code == 2 and f"{fifo}: is a FIFO (named pipe), not a regular file" in message
+    if Path("/dev/zero").exists():
+        code, message = _cli(capsys, "replay", "/dev/zero", "--out", str(tmp_path / "page.html"))
+        assert code == 2 and "/dev/zero: is a character device" in message
+
+
 def test_plot_refuses_a_folder_marked_incomplete(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     res = _finished_folder(tmp_path / "res")  # an earlier comparison finished here ...
     mark_incomplete(res, "bayesarb compare started writing here and has not finished")  # ... a new one did not

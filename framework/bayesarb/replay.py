@@ -24,6 +24,7 @@ from pathlib import Path
 from typing import Any
 
 from .errors import InputError
+from .fileio import regular_file
 from .kit import NO_TERMS, RobotTerms, registered_terms
 from .plotting import ResultsFolder, Scene, avoidance_events, nearest_obstacle, headings_deg
 
@@ -90,7 +91,8 @@ def discover(source: str | Path) -> Holdings:
     if not path.exists():
         raise ReplayInputError("not found (give a 'compare --out' or 'run --out' folder, or a trace .jsonl)",
                                file=path)
-    if path.is_file():
+    if not path.is_dir():
+        regular_file(path, ReplayInputError)  # a device or a FIFO: neither a folder nor a trace
         parent = path.parent
         if parent.name == "traces" and (parent.parent / "summary.json").is_file():
             summary_path = parent.parent / "summary.json"
@@ -174,6 +176,7 @@ def _row_model() -> Any:
 
 def read_trace(path: Path) -> list[dict[str, Any]]:
     """Every row of a trace file; a line that is not a whole trace row is an error naming it."""
+    regular_file(path, ReplayInputError)  # a FIFO among a folder's traces would block forever
     try:
         text = path.read_text(encoding="utf-8")
     except (OSError, UnicodeDecodeError) as exc:
