@@ -279,6 +279,25 @@ def test_out_holding_a_sweep_needs_resume_and_changed_sweep_is_refused(tmp_path:
     assert (out / "trials.jsonl").read_text() == before
 
 
+@pytest.mark.parametrize("kind", ["fifo", "folder"])
+def test_resume_refuses_unreadable_trials_before_touching_the_folder(kind: str, tmp_path: Path,
+                                                                     capsys: pytest.CaptureFixture[str]) -> None:
+    # a FIFO as trials.jsonl blocked the resume forever, a folder ended in an internal error; both
+    # after the finished sweep's folder was marked incomplete and its summary.json deleted
+    sweep = write_sweep(tmp_path, "trials: 1\ngrid: {noise: [0.1]}\n")
+    out = tmp_path / "out"
+    assert main(["sweep", str(sweep), "--out", str(out), "--jobs", "1", "--no-progress"]) == 0
+    capsys.readouterr()
+    trials = out / "trials.jsonl"
+    trials.unlink()
+    os.mkfifo(trials) if kind == "fifo" else trials.mkdir()
+    summary = (out / "summary.json").read_text()
+    assert main(["sweep", str(sweep), "--out", str(out), "--resume", "--jobs", "1", "--no-progress"]) == 2
+    err = capsys.readouterr().err
+    assert f"{trials}: is a" in err and "Traceback" not in err and "internal error" not in err, err
+    assert (out / "summary.json").read_text() == summary and not (out / "INCOMPLETE").exists()
+
+
 def test_resume_ignores_a_half_line_and_runs_only_missing_trials(tmp_path: Path) -> None:
     sweep = write_sweep(tmp_path, SMALL)
     full, out = tmp_path / "full", tmp_path / "out"

@@ -52,7 +52,7 @@ from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_valida
 from . import results as results_folder
 from .errors import InputError, format_key_path
 from .executors import Job, Trial, TrialOutcome
-from .fileio import atomic_write_json, load_yaml, mark_complete
+from .fileio import atomic_write_json, load_yaml, mark_complete, regular_file
 from .limits import limit
 from .scenario import MAX_SEED, Bool, Int, Num, Scenario, _pydantic_message, scenario_from_dict
 
@@ -591,6 +591,7 @@ class SweepFolder:
 
     def open(self) -> "SweepFolder":
         path = self._check()
+        self._read()  # before the folder is marked incomplete and its summary removed: it may be unreadable
         plots = [p.name for p in path.glob("sweep_*.png")] if path.is_dir() else []
         results_folder.begin(path, "sweep", stale=plots)
         if not self.resume:
@@ -601,7 +602,6 @@ class SweepFolder:
                 "total_trials": plan.total,
                 "points": [{"point": p.index, "values": p.values, "seed": p.seed, "trial_seeds": list(p.seeds)}
                            for p in plan.points]})
-        self._read()
         try:
             self._fh = open(path / "trials.jsonl", "a", encoding="utf-8")
         except OSError as exc:
@@ -612,7 +612,11 @@ class SweepFolder:
         file = self.path / "trials.jsonl"
         if not file.exists():
             return
-        raw = file.read_bytes()
+        regular_file(file, SweepError)  # a FIFO would block, a folder fail after the summary was removed
+        try:
+            raw = file.read_bytes()
+        except OSError as exc:
+            raise SweepError(f"cannot read: {exc.strerror or exc}", file=file) from None
         end = raw.rfind(b"\n") + 1
         if end < len(raw):  # a half-written last line (the writer was killed mid-line)
             self.ignored_lines += 1
