@@ -74,6 +74,17 @@ def test_a_limit_variable_that_is_not_a_number_is_bad_input(
     assert code == 2 and "BAYESARB_MAX_TICKS" in message and "'lots'" in message
 
 
+@pytest.mark.parametrize("value, code", [("99999999999999999999999999", 2), ("1000000000000000000", 0)])
+def test_a_limit_variable_is_bounded_and_a_raised_limit_allocates_nothing(
+        value: str, code: int, capsys: pytest.CaptureFixture[str], monkeypatch: pytest.MonkeyPatch) -> None:
+    # 26 digits ended in an OverflowError (the bound as a read size), 10**18 in a MemoryError
+    monkeypatch.setenv("BAYESARB_MAX_FILE_BYTES", value)
+    got, message = _cli(capsys, "validate", str(OK / "scenario.yaml"))
+    assert got == code, message
+    if code:
+        assert "BAYESARB_MAX_FILE_BYTES: must be a positive integer of at most 1,000,000,000,000,000,000" in message
+
+
 def test_an_evidence_sequence_over_the_row_limit_is_refused_before_any_row_is_read(
         tmp_path: Path, capsys: pytest.CaptureFixture[str], monkeypatch: pytest.MonkeyPatch) -> None:
     rows = tmp_path / "rows.yaml"

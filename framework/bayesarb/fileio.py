@@ -86,7 +86,16 @@ def read_text(path: str | os.PathLike[str], error: type[InputError] = InputError
     bound = size_limit.value
     try:
         with open(path, "rb") as fh:
-            raw = fh.read(bound + 1)  # the file may have grown since stat
+            # the file may have grown since stat: read on to the bound, never asking for the
+            # bound itself at once (a raised limit would allocate it)
+            chunks, total = [], 0
+            while total <= bound:
+                chunk = fh.read(min(bound + 1 - total, 1 << 20))
+                if not chunk:
+                    break
+                chunks.append(chunk)
+                total += len(chunk)
+            raw = b"".join(chunks)
     except OSError as exc:
         raise error(f"cannot read: {exc.strerror or exc}", file=path) from None
     size_limit.check(len(raw), what="the file size", file=path)

@@ -18,6 +18,10 @@ from .errors import InputError
 __all__ = ["Limit", "LIMITS", "limit", "check_limit"]
 
 
+#: the largest value a limit's variable may set (about 2**60: every bound still fits an index)
+MAX_LIMIT = 10**18
+
+
 @dataclass(frozen=True)
 class Limit:
     """One limit: its name, default value, unit, the variable that raises it (if any) and why it exists."""
@@ -39,9 +43,10 @@ class Limit:
         try:
             value = int(raw.replace("_", ""))
         except ValueError:
-            raise InputError(f"must be a positive integer, got {raw!r}", key_path=self.env) from None
-        if value < 1:
-            raise InputError(f"must be a positive integer, got {raw!r}", key_path=self.env)
+            value = 0
+        if not 1 <= value <= MAX_LIMIT:  # beyond it a bound no longer fits a size or an index
+            raise InputError(f"must be a positive integer of at most {MAX_LIMIT:,}, got {raw[:40]!r}",
+                             key_path=self.env)
         return value
 
     def how_to_raise(self) -> str:
