@@ -11,7 +11,7 @@ import pytest
 import bayesarb
 from bayesarb import plugins as plugins_mod
 from bayesarb.cli import main
-from bayesarb.errors import PluginError, UnknownNameError
+from bayesarb.errors import InputError, PluginError, UnknownNameError
 from bayesarb.plugins import ENV_ALLOW, ENV_DISABLE_AUTOLOAD, PluginHost, get_host, reset_host
 
 
@@ -111,6 +111,19 @@ def test_disable_autoload(fake_entry_points, monkeypatch):
     assert host.names("engine") == ["manual"]
     monkeypatch.setenv(ENV_DISABLE_AUTOLOAD, "0")
     assert PluginHost().names("engine") == ["fast"]
+
+
+@pytest.mark.parametrize("value, autoload", [("false", True), ("No", True), ("off", True), (" ", True),
+                                             ("TRUE", False), ("yes", False), ("maybe", None)])
+def test_disable_autoload_reads_the_words_of_a_switch(value, autoload, fake_entry_points, monkeypatch):
+    # 'false' (any value but 0) used to switch autoload off
+    fake_entry_points.append(FakeEntryPoint("engines", EnginePlugin("fast")))
+    monkeypatch.setenv(ENV_DISABLE_AUTOLOAD, value)
+    if autoload is None:
+        with pytest.raises(InputError, match=f"{ENV_DISABLE_AUTOLOAD}: must be 1 or 0 .*got 'maybe'"):
+            PluginHost()
+    else:
+        assert PluginHost().names("engine") == (["fast"] if autoload else [])
 
 
 def test_allow_list(fake_entry_points, monkeypatch):

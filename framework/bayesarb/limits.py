@@ -15,7 +15,7 @@ from dataclasses import dataclass
 
 from .errors import InputError
 
-__all__ = ["Limit", "LIMITS", "limit", "check_limit"]
+__all__ = ["Limit", "LIMITS", "limit", "check_limit", "env_switch"]
 
 
 #: the largest value a limit's variable may set (about 2**60: every bound still fits an index)
@@ -123,3 +123,18 @@ def check_limit(name: str, value: float, *, what: str, file: object | None = Non
                 key_path: Sequence[object] | str | None = None) -> None:
     """Shorthand for ``limit(name).check(...)``."""
     LIMITS[name].check(value, what=what, file=file, key_path=key_path)
+
+
+_SWITCH_WORDS = {"": False, "0": False, "false": False, "no": False, "off": False,
+                 "1": True, "true": True, "yes": True, "on": True}
+
+
+def env_switch(name: str) -> bool:
+    """An on/off environment variable: unset, empty, ``0``, ``false``, ``no`` or ``off`` is off;
+    ``1``, ``true``, ``yes`` or ``on`` (any case) is on. Anything else is an
+    :class:`~bayesarb.errors.InputError` naming the variable: ``false`` must not mean on."""
+    raw = os.environ.get(name, "")
+    try:
+        return _SWITCH_WORDS[raw.strip().lower()]
+    except KeyError:
+        raise InputError(f"must be 1 or 0 (true/false, yes/no, on/off), got {raw[:40]!r}", key_path=name) from None

@@ -27,6 +27,7 @@ import pluggy
 
 from . import hookspecs
 from .errors import InputError, PluginError, UnknownNameError
+from .limits import env_switch
 
 __all__ = [
     "ENV_DISABLE_AUTOLOAD",
@@ -154,7 +155,7 @@ class PluginHost:
         self._distributions: dict[str, str | None] = {}
         self._collected: set[str] = set()
         if autoload is None:
-            autoload = os.environ.get(ENV_DISABLE_AUTOLOAD, "") in ("", "0")
+            autoload = not env_switch(ENV_DISABLE_AUTOLOAD)
         if allow is None:
             raw = os.environ.get(ENV_ALLOW, "").strip()
             allow = [a.strip() for a in raw.split(",") if a.strip()] if raw else None

@@ -65,6 +65,7 @@ import numpy as np
 
 from bayesarb.errors import ScenarioError, UnknownNameError
 from bayesarb.interfaces import Event, MotorCommand, Observation, Pose, World
+from bayesarb.limits import env_switch
 from bayesarb.scenario import Layout, Scenario, sample_layout
 from bayesarb_kinematic import arena
 from bayesarb_kinematic.geometry import cone_distance
@@ -135,7 +136,7 @@ class _Mover:
 
 def _want_gui(gui: bool | None) -> bool:
     if gui is None:
-        gui = os.environ.get(GUI_ENV, "") not in ("", "0")
+        gui = env_switch(GUI_ENV)
     if not gui:
         return False
     if os.name == "posix" and not os.environ.get("DISPLAY") and not os.environ.get("WAYLAND_DISPLAY"):
