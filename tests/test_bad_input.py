@@ -198,6 +198,9 @@ CASES += [
     Case("ok/bayes.yaml", "engines", ("--engines", "engine 'exact' is given twice"), ("--engines", "exact,exact")),
     Case("ok/bayes.yaml", "engines", ("--engines", "item 2 of 'exact,,pomegranate' is empty"),
          ("--engines", "exact,,pomegranate")),
+    # ... and so is an engine's option given twice (the last one used to win)
+    Case("ok/bayes.yaml", "engines", ("--engine-option", "option 'merge_limit' of engine 'exact' is given twice"),
+         ("--engine-option", "exact.merge_limit=1", "--engine-option", "exact.merge_limit=2")),
 ]
 CASES += [
     # contradictions: an expectation no run can meet, an effect that decides its own winner (goals nobody achieves or threatens are warnings:

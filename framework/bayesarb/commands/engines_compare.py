@@ -169,6 +169,9 @@ def parse_engine_options(items: Sequence[str], engines: Sequence[str]) -> dict[s
             raise InputError(f"--engine-option {text!r}: expected NAME.KEY=VALUE, e.g. pomegranate.max_iter=50")
         if name not in engines:
             raise UnknownNameError("engine in --engine-option", name, engines, key_path="--engine-option")
+        option = option.strip()
+        if option in out.get(name, {}):  # a repeat is a slip, not a change of mind
+            raise InputError(f"option '{option}' of engine '{name}' is given twice", key_path="--engine-option")
         out.setdefault(name, {})[option] = parse_value(raw, f"--engine-option {text!r}")
     return out
 
