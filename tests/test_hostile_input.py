@@ -256,6 +256,18 @@ def test_an_atomic_write_never_replaces_a_special_file(tmp_path: Path) -> None:
     assert stat.S_ISFIFO(os.stat(fifo).st_mode)
 
 
+@pytest.mark.parametrize("argv", [["draw", str(OK / "bn.yaml"), "--out"], ["learn", str(OK / "bayes.yaml"), "x", "--out"],
+                                  ["replay", "x", "--out"], ["replay", "x", "--gif"]],
+                         ids=["draw", "learn", "replay-out", "replay-gif"])
+def test_a_file_out_ending_in_a_slash_is_refused(argv: list[str], tmp_path: Path,
+                                                 capsys: pytest.CaptureFixture[str]) -> None:
+    # the slash was dropped and a file named like the folder was written (draw said "got 'sub'")
+    out = f"{tmp_path / 'sub'}/"
+    code, message = _cli(capsys, *argv, out)
+    assert code == 2 and f"{out}: {argv[-1]}: ends in '/', so it names a folder" in message
+    assert not (tmp_path / "sub").exists()
+
+
 def test_draw_never_writes_onto_the_network_it_draws(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     net = tmp_path / "net.dot"  # a network file may have any name; the drawing used to replace it
     net.write_text((OK / "bn.yaml").read_text())

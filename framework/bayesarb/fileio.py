@@ -367,7 +367,12 @@ def _check_writable_folder(folder: Path, named: Path, option: str) -> None:
 
 
 def check_output_file(path: str | os.PathLike[str], option: str = "--out") -> Path:
-    """Check, before any work, that a file can be written at ``path`` (its folder may be missing)."""
+    """Check, before any work, that a file can be written at ``path`` (its folder may be missing).
+
+    Give the path as written: one ending in ``/`` names a folder (``Path`` would drop the slash
+    and a file of the folder's name would be written)."""
+    if os.fspath(path).endswith(("/", os.sep)):
+        raise InputError("ends in '/', so it names a folder: give a file name", file=path, key_path=option)
     path = Path(path)
     if path.is_dir():
         raise InputError("must be a file name, but a directory of that name exists", file=path, key_path=option)

@@ -225,11 +225,10 @@ def draw_png(spec: BehaviorNetworkSpec, out: str | Path, state: Collection[str] 
 
 def run(args: argparse.Namespace) -> int:
     spec = load_quietly(args.network, "draw")
-    out = Path(args.out)
+    out = check_output_file(args.out)
     suffix = out.suffix.lower()
     if suffix not in (".png", ".dot", ".gv"):
         raise InputError(f"the output must end in .png or .dot, got {out.name!r}", key_path="--out")
-    check_output_file(out)
     if spec.source is not None and out.resolve() == Path(spec.source).resolve():
         raise InputError("would overwrite the network being drawn; write the drawing elsewhere",
                          file=out, key_path="--out")

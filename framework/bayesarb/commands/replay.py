@@ -21,7 +21,7 @@ def run(args: argparse.Namespace) -> int:
         raise InputError("--arms needs at least one arm name, e.g. --arms baseline,proposed", key_path="--arms")
     for option in ("--out", "--gif"):  # before any work, and never onto what is replayed
         if getattr(args, option[2:]):
-            _check_output(Path(getattr(args, option[2:])), option, Path(args.source))
+            _check_output(getattr(args, option[2:]), option, Path(args.source))
     if args.gif:
         animation_writer(args.gif)  # a .bmp is refused before the traces are read
     started = time.perf_counter()
@@ -41,11 +41,11 @@ def run(args: argparse.Namespace) -> int:
     return 0
 
 
-def _check_output(out: Path, option: str, source: Path) -> None:
+def _check_output(written: str, option: str, source: Path) -> None:
     """``out`` can be written, and is neither the trace replayed nor a results file
     (``.json``/``.jsonl``) of the folder replayed: writing the page or the animation
     there would destroy what it shows."""
-    check_output_file(out, option)
+    out = check_output_file(written, option)
     target, src = out.resolve(), source.resolve()
     if target == src or (src.is_dir() and src in target.parents and target.suffix.lower() in (".json", ".jsonl")):
         raise InputError(f"would overwrite {target.relative_to(src) if target != src else 'the trace'} of the "
