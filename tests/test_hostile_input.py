@@ -295,6 +295,19 @@ def test_replay_never_writes_onto_what_it_replays(option: str, tmp_path: Path,
     assert code == 0 and (res / "page.html").is_file()  # a page beside the results is fine
 
 
+@pytest.mark.parametrize("arms, needle", [("baseline,baseline", "arm 'baseline' is given twice"),
+                                          ("baseline,,proposed", "item 2 of 'baseline,,proposed' is empty")])
+def test_replay_arms_is_a_list_without_repeats_or_empty_items(arms: str, needle: str, tmp_path: Path,
+                                                             capsys: pytest.CaptureFixture[str],
+                                                             monkeypatch: pytest.MonkeyPatch) -> None:
+    # a repeat was merged and an empty item dropped without a word, as --engines and --state once did
+    from bayesarb.commands import replay
+
+    monkeypatch.setattr(replay, "load_replay", lambda *a, **kw: pytest.fail("the traces were read"))
+    code, message = _cli(capsys, "replay", str(tmp_path), "--arms", arms, "--out", str(tmp_path / "p.html"))
+    assert code == 2 and f"--arms: {needle}" in message
+
+
 def test_replay_refuses_an_animation_format_before_reading_the_traces(
         tmp_path: Path, capsys: pytest.CaptureFixture[str], monkeypatch: pytest.MonkeyPatch) -> None:
     from bayesarb.commands import replay

@@ -8,7 +8,7 @@ import time
 from pathlib import Path
 
 from ..errors import InputError
-from ..fileio import atomic_write_text, check_output_file
+from ..fileio import atomic_write_text, check_output_file, parse_name_list
 from ..replay import animation_writer, load_replay, write_animation
 from ..replay_page import render_page
 
@@ -16,8 +16,8 @@ from ..replay_page import render_page
 def run(args: argparse.Namespace) -> int:
     if not args.out and not args.gif:
         raise InputError("nothing to write: give --out PAGE.html and/or --gif ANIM.gif (or .mp4)")
-    arms = [a.strip() for a in args.arms.split(",") if a.strip()] if args.arms else None
-    if args.arms is not None and not arms:
+    arms = parse_name_list(args.arms, "--arms", "arm", "baseline,proposed") if args.arms is not None else None
+    if arms == []:
         raise InputError("--arms needs at least one arm name, e.g. --arms baseline,proposed", key_path="--arms")
     for option in ("--out", "--gif"):  # before any work, and never onto what is replayed
         if getattr(args, option[2:]):
