@@ -427,8 +427,8 @@ def test_bad_batches_name_the_node_and_rows(hard, soft, message):
 
 @pytest.mark.parametrize("vec, message", [
     ({0.2, 0.8}, "is not a list of numbers"),  # unordered: refused, not read in some order
-    (np.array([[0.2], [0.8]]), "has 1 values"),
-    ([[0.2], [0.8]], "has 1 values"),
+    (np.array([[0.2], [0.8]]), r"must be one list of 2 numbers, got nested lists of shape \[2, 1\]"),
+    ([[0.2], [0.8]], r"must be one list of 2 numbers, got nested lists of shape \[2, 1\]"),
     ([0.2, "x"], "is not a list of numbers"),
     ([0.2], "has 1 values"),
     ([1.0, np.nan], "must be finite and non-negative"),

@@ -98,6 +98,16 @@ def test_an_evidence_sequence_over_the_row_limit_is_refused_before_any_row_is_re
     assert code == 0
 
 
+@pytest.mark.parametrize("engine", ["exact", "pomegranate"])
+def test_nested_soft_evidence_in_a_sequence_names_the_file_and_row(engine: str, tmp_path: Path,
+                                                                   capsys: pytest.CaptureFixture[str]) -> None:
+    # [[0.2, 0.8]] passed the row check and was refused by the engine without file or row
+    rows = tmp_path / "rows.yaml"
+    rows.write_text("- side: left\n- side: [[0.2, 0.8]]\n")
+    code, message = _cli(capsys, "infer", str(OK / "bayes.yaml"), "--sequence", str(rows), "--engine", engine)
+    assert code == 2 and f"{rows}: [1].side: soft evidence on 'side' must be one list of 2 numbers" in message
+
+
 def test_raising_the_ticks_limit_admits_a_long_episode(
         tmp_path: Path, capsys: pytest.CaptureFixture[str], monkeypatch: pytest.MonkeyPatch) -> None:
     text = (OK / "scenario.yaml").read_text().replace("time_limit: 5", "time_limit: 20000")

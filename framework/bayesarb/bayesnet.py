@@ -209,7 +209,9 @@ class BayesianNetwork:
             soft[node] = self.check_likelihood(node, vec)
         return hard, soft
 
-    def check_likelihood(self, node: str, vec: Any) -> np.ndarray:
+    def check_likelihood(self, node: str, vec: Any, *, batch: bool = False) -> np.ndarray:
+        """``vec`` as likelihoods of ``node``'s states: one per state, finite, non-negative and
+        not all zero. One query's evidence is one vector; ``batch`` admits one per row."""
         n = self.node(node)
         try:
             if first_non_number(vec) is not ALL_NUMBERS:
@@ -217,6 +219,9 @@ class BayesianNetwork:
             arr = np.asarray(vec, dtype=float)
         except (TypeError, ValueError):
             raise EvidenceError(f"soft evidence on '{node}' is not a list of numbers: {vec!r}") from None
+        if not batch and arr.ndim > 1:
+            raise EvidenceError(f"soft evidence on '{node}' must be one list of {n.cardinality} numbers, "
+                                f"got nested lists of shape {list(arr.shape)}")
         if arr.shape[-1:] != (n.cardinality,):
             raise EvidenceError(
                 f"soft evidence on '{node}' has {arr.shape[-1] if arr.ndim else 0} values, "

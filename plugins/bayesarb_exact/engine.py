@@ -329,9 +329,7 @@ class Plan:
 
     def _soft_error(self, vecs: Sequence[Any]) -> None:
         for name, vec in zip(self.soft_names, vecs):
-            a = self.model.check_likelihood(name, vec)
-            if a.ndim != 1:
-                raise EvidenceError(f"soft evidence on '{name}' must be one vector, got shape {a.shape}")
+            self.model.check_likelihood(name, vec)  # raises, naming the node and what is wrong
         raise EvidenceError("invalid soft evidence")  # pragma: no cover - check_likelihood raised
 
     def _run(self, lams: list[np.ndarray], n: int, first_row: int = 0, total: int = 0) -> np.ndarray | None:

@@ -163,7 +163,7 @@ class PomegranateEngine(InferenceEngine):
                 raise EvidenceError(
                     f"hard evidence on '{name}' has a state index outside 0..{node.cardinality - 1}"
                 )
-        soft = {name: self.model.check_likelihood(name, arr) for name, arr in batch.soft.items()}
+        soft = {name: self.model.check_likelihood(name, arr, batch=True) for name, arr in batch.soft.items()}
         batch = EvidenceBatch(dict(batch.hard), soft, batch.size)
         if batch.size == 0:
             return {n.name: np.zeros((0, n.cardinality)) for n in self.model.nodes}
