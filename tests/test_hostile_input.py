@@ -67,6 +67,19 @@ def test_a_file_over_the_size_limit_names_the_limit_and_its_variable(
     assert code == 2 and "empty" in message
 
 
+def test_a_very_long_value_is_cut_in_the_middle_of_its_message(tmp_path: Path,
+                                                               capsys: pytest.CaptureFixture[str]) -> None:
+    # the message quoted all 200,000 characters of the value: one line, but hundreds of screens
+    path = OK / "long_world.yaml"  # beside the networks it refers to
+    try:
+        path.write_text((OK / "scenario.yaml").read_text().replace("world: kinematic", "world: " + "k" * 200_000))
+        code, message = _cli(capsys, "run", str(path))
+    finally:
+        path.unlink(missing_ok=True)
+    assert code == 2 and len(message) < 2500 and f"{path}: world: unknown world 'kkk" in message
+    assert "characters left out" in message and "known: kinematic" in message[-200:]
+
+
 def test_a_limit_variable_that_is_not_a_number_is_bad_input(
         capsys: pytest.CaptureFixture[str], monkeypatch: pytest.MonkeyPatch) -> None:
     monkeypatch.setenv("BAYESARB_MAX_TICKS", "lots")

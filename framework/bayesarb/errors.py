@@ -84,14 +84,22 @@ class InputError(BayesarbError, ValueError):
             self.key_path = format_key_path(key_path)
         super().__init__(self._render())
 
+    #: a message longer than this (a 100,000-character value quoted in it) keeps its start and
+    #: its end, which says what would be right ("did you mean", "known: ...")
+    MAX_PROBLEM = 2000
+
     def _render(self) -> str:
+        problem = self.problem
+        if len(problem) > self.MAX_PROBLEM:
+            head, tail = problem[:1200], problem[-600:]
+            problem = f"{head} ... ({len(problem) - 1800:,} characters left out) ... {tail}"
         where = []
         if self.file:
             where.append(self.file)
         if self.key_path:
             where.append(self.key_path)
         prefix = ": ".join(where)
-        return f"{prefix}: {self.problem}" if prefix else self.problem
+        return f"{prefix}: {problem}" if prefix else problem
 
 
 class ModelError(InputError):
