@@ -268,6 +268,18 @@ def test_learn_out_is_checked_before_the_traces_are_read(where: str, tmp_path: P
         assert stat.S_ISFIFO(os.stat(out).st_mode)
 
 
+def test_an_atomic_write_gives_the_mode_of_a_new_file_or_keeps_the_old_one(tmp_path: Path) -> None:
+    # every result, trace, page and learned network was written private (0600, mkstemp's mode)
+    from bayesarb.fileio import atomic_write_text
+
+    atomic_write_text(tmp_path / "new.json", "{}")
+    (tmp_path / "plain.json").write_text("{}")  # what open() gives a new file under this umask
+    assert os.stat(tmp_path / "new.json").st_mode == os.stat(tmp_path / "plain.json").st_mode
+    os.chmod(tmp_path / "plain.json", 0o640)
+    atomic_write_text(tmp_path / "plain.json", "[]")
+    assert stat.S_IMODE(os.stat(tmp_path / "plain.json").st_mode) == 0o640
+
+
 def test_an_atomic_write_never_replaces_a_special_file(tmp_path: Path) -> None:
     from bayesarb.errors import InputError
     from bayesarb.fileio import atomic_write_text

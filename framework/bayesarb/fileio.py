@@ -425,6 +425,10 @@ def results_incomplete(folder: str | os.PathLike[str]) -> str | None:
 # -- atomic writes --------------------------------------------------------------------------
 
 
+_UMASK = os.umask(0)  # read once: umask can only be read by setting it
+os.umask(_UMASK)
+
+
 def atomic_write_text(path: str | os.PathLike[str], text: str) -> None:
     """Write ``text`` to ``path`` through a temporary file and a rename: a crash never
     leaves a half-written file under the final name."""
@@ -435,6 +439,9 @@ def atomic_write_text(path: str | os.PathLike[str], text: str) -> None:
     fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
     try:
         with os.fdopen(fd, "w", encoding="utf-8") as fh:
+            # mkstemp makes the file private (0600): give it the mode the file it replaces had,
+            # or the one open() gives a new file, so results stay as readable as before
+            os.fchmod(fh.fileno(), stat.S_IMODE(os.stat(path).st_mode) if path.exists() else 0o666 & ~_UMASK)
             fh.write(text)
             fh.flush()
             os.fsync(fh.fileno())
