@@ -750,6 +750,13 @@ def test_a_recursive_alias_in_a_command_line_value_is_refused_at_once(argv: list
     assert code == 2 and f"{item!r}: the value is not valid YAML" in message and "recursive alias" in message
 
 
+@pytest.mark.parametrize("key", ["moving_obstacles[{}].speed", "moving_obstacles.{}.speed"])
+def test_a_set_index_of_thousands_of_digits_is_bad_input(key: str, capsys: pytest.CaptureFixture[str]) -> None:
+    # int() of 5,000 digits raised Python's ValueError: an internal error
+    code, message = _cli(capsys, "run", str(OK / "scenario.yaml"), "--set", key.format("9" * 5000) + "=0.1")
+    assert code == 2 and "(5,000 digits) is too large" in message and len(message) < 400
+
+
 def test_set_values_are_yaml_1_2_scalars_as_in_a_file() -> None:
     from bayesarb.overrides import parse_override
 

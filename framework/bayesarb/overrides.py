@@ -51,7 +51,10 @@ def parse_override(text: str) -> Override:
         if between not in ("", "."):
             raise InputError(f"--set {text!r}: cannot read the key path at {key[pos:]!r}")
         name, index = m.group(1), m.group(2)
-        path.append(int(index) if index is not None else (int(name) if name.isdigit() else name))
+        digits = index if index is not None else name if name.isdigit() else None
+        if digits is not None and len(digits) > 18:  # no list is that long; int() refuses 4,300 digits
+            raise InputError(f"--set {key[:80]!r}: the index {digits[:20]}... ({len(digits):,} digits) is too large")
+        path.append(int(digits) if digits is not None else name)
         pos = m.end()
     if key[pos:] or not path:
         raise InputError(f"--set {text!r}: cannot read the key path {key!r}")
