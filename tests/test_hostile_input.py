@@ -165,6 +165,29 @@ def _out_cases(tmp_path: Path) -> dict[str, tuple[Path, str]]:
             "under a file": (taken / "results", "is a file, not a directory")}
 
 
+@pytest.mark.parametrize("argv, option", [
+    (["run", str(OK / "scenario.yaml"), "--out", "{}"], "--out"),
+    (["compare", str(OK / "scenario.yaml"), "--out", "res/{}/x"], "--out"),
+    (["sweep", "s.yaml", "--out", "{}"], "--out"),
+    (["draw", str(OK / "bn.yaml"), "--out", "{}.dot"], "--out"),
+    (["learn", str(OK / "bayes.yaml"), "t", "--out", "{}.yaml"], "--out"),
+    (["replay", "{}", "--out", "p.html"], "RESULTS_DIR_OR_TRACE"),
+    (["plot", "{}"], "RESULTS_DIR"),
+    (["validate", "{}.yaml"], "FILE"),
+], ids=lambda v: v[0] if isinstance(v, list) else None)
+def test_a_name_too_long_for_the_file_system_is_refused_by_the_parser(
+        argv: list[str], option: str, capsys: pytest.CaptureFixture[str]) -> None:
+    # each ended in an internal error (OSError: File name too long) from the first exists()
+    long = "a" * 300
+    code, message = _cli(capsys, *(a.format(long) for a in argv))
+    assert code == 2 and f"argument {option}: the name 'aaaa" in message and "above the file system's" in message
+
+
+def test_new_plugin_refuses_a_name_too_long_for_a_folder(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    code, message = _cli(capsys, "new-plugin", "a" * 300, "--kind", "engine")
+    assert code == 2 and "NAME: the name must be at most 64" in message
+
+
 @pytest.mark.parametrize("command", ["run", "compare"])
 @pytest.mark.parametrize("where", ["onto a file", "under a file"])
 def test_out_is_checked_before_the_run(command: str, where: str, tmp_path: Path, no_work: list[str],

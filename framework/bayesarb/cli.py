@@ -75,6 +75,22 @@ def _number(minimum: float, *, above: bool = False) -> Callable[[str], float]:
     return parse
 
 
+def _path(text: str) -> str:
+    """An argparse type for a file or folder argument: unchanged, but a name in it longer than
+    the file system allows (255 bytes) is refused here, where every later check would end
+    in an OSError instead (an internal error)."""
+    name_max = 255
+    try:
+        name_max = os.pathconf("/", "PC_NAME_MAX")
+    except (OSError, ValueError, AttributeError):  # not POSIX: the common limit
+        pass
+    for part in text.replace(os.sep, "/").split("/"):
+        if len(os.fsencode(part)) > name_max:
+            raise argparse.ArgumentTypeError(f"the name {part[:40]!r}... is {len(os.fsencode(part)):,} bytes long, "
+                                             f"above the file system's {name_max}")
+    return text
+
+
 def _seed(text: str) -> int:
     try:
         return _integer(0, maximum=MAX_SEED)(text)
@@ -124,18 +140,18 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("name", metavar="NAME", help="the plugin's name, e.g. 'wait' (package bayesarb-wait, module bayesarb_wait)")
     p.add_argument("--kind", required=True, metavar="KIND",
                    help="behavior, sensor, engine, world, perception, motion (or arm, with the arms hook)")
-    p.add_argument("--dir", default=None, metavar="DIR", help="where to write the package (default: ./bayesarb-NAME)")
+    p.add_argument("--dir", type=_path, default=None, metavar="DIR", help="where to write the package (default: ./bayesarb-NAME)")
     p.add_argument("--force", action="store_true", help="write into DIR even if it exists and is not empty")
 
     p = sub.add_parser("validate", help="check scenario, Bayesian network and behavior network files")
-    p.add_argument("files", nargs="+", metavar="FILE")
+    p.add_argument("files", type=_path, nargs="+", metavar="FILE")
     _add_json(p)
 
     p = sub.add_parser("infer", help="posterior marginals of a Bayesian network")
-    p.add_argument("network", metavar="NETWORK")
+    p.add_argument("network", type=_path, metavar="NETWORK")
     p.add_argument("--evidence", action="append", default=[], metavar="NODE=STATE", help="hard evidence")
     p.add_argument("--soft", action="append", default=[], metavar="NODE=p,q,...", help="soft evidence (likelihoods)")
-    p.add_argument("--sequence", default=None, metavar="FILE",
+    p.add_argument("--sequence", type=_path, default=None, metavar="FILE",
                    help="a YAML list of evidence rows, one per tick (NODE: STATE hard, NODE: [p, q, ...] soft); "
                         "a temporal network is filtered through them")
     p.add_argument("--engine", default="exact", metavar="NAME")
@@ -145,7 +161,7 @@ def build_parser() -> argparse.ArgumentParser:
     esub = p.add_subparsers(dest="engines_command", metavar="SUBCOMMAND")
     esub.required = True
     pc = esub.add_parser("compare", help="agreement and timing of every installed engine")
-    pc.add_argument("network", metavar="NETWORK")
+    pc.add_argument("network", type=_path, metavar="NETWORK")
     pc.add_argument("--evidence", action="append", default=[], metavar="NODE=STATE")
     pc.add_argument("--soft", action="append", default=[], metavar="NODE=p,q,...")
     pc.add_argument("--rows", "--random-evidence", type=_integer(0, "random evidence rows"), default=0, metavar="N",
@@ -162,20 +178,20 @@ def build_parser() -> argparse.ArgumentParser:
     _add_json(pc)
 
     p = sub.add_parser("run", help="run one episode of a scenario")
-    p.add_argument("scenario", metavar="SCENARIO")
+    p.add_argument("scenario", type=_path, metavar="SCENARIO")
     p.add_argument("--seed", type=_seed, default=None)
     p.add_argument("--engine", default=None, metavar="NAME")
     p.add_argument("--world", default=None, metavar="NAME")
     p.add_argument("--arm", default="proposed", metavar="NAME",
                    help="a registered or scenario-defined arm (proposed = with the Bayesian bias; "
                    "baseline = behavior network alone, β ≡ 0)")
-    p.add_argument("--out", default=None, metavar="DIR")
+    p.add_argument("--out", type=_path, default=None, metavar="DIR")
     p.add_argument("--truth", action="store_true", help="with --out: add the world's true situation (nearest moving and static body) to every trace row")
     _add_set(p)
     _add_json(p)
 
     p = sub.add_parser("compare", help="arms side by side on the same seeds (default: baseline and proposed)")
-    p.add_argument("scenario", metavar="SCENARIO")
+    p.add_argument("scenario", type=_path, metavar="SCENARIO")
     p.add_argument("--arms", default=None, metavar="A,B,...",
                    help="registered or scenario-defined arms (default: baseline,proposed; "
                    "`bayesarb plugins` lists the registered ones)")
@@ -186,7 +202,7 @@ def build_parser() -> argparse.ArgumentParser:
     _add_executor(p)
     p.add_argument("--engine", default=None, metavar="NAME")
     p.add_argument("--world", default=None, metavar="NAME")
-    p.add_argument("--out", default=None, metavar="DIR")
+    p.add_argument("--out", type=_path, default=None, metavar="DIR")
     p.add_argument("--truth", action="store_true", help="with --out: add the world's true situation (nearest moving and static body) to every trace row")
     p.add_argument("--traces", type=_integer(0, "trials per command"), default=None, metavar="N",
                    help="with --out: keep the per-tick traces of the first N trials of each arm (default 3)")
@@ -199,8 +215,8 @@ def build_parser() -> argparse.ArgumentParser:
         description="Run a sweep file (docs/sweeps.md): the scenario's arms at every point of a parameter "
         "grid or of random samples. Trials go to --out DIR/trials.jsonl as each ends; --resume runs only "
         "the missing ones.")
-    p.add_argument("sweep", metavar="SWEEP_FILE")
-    p.add_argument("--out", default=None, metavar="DIR", help="results folder (new or empty, or with --resume)")
+    p.add_argument("sweep", type=_path, metavar="SWEEP_FILE")
+    p.add_argument("--out", type=_path, default=None, metavar="DIR", help="results folder (new or empty, or with --resume)")
     p.add_argument("--resume", action="store_true", help="continue the sweep in --out: run only missing trials")
     p.add_argument("--dry-run", action="store_true", help="print the points and the trial count, run nothing")
     _add_executor(p)
@@ -214,17 +230,17 @@ def build_parser() -> argparse.ArgumentParser:
         "(behaviors and heading of two arms from the same start), fig4_trajectory.png (the second arm's "
         "trajectory with the avoidances circled, beside the behavior over time) and, with --same-direction, "
         "fig5_same_direction.png.")
-    p.add_argument("results", metavar="RESULTS_DIR")
-    p.add_argument("--out", default=None, metavar="DIR", help="where to write (default: RESULTS_DIR)")
+    p.add_argument("results", type=_path, metavar="RESULTS_DIR")
+    p.add_argument("--out", type=_path, default=None, metavar="DIR", help="where to write (default: RESULTS_DIR)")
     p.add_argument("--arms", default=None, metavar="A,B",
                    help="the two arms of the per-trial figures 3 and 4 (default: baseline,proposed)")
-    p.add_argument("--same-direction", nargs="+", default=[], metavar="DIR",
+    p.add_argument("--same-direction", type=_path, nargs="+", default=[], metavar="DIR",
                    help="compare --out folders of the same-direction scenarios (for example "
                    "same_direction_left.yaml and same_direction_right.yaml): one column each in "
                    "fig5_same_direction.png")
 
     p = sub.add_parser("explain", help="why a behavior won at a tick")
-    p.add_argument("scenario", metavar="SCENARIO")
+    p.add_argument("scenario", type=_path, metavar="SCENARIO")
     p.add_argument("--seed", type=_seed, default=None)
     p.add_argument("--tick", type=_integer(0, "ticks per episode"), default=None,
                    help="default: the first tick with an avoidance")
@@ -239,17 +255,17 @@ def build_parser() -> argparse.ArgumentParser:
         "side from the same start: the arena, the sensors, every module's activation, β, the effect "
         "nodes' posteriors, events and timelines, with a time slider; or the arena and behavior "
         "timeline as a GIF/MP4.")
-    p.add_argument("source", metavar="RESULTS_DIR_OR_TRACE",
+    p.add_argument("source", type=_path, metavar="RESULTS_DIR_OR_TRACE",
                    help="a 'compare --out' or 'run --out' folder, or one trace .jsonl")
     p.add_argument("--seed", type=_seed, default=None, help="the trial (default: the first traced in every arm)")
     p.add_argument("--arms", default=None, metavar="A,B", help="arms to show (default: every arm traced)")
-    p.add_argument("--out", default=None, metavar="PAGE.html")
-    p.add_argument("--gif", default=None, metavar="ANIM.gif", help="an animation: .gif, or .mp4 with ffmpeg")
+    p.add_argument("--out", type=_path, default=None, metavar="PAGE.html")
+    p.add_argument("--gif", type=_path, default=None, metavar="ANIM.gif", help="an animation: .gif, or .mp4 with ffmpeg")
     p.add_argument("--every", type=_integer(1), default=None, metavar="N",
                    help="animation: one frame every N ticks (default: at most 150 frames)")
 
     p = sub.add_parser("spread", help="run a behavior network alone on fixed propositions")
-    p.add_argument("network", metavar="BEHAVIOR_NETWORK")
+    p.add_argument("network", type=_path, metavar="BEHAVIOR_NETWORK")
     p.add_argument("--state", default="", metavar="P,Q,...", help="the true propositions")
     p.add_argument("--ticks", type=_integer(1, "spread ticks"), default=10)
     p.add_argument("--bias", action="append", default=[], metavar="MODULE=x")
@@ -257,10 +273,10 @@ def build_parser() -> argparse.ArgumentParser:
     _add_json(p)
 
     p = sub.add_parser("learn", help="learn a Bayesian network's CPTs from traces with ground truth")
-    p.add_argument("network", metavar="NETWORK", help="the starting network (structure, states and effects are kept)")
-    p.add_argument("traces", nargs="+", metavar="TRACES",
+    p.add_argument("network", type=_path, metavar="NETWORK", help="the starting network (structure, states and effects are kept)")
+    p.add_argument("traces", type=_path, nargs="+", metavar="TRACES",
                    help="trace files (.jsonl) or run/compare --out folders, recorded with --truth")
-    p.add_argument("--out", required=True, metavar="LEARNED.yaml")
+    p.add_argument("--out", type=_path, required=True, metavar="LEARNED.yaml")
     p.add_argument("--prior", type=_number(0), default=10.0, metavar="ESS",
                    help="Dirichlet prior: equivalent sample size in ticks (default 10; 0: maximum likelihood)")
     p.add_argument("--prior-mean", choices=["network", "uniform"], default="network",
@@ -270,13 +286,13 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--iterations", type=_integer(1), default=50, metavar="N", help="most EM iterations (default 50)")
     p.add_argument("--tolerance", type=_number(0), default=1e-6, metavar="NATS",
                    help="EM stops when the objective gains less than this per tick (default 1e-6)")
-    p.add_argument("--evaluate", nargs="+", default=None, metavar="HELDOUT",
+    p.add_argument("--evaluate", type=_path, nargs="+", default=None, metavar="HELDOUT",
                    help="held-out traces: compare the starting and the learned network on them")
     _add_json(p)
 
     p = sub.add_parser("draw", help="draw a behavior network's links (PNG) or export DOT")
-    p.add_argument("network", metavar="NETWORK")
-    p.add_argument("--out", required=True, metavar="FILE", help="FILE.png or FILE.dot")
+    p.add_argument("network", type=_path, metavar="NETWORK")
+    p.add_argument("--out", type=_path, required=True, metavar="FILE", help="FILE.png or FILE.dot")
     p.add_argument("--state", default="", metavar="P,Q,...", help="true propositions (for successor links)")
     return parser
 

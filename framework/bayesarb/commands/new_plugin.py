@@ -55,7 +55,7 @@ KINDS: dict[str, dict[str, str]] = {
             "description": "the proposed arm with the Bayesian bias at half strength"},
 }
 # a distribution name (bayesarb-NAME) must end in a letter or digit, or pip refuses it
-_NAME = re.compile(r"^[a-z](?:[a-z0-9_\-]*[a-z0-9])?$")
+_NAME = re.compile(r"^[a-z](?:[a-z0-9_\-]{0,62}[a-z0-9])?$")  # at most 64: it names a folder and a module
 _TEMPLATES = ("templates", "plugin")
 
 
@@ -101,8 +101,8 @@ def write_plugin(name: str, kind: str, target: Path, force: bool = False) -> lis
     if kind not in KINDS:
         raise UnknownNameError("plugin kind", kind, KINDS, key_path="--kind")
     if not _NAME.match(name):
-        raise InputError(f"the name must be lowercase letters, digits, '-' and '_', starting with a letter "
-                         f"and ending with a letter or digit, got {name!r}", key_path="NAME")
+        raise InputError(f"the name must be at most 64 lowercase letters, digits, '-' and '_', starting with a "
+                         f"letter and ending with a letter or digit, got {name!r}", key_path="NAME")
     if name.startswith("bayesarb"):
         raise InputError(f"give the plugin's own name ('wait'), not the package's ({name!r}): the package "
                          "becomes bayesarb-NAME", key_path="NAME")
