@@ -183,6 +183,26 @@ def test_a_name_too_long_for_the_file_system_is_refused_by_the_parser(
     assert code == 2 and f"argument {option}: the name 'aaaa" in message and "above the file system's" in message
 
 
+@pytest.mark.parametrize("kind", ["scenario network", "extends", "sweep scenario"])
+def test_a_name_too_long_inside_a_file_is_refused_at_its_key(kind: str, tmp_path: Path,
+                                                             capsys: pytest.CaptureFixture[str]) -> None:
+    # the first is_dir()/is_file() on the name raised OSError: an internal error
+    long = "a" * 300 + ".yaml"
+    path = tmp_path / "f.yaml"
+    if kind == "scenario network":
+        path.write_text((OK / "scenario.yaml").read_text().replace("behavior_network: bn.yaml",
+                                                                   f"behavior_network: {long}"))
+        argv, key = ["validate", str(path)], "controller.behavior_network"
+    elif kind == "extends":
+        path.write_text(f"extends: {long}\n")
+        argv, key = ["infer", str(path)], "extends"
+    else:
+        path.write_text(f"scenario: {long}\ntrials: 1\ngrid: {{noise: [0.1]}}\n")
+        argv, key = ["sweep", str(path), "--dry-run"], "scenario"
+    code, message = _cli(capsys, *argv)
+    assert code == 2 and f"{path}: {key}: the name 'aaaa" in message and "above the file system's" in message
+
+
 def test_new_plugin_refuses_a_name_too_long_for_a_folder(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     code, message = _cli(capsys, "new-plugin", "a" * 300, "--kind", "engine")
     assert code == 2 and "NAME: the name must be at most 64" in message

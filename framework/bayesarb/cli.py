@@ -76,18 +76,13 @@ def _number(minimum: float, *, above: bool = False) -> Callable[[str], float]:
 
 
 def _path(text: str) -> str:
-    """An argparse type for a file or folder argument: unchanged, but a name in it longer than
-    the file system allows (255 bytes) is refused here, where every later check would end
-    in an OSError instead (an internal error)."""
-    name_max = 255
-    try:
-        name_max = os.pathconf("/", "PC_NAME_MAX")
-    except (OSError, ValueError, AttributeError):  # not POSIX: the common limit
-        pass
-    for part in text.replace(os.sep, "/").split("/"):
-        if len(os.fsencode(part)) > name_max:
-            raise argparse.ArgumentTypeError(f"the name {part[:40]!r}... is {len(os.fsencode(part)):,} bytes long, "
-                                             f"above the file system's {name_max}")
+    """An argparse type for a file or folder argument: unchanged, but one with a name longer
+    than the file system allows is refused here (every later check would end in an OSError)."""
+    from .limits import name_too_long  # light: the limits table only
+
+    problem = name_too_long(text)
+    if problem:
+        raise argparse.ArgumentTypeError(problem)
     return text
 
 

@@ -15,7 +15,7 @@ from dataclasses import dataclass
 
 from .errors import InputError
 
-__all__ = ["Limit", "LIMITS", "limit", "check_limit", "env_switch"]
+__all__ = ["Limit", "LIMITS", "limit", "check_limit", "env_switch", "name_too_long"]
 
 
 #: the largest value a limit's variable may set (about 2**60: every bound still fits an index)
@@ -138,3 +138,18 @@ def env_switch(name: str) -> bool:
         return _SWITCH_WORDS[raw.strip().lower()]
     except KeyError:
         raise InputError(f"must be 1 or 0 (true/false, yes/no, on/off), got {raw[:40]!r}", key_path=name) from None
+
+
+def name_too_long(path: str | os.PathLike[str]) -> str | None:
+    """What is wrong with ``path`` when a name in it is longer than the file system allows
+    (255 bytes), else ``None``. Checked before a path is looked at: ``exists()`` and
+    ``is_file()`` raise an ``OSError`` on such a name instead of answering."""
+    try:
+        name_max = os.pathconf("/", "PC_NAME_MAX")
+    except (OSError, ValueError, AttributeError):  # not POSIX: the common limit
+        name_max = 255
+    for part in os.fspath(path).replace(os.sep, "/").split("/"):
+        size = len(os.fsencode(part))
+        if size > name_max:
+            return f"the name {part[:40]!r}... is {size:,} bytes long, above the file system's {name_max}"
+    return None

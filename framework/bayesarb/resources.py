@@ -21,6 +21,7 @@ import re
 from pathlib import Path
 
 from .errors import InputError
+from .limits import name_too_long
 
 __all__ = ["is_resource", "resolve_model_path", "MODELS_FOLDER"]
 
@@ -48,6 +49,9 @@ def resolve_model_path(ref: str | os.PathLike[str], base: str | os.PathLike[str]
     folder ``base`` when given). Raises ``error`` for an unknown package or a resource
     that does not exist; a missing plain path is left to the loader to report."""
     text = os.fspath(ref)
+    problem = name_too_long(text)
+    if problem:
+        raise error(problem)
     match = _RESOURCE.match(text)
     if match is None or Path(text).exists():
         path = Path(text)
