@@ -183,11 +183,15 @@ def test_a_name_too_long_for_the_file_system_is_refused_by_the_parser(
     assert code == 2 and f"argument {option}: the name 'aaaa" in message and "above the file system's" in message
 
 
+@pytest.mark.parametrize("bad, needle", [("a" * 300 + ".yaml", "the name 'aaaa"),
+                                         ('"bn\\0.yaml"', "the path holds a NUL character")], ids=["long", "nul"])
 @pytest.mark.parametrize("kind", ["scenario network", "extends", "sweep scenario"])
-def test_a_name_too_long_inside_a_file_is_refused_at_its_key(kind: str, tmp_path: Path,
-                                                             capsys: pytest.CaptureFixture[str]) -> None:
-    # the first is_dir()/is_file() on the name raised OSError: an internal error
-    long = "a" * 300 + ".yaml"
+def test_a_path_no_file_can_have_inside_a_file_is_refused_at_its_key(kind: str, bad: str, needle: str,
+                                                                    tmp_path: Path,
+                                                                    capsys: pytest.CaptureFixture[str]) -> None:
+    # the first is_dir()/is_file() on a long name raised OSError, os.stat on a NUL a ValueError:
+    # internal errors (a NUL in a scenario's network was "not found: bn .yaml")
+    long = bad
     path = tmp_path / "f.yaml"
     if kind == "scenario network":
         path.write_text((OK / "scenario.yaml").read_text().replace("behavior_network: bn.yaml",
@@ -200,7 +204,7 @@ def test_a_name_too_long_inside_a_file_is_refused_at_its_key(kind: str, tmp_path
         path.write_text(f"scenario: {long}\ntrials: 1\ngrid: {{noise: [0.1]}}\n")
         argv, key = ["sweep", str(path), "--dry-run"], "scenario"
     code, message = _cli(capsys, *argv)
-    assert code == 2 and f"{path}: {key}: the name 'aaaa" in message and "above the file system's" in message
+    assert code == 2 and f"{path}: {key}: {needle}" in message
 
 
 def test_new_plugin_refuses_a_name_too_long_for_a_folder(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:

@@ -78,9 +78,9 @@ def _number(minimum: float, *, above: bool = False) -> Callable[[str], float]:
 def _path(text: str) -> str:
     """An argparse type for a file or folder argument: unchanged, but one with a name longer
     than the file system allows is refused here (every later check would end in an OSError)."""
-    from .limits import name_too_long  # light: the limits table only
+    from .limits import path_problem  # light: the limits table only
 
-    problem = name_too_long(text)
+    problem = path_problem(text)
     if problem:
         raise argparse.ArgumentTypeError(problem)
     return text

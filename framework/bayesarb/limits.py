@@ -15,7 +15,7 @@ from dataclasses import dataclass
 
 from .errors import InputError
 
-__all__ = ["Limit", "LIMITS", "limit", "check_limit", "env_switch", "name_too_long"]
+__all__ = ["Limit", "LIMITS", "limit", "check_limit", "env_switch", "path_problem"]
 
 
 #: the largest value a limit's variable may set (about 2**60: every bound still fits an index)
@@ -140,10 +140,12 @@ def env_switch(name: str) -> bool:
         raise InputError(f"must be 1 or 0 (true/false, yes/no, on/off), got {raw[:40]!r}", key_path=name) from None
 
 
-def name_too_long(path: str | os.PathLike[str]) -> str | None:
-    """What is wrong with ``path`` when a name in it is longer than the file system allows
-    (255 bytes), else ``None``. Checked before a path is looked at: ``exists()`` and
-    ``is_file()`` raise an ``OSError`` on such a name instead of answering."""
+def path_problem(path: str | os.PathLike[str]) -> str | None:
+    """What is wrong with ``path`` when no file can have it -- a name in it longer than the
+    file system allows (255 bytes), or a NUL character -- else ``None``. Checked before a
+    path is looked at: ``os.stat`` raises on such a path instead of answering."""
+    if "\0" in os.fspath(path):
+        return "the path holds a NUL character, which no file name may hold"
     try:
         name_max = os.pathconf("/", "PC_NAME_MAX")
     except (OSError, ValueError, AttributeError):  # not POSIX: the common limit

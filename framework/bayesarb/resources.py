@@ -21,7 +21,7 @@ import re
 from pathlib import Path
 
 from .errors import InputError
-from .limits import name_too_long
+from .limits import path_problem
 
 __all__ = ["is_resource", "resolve_model_path", "MODELS_FOLDER"]
 
@@ -49,7 +49,7 @@ def resolve_model_path(ref: str | os.PathLike[str], base: str | os.PathLike[str]
     folder ``base`` when given). Raises ``error`` for an unknown package or a resource
     that does not exist; a missing plain path is left to the loader to report."""
     text = os.fspath(ref)
-    problem = name_too_long(text)
+    problem = path_problem(text)
     if problem:
         raise error(problem)
     match = _RESOURCE.match(text)

@@ -53,7 +53,7 @@ from . import results as results_folder
 from .errors import InputError, format_key_path
 from .executors import Job, Trial, TrialOutcome
 from .fileio import atomic_write_json, load_yaml, mark_complete, regular_file
-from .limits import limit, name_too_long
+from .limits import limit, path_problem
 from .scenario import MAX_SEED, Bool, Int, Num, Scenario, _pydantic_message, scenario_from_dict
 
 __all__ = [
@@ -356,9 +356,9 @@ def load_sweep(path: str | os.PathLike[str]) -> SweepPlan:
         raise SweepError(_pydantic_problem(err) + more, file=file, key_path=_loc(err["loc"])) from None
 
     scenario_file = spec.scenario if spec.scenario.is_absolute() else file.parent / spec.scenario
-    too_long = name_too_long(spec.scenario)
-    if too_long:
-        raise SweepError(too_long, file=file, key_path="scenario")
+    unusable = path_problem(spec.scenario)
+    if unusable:
+        raise SweepError(unusable, file=file, key_path="scenario")
     if not scenario_file.is_file():
         raise SweepError(f"scenario file not found: {scenario_file}", file=file, key_path="scenario")
     from .errors import ScenarioError
