@@ -232,6 +232,18 @@ def test_an_empty_trace_set_is_refused(tmp_path: Path, capsys) -> None:
     _fails(capsys, ["learn", str(SPRINKLER), str(bad), "--out", str(tmp_path / "o.yaml")], "bad.jsonl:1")
 
 
+@pytest.mark.parametrize("twice", ["the same file", "a folder and a file in it"])
+def test_a_trace_given_twice_is_refused(tmp_path: Path, capsys, twice: str) -> None:
+    # its ticks were counted twice: the learned CPTs weighed that trace double
+    t = write_trace(tmp_path / "run" / "trace.jsonl", ROWS_A)
+    second = str(t) if twice == "the same file" else str(tmp_path / "run")
+    for option in ([], ["--evaluate"]):
+        argv = ["learn", str(SPRINKLER), *([str(write_trace(tmp_path / "b.jsonl", ROWS_B))] if option else []),
+                *option, str(t), second, "--out", str(tmp_path / "o.yaml")]
+        _fails(capsys, argv, f"{t}: is given twice (by {str(t)!r} and {second!r}): its ticks would count twice")
+        assert not (tmp_path / "o.yaml").exists()
+
+
 @pytest.mark.parametrize("vec", [[float("nan"), 1.0], [-1.0, 1.0], [0.0, 0.0], [True, False], [1e400, 1.0]])
 def test_soft_evidence_that_is_not_a_likelihood_is_refused_with_its_row(tmp_path: Path, capsys, vec) -> None:
     # NaN, negative and all-zero ones failed later without the file, booleans were learned as 1 and 0

@@ -53,8 +53,11 @@ class TraceData:
 
 
 def trace_files(paths: Sequence[str | os.PathLike[str]]) -> list[Path]:
-    """Expand trace arguments into ``.jsonl`` files (sorted within each folder)."""
+    """Expand trace arguments into ``.jsonl`` files (sorted within each folder). A file reached
+    twice (the same argument twice, or a folder and a file in it) is bad input: its ticks
+    would count twice."""
     out: list[Path] = []
+    given: dict[Path, str] = {}  # each file's resolved path: the argument that gave it
     for raw in paths:
         p = Path(raw)
         if p.is_dir():
@@ -67,11 +70,17 @@ def trace_files(paths: Sequence[str | os.PathLike[str]]) -> list[Path]:
                                and f.name != "trials.jsonl")
             if not found:
                 raise InputError("the folder holds no trace (.jsonl) files", file=p)
-            out.extend(found)
         elif p.is_file():
-            out.append(p)
+            found = [p]
         else:
             raise InputError("no such trace file or folder", file=p)
+        for f in found:
+            key = f.resolve()
+            if key in given:
+                raise InputError(f"is given twice (by {given[key]!r} and {str(raw)!r}): its ticks would count "
+                                 "twice", file=f)
+            given[key] = str(raw)
+            out.append(f)
     return out
 
 
