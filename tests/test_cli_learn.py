@@ -295,6 +295,11 @@ def test_bad_options_are_refused(tmp_path: Path, capsys) -> None:
     t = write_trace(tmp_path / "a.jsonl", ROWS_A)
     o = str(tmp_path / "o.yaml")
     _fails(capsys, ["learn", str(SPRINKLER), str(t), "--out", o, "--learn", "rian"], "rian", "did you mean 'rain'")
+    # a repeat was merged and an empty item dropped without a word
+    _fails(capsys, ["learn", str(SPRINKLER), str(t), "--out", o, "--learn", "rain,rain"],
+           "--learn: node 'rain' is given twice in 'rain,rain'")
+    _fails(capsys, ["learn", str(SPRINKLER), str(t), "--out", o, "--keep", "rain,,cloudy"],
+           "--keep: item 2 of 'rain,,cloudy' is empty")
     _fails(capsys, ["learn", str(SPRINKLER), str(t), "--out", o, "--keep", "cloudy,sprinkler,rain,wet_grass"],
            "no node to learn")
     _fails(capsys, ["learn", str(SPRINKLER), str(t), "--out", o, "--prior", "-1"], "--prior: must be at least 0")

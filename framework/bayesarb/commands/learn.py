@@ -20,7 +20,7 @@ import yaml
 from ..bayesnet import BayesianNetwork, load_bayesnet
 from ..errors import InputError, UnknownNameError
 from ..extends import recording_bases
-from ..fileio import atomic_write_text, check_output_file
+from ..fileio import atomic_write_text, check_output_file, parse_name_list
 from ..learning import Iteration, LearnResult, Prior, learn, log_likelihood
 from ..plugins import get_host
 from ..resources import resolve_model_path
@@ -52,7 +52,7 @@ def _engine_factory() -> Any:
 def _names(model: BayesianNetwork, raw: str | None, flag: str) -> list[str] | None:
     if raw is None:
         return None
-    names = [s.strip() for s in raw.split(",") if s.strip()]
+    names = parse_name_list(raw, flag, "node", "rain,wet_grass")  # an empty item or a repeat is a slip
     if not names:
         raise InputError(f"{flag} needs a comma-separated list of node names")
     for n in names:
