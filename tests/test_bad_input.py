@@ -174,6 +174,8 @@ CASES += [
     Case("bayes_cpt_quoted_numbers.yaml", "validate", ("nodes[0] (a).cpt", "must be nested lists of numbers",
                                                        "got '0.5'")),
     Case("bayes_cpt_booleans.yaml", "validate", ("nodes[0] (a).cpt", "got True", "true/false is not a number")),
+    Case("scenario_time_limit_below_step.yaml", "validate", ("time_limit", "must be at least control_step (0.1 s)",
+                                                              "not one tick fits in 0.05 s")),
     Case("scenario_arm_bias_no.yaml", "validate", ("arms.quiet.bias", "valid boolean", "got 'no'",
                                                    "unquoted no is a string")),
     Case("scenario_arm_parameter_bool.yaml", "validate", ("arms.cautious.parameters.theta", "valid number",

@@ -353,6 +353,9 @@ def check_timing(s: Scenario) -> None:
     if s.expect is not None and s.expect.trials is not None:
         limit("trials per command").check(s.expect.trials, what="the number of trials", file=f,
                                           key_path="expect.trials")
+    if s.time_limit < s.control_step:  # the episode would still run one whole tick, past the limit
+        raise ScenarioError(f"must be at least control_step ({s.control_step:g} s): not one tick fits in "
+                            f"{s.time_limit:g} s", file=f, key_path="time_limit")
     ticks = s.time_limit / s.control_step
     limit("ticks per episode").check(
         ticks, what=f"time_limit / control_step ({s.time_limit:g} s / {s.control_step:g} s)", file=f,
