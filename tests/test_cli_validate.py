@@ -49,6 +49,18 @@ def test_one_bad_file_gives_exit_2_and_a_message_per_file(capsys, tmp_path):
     assert str(missing) in out[1]
 
 
+def test_a_sweep_file_is_checked_as_a_sweep(capsys, tmp_path):
+    # it was read as a scenario: "goal: required key is missing (and 6 more problem(s))"
+    sweep = tmp_path / "sweep.yaml"
+    sweep.write_text(f"scenario: {ROOT / 'scenarios' / 'head_on.yaml'}\ntrials: 2\ngrid: {{noise: [0.1, 2.0]}}\n")
+    assert main(["validate", str(sweep)]) == 2
+    out = capsys.readouterr().out
+    assert f"FAIL  {sweep}: grid.noise: point 1 (noise = 2)" in out and "goal" not in out, out
+    sweep.write_text(sweep.read_text().replace("2.0]", "0.2]"))
+    assert main(["validate", "--json", str(sweep)]) == 0
+    assert json.loads(capsys.readouterr().out)["files"][0]["kind"] == "sweep"
+
+
 def test_behavior_network_kind(capsys, tmp_path):
     doc = {"name": "tiny", "parameters": {"phi": 20, "gamma": 70, "delta": 50, "pi": 20, "theta": 45, "xi": 30},
            "goals": {"done": 1.0}, "modules": [{"name": "work", "preconditions": [], "add": ["done"]}]}

@@ -2,7 +2,8 @@
 network files.
 
 The kind is read from the document: a mapping with ``nodes`` is a Bayesian network,
-one with ``modules`` a behavior network, anything else a scenario (a file with only
+one with ``modules`` a behavior network, one with ``scenario`` and ``grid`` or ``random`` a
+sweep file (checked as ``bayesarb sweep --dry-run`` checks it), anything else a scenario (a file with only
 ``extends:`` and changes has the kind of the file it extends). A FILE may be a package
 resource (``bayesarb:paper_bayes``).
 
@@ -43,6 +44,7 @@ __all__ = ["run", "validate_file", "detect_kind"]
 KIND_BAYESNET = "bayesian_network"
 KIND_BEHAVIORNET = "behavior_network"
 KIND_SCENARIO = "scenario"
+KIND_SWEEP = "sweep"
 
 
 def detect_kind(doc: Any, file: str | None = None) -> str:
@@ -63,6 +65,8 @@ def detect_kind(doc: Any, file: str | None = None) -> str:
         # that kind's loader reports what is wrong with its extends:
         own = set(_BEHAVIORNET_TOP_KEYS) - {"name", "description"}
         return KIND_BEHAVIORNET if any(k in doc for k in own) else KIND_BAYESNET
+    if isinstance(doc, Mapping) and "scenario" in doc and ("grid" in doc or "random" in doc):
+        return KIND_SWEEP  # a scenario has neither key
     return KIND_SCENARIO
 
 
@@ -119,6 +123,10 @@ def _validate_into(result: dict[str, Any], path: str) -> None:
             load_bayesnet(full)
         elif kind == KIND_BEHAVIORNET:
             _behaviornet_loader()(full)
+        elif kind == KIND_SWEEP:
+            from ..sweep import load_sweep
+
+            load_sweep(full)  # every point's scenario built and checked, as sweep --dry-run does
         else:
             _check_scenario(full)
     except BayesarbError as exc:
