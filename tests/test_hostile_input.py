@@ -244,6 +244,24 @@ def test_out_onto_another_commands_results_is_refused_before_the_run(
     assert no_work == [] and {p.name: p.read_text() for p in res.iterdir()} == files
 
 
+@pytest.mark.parametrize("command", ["run", "compare"])
+@pytest.mark.parametrize("held", [("summary.json",), ("traces",), ("summary.json", "traces")])
+def test_out_onto_a_folder_of_foreign_results_is_refused_before_the_run(
+        command: str, held: tuple[str, ...], tmp_path: Path, no_work: list[str],
+        capsys: pytest.CaptureFixture[str]) -> None:
+    # a summary.json no command wrote was replaced, and a comparison deleted a traces/ folder
+    # of someone else's files with everything in it
+    res = tmp_path / "res"
+    (res / "traces").mkdir(parents=True) if "traces" in held else res.mkdir()
+    files = {"notes.txt": "mine\n", **({"summary.json": '{"mine": true}\n'} if "summary.json" in held else {}),
+             **({"traces/kept.jsonl": "{}\n"} if "traces" in held else {})}
+    for name, text in files.items():
+        (res / name).write_text(text)
+    code, message = _cli(capsys, command, str(OK / "scenario.yaml"), "--out", str(res))
+    assert code == 2 and f"{res}: --out: the folder holds {' and '.join(held)} that no bayesarb command wrote" in message
+    assert no_work == [] and {str(p.relative_to(res)): p.read_text() for p in res.rglob("*") if p.is_file()} == files
+
+
 @pytest.mark.parametrize("command, first", [("run", "trace.jsonl"), ("compare", "trials.jsonl")])
 def test_a_rerun_replaces_the_same_commands_results(command: str, first: str, tmp_path: Path,
                                                     capsys: pytest.CaptureFixture[str]) -> None:

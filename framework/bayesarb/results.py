@@ -12,7 +12,10 @@ beside new trials.
 A folder holds one command's results. :func:`check` (called before any work) refuses to
 write a run into a comparison's folder, a comparison into a sweep's, and so on: the new
 summary would replace the other's and, for a comparison, its start would delete the
-other's ``trials.jsonl``. A rerun of the same command replaces its own results.
+other's ``trials.jsonl``. It refuses as well a folder that holds a ``summary.json`` or a
+``traces`` folder but no command's results (no signature file, no ``INCOMPLETE``
+marker): those are someone else's files. A rerun of the same command replaces its own
+results.
 """
 
 from __future__ import annotations
@@ -23,7 +26,7 @@ from collections.abc import Iterable
 from pathlib import Path
 
 from .errors import InputError
-from .fileio import SUMMARY_FILE, check_output_dir, mark_incomplete
+from .fileio import INCOMPLETE_MARKER, SUMMARY_FILE, check_output_dir, mark_incomplete
 
 __all__ = ["begin", "check", "written_by"]
 
@@ -43,6 +46,13 @@ def check(folder: str | os.PathLike[str], command: str, option: str = "--out") -
     and holds no other command's results."""
     path = check_output_dir(folder, option)
     other = written_by(path) if path.is_dir() else None
+    foreign = [name for name in (SUMMARY_FILE, "traces") if (path / name).exists()] if path.is_dir() else []
+    if other is None and foreign and not (path / INCOMPLETE_MARKER).exists():
+        # no command's results are here (no signature, no marker of a run that stopped early):
+        # these are someone else's files, which begin() would replace or delete
+        raise InputError(f"the folder holds {' and '.join(foreign)} that no bayesarb command wrote (no "
+                         f"{', '.join(name for name, _ in _SIGNATURES)} beside it); the results of {command} "
+                         "would replace or delete them: choose a new or empty folder", file=path, key_path=option)
     if other is not None and other != command:
         signature = next(name for name, c in _SIGNATURES if c == other and (path / name).exists())
         raise InputError(f"the folder holds the results of 'bayesarb {other}' ({signature}); the results of "
