@@ -134,6 +134,9 @@ def test_allow_list(fake_entry_points, monkeypatch):
     host = PluginHost()
     assert host.names("world") == ["flatland"] and host.names("engine") == []
     assert not a.loaded  # not even imported
+    # a name that is no installed plugin (a typo) loaded nothing without a word: now a problem
+    assert [(p.plugin, p.message) for p in host.problems] == [
+        (ENV_ALLOW, "the allow-list names 'other', which is no installed plugin; installed: engines, worlds")]
 
 
 def test_failing_import_is_reported_by_name_and_the_rest_load(fake_entry_points):

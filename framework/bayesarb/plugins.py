@@ -26,7 +26,7 @@ from typing import Any
 import pluggy
 
 from . import hookspecs
-from .errors import InputError, PluginError, UnknownNameError
+from .errors import InputError, PluginError, UnknownNameError, did_you_mean
 from .limits import env_switch
 
 __all__ = [
@@ -168,7 +168,13 @@ class PluginHost:
         """Import every plugin of the entry-point group (or the given entry points)."""
         if entry_points is None:
             entry_points = importlib_metadata.entry_points(group=ENTRY_POINT_GROUP)
-        for ep in sorted(entry_points, key=lambda e: e.name):
+        entry_points = sorted(entry_points, key=lambda e: e.name)
+        installed = [ep.name for ep in entry_points]
+        for name in sorted(set(self.allow or ()) - set(installed)):  # a typo would load nothing silently
+            self.problems.append(PluginProblem(
+                ENV_ALLOW, f"the allow-list names '{name}', which is no installed plugin"
+                f"{did_you_mean(name, installed)}; installed: {', '.join(installed) or 'none'}"))
+        for ep in entry_points:
             if self.allow is not None and ep.name not in self.allow:
                 continue
             if self.pm.has_plugin(ep.name):
