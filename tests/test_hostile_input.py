@@ -98,6 +98,24 @@ def test_a_limit_variable_is_bounded_and_a_raised_limit_allocates_nothing(
         assert "BAYESARB_MAX_FILE_BYTES: must be a positive integer of at most 1,000,000,000,000,000,000" in message
 
 
+@pytest.mark.parametrize("value, shows", [("0", False), ("false", False), ("", False), ("1", True), ("yes", True)])
+def test_bayesarb_debug_is_a_switch(value: str, shows: bool, capsys: pytest.CaptureFixture[str],
+                                    monkeypatch: pytest.MonkeyPatch) -> None:
+    # any value, 0 and false included, used to turn the traceback on
+    from bayesarb.commands import plugins
+
+    def boom(args: object) -> int:
+        raise RuntimeError("a bug")
+
+    monkeypatch.setattr(plugins, "run", boom)
+    monkeypatch.setenv("BAYESARB_DEBUG", value)
+    if shows:
+        with pytest.raises(RuntimeError, match="a bug"):
+            cli.main(["plugins"])
+    else:
+        assert cli.main(["plugins"]) == 1 and "internal error: RuntimeError: a bug" in capsys.readouterr().err
+
+
 def test_an_evidence_sequence_over_the_row_limit_is_refused_before_any_row_is_read(
         tmp_path: Path, capsys: pytest.CaptureFixture[str], monkeypatch: pytest.MonkeyPatch) -> None:
     rows = tmp_path / "rows.yaml"

@@ -314,7 +314,13 @@ def main(argv: Sequence[str] | None = None) -> int:
     except BrokenPipeError:
         return 0
     except Exception as exc:  # a bug, not bad input: one line, traceback on request
-        if os.environ.get("BAYESARB_DEBUG"):
+        from .limits import env_switch
+
+        try:
+            debug = env_switch("BAYESARB_DEBUG")
+        except BayesarbError:  # neither on nor off: the traceback is what was asked for
+            debug = True
+        if debug:
             raise
         print(
             f"bayesarb {args.command}: internal error: {type(exc).__name__}: {exc} "
