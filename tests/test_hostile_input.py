@@ -87,6 +87,18 @@ def test_a_limit_variable_that_is_not_a_number_is_bad_input(
     assert code == 2 and "BAYESARB_MAX_TICKS" in message and "'lots'" in message
 
 
+@pytest.mark.parametrize("variable", ["BAYESARB_MAX_JOBS", "BAYESARB_MAX_FILE_BYTES"])
+def test_a_bad_limit_variable_is_bad_input_even_where_its_limit_is_not_reached(
+        variable: str, capsys: pytest.CaptureFixture[str], monkeypatch: pytest.MonkeyPatch) -> None:
+    # validate never asks for --jobs: the variable used to be read only when a limit was
+    # checked, so a typo in it passed unnoticed until some later command needed it
+    monkeypatch.setenv(variable, "abc")
+    code, message = _cli(capsys, "validate", str(OK / "scenario.yaml"))
+    assert code == 2 and f"{variable}: must be a positive integer" in message and "'abc'" in message
+    monkeypatch.setenv(variable, "100000000")  # a good value: the command runs
+    assert _cli(capsys, "validate", str(OK / "scenario.yaml"))[0] == 0
+
+
 @pytest.mark.parametrize("value, code", [("99999999999999999999999999", 2), ("1000000000000000000", 0)])
 def test_a_limit_variable_is_bounded_and_a_raised_limit_allocates_nothing(
         value: str, code: int, capsys: pytest.CaptureFixture[str], monkeypatch: pytest.MonkeyPatch) -> None:

@@ -303,6 +303,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     from .errors import BayesarbError
 
     try:
+        from .limits import check_limit_variables
+
+        check_limit_variables()  # a bad BAYESARB_MAX_* is exit 2 whatever the command needs
         module = importlib.import_module(f"bayesarb.commands.{name}")
         return int(module.run(args) or 0)
     except BayesarbError as exc:

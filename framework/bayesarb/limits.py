@@ -15,7 +15,7 @@ from dataclasses import dataclass
 
 from .errors import InputError
 
-__all__ = ["Limit", "LIMITS", "limit", "check_limit", "env_switch", "path_problem"]
+__all__ = ["Limit", "LIMITS", "limit", "check_limit", "check_limit_variables", "env_switch", "path_problem"]
 
 
 #: the largest value a limit's variable may set (about 2**60: every bound still fits an index)
@@ -117,6 +117,14 @@ LIMITS: dict[str, Limit] = {lim.name: lim for lim in _ALL}
 def limit(name: str) -> Limit:
     """The limit called ``name`` (a key of :data:`LIMITS`)."""
     return LIMITS[name]
+
+
+def check_limit_variables() -> None:
+    """Read every limit's variable that is set: a bad value is bad input at the start of a
+    command, not only once (if ever) its limit is checked."""
+    for lim in LIMITS.values():
+        if lim.env is not None and os.environ.get(lim.env, "").strip():
+            lim.value  # noqa: B018 - read for its check
 
 
 def check_limit(name: str, value: float, *, what: str, file: object | None = None,
