@@ -292,6 +292,19 @@ def test_out_onto_a_folder_of_foreign_results_is_refused_before_the_run(
     assert no_work == [] and {str(p.relative_to(res)): p.read_text() for p in res.rglob("*") if p.is_file()} == files
 
 
+@pytest.mark.parametrize("command, odd", [("compare", "trials.partial.jsonl"), ("run", "trace.jsonl")])
+def test_a_results_folder_whose_own_file_is_a_folder_is_refused_before_its_summary_goes(
+        command: str, odd: str, tmp_path: Path, no_work: list[str], capsys: pytest.CaptureFixture[str]) -> None:
+    # begin() used to mark the folder incomplete and delete the old summary, then fail to write
+    res = tmp_path / "res"
+    (res / odd).mkdir(parents=True)
+    (res / "summary.json").write_text('{"kept": true}\n')
+    code, message = _cli(capsys, command, str(OK / "scenario.yaml"), "--out", str(res))
+    assert code == 2 and f"{res}: --out: {odd} in the folder is not a regular file" in message, message
+    assert no_work == [] and (res / "summary.json").read_text() == '{"kept": true}\n'
+    assert not (res / "INCOMPLETE").exists()
+
+
 @pytest.mark.parametrize("command, first", [("run", "trace.jsonl"), ("compare", "trials.jsonl")])
 def test_a_rerun_replaces_the_same_commands_results(command: str, first: str, tmp_path: Path,
                                                     capsys: pytest.CaptureFixture[str]) -> None:

@@ -53,6 +53,11 @@ def check(folder: str | os.PathLike[str], command: str, option: str = "--out") -
         raise InputError(f"the folder holds {' and '.join(foreign)} that no bayesarb command wrote (no "
                          f"{', '.join(name for name, _ in _SIGNATURES)} beside it); the results of {command} "
                          "would replace or delete them: choose a new or empty folder", file=path, key_path=option)
+    odd = [name for name, _ in _SIGNATURES if path.is_dir() and (path / name).exists()
+           and not (path / name).is_file()]
+    if odd:  # begin() would mark the folder and drop the old summary, and then fail writing here
+        raise InputError(f"{odd[0]} in the folder is not a regular file: remove it or choose another folder",
+                         file=path, key_path=option)
     if other is not None and other != command:
         signature = next(name for name, c in _SIGNATURES if c == other and (path / name).exists())
         raise InputError(f"the folder holds the results of 'bayesarb {other}' ({signature}); the results of "
