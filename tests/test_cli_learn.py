@@ -321,5 +321,26 @@ def test_from_a_traced_episode_to_a_learned_network(tmp_path: Path, capsys) -> N
     assert "EM iteration 1: log-likelihood" in captured.out
     assert "position_of_obstacles" in captured.out and "hand-set" in captured.out
     assert "warning: node 'left_turn'" in captured.err  # effect nodes: nothing observed depends on them
+    assert "--evaluate: 1 of its 1 trace file(s) are training traces too" in captured.err
+    assert "not on held-out data" in captured.err
     assert "seeds: 3" in out.read_text()
     assert main(["validate", str(out)]) == 0
+
+
+def test_evaluate_on_the_training_seeds_is_warned_of(tmp_path: Path, capsys) -> None:
+    """Held-out traces that share the training traces' seeds (the same episodes, if the
+    scenario is the same) are named in a warning; disjoint seeds give none."""
+    scenario = ROOT / "scenarios" / "paper.yaml"
+    for name, seed in (("a", 3), ("b", 3), ("c", 4)):
+        assert main(["run", str(scenario), "--seed", str(seed), "--out", str(tmp_path / name), "--truth",
+                     "--set", "time_limit=2"]) == 0
+    capsys.readouterr()
+    args = ["learn", "bayesarb:paper_bayes", str(tmp_path / "a"), "--iterations", "1"]
+    assert main([*args, "--out", str(tmp_path / "l1.yaml"), "--evaluate", str(tmp_path / "b")]) == 0
+    err = capsys.readouterr().err
+    assert "--evaluate: its traces share 1 seed(s) with the training traces (3)" in err
+    assert "training traces too" not in err
+    assert main([*args, "--out", str(tmp_path / "l2.yaml"), "--evaluate", str(tmp_path / "c"), "--json"]) == 0
+    captured = capsys.readouterr()
+    assert "--evaluate" not in captured.err
+    assert not [w for w in json.loads(captured.out)["warnings"] if w.startswith("--evaluate")]

@@ -98,6 +98,23 @@ def network_text(result: LearnResult, start: BayesianNetwork, data: TraceData, p
 # -- evaluation ------------------------------------------------------------------------
 
 
+def _not_held_out(data: TraceData, heldout: TraceData) -> list[str]:
+    """Warnings for --evaluate traces that are also training traces (the same files) or
+    share their seeds: such a comparison favours the learned network."""
+    out = []
+    trained = {str(Path(f).resolve()) for f in data.files}
+    same = [f for f in heldout.files if str(Path(f).resolve()) in trained]
+    if same:
+        out.append(f"--evaluate: {len(same)} of its {len(heldout.files)} trace file(s) are training traces too "
+                   f"(e.g. {same[0]}): the comparison is not on held-out data")
+    seeds = sorted(set(data.seeds) & set(heldout.seeds))
+    if seeds and not same:
+        shown = ", ".join(str(s) for s in seeds[:5]) + (", ..." if len(seeds) > 5 else "")
+        out.append(f"--evaluate: its traces share {len(seeds)} seed(s) with the training traces ({shown}): "
+                   "if they are of the same scenario, they are the same episodes")
+    return out
+
+
 def evaluate(model: BayesianNetwork, data: TraceData, factory: Any) -> dict[str, Any]:
     """Held-out log-likelihood per tick (of truth and evidence) and, per node with
     truth, how often the most probable state given the perception's evidence is the
@@ -189,6 +206,8 @@ def run(args: argparse.Namespace) -> int:
             evaluation = {"hand_set": evaluate(start, heldout, factory),
                           "learned": evaluate(result.model, heldout, factory)}
     warnings = list(result.warnings)
+    if heldout is not None:
+        warnings.extend(_not_held_out(data, heldout))
     for n, k in result.unseen_rows.items():
         rows = int(np.prod(start.node(n).cpt.shape[:-1]))
         carried = "the prior carries them" if prior.ess > 0 else "they keep the starting network's values"
