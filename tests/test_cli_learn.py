@@ -232,6 +232,36 @@ def test_an_empty_trace_set_is_refused(tmp_path: Path, capsys) -> None:
     _fails(capsys, ["learn", str(SPRINKLER), str(bad), "--out", str(tmp_path / "o.yaml")], "bad.jsonl:1")
 
 
+@pytest.mark.parametrize("row, needles", [
+    # each ended in an internal error ('list' object has no attribute 'items', unhashable type)
+    ({"evidence": {"hard": ["rain"]}}, ("evidence.hard: must map nodes to states", '["rain"]')),
+    ({"evidence": {"soft": "rain"}}, ("evidence.soft: must map nodes to likelihoods", '"rain"')),
+    ({"evidence": {"hard": {"rain": ["true"]}}}, ("evidence.hard.rain: state ['true'] is not a state",)),
+    ({"evidence": {}, "truth": {"states": {"rain": ["true"]}}}, ("truth.rain: state ['true'] is not a state",)),
+    # a truth record that is not one was passed over: 'no row records the ground truth'
+    ({"evidence": {}, "truth": {"states": ["rain"]}}, ("truth.states: must map nodes to their true states",)),
+    ({"evidence": {}, "truth": [1, 2]}, ("truth: must map 'states'",)),
+])
+def test_a_trace_row_of_the_wrong_shape_is_refused_with_its_line(tmp_path: Path, capsys, row: dict,
+                                                                 needles: tuple[str, ...]) -> None:
+    t = write_trace(tmp_path / "a.jsonl", ROWS_A[:2])
+    t.write_text(t.read_text() + json.dumps(row) + "\n")
+    _fails(capsys, ["learn", str(SPRINKLER), str(t), "--out", str(tmp_path / "o.yaml")], f"{t}:3: ", *needles)
+    assert not (tmp_path / "o.yaml").exists()
+
+
+def test_a_trace_that_is_a_fifo_or_a_device_is_named_as_such(tmp_path: Path, capsys) -> None:
+    # both were reported 'no such trace file or folder'
+    import os
+
+    fifo = tmp_path / "pipe.jsonl"
+    os.mkfifo(fifo)
+    _fails(capsys, ["learn", str(SPRINKLER), str(fifo), "--out", str(tmp_path / "o.yaml")],
+           f"{fifo}: is a FIFO (named pipe), not a regular file")
+    _fails(capsys, ["learn", str(SPRINKLER), "/dev/null", "--out", str(tmp_path / "o.yaml")],
+           "/dev/null: is a character device, not a regular file")
+
+
 @pytest.mark.parametrize("twice", ["the same file", "a folder and a file in it"])
 def test_a_trace_given_twice_is_refused(tmp_path: Path, capsys, twice: str) -> None:
     # its ticks were counted twice: the learned CPTs weighed that trace double

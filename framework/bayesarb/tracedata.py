@@ -70,10 +70,11 @@ def trace_files(paths: Sequence[str | os.PathLike[str]]) -> list[Path]:
                                and f.name != "trials.jsonl")
             if not found:
                 raise InputError("the folder holds no trace (.jsonl) files", file=p)
-        elif p.is_file():
-            found = [p]
-        else:
+        elif not p.exists():
             raise InputError("no such trace file or folder", file=p)
+        else:
+            regular_file(p)  # a FIFO or a device: said as such
+            found = [p]
         for f in found:
             key = f.resolve()
             if key in given:
@@ -173,15 +174,15 @@ def read_traces(model: BayesianNetwork, paths: Sequence[str | os.PathLike[str]],
                 ev = row["evidence"]
                 hard: dict[str, int] = {}
                 soft: dict[str, Any] = {}
-                for name, state in (ev.get("hard") or {}).items():
+                for name, state in _mapping(ev.get("hard"), f"{where}: evidence.hard", "nodes to states").items():
                     if name not in nodes:
                         continue  # the perception observes more than this network models
-                    idx = state_index[name].get(state)
+                    idx = state_index[name].get(state) if isinstance(state, str) else None
                     if idx is None:
                         raise InputError(f"{where}: evidence.hard.{name}: state {state!r} is not a state of "
                                          f"node '{name}' {list(model.node(name).states)}: traces from another network?")
                     hard[name] = idx
-                for name, vec in (ev.get("soft") or {}).items():
+                for name, vec in _mapping(ev.get("soft"), f"{where}: evidence.soft", "nodes to likelihoods").items():
                     if name not in nodes:
                         continue
                     if not isinstance(vec, list) or len(vec) != cards[name]:
@@ -197,14 +198,14 @@ def read_traces(model: BayesianNetwork, paths: Sequence[str | os.PathLike[str]],
                     soft[name] = vec
                 truth_raw = row.get(TRUTH_KEY)
                 truth: dict[str, int] = {}
-                if isinstance(truth_raw, dict):
-                    for name, state in _truth_states(truth_raw).items():
+                if truth_raw is not None:
+                    for name, state in _truth_states(truth_raw, where).items():
                         if name not in nodes:
                             raise InputError(f"{where}: {TRUTH_KEY}.{name}: the network '{model.name}' has no node "
                                              f"'{name}': traces from another network?")
                         if state is None:
                             continue
-                        idx = state_index[name].get(state)
+                        idx = state_index[name].get(state) if isinstance(state, str) else None
                         if idx is None:
                             raise InputError(f"{where}: {TRUTH_KEY}.{name}: state {state!r} is not a state of node "
                                              f"'{name}' {list(model.node(name).states)}")
@@ -248,7 +249,17 @@ def _lines(fh: Any, path: Path) -> Any:
         raise InputError(f"not UTF-8 text ({exc.reason}): not a trace written by bayesarb", file=path) from None
 
 
-def _truth_states(raw: Mapping[str, Any]) -> dict[str, Any]:
+def _mapping(raw: Any, where: str, what: str) -> dict[str, Any]:
+    """A part of a trace row that maps names to values (absent or null: empty); anything
+    else is bad input naming ``where`` (a row written by hand or by another program)."""
+    if raw is None:
+        return {}
+    if not isinstance(raw, dict):
+        raise InputError(f"{where}: must map {what}, got {json.dumps(raw)[:80]}: not a trace written by bayesarb")
+    return raw
+
+
+def _truth_states(raw: Any, where: str) -> dict[str, Any]:
     """The ``{node: state}`` part of a row's truth record (``truth.states``)."""
-    states = raw.get("states")
-    return dict(states) if isinstance(states, Mapping) else {}
+    record = _mapping(raw, f"{where}: {TRUTH_KEY}", "'states' (and the nearest bodies)")
+    return dict(_mapping(record.get("states"), f"{where}: {TRUTH_KEY}.states", "nodes to their true states"))
