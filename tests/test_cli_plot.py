@@ -114,6 +114,38 @@ def test_bad_folder_exit_2(tmp_path: Path, capsys: pytest.CaptureFixture[str], s
     assert needle in err and "Traceback" not in err
 
 
+@pytest.mark.parametrize("change, key, needle", [
+    # plot read traces with a looser check of its own than replay's: each was an internal error
+    # (could not convert string to float, list index out of range, unhashable type) ...
+    ({"pose": "abc"}, "pose", "valid list"),
+    ({"pose": [0.1]}, "pose", "pose must be [x, y, heading], got [0.1]"),
+    ({"time": "late"}, "time", "valid number"),
+    ({"running": ["go_straight"]}, "running", "valid string"),
+    ({"obstacles": {"obstacle": [0.5]}}, "obstacles.obstacle", "must be [x, y, ...], got [0.5]"),
+    # ... or a figure drawn from nonsense
+    ({"pose": [None, 0.1, 0.0]}, "pose.0", "valid number"),
+    ({"time": float("nan")}, "time", "must be finite, got nan"),
+    ({"propositions": 5}, "propositions", "valid list"),
+])
+@pytest.mark.parametrize("command", ["plot", "replay"])
+def test_a_trace_row_of_the_wrong_shape_is_refused_by_plot_and_replay_alike(
+        command: str, change: dict, key: str, needle: str, results: Path, tmp_path: Path,
+        capsys: pytest.CaptureFixture[str]) -> None:
+    copy = tmp_path / "res"
+    shutil.copytree(results, copy)
+    for victim in (copy / "traces").glob("*.jsonl"):  # whichever trial the command picks
+        lines = victim.read_text().splitlines()
+        row = json.loads(lines[1])
+        row.update(change)
+        lines[1] = json.dumps(row)
+        victim.write_text("\n".join(lines) + "\n")
+    out = ["--out", str(tmp_path / ("figs" if command == "plot" else "page.html"))]
+    assert main([command, str(copy), *out]) == 2
+    err = capsys.readouterr().err
+    assert f".jsonl: line 2: {key}: " in err and needle in err and "internal error" not in err, err
+    assert not list(tmp_path.glob("figs/*.png")) and not (tmp_path / "page.html").exists()
+
+
 def test_bad_trace_line_exit_2(results: Path, tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     copy = tmp_path / "res"
     shutil.copytree(results, copy)

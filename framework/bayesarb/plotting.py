@@ -26,7 +26,7 @@ import numpy as np
 
 from .errors import InputError
 from .kit import NO_TERMS, RobotTerms, terms_of
-from .fileio import check_output_dir, read_text, regular_file, results_incomplete
+from .fileio import check_output_dir, read_text, results_incomplete
 from .scenario import segment_distance
 
 __all__ = [
@@ -143,25 +143,9 @@ def _read_json(path: Path) -> Any:
 
 
 def _read_jsonl(path: Path) -> list[dict[str, Any]]:
-    rows = []
-    regular_file(path, PlotInputError)  # a FIFO or a device would block or never end
-    try:
-        text = path.read_text(encoding="utf-8")
-    except (OSError, UnicodeDecodeError) as exc:
-        raise PlotInputError(f"cannot read: {exc}", file=path) from None
-    for k, line in enumerate(text.splitlines(), 1):
-        if not line.strip():
-            continue
-        try:
-            row = json.loads(line)
-        except json.JSONDecodeError as exc:
-            raise PlotInputError(f"invalid JSON: {exc.msg}", file=path, key_path=f"line {k}") from None
-        if not isinstance(row, dict) or "pose" not in row or "time" not in row:
-            raise PlotInputError("not a trace row (needs 'time' and 'pose')", file=path, key_path=f"line {k}")
-        rows.append(row)
-    if not rows:  # a trial's trace has a row per tick: an empty one was cut short
-        raise PlotInputError("empty trace: no tick to plot (re-run the trial to rewrite its trace)", file=path)
-    return rows
+    from .replay import read_trace  # the one trace reader; replay imports this module
+
+    return read_trace(path, PlotInputError, "plot")
 
 
 def _check_rate(arm: Mapping[str, Any], file: Path, key: str) -> None:

@@ -174,13 +174,16 @@ def _row_model() -> Any:
     return Row
 
 
-def read_trace(path: Path) -> list[dict[str, Any]]:
-    """Every row of a trace file; a line that is not a whole trace row is an error naming it."""
-    regular_file(path, ReplayInputError)  # a FIFO among a folder's traces would block forever
+def read_trace(path: Path, error: type[InputError] = ReplayInputError, use: str = "replay") -> list[dict[str, Any]]:
+    """Every row of a trace file; a line that is not a whole trace row is ``error`` naming
+    it. The one reader of traces for what draws them (``replay``, ``plot``): a row's
+    ``time`` and ``pose`` are finite numbers, and every field there has the type the
+    control loop writes."""
+    regular_file(path, error)  # a FIFO among a folder's traces would block forever
     try:
         text = path.read_text(encoding="utf-8")
     except (OSError, UnicodeDecodeError) as exc:
-        raise ReplayInputError(f"cannot read: {exc}", file=path) from None
+        raise error(f"cannot read: {exc}", file=path) from None
     from pydantic import ValidationError
 
     model = _row_model()
@@ -193,23 +196,31 @@ def read_trace(path: Path) -> list[dict[str, Any]]:
             row = json.loads(line)
         except json.JSONDecodeError as exc:
             cut = " (the file ends there: truncated)" if k == len(lines) else ""
-            raise ReplayInputError(f"not a whole JSON line: {exc.msg}{cut}; lines 1-{k - 1} of {len(lines)} are "
-                                   "readable (re-run the trial to rewrite its trace)",
-                                   file=path, key_path=f"line {k}") from None
-        if not isinstance(row, dict):
-            raise ReplayInputError("not a trace row (a JSON object per tick)", file=path, key_path=f"line {k}")
+            raise error(f"not a whole JSON line: {exc.msg}{cut}; lines 1-{k - 1} of {len(lines)} are "
+                        "readable (re-run the trial to rewrite its trace)",
+                        file=path, key_path=f"line {k}") from None
+        if not isinstance(row, dict) or "time" not in row or "pose" not in row:
+            raise error("not a trace row (a JSON object per tick, with 'time' and 'pose')", file=path,
+                        key_path=f"line {k}")
         try:
             model.model_validate(row)
         except ValidationError as exc:
             err = exc.errors()[0]
             where = ".".join(str(part) for part in err["loc"])
-            raise ReplayInputError(f"{err['msg']} (got {json.dumps(err.get('input'))[:60]})", file=path,
-                                   key_path=f"line {k}: {where}") from None
+            raise error(f"{err['msg']} (got {json.dumps(err.get('input'))[:60]})", file=path,
+                        key_path=f"line {k}: {where}") from None
         if len(row["pose"]) < 3:
-            raise ReplayInputError("pose must be [x, y, heading]", file=path, key_path=f"line {k}: pose")
+            raise error(f"pose must be [x, y, heading], got {row['pose']!r}", file=path, key_path=f"line {k}: pose")
+        for key, values in (("time", [row["time"]]), ("pose", row["pose"])):
+            if not all(math.isfinite(v) for v in values):
+                raise error(f"must be finite, got {row[key]!r}", file=path, key_path=f"line {k}: {key}")
+        short = next((name for name, p in row.get("obstacles", {}).items() if len(p) < 2), None)
+        if short is not None:
+            raise error(f"an obstacle's position must be [x, y, ...], got {row['obstacles'][short]!r}", file=path,
+                        key_path=f"line {k}: obstacles.{short}")
         rows.append(row)
     if not rows:
-        raise ReplayInputError("empty trace: no tick to replay", file=path)
+        raise error(f"empty trace: no tick to {use} (re-run the trial to rewrite its trace)", file=path)
     return rows
 
 
