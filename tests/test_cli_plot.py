@@ -146,6 +146,55 @@ def test_a_trace_row_of_the_wrong_shape_is_refused_by_plot_and_replay_alike(
     assert not list(tmp_path.glob("figs/*.png")) and not (tmp_path / "page.html").exists()
 
 
+def _first_layout(d: dict) -> dict:
+    return d["layouts"][next(iter(d["layouts"]))]
+
+
+@pytest.mark.parametrize("change, key, needle", [
+    # the parts of summary.json that draw a trial: each was an internal error in plot and replay
+    (lambda d: _first_layout(d).update(cylinders=[{"x": "a"}]), "layouts.*.cylinders[0].x", "valid number"),
+    (lambda d: d.update(layouts=[1, 2]), "layouts", "valid dictionary"),
+    (lambda d: d.update(arena="big"), "arena", "valid dictionary"),
+    (lambda d: d["arena"].update(walls=[[1, 2, 3]]), "arena.walls[0]", "at most 2 items"),
+    (lambda d: d["goal"].pop("radius"), "goal.radius", "Field required"),
+    (lambda d: d["goal"].update(radius=float("nan")), "goal.radius", "finite number"),
+    (lambda d: _first_layout(d).update(moving=[{"diameter": "big"}]), "layouts.*.moving[0].diameter",
+     "valid number"),
+    (lambda d: d.update(trace_seeds="abc"), "trace_seeds", "valid list"),
+    (lambda d: d.update(robot="khepera"), "robot", "valid dictionary"),
+    (lambda d: (d.pop("layouts"), d.update(scenario_file=5)), "scenario_file", "valid string"),
+])
+@pytest.mark.parametrize("command", ["plot", "replay"])
+def test_a_summary_whose_drawing_parts_are_damaged_is_refused(command: str, change, key: str, needle: str,
+                                                              results: Path, tmp_path: Path,
+                                                              capsys: pytest.CaptureFixture[str]) -> None:
+    copy = tmp_path / "res"
+    shutil.copytree(results, copy)
+    summary = json.loads((copy / "summary.json").read_text())
+    key = key.replace("*", next(iter(summary["layouts"])))
+    change(summary)
+    (copy / "summary.json").write_text(json.dumps(summary))
+    out = ["--out", str(tmp_path / ("figs" if command == "plot" else "page.html"))]
+    assert main([command, str(copy), *out]) == 2
+    err = capsys.readouterr().err
+    assert f"{copy / 'summary.json'}: {key}: " in err and needle in err and "internal error" not in err, err
+    assert not list(tmp_path.glob("figs/*.png")) and not (tmp_path / "page.html").exists()
+
+
+def test_plot_names_the_summary_whose_scenario_file_cannot_rebuild_a_layout(
+        results: Path, tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    # the message named the missing file alone, not where it came from
+    copy = tmp_path / "res"
+    shutil.copytree(results, copy)
+    summary = json.loads((copy / "summary.json").read_text())
+    summary.pop("layouts")
+    summary["scenario_file"] = str(tmp_path / "gone.yaml")
+    (copy / "summary.json").write_text(json.dumps(summary))
+    assert main(["plot", str(copy), "--out", str(tmp_path / "figs")]) == 2
+    err = capsys.readouterr().err
+    assert f"{copy / 'summary.json'}: scenario_file: no layouts" in err and f"{tmp_path / 'gone.yaml'}: file not found" in err
+
+
 def test_bad_trace_line_exit_2(results: Path, tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     copy = tmp_path / "res"
     shutil.copytree(results, copy)

@@ -15,6 +15,7 @@ only its object API is used (``Figure`` with the Agg canvas): no pyplot state, n
 
 from __future__ import annotations
 
+import functools
 import json
 import math
 from collections.abc import Mapping, Sequence
@@ -55,6 +56,73 @@ _AVOID_LABELS = {"moving": "avoiding a moving obstacle", "cylinder": "avoiding a
 
 class PlotInputError(InputError):
     """A results folder that cannot be plotted (missing or malformed files)."""
+
+
+@functools.lru_cache(maxsize=1)
+def _summary_model() -> Any:
+    """The parts of a results folder's ``summary.json`` that draw its trials (the arena,
+    the goal, the robot, each traced seed's layout, the kit's terms, the traced seeds, the
+    scenario file): each may be missing, but one that is there must be what ``run``
+    and ``compare`` write."""
+    from typing import Annotated
+
+    from pydantic import BaseModel, ConfigDict, Field
+
+    Finite = Annotated[float, Field(allow_inf_nan=False)]
+    Size = Annotated[float, Field(allow_inf_nan=False, gt=0)]
+    Point = Annotated[list[Finite], Field(min_length=2, max_length=2)]
+
+    class Part(BaseModel):
+        model_config = ConfigDict(extra="allow", strict=True)
+
+    class Arena(Part):
+        width: Size
+        height: Size
+        walls: list[Annotated[list[Point], Field(min_length=2, max_length=2)]] = []
+
+    class Circle(Part):
+        x: Finite
+        y: Finite
+        radius: Size
+
+    class Body(Part):
+        diameter: Size = 0.0
+
+    class Layout(Part):
+        cylinders: list[Circle] = []
+        moving: list[Body] = []
+
+    class Terms(Part):
+        avoidance_behaviors: list[str] = []
+        obstacle_near_proposition: str | None = None
+        behavior_codes: list[str] = []
+
+    class Summary(Part):
+        arena: Arena | None = None
+        goal: Circle | None = None
+        robot: Body | None = None
+        layouts: dict[str, Layout] | None = None
+        robot_terms: Terms | None = None
+        trace_seeds: list[int] | None = None
+        scenario_file: str | None = None
+
+    return Summary
+
+
+def check_summary(summary: Mapping[str, Any], file: Path, error: type[InputError] = PlotInputError) -> None:
+    """``summary`` (of ``file``) has the parts that draw its trials as ``run`` and
+    ``compare`` write them, else ``error`` at the first wrong key (see :func:`_summary_model`);
+    ``plot`` and ``replay`` both check a summary with it before they draw anything."""
+    from pydantic import ValidationError
+
+    from .errors import format_key_path
+
+    try:
+        _summary_model().model_validate(summary)
+    except ValidationError as exc:
+        err = exc.errors()[0]
+        raise error(f"{err['msg']} (got {json.dumps(err.get('input'))[:60]}): not a summary written by bayesarb",
+                    file=file, key_path=format_key_path(err["loc"])) from None
 
 
 @dataclass
@@ -125,7 +193,11 @@ def _scene_from_scenario(res: ResultsFolder, seed: int) -> Scene:
     if not file:
         raise PlotInputError("summary.json has no layouts and no scenario_file to rebuild them from",
                              file=res.path / "summary.json")
-    sc = load_scenario(file)
+    try:
+        sc = load_scenario(file)
+    except InputError as exc:
+        raise PlotInputError(f"no layouts to draw the trial from, and this scenario file cannot rebuild them: {exc}",
+                             file=res.path / "summary.json", key_path="scenario_file") from None
     lay = sample_layout(sc, int(seed))
     r_obst = lay.moving[0].diameter / 2 if lay.moving else 0.0
     walls = [((float(a[0]), float(a[1])), (float(b[0]), float(b[1]))) for a, b in sc.arena.walls]
@@ -184,6 +256,7 @@ def load_results(folder: str | Path) -> ResultsFolder:
             if not isinstance(a, dict) or key not in a:
                 raise PlotInputError("missing", file=path / "summary.json", key_path=f"arms.{arm}.{key}")
         _check_rate(a, path / "summary.json", f"arms.{arm}")
+    check_summary(summary, path / "summary.json")
     res = ResultsFolder(path, summary)
     tdir = path / "traces"
     if tdir.is_dir():

@@ -26,7 +26,7 @@ from typing import Any
 from .errors import InputError
 from .fileio import regular_file
 from .kit import NO_TERMS, RobotTerms, registered_terms
-from .plotting import ResultsFolder, Scene, avoidance_events, nearest_obstacle, headings_deg
+from .plotting import ResultsFolder, Scene, avoidance_events, check_summary, headings_deg, nearest_obstacle
 
 __all__ = ["ReplayInputError", "Holdings", "discover", "read_trace", "replay_document", "load_replay"]
 
@@ -77,6 +77,7 @@ def _read_summary(path: Path) -> dict[str, Any] | None:
         raise ReplayInputError(f"invalid JSON: line {exc.lineno}, column {exc.colno}: {exc.msg}", file=path) from None
     if not isinstance(doc, dict):
         raise ReplayInputError("must be a JSON object", file=path)
+    check_summary(doc, path, ReplayInputError)
     return doc
 
 
