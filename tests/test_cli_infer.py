@@ -140,3 +140,44 @@ def test_help_and_plugin_host_import_nothing_heavy():
     proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=60)
     assert proc.returncode == 0, proc.stderr
     assert proc.stdout.split() == ["[]", "[]", "True"], proc.stdout
+
+
+IMPOSSIBLE = """name: z
+nodes:
+  - {name: a, states: [t, f], cpt: [1.0, 0.0]}
+  - {name: b, states: [t, f], parents: [a], cpt: [[1.0, 0.0], [0.5, 0.5]]}
+"""
+STUCK = """name: stuck
+temporal: {carried: [m]}
+nodes:
+  - {name: m, states: [a, b], parents: [m@prev], cpt: [[1.0, 0.0], [0.0, 1.0]]}
+  - {name: s, states: [x, y], parents: [m], cpt: [[1.0, 0.0], [0.0, 1.0]]}
+"""
+
+
+@pytest.mark.parametrize("engine", ["exact", "pomegranate"])
+def test_evidence_of_probability_zero_names_the_file_and_the_row_whatever_the_engine(
+        engine: str, tmp_path: Path, capsys) -> None:
+    # pomegranate's refusal named no file, and neither engine named the --sequence row
+    net = tmp_path / "z.yaml"
+    net.write_text(IMPOSSIBLE)
+    assert main(["infer", str(net), "--engine", engine, "--evidence", "b=f"]) == 2
+    err = capsys.readouterr().err
+    assert f"{net}: the evidence" in err and "probability zero" in err, err
+    seq = tmp_path / "rows.yaml"
+    seq.write_text("- {}\n- {b: f}\n")
+    assert main(["infer", str(net), "--engine", engine, "--sequence", str(seq)]) == 2
+    err = capsys.readouterr().err
+    assert f"{seq}: [1]: the evidence" in err and "probability zero" in err, err
+
+
+def test_a_temporal_row_impossible_after_the_rows_before_it_is_named_without_virtual_nodes(
+        tmp_path: Path, capsys) -> None:
+    # the message showed the filter's own evidence ('@prev~[1.0, 0.0]') and no row
+    net, seq = tmp_path / "stuck.yaml", tmp_path / "rows.yaml"
+    net.write_text(STUCK)
+    seq.write_text("- {s: x}\n- {s: y}\n")
+    assert main(["infer", str(net), "--sequence", str(seq)]) == 2
+    err = capsys.readouterr().err
+    assert f"{seq}: [1]: the evidence s=y has probability zero" in err and "given the rows before it" in err, err
+    assert "@prev" not in err

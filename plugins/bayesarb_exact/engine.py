@@ -374,9 +374,14 @@ class Plan:
         return u, zero
 
     def _describe(self, hard: Mapping[str, Any], soft: Mapping[str, Any]) -> str:
-        parts = [f"{k}={v}" for k, v in hard.items()]
-        parts += [f"{k}~{np.round(np.asarray(v, dtype=float), 6).tolist()}" for k, v in soft.items()]
-        return ", ".join(parts)
+        """The evidence as given: a temporal network's virtual nodes (the previous tick's
+        joint the filter passes on) are not the user's evidence, and are left out."""
+        t = self.model.temporal
+        virtual = t.virtual_names if t is not None else frozenset()
+        parts = [f"{k}={v}" for k, v in hard.items() if k not in virtual]
+        parts += [f"{k}~{np.round(np.asarray(v, dtype=float), 6).tolist()}" for k, v in soft.items()
+                  if k not in virtual]
+        return ", ".join(parts) or "none"
 
     def _impossible_single(self, hard: Mapping[str, Any], soft: Mapping[str, Any]) -> ImpossibleEvidenceError:
         return ImpossibleEvidenceError(

@@ -43,13 +43,28 @@ def _build(model: BayesianNetwork, engine: str) -> tuple[Any, bool]:
     return built, bool(item.metadata.get("exact", getattr(built, "exact", True)))
 
 
+def _query(built: Any, model: BayesianNetwork, evidence: Evidence, file: object = None,
+           key_path: str | None = None) -> Any:
+    """``built.posteriors(evidence)``; evidence the engine refuses (of probability zero,
+    say) is bad input at ``file`` and ``key_path`` -- the network file by default, a
+    sequence's file and row -- whichever engine raised it, and with whatever it named."""
+    try:
+        return built.posteriors(evidence)
+    except EvidenceError as exc:
+        problem = exc.problem
+        if key_path is not None and model.temporal is not None and key_path != "[0]":
+            problem += " (given the rows before it: the network is temporal)"
+        raise type(exc)(problem, file=file or exc.file or model.source,
+                        key_path=key_path if key_path is not None else exc.key_path) from None
+
+
 def infer(network: str, hard_items: list[str], soft_items: list[str], engine: str = "exact") -> dict[str, Any]:
     """Load, build the engine, query; the result document of ``--json``."""
     model = load_bayesnet(network)
     evidence = parse_evidence(model, hard_items, soft_items)
     built, exact = _build(model, engine)
     built.reset()
-    posteriors = built.posteriors(evidence)
+    posteriors = _query(built, model, evidence)
     return {"engine": engine, "exact": exact, "marginals": _marginals(model, posteriors, evidence),
             "evidence": {"hard": dict(evidence.hard), "soft": {k: list(v) for k, v in evidence.soft.items()}}}
 
@@ -101,7 +116,7 @@ def infer_sequence(network: str, sequence: str, engine: str = "exact") -> dict[s
     built.reset()
     ticks = []
     for t, ev in enumerate(rows):
-        post = built.posteriors(ev)
+        post = _query(built, model, ev, sequence, f"[{t}]")
         ticks.append({"tick": t, "evidence": {"hard": dict(ev.hard), "soft": {k: list(v) for k, v in ev.soft.items()}},
                       "marginals": _marginals(model, post, ev)})
     return {"engine": engine, "exact": exact, "temporal": model.temporal is not None, "ticks": ticks}
