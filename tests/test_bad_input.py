@@ -212,6 +212,13 @@ CASES += [
     Case("scenario_expect_present_and_absent.yaml", "run", ("expect.behaviors_absent[0]", "no run can both")),
     Case("bayes_effect_gates_itself.yaml", "validate", ("effects[0].gate.turn", "'turn' gates itself")),
 ]
+CASES += [
+    # a kit parameter's list items are checked against the item type, at their index
+    Case("scenario_sensor_index_fraction.yaml", "validate", ("controller.perception_params.near_sensors[0]",
+                                                             "must be an integer, got 1.5")),
+    Case("scenario_waypoint_quoted.yaml", "validate", ("moving_obstacles[0].params.points[1][0]",
+                                                       "must be a number, got '0.5'")),
+]
 # the bn_unproduced_precondition case above is the network alone: it is valid without a perception
 CASES.remove(Case("bn_unproduced_precondition.yaml", "spread", ("near_light",), ("--state", "near_light")))
 

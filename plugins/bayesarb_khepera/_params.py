@@ -10,6 +10,7 @@ from __future__ import annotations
 import functools
 import inspect
 import math
+import types
 import typing
 from collections.abc import Callable, Mapping
 from typing import Any, TypeVar
@@ -27,9 +28,10 @@ def build(cls: Callable[..., T], kind: str, name: str, params: Mapping[str, Any]
     for key, value in params.items():
         if key not in allowed:
             raise UnknownNameError(f"parameter of {kind} '{name}'", str(key), allowed, key_path=[str(key)])
-        problem = _type_problem(hints.get(key), value)
+        at: list[object] = [str(key)]
+        problem = _type_problem(hints.get(key), value, at)
         if problem:
-            raise InputError(f"{kind} '{name}': {problem}", key_path=[str(key)])
+            raise InputError(f"{kind} '{name}': {problem}", key_path=at)
     try:
         return cls(**params)
     except InputError as exc:
@@ -61,15 +63,22 @@ def _parameters(cls: Callable[..., Any]) -> tuple[list[str], dict[str, Any]]:
     return names, hints
 
 
-def _type_problem(hint: Any, value: Any) -> str:
-    """What is wrong with ``value`` for a parameter annotated ``hint`` ("" when nothing)."""
+_SEQUENCES = {tuple, list, typing.Sequence, __import__("collections.abc").abc.Sequence}
+
+
+def _type_problem(hint: Any, value: Any, at: list[object] | None = None) -> str:
+    """What is wrong with ``value`` for a parameter annotated ``hint`` ("" when nothing).
+    A list's items are checked against the hint's item type (``list[int]``,
+    ``tuple[int, ...]``, ``Sequence[Sequence[float]]``): the index of the first wrong
+    one is appended to ``at``, the key path."""
     if hint is None:
         return ""
-    args = typing.get_args(hint)
+    # the members of a union (``float | None``); any other hint (``list[int]``) is its own
+    args = typing.get_args(hint) if typing.get_origin(hint) in (typing.Union, types.UnionType) else (hint,)
     optional = type(None) in args
     if value is None:
         return "" if optional or hint is type(None) else "must be given a value, got null"
-    base = {a for a in (args or (hint,)) if a is not type(None)}
+    base = {a for a in args if a is not type(None)}
     origins = {typing.get_origin(a) or a for a in base}
     if float in base:
         if isinstance(value, bool) or not isinstance(value, (int, float)):
@@ -85,9 +94,20 @@ def _type_problem(hint: Any, value: Any) -> str:
     elif str in base:
         if not isinstance(value, str):
             return f"must be a string, got {value!r}"
-    elif origins & {tuple, list, typing.Sequence, __import__("collections.abc").abc.Sequence}:
+    elif origins & _SEQUENCES:
         if not isinstance(value, (list, tuple)):
             return f"must be a list, got {value!r}"
+        items = {i for a in base if (typing.get_origin(a) or a) in _SEQUENCES
+                 for i in typing.get_args(a) if i is not Ellipsis}
+        if len(items) == 1:  # one item type (list[int] | tuple[int, ...]): every item is one
+            item = items.pop()
+            for k, v in enumerate(value):
+                inner: list[object] = []
+                problem = _type_problem(item, v, inner)
+                if problem:
+                    if at is not None:
+                        at.extend([k, *inner])
+                    return problem
     return ""
 
 
