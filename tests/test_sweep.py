@@ -155,7 +155,10 @@ random:
     ("trials: 2\ngrid: {noise: [0.1]}\narms: [baseline, propsed]\n", "arms[1]", "did you mean 'proposed'"),
     ("trials: 2\ngrid: {noise: [0.1]}\nreference: other\n", "reference", "is not among the arms"),
     ("trials: 2\ngrid: {noise: [0.1]}\ntrails: 3\n", "trails", "unknown key"),
-    ("trials: 2\ngrid: {seed: [1, 2]}\n", "grid.seed", "cannot be swept"),
+    ("trials: 2\ngrid: {seed: [1, 2]}\n", "grid.seed", "cannot be swept (the sweep's seed and the trials decide"),
+    # each key has its own reason (all four said the seeds decide seeds)
+    ("trials: 2\ngrid: {name: [a, b]}\n", "grid.name", "cannot be swept (the sweep file's name names the sweep"),
+    ("trials: 2\ngrid: {expect.outcome: [goal]}\n", "grid.expect.outcome", "a sweep checks no expect: block"),
     ("trials: 100000\ngrid: {noise: {from: 0, to: 1, num: 1000}}\n", "trials", "limit"),
     # a number is a number and a boolean a boolean: each of these used to be converted silently
     ("trials: '2'\ngrid: {noise: [0.1]}\n", "trials", "valid integer (got '2')"),

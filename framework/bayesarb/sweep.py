@@ -148,6 +148,15 @@ _NAME = re.compile(r"[A-Za-z_][A-Za-z0-9_]*")
 _INDEX = re.compile(r"\[(\d+)\]")
 
 
+#: the scenario keys a sweep may not vary, and why
+_UNSWEPT = {
+    "seed": "the sweep's seed and the trials decide seeds",
+    "name": "the sweep file's name names the sweep; a point is named by its values",
+    "description": "it changes no trial",
+    "expect": "a sweep checks no expect: block; its summary is the result",
+}
+
+
 def parse_key_path(path: str) -> list[str | int]:
     """``moving_obstacles[0].speed`` → ``["moving_obstacles", 0, "speed"]`` (ValueError if malformed)."""
     text = str(path)
@@ -407,9 +416,9 @@ def load_sweep(path: str | os.PathLike[str]) -> SweepPlan:
             parsed[key] = parse_key_path(key)
         except ValueError as exc:
             raise SweepError(str(exc), file=file, key_path=f"{section}.{key}") from None
-        if parsed[key][0] in ("seed", "name", "expect", "description"):
-            raise SweepError(f"'{key}' cannot be swept (the sweep's seed and the trials decide seeds)",
-                             file=file, key_path=f"{section}.{key}")
+        why = _UNSWEPT.get(str(parsed[key][0]))
+        if why is not None:
+            raise SweepError(f"'{key}' cannot be swept ({why})", file=file, key_path=f"{section}.{key}")
 
     bn_spec = None
     scenarios: dict[int, Scenario] = {}
