@@ -871,3 +871,20 @@ def test_set_values_are_yaml_1_2_scalars_as_in_a_file() -> None:
     assert parse_override("controller.parameters.theta=1e3").value == 1000.0  # YAML 1.1 read '1e3'
     assert parse_override("name=yes").value == "yes"  # YAML 1.1 read True
     assert parse_override("noise=").value == ""
+
+
+@pytest.mark.parametrize("key, rest", [
+    ("moving_obstacles[0]x", "'x'"),  # was read as moving_obstacles[0].x ('unknown key, did you mean x')
+    (".noise", "'.noise'"),
+    ("moving_obstacles.[0].speed", "'.[0].speed'"),
+])
+def test_a_set_key_path_needs_a_dot_before_a_name_and_none_before_an_index(
+        key: str, rest: str, capsys: pytest.CaptureFixture[str]) -> None:
+    from bayesarb.overrides import parse_override
+
+    code, message = _cli(capsys, "run", str(OK / "scenario.yaml"), "--set", f"{key}=1")
+    assert code == 2 and f"--set '{key}=1': cannot read the key path at {rest}" in message, message
+    # the two spellings of an index still work
+    assert parse_override("moving_obstacles[0].speed=1").path == parse_override("moving_obstacles.0.speed=1").path \
+        == ["moving_obstacles", 0, "speed"]
+    assert parse_override("static_obstacles.positions[0][1]=1").path == ["static_obstacles", "positions", 0, 1]

@@ -48,9 +48,11 @@ def parse_override(text: str) -> Override:
     pos = 0
     for m in _PART.finditer(key):
         between = key[pos:m.start()]
-        if between not in ("", "."):
-            raise InputError(f"--set {text!r}: cannot read the key path at {key[pos:]!r}")
         name, index = m.group(1), m.group(2)
+        # the first part stands alone, a name follows a '.', an index follows directly
+        # (``moving_obstacles[0]x`` is no path: it was read as moving_obstacles[0].x)
+        if between != ("" if not path or index is not None else "."):
+            raise InputError(f"--set {text!r}: cannot read the key path at {key[pos:]!r}")
         digits = index if index is not None else name if name.isdigit() else None
         if digits is not None and len(digits) > 18:  # no list is that long; int() refuses 4,300 digits
             raise InputError(f"--set {key[:80]!r}: the index {digits[:20]}... ({len(digits):,} digits) is too large")
