@@ -291,3 +291,36 @@ def test_yaml_1_2_files_a_yaml_1_1_loader_got_wrong_validate_and_mean_what_they_
     # unquoted yes/no/on/off are the strings written
     model = load_bayesnet(OK / "bayes_yes_no.yaml")
     assert model.node("raining").states == ("yes", "no") and model.node("lamp").states == ("on", "off")
+
+
+SWEEP = Path(__file__).parent.parent / "scenarios" / "sweeps" / "head_on_speed_noise.yaml"
+
+
+@pytest.mark.parametrize("argv, file, said", [
+    # each listed what the file lacked as the expected kind: 'goal: required key is missing
+    # (and 7 more problem(s))', "nodes: unknown key 'nodes' (did you mean 'modules'?)"
+    (["run", str(SWEEP)], SWEEP, "is a sweep file, not a scenario ('bayesarb sweep' runs it)"),
+    (["compare", str(OK / "bn.yaml")], OK / "bn.yaml", "is a behavior network, not a scenario"),
+    (["explain", str(OK / "bayes.yaml")], OK / "bayes.yaml", "is a Bayesian network, not a scenario"),
+    (["sweep", str(OK / "scenario.yaml"), "--dry-run"], OK / "scenario.yaml",
+     "is a scenario, not a sweep file ('bayesarb run', 'compare' and 'explain' run it)"),
+    (["infer", str(OK / "bn.yaml")], OK / "bn.yaml", "is a behavior network, not a Bayesian network"),
+    (["spread", str(OK / "bayes.yaml"), "--state", "nothing"], OK / "bayes.yaml",
+     "is a Bayesian network, not a behavior network ('bayesarb infer' queries it)"),
+    (["run", str(OK / "scenario.yaml"), "--set", "controller.bayesian_network=bn.yaml"], OK / "bn.yaml",
+     "is a behavior network, not a Bayesian network"),
+])
+def test_a_file_of_another_kind_is_named_as_that_kind(argv: list[str], file: Path, said: str,
+                                                      capsys: pytest.CaptureFixture[str]) -> None:
+    code = cli.main(argv)
+    message = "".join(capsys.readouterr())
+    assert code == 2 and f"{file}: {said}" in message and "internal error" not in message, message
+
+
+def test_a_file_that_means_to_be_its_kind_keeps_its_own_errors(tmp_path: Path,
+                                                               capsys: pytest.CaptureFixture[str]) -> None:
+    # a behavior network with a stray 'nodes' key is a behavior network with an unknown key
+    bad = tmp_path / "bn.yaml"
+    bad.write_text((OK / "bn.yaml").read_text() + "nodes: []\n")
+    assert cli.main(["spread", str(bad), "--state", "nothing"]) == 2
+    assert "nodes: unknown key 'nodes'" in capsys.readouterr().err

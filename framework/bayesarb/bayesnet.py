@@ -41,6 +41,7 @@ from .behaviornet import PARAMETER_SCALE
 from .errors import EvidenceError, ModelError, UnknownNameError, quote_hint
 from .extends import BAYESNET_EXTEND_KEYS, EXTENDS_KEY, extend_bayesnet_doc, recording_bases
 from .fileio import load_yaml
+from .kinds import KIND_BAYESNET, refuse_other_kind
 from .limits import limit
 from .resources import resolve_model_path
 from .temporal import PREV_SUFFIX, Temporal, build_slice, is_prev, parse_temporal
@@ -323,6 +324,7 @@ def load_bayesnet(path: str | os.PathLike[str]) -> BayesianNetwork:
     """Load and validate a Bayesian network YAML file (a path or ``PACKAGE:NAME``)."""
     path = resolve_model_path(path, error=ModelError)
     doc = load_yaml(path, ModelError)
+    refuse_other_kind(doc, KIND_BAYESNET, path, ModelError)
     return bayesnet_from_dict(doc, file=str(path))
 
 

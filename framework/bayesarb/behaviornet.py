@@ -39,6 +39,7 @@ import networkx as nx
 from .errors import ModelError, UnknownNameError, did_you_mean, quote_hint
 from .extends import BEHAVIORNET_EXTEND_KEYS, EXTENDS_KEY, extend_behaviornet_doc
 from .fileio import load_yaml
+from .kinds import KIND_BEHAVIORNET, refuse_other_kind
 from .resources import resolve_model_path
 
 __all__ = [
@@ -339,6 +340,7 @@ def load_behavior_network(
     """
     path = resolve_model_path(path, error=ModelError)
     doc = load_yaml(path, ModelError)
+    refuse_other_kind(doc, KIND_BEHAVIORNET, path, ModelError)
     return behavior_network_from_dict(doc, file=str(path), behaviors=behaviors)
 
 

@@ -33,6 +33,7 @@ from pydantic import (
 
 from .errors import ScenarioError, did_you_mean, format_key_path
 from .fileio import load_yaml
+from .kinds import KIND_SCENARIO, refuse_other_kind
 from .limits import limit
 
 __all__ = [
@@ -282,6 +283,7 @@ def load_scenario(path: str | os.PathLike[str], overrides: Sequence[str] = ()) -
     """Load and check a scenario file; ``overrides`` are ``KEY.PATH=VALUE`` items
     (``--set``, :mod:`bayesarb.overrides`) applied to the document before the checks."""
     doc = load_yaml(path, ScenarioError)
+    refuse_other_kind(doc, KIND_SCENARIO, path, ScenarioError)
     if overrides:
         from .overrides import apply_overrides
 

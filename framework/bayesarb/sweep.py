@@ -53,6 +53,7 @@ from . import results as results_folder
 from .errors import InputError, format_key_path
 from .executors import Job, Trial, TrialOutcome
 from .fileio import atomic_write_json, load_yaml, mark_complete, regular_file
+from .kinds import KIND_SCENARIO, KIND_SWEEP, refuse_other_kind
 from .limits import limit, path_problem
 from .scenario import MAX_SEED, Bool, Int, Num, Scenario, _pydantic_message, scenario_from_dict
 
@@ -351,6 +352,7 @@ def load_sweep(path: str | os.PathLike[str]) -> SweepPlan:
 
     file = Path(path)
     doc = load_yaml(file, SweepError)
+    refuse_other_kind(doc, KIND_SWEEP, file, SweepError)
     if not isinstance(doc, Mapping):
         raise SweepError("a sweep file is a mapping with scenario, trials and grid or random", file=file)
     try:
@@ -373,6 +375,7 @@ def load_sweep(path: str | os.PathLike[str]) -> SweepPlan:
     from .errors import ScenarioError
 
     base_doc = load_yaml(scenario_file, ScenarioError)
+    refuse_other_kind(base_doc, KIND_SCENARIO, scenario_file, ScenarioError)
     base = scenario_from_dict(base_doc, file=scenario_file)  # the scenario's own errors name its file
 
     from .arms import DEFAULT_ARMS, DEFAULT_REFERENCE, check_arms

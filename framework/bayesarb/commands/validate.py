@@ -33,42 +33,13 @@ from typing import Any
 
 from ..bayesnet import load_bayesnet
 from ..errors import BayesarbError, InputError
-from ..behaviornet import _TOP_KEYS as _BEHAVIORNET_TOP_KEYS
 from ..behaviornet import BehaviorNetworkWarning
-from ..extends import BAYESNET_EXTEND_KEYS, BEHAVIORNET_EXTEND_KEYS, EXTENDS_KEY
 from ..fileio import load_yaml
+from ..kinds import KIND_BAYESNET, KIND_BEHAVIORNET, KIND_SCENARIO, KIND_SWEEP, detect_kind
 from ..resources import resolve_model_path
 
-__all__ = ["run", "validate_file", "detect_kind"]
-
-KIND_BAYESNET = "bayesian_network"
-KIND_BEHAVIORNET = "behavior_network"
-KIND_SCENARIO = "scenario"
-KIND_SWEEP = "sweep"
-
-
-def detect_kind(doc: Any, file: str | None = None) -> str:
-    """The kind of a parsed document (see the module docstring)."""
-    if isinstance(doc, Mapping) and ("nodes" in doc or "effects" in doc
-                                     or any(k in doc for k in BAYESNET_EXTEND_KEYS)):
-        return KIND_BAYESNET
-    if isinstance(doc, Mapping) and ("modules" in doc or any(k in doc for k in BEHAVIORNET_EXTEND_KEYS)):
-        return KIND_BEHAVIORNET
-    if isinstance(doc, Mapping) and EXTENDS_KEY in doc and "controller" not in doc:
-        if isinstance(doc[EXTENDS_KEY], str):
-            try:
-                base = resolve_model_path(doc[EXTENDS_KEY], Path(file).parent if file else None)
-                return detect_kind(load_yaml(base), str(base))
-            except (BayesarbError, RecursionError):
-                pass
-        # the base cannot tell (missing, a cycle, not a name): the file's own keys do, and
-        # that kind's loader reports what is wrong with its extends:
-        own = set(_BEHAVIORNET_TOP_KEYS) - {"name", "description"}
-        return KIND_BEHAVIORNET if any(k in doc for k in own) else KIND_BAYESNET
-    if isinstance(doc, Mapping) and "scenario" in doc and ("grid" in doc or "random" in doc):
-        return KIND_SWEEP  # a scenario has neither key
-    return KIND_SCENARIO
-
+__all__ = ["run", "validate_file", "detect_kind", "KIND_BAYESNET", "KIND_BEHAVIORNET", "KIND_SCENARIO",
+           "KIND_SWEEP"]
 
 def _behaviornet_loader() -> Any:
     from ..behaviornet import load_behavior_network
