@@ -219,6 +219,11 @@ CASES += [
     Case("scenario_waypoint_quoted.yaml", "validate", ("moving_obstacles[0].params.points[1][0]",
                                                        "must be a number, got '0.5'")),
 ]
+CASES += [
+    # a name the command line could not repeat (it splits at '=' and strips spaces)
+    Case("bayes_node_name_equals.yaml", "validate", ("nodes[0].name", "'speed=fast' must not contain '='")),
+    Case("bayes_state_spaces.yaml", "validate", ("nodes[0] (a).states[0]", "'near ' has leading or trailing spaces")),
+]
 # the bn_unproduced_precondition case above is the network alone: it is valid without a perception
 CASES.remove(Case("bn_unproduced_precondition.yaml", "spread", ("near_light",), ("--state", "near_light")))
 

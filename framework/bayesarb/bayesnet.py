@@ -38,7 +38,7 @@ import networkx as nx
 import numpy as np
 
 from .behaviornet import PARAMETER_SCALE
-from .errors import EvidenceError, ModelError, UnknownNameError, quote_hint
+from .errors import EvidenceError, ModelError, UnknownNameError, name_problem
 from .extends import BAYESNET_EXTEND_KEYS, EXTENDS_KEY, extend_bayesnet_doc, recording_bases
 from .fileio import load_yaml
 from .kinds import KIND_BAYESNET, refuse_other_kind
@@ -378,9 +378,12 @@ def _err(msg: str, file: str | None, *key_path: object) -> ModelError:
     return ModelError(msg, file=file, key_path=list(key_path))
 
 
-def _name(value: Any, file: str | None, *key: object) -> str:
-    if not isinstance(value, str) or not value.strip():
-        raise _err(f"must be a non-empty string, got {value!r}{quote_hint(value)}", file, *key)
+def _name(value: Any, file: str | None, *key: object, forbidden: tuple[str, ...] = ()) -> str:
+    """A node or state name; the command line gives them as ``--evidence NODE=STATE``, so
+    a node name may not contain ``=`` (``forbidden``), nor either have surrounding spaces."""
+    problem = name_problem(value, forbidden)
+    if problem:
+        raise _err(problem, file, *key)
     return value
 
 
@@ -422,7 +425,7 @@ def bayesnet_from_dict(doc: Any, file: str | None = None) -> BayesianNetwork:
         extra = set(raw) - {"name", "states", "parents", "cpt", "description"}
         if extra:
             raise _err(f"unknown key(s) {sorted(map(str, extra))}", file, _node_key(i))
-        nname = _name(raw.get("name"), file, _node_key(i), "name")
+        nname = _name(raw.get("name"), file, _node_key(i), "name", forbidden=("=",))
         where = _node_key(i, nname)
         if "@" in nname:
             raise _err(f"a node name may not contain '@' (NAME@prev names a carried node's previous tick), "

@@ -36,7 +36,7 @@ from typing import Any
 
 import networkx as nx
 
-from .errors import ModelError, UnknownNameError, did_you_mean, quote_hint
+from .errors import ModelError, UnknownNameError, did_you_mean, name_problem
 from .extends import BEHAVIORNET_EXTEND_KEYS, EXTENDS_KEY, extend_behaviornet_doc
 from .fileio import load_yaml
 from .kinds import KIND_BEHAVIORNET, refuse_other_kind
@@ -357,13 +357,9 @@ def _unknown_keys(raw: Mapping[Any, Any], allowed: Iterable[str], file: str | No
 
 
 def _name(value: Any, what: str, file: str | None, *key: object) -> str:
-    if not isinstance(value, str) or not value.strip():
-        raise _err(f"{what} must be a non-empty string, got {value!r}{quote_hint(value)}", file, *key)
-    if value != value.strip():
-        raise _err(f"{what} {value!r} has leading or trailing spaces", file, *key)
-    bad = [c for c in _FORBIDDEN_CHARS if c in value]
-    if bad:
-        raise _err(f"{what} {value!r} must not contain {bad[0]!r}", file, *key)
+    problem = name_problem(value, _FORBIDDEN_CHARS)
+    if problem:
+        raise _err(f"{what} {problem}", file, *key)
     return value
 
 

@@ -23,6 +23,7 @@ __all__ = [
     "format_key_path",
     "did_you_mean",
     "quote_hint",
+    "name_problem",
 ]
 
 
@@ -53,6 +54,21 @@ def quote_hint(value: object) -> str:
     if isinstance(value, (int, float)):
         return "; a number is not a name: quote it to mean the name"
     return ""
+
+
+def name_problem(value: object, forbidden: Iterable[str] = ()) -> str | None:
+    """What is wrong with ``value`` as a name a file gives and the command line repeats
+    (``--evidence NODE=STATE``, ``--state P,Q``), or ``None``: a non-empty string without
+    leading or trailing spaces (the command line strips them, so such a name could never
+    be given) and without a ``forbidden`` character (one the command line splits at)."""
+    if not isinstance(value, str) or not value.strip():
+        return f"must be a non-empty string, got {value!r}{quote_hint(value)}"
+    if value != value.strip():
+        return f"{value!r} has leading or trailing spaces"
+    bad = [c for c in forbidden if c in value]
+    if bad:
+        return f"{value!r} must not contain {bad[0]!r}"
+    return None
 
 
 class BayesarbError(Exception):
