@@ -318,6 +318,33 @@ def test_resume_ignores_a_half_line_and_runs_only_missing_trials(tmp_path: Path)
     assert len(rows) == 24 and keyed(rows) == reference
 
 
+@pytest.mark.parametrize("damage", [
+    lambda r: r.update(metrics=5),  # summarize() ended in an internal error, the summary already removed
+    lambda r: r["metrics"].update(behaviors=[1]),
+    lambda r: r["metrics"].update(path_length_m="x"),
+    lambda r: r["metrics"].update(collided_with=[1]),
+    lambda r: r.update(outcome="win"),  # counted as neither success, collision nor timeout
+])
+def test_resume_runs_again_a_trial_whose_record_is_damaged(damage: Any, tmp_path: Path,
+                                                            capsys: pytest.CaptureFixture[str]) -> None:
+    sweep = write_sweep(tmp_path, SMALL.replace("trials: 3", "trials: 1"))
+    out = tmp_path / "out"
+    assert main(["sweep", str(sweep), "--out", str(out), "--jobs", "1", "--no-progress"]) == 0
+    reference = keyed(read_lines(out))
+    lines = (out / "trials.jsonl").read_text().splitlines()
+    row = json.loads(lines[1])
+    damage(row)
+    lines[1] = json.dumps(row)
+    (out / "trials.jsonl").write_text("\n".join(lines) + "\n")
+    capsys.readouterr()
+    assert main(["sweep", str(sweep), "--out", str(out), "--resume", "--jobs", "1", "--no-progress"]) == 0
+    err = capsys.readouterr().err
+    assert "ignored 1 unusable line(s)" in err and "a damaged record" in err, err
+    rows = read_lines(out)
+    assert len(rows) == len(reference) + 1 and keyed(rows[:1] + rows[2:]) == reference
+    assert (out / "summary.json").exists() and not (out / "INCOMPLETE").exists()
+
+
 def _spawn_sweep(args: list[str], **kw: Any) -> subprocess.Popen:
     env = dict(os.environ, PYTHONUNBUFFERED="1")
     return subprocess.Popen([sys.executable, "-m", "bayesarb", "sweep", *args, "--no-progress"],

@@ -519,6 +519,34 @@ def trial_record(plan: SweepPlan, outcome: TrialOutcome) -> dict[str, Any]:
     return rec
 
 
+class _TrialMetrics(BaseModel):
+    """What :func:`summarize` reads of a finished trial's ``metrics`` (a record is read
+    back on ``--resume``: one that is not this is a damaged line, and its trial runs again)."""
+
+    model_config = ConfigDict(extra="allow", strict=True)
+    path_length_m: float = Field(allow_inf_nan=False)
+    time_s: float = Field(allow_inf_nan=False)
+    min_clearance_m: float | None = Field(default=None, allow_inf_nan=False)
+    avoidances: float = Field(default=0, allow_inf_nan=False)
+    collided_with: str | None = None
+    behaviors: dict[str, int] = {}
+
+
+def _summarizable(rec: Mapping[str, Any]) -> bool:
+    """Whether :func:`summarize` can count the record: an error, or an outcome with its metrics."""
+    from .episode import OUTCOMES
+
+    if rec.get("outcome") == "error":
+        return True
+    if rec.get("outcome") not in OUTCOMES or not isinstance(rec.get("metrics"), dict):
+        return False
+    try:
+        _TrialMetrics.model_validate(rec["metrics"])
+    except ValidationError:
+        return False
+    return True
+
+
 def summarize(plan: SweepPlan, records: Iterable[Mapping[str, Any]]) -> dict[str, Any]:
     """``summary.json``: per point and arm the rates with Wilson intervals and the failed
     trials; per point Fisher's exact test of every arm against the reference, Holm-adjusted
@@ -642,8 +670,8 @@ class SweepFolder:
             try:
                 rec = json.loads(line)
                 key = (int(rec["point"]), str(rec["arm"]), int(rec["index"]))
-                valid = expected.get(key) == int(rec["seed"]) and isinstance(rec.get("outcome"), str)
-            except (ValueError, KeyError, TypeError):
+                valid = expected.get(key) == int(rec["seed"]) and _summarizable(rec)
+            except (ValueError, KeyError, TypeError, AttributeError):
                 valid = False
             if not valid or key in self.records:
                 self.ignored_lines += 1

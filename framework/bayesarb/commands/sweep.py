@@ -48,7 +48,7 @@ def run(args: argparse.Namespace) -> int:
     out = Path(args.out)
     if folder.ignored_lines:
         print(f"bayesarb sweep: ignored {folder.ignored_lines} unusable line(s) of {out / 'trials.jsonl'} "
-              "(a half-written last line, or a repeat); their trials run again", file=sys.stderr)
+              "(a half-written last line, a damaged record or a repeat); their trials run again", file=sys.stderr)
     print(f"sweep {plan.name}: {len(plan.points)} point(s), {plan.total} trials; "
           f"{plan.total - len(todo)} already recorded, {len(todo)} to run on {executor.describe()}; "
           f"seed {plan.spec.seed}", file=sys.stderr)
