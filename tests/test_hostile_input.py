@@ -888,3 +888,25 @@ def test_a_set_key_path_needs_a_dot_before_a_name_and_none_before_an_index(
     assert parse_override("moving_obstacles[0].speed=1").path == parse_override("moving_obstacles.0.speed=1").path \
         == ["moving_obstacles", 0, "speed"]
     assert parse_override("static_obstacles.positions[0][1]=1").path == ["static_obstacles", "positions", 0, 1]
+
+
+@pytest.mark.parametrize("address, needle", [
+    # each ended in an internal error inside Dask's client (ValueError), once the scenario was loaded
+    ("notaurl", "expected tcp://HOST:PORT with a port of 1 to 65535"),
+    ("tcp://", "expected tcp://HOST:PORT"),
+    ("tcp://localhost:abc", "expected tcp://HOST:PORT"),
+    ("foo://x:1", "unknown address scheme 'foo'"),
+    # ... or in a 20 s wait for a port no scheduler can have
+    ("tcp://localhost:99999", "a port of 1 to 65535"),
+])
+@pytest.mark.parametrize("command", ["compare", "sweep"])
+def test_a_scheduler_address_is_checked_by_the_parser(command: str, address: str, needle: str,
+                                                      capsys: pytest.CaptureFixture[str]) -> None:
+    target = str(OK / "scenario.yaml") if command == "compare" else str(ROOT / "scenarios" / "sweeps" /
+                                                                         "head_on_speed_noise.yaml")
+    code, message = _cli(capsys, command, target, "--executor", "dask", "--scheduler", address)
+    assert code == 2 and "argument --scheduler: " in message and needle in message, message
+    from bayesarb.cli import _scheduler
+
+    for good in ("tcp://10.0.0.5:8786", "localhost:8786", "tls://host:1", "tcp://[::1]:8786", "inproc://x"):
+        assert _scheduler(good) == good

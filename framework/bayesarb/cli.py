@@ -93,6 +93,31 @@ def _seed(text: str) -> int:
         raise argparse.ArgumentTypeError(f"a seed is a non-negative integer below 2**63, got {text!r}") from None
 
 
+#: the address schemes of a Dask scheduler (``distributed.comm``'s backends)
+SCHEDULER_SCHEMES = ("tcp", "tls", "ws", "wss", "ucx", "inproc")
+
+
+def _scheduler(text: str) -> str:
+    """An argparse type for ``--scheduler``: ``[SCHEME://]HOST:PORT`` (``tcp`` when no
+    scheme is given) with a port of 1 to 65535, or ``inproc://NAME`` -- checked here, as a
+    malformed address failed inside Dask's client once the work had started."""
+    scheme, sep, rest = text.strip().partition("://")
+    if not sep:
+        scheme, rest = "tcp", text.strip()
+    if scheme not in SCHEDULER_SCHEMES:
+        raise argparse.ArgumentTypeError(f"unknown address scheme {scheme!r} in {text!r}; known: "
+                                         f"{', '.join(SCHEDULER_SCHEMES)} (e.g. tcp://HOST:8786)")
+    if scheme == "inproc":
+        if not rest:
+            raise argparse.ArgumentTypeError(f"an inproc address needs a name, got {text!r}")
+        return text
+    host, colon, port = rest.rpartition(":")
+    if not colon or not host.strip("[]") or not port.isdigit() or not 1 <= int(port) <= 65535:
+        raise argparse.ArgumentTypeError(f"expected {scheme}://HOST:PORT with a port of 1 to 65535 "
+                                         f"(e.g. {scheme}://10.0.0.5:8786), got {text!r}")
+    return text
+
+
 def _add_set(p: argparse.ArgumentParser) -> None:
     p.add_argument("--set", action="append", default=[], metavar="KEY.PATH=VALUE", dest="overrides",
                    help="override any scenario key before it is checked, e.g. --set noise=0.1, "
@@ -111,7 +136,7 @@ def _add_executor(p: argparse.ArgumentParser) -> None:
                    help="worker processes (default: all cores; with --executor dask, LocalCluster workers)")
     p.add_argument("--executor", choices=["local", "dask"], default="local",
                    help="local processes (default) or Dask (pip install 'bayesarb[dask]'; docs/scaling.md)")
-    p.add_argument("--scheduler", default=None, metavar="ADDR",
+    p.add_argument("--scheduler", type=_scheduler, default=None, metavar="ADDR",
                    help="with --executor dask: an existing scheduler (tcp://HOST:PORT) instead of a LocalCluster")
 
 
