@@ -181,3 +181,17 @@ def test_a_temporal_row_impossible_after_the_rows_before_it_is_named_without_vir
     err = capsys.readouterr().err
     assert f"{seq}: [1]: the evidence s=y has probability zero" in err and "given the rows before it" in err, err
     assert "@prev" not in err
+
+
+@pytest.mark.parametrize("row, hint", [("{flag: true}", "unquoted true is a boolean in YAML: quote it ('true')"),
+                                       ("{code: 1}", "a number is not a name: quote it")])
+def test_a_sequence_state_yaml_did_not_read_as_a_name_says_to_quote_it(row: str, hint: str, tmp_path: Path,
+                                                                        capsys) -> None:
+    # the message said 'got True' and no more: the states are named "true" and "1"
+    net, seq = tmp_path / "b.yaml", tmp_path / "rows.yaml"
+    net.write_text('name: b\nnodes:\n  - {name: flag, states: ["true", "false"], cpt: [0.5, 0.5]}\n'
+                   '  - {name: code, states: ["1", "2"], cpt: [0.5, 0.5]}\n')
+    seq.write_text(f"- {row}\n")
+    assert main(["infer", str(net), "--sequence", str(seq)]) == 2
+    err = capsys.readouterr().err
+    assert f"{seq}: [0]." in err and hint in err, err

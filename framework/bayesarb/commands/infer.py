@@ -20,7 +20,7 @@ from collections.abc import Mapping
 from typing import Any
 
 from ..bayesnet import BayesianNetwork, Evidence, load_bayesnet
-from ..errors import EvidenceError, InputError
+from ..errors import EvidenceError, InputError, quote_hint
 from ..evidence_cli import parse_evidence
 from ..fileio import load_yaml
 from ..limits import check_limit
@@ -100,7 +100,8 @@ def load_sequence(model: BayesianNetwork, path: str) -> list[Evidence]:
                     model.state_index(node, value)
                     hard[node] = value
                 else:
-                    raise EvidenceError(f"must be a state name or a list of likelihoods, got {value!r}")
+                    raise EvidenceError(f"must be a state name or a list of likelihoods, got {value!r}"
+                                        f"{quote_hint(value)}")
             except InputError as exc:
                 raise EvidenceError(exc.problem, file=path,
                                     key_path=where) from None
