@@ -910,3 +910,16 @@ def test_a_scheduler_address_is_checked_by_the_parser(command: str, address: str
 
     for good in ("tcp://10.0.0.5:8786", "localhost:8786", "tls://host:1", "tcp://[::1]:8786", "inproc://x"):
         assert _scheduler(good) == good
+
+
+@pytest.mark.parametrize("option, needle", [
+    (["--arms", "baseline,proposed"], "--arms: --arms picks the two arms of a comparison's per-trial figures"),
+    (["--same-direction", "."], "--same-direction takes compare folders, not a sweep"),
+])
+def test_plot_refuses_a_comparison_option_for_a_sweep_folder(option: list[str], needle: str, tmp_path: Path,
+                                                             capsys: pytest.CaptureFixture[str]) -> None:
+    # --arms was ignored without a word: the sweep's curves show every arm
+    res = _sweep_folder(tmp_path / "res", _sweep_summary())
+    code, message = _cli(capsys, "plot", str(res), *option)
+    assert code == 2 and needle in message, message
+    assert not list(res.glob("*.png"))

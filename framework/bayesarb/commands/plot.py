@@ -22,6 +22,9 @@ def run(args: argparse.Namespace) -> int:
                              file=folder)
         if getattr(args, "same_direction", None):
             raise InputError("--same-direction takes compare folders, not a sweep", key_path="same-direction")
+        if getattr(args, "arms", None) is not None:  # it was ignored: the curves show every arm
+            raise InputError("--arms picks the two arms of a comparison's per-trial figures; a sweep's figures "
+                             "show every arm of the sweep", key_path="--arms")
         written, notes = plot_sweep(folder, check_output_dir(args.out) if args.out else folder)
     else:
         from ..plotting import plot_results
