@@ -224,6 +224,13 @@ CASES += [
     Case("bayes_node_name_equals.yaml", "validate", ("nodes[0].name", "'speed=fast' must not contain '='")),
     Case("bayes_state_spaces.yaml", "validate", ("nodes[0] (a).states[0]", "'near ' has leading or trailing spaces")),
 ]
+CASES += [
+    # geometry that no robot or pen has, which ran without a word
+    Case("scenario_wheels_wider_than_body.yaml", "validate", ("robot.wheel_distance", "(1.0 m apart) do not fit",
+                                                              "robot.diameter 0.07 m")),
+    Case("scenario_wall_no_length.yaml", "validate", ("arena.walls[1]", "starts and ends at (0.6, 0.2)",
+                                                      "no length")),
+]
 # the bn_unproduced_precondition case above is the network alone: it is valid without a perception
 CASES.remove(Case("bn_unproduced_precondition.yaml", "spread", ("near_light",), ("--state", "near_light")))
 

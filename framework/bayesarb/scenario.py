@@ -491,11 +491,17 @@ def _clear_of_walls(s: Scenario, x: float, y: float, r: float) -> bool:
 def check_geometry(s: Scenario) -> None:
     """Catch geometric nonsense before a run (raises :class:`ScenarioError`)."""
     f = s.source
+    if s.robot.wheel_distance > s.robot.diameter:  # the wheels are under the body
+        raise ScenarioError(f"the wheels ({s.robot.wheel_distance} m apart) do not fit under the body "
+                            f"(robot.diameter {s.robot.diameter} m)", file=f, key_path=["robot", "wheel_distance"])
     for i, (a, b) in enumerate(s.arena.walls):
         for j, (x, y) in enumerate((a, b)):
             if not (0 <= x <= s.arena.width and 0 <= y <= s.arena.height):
                 raise ScenarioError(f"wall end ({x}, {y}) lies outside the arena", file=f,
                                     key_path=["arena", "walls", i, j])
+        if tuple(a) == tuple(b):
+            raise ScenarioError(f"the wall starts and ends at ({a[0]}, {a[1]}): it has no length", file=f,
+                                key_path=["arena", "walls", i])
     fixed = _cylinders_fixed(s)
     for i, c in enumerate(fixed):
         if not _inside_arena(s, c.x, c.y, c.radius):
