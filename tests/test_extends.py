@@ -112,6 +112,9 @@ def test_behavior_network_extends(tmp_path: Path) -> None:
     assert spec.goals == {**base.goals, "stay_calm": 0.5}
 
 
+CORPUS_BAYES = Path(__file__).parent / "bad_input" / "ok" / "bayes.yaml"
+
+
 @pytest.mark.parametrize("doc, message", [
     ({"extends": "nope.yaml"}, "the extended file does not exist"),
     ({"extends": "bayesarb:paper_bays"}, "did you mean 'paper_bayes'"),
@@ -123,6 +126,16 @@ def test_behavior_network_extends(tmp_path: Path) -> None:
     ({"extends": "bayesarb:paper_bayes", "remove_node": ["left_turn"]}, "unknown key"),
     ({"extends": "bayesarb:paper_bayes", "effects": [{"node": "go_ahead", "behaviors": {"go_straight": "x"},
                                                      "weight": "big"}]}, "finite number"),
+    # said at the merged document's key (nodes[1] (left_turn).parents[1], nodes[1] (side).states[2]),
+    # which the file does not have, or 'unknown' for a name given twice; true became the state 'True'
+    ({"extends": str(CORPUS_BAYES), "remove_nodes": ["side"]},
+     "remove_nodes[0]: node 'side' is removed, but node 'left_turn' still has it as a parent"),
+    ({"extends": str(CORPUS_BAYES), "remove_effects": ["left_turn", "left_turn"]},
+     "remove_effects[1]: 'left_turn' is listed twice (first at [0])"),
+    ({"extends": str(CORPUS_BAYES), "add_states": {"side": {" mid": "left"}}},
+     "add_states.side. mid: a new state ' mid' has leading or trailing spaces"),
+    ({"extends": str(CORPUS_BAYES), "add_states": {"side": {True: "left"}}},
+     "add_states.side.True: a new state must be a non-empty string, got True; unquoted true is a boolean"),
 ])
 def test_bad_extensions_name_the_file_and_key(tmp_path: Path, doc: dict, message: str,
                                               capsys: pytest.CaptureFixture[str]) -> None:
@@ -188,3 +201,12 @@ def test_the_shared_model_is_reloaded_when_a_file_it_extends_changes(tmp_path: P
     third = shared_bayesnet(child)
     assert np.allclose(third.node("b").cpt, [[0.5, 0.5], [0.3, 0.7]])
     assert shared_bayesnet(child) is third
+
+
+def test_a_module_removed_twice_is_named_at_its_index(tmp_path: Path) -> None:
+    # the second removal found nothing left and said 'unknown module'
+    path = write(tmp_path / "bn.yaml", {"extends": str(CORPUS_BAYES.parent / "bn.yaml"),
+                                        "remove_modules": ["turn_left", "turn_left"]})
+    with pytest.raises(ModelError) as info:
+        load_behavior_network(path, behaviors=BEHAVIORS)
+    assert f"{path}: remove_modules[1]: 'turn_left' is listed twice (first at [0])" == str(info.value)

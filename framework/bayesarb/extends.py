@@ -35,7 +35,7 @@ from typing import Any
 
 import numpy as np
 
-from .errors import ModelError, UnknownNameError
+from .errors import ModelError, UnknownNameError, name_problem
 from .resources import resolve_model_path
 
 __all__ = ["EXTENDS_KEY", "BAYESNET_EXTEND_KEYS", "BEHAVIORNET_EXTEND_KEYS", "extend_bayesnet_doc",
@@ -98,18 +98,27 @@ def _base(doc: Mapping[str, Any], file: str | None, load: Callable[[Path], Any])
 
 
 def _names(value: Any, file: str | None, key: str) -> list[str]:
+    """A list of names; one given twice is an error at its index (the second removal of a
+    node or module found nothing left, and said it was unknown)."""
     if value is None:
         return []
     if not isinstance(value, list) or not all(isinstance(v, str) for v in value):
         raise ModelError("must be a list of names", file=file, key_path=key)
+    for j, v in enumerate(value):
+        if v in value[:j]:
+            raise ModelError(f"'{v}' is listed twice (first at [{value.index(v)}])", file=file,
+                             key_path=f"{key}[{j}]")
     return list(value)
 
 
-def _add_state(nodes: list[dict[str, Any]], node: str, new: str, like: str, file: str | None) -> None:
-    key = ["add_states", node]
+def _add_state(nodes: list[dict[str, Any]], node: str, new: Any, like: str, file: str | None) -> None:
+    key: list[object] = ["add_states", node]
     by_name = {n["name"]: n for n in nodes}
     if node not in by_name:
         raise UnknownNameInExtensionError("node", node, by_name, file=file, key_path=key)
+    problem = name_problem(new)  # here, not at the merged document's nodes[i].states[j]
+    if problem:
+        raise ModelError(f"a new state {problem}", file=file, key_path=key + [str(new)])
     target = by_name[node]
     states = list(target["states"])
     if new in states:
@@ -135,7 +144,8 @@ def extend_bayesnet_doc(doc: Mapping[str, Any], file: str | None, load: Callable
     base = _base(doc, file, load).to_dict()
     nodes: list[dict[str, Any]] = base["nodes"]
     effects: list[dict[str, Any]] = base.get("effects", [])
-    for name in _names(doc.get("remove_nodes"), file, "remove_nodes"):
+    removed = _names(doc.get("remove_nodes"), file, "remove_nodes")
+    for name in removed:
         if name not in {n["name"] for n in nodes}:
             raise UnknownNameInExtensionError("node", name, [n["name"] for n in nodes], file=file, key_path="remove_nodes")
         nodes = [n for n in nodes if n["name"] != name]
@@ -153,7 +163,7 @@ def extend_bayesnet_doc(doc: Mapping[str, Any], file: str | None, load: Callable
             raise ModelError("must map each new state to the existing state it behaves like", file=file,
                              key_path=["add_states", str(node)])
         for new, like in mapping.items():
-            _add_state(nodes, str(node), str(new), str(like), file)
+            _add_state(nodes, str(node), new, str(like), file)
     raw_nodes = doc.get("nodes") or []
     if not isinstance(raw_nodes, list):
         raise ModelError("must be a list of nodes", file=file, key_path="nodes")
@@ -167,6 +177,13 @@ def extend_bayesnet_doc(doc: Mapping[str, Any], file: str | None, load: Callable
     raw_effects = doc.get("effects") or []
     if not isinstance(raw_effects, list):
         raise ModelError("must be a list of effect nodes", file=file, key_path="effects")
+    for n in nodes:  # a removed node still a parent: said at remove_nodes, not at the merged nodes[i]
+        parents = n.get("parents") if isinstance(n, Mapping) else None
+        gone = next((p for p in parents if p in removed), None) if isinstance(parents, list) else None
+        if gone is not None:
+            raise ModelError(f"node '{gone}' is removed, but node '{n.get('name')}' still has it as a parent: "
+                             f"give '{n.get('name')}' anew under nodes without it, or keep '{gone}'", file=file,
+                             key_path=f"remove_nodes[{removed.index(gone)}]")
     replaced = {e.get("node") for e in raw_effects if isinstance(e, Mapping)}
     effects = [e for e in effects if e["node"] not in replaced] + list(raw_effects)
     out: dict[str, Any] = {"name": doc.get("name", base["name"]), "nodes": nodes}
