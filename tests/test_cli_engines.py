@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+from pathlib import Path
 
 import pytest
 import yaml
@@ -159,3 +160,14 @@ def test_an_engine_over_its_budget_skips_the_rest_with_a_note(network, capsys):
     assert 1 <= checked < 40
     assert slow["max_abs_diff"] < 1e-12 and slow["batch_rows_per_s"] is None
     assert "engine 'slow' over its 0.3 s budget" in out
+
+
+@pytest.mark.parametrize("extra", [["--rows", "3"], []])
+def test_a_temporal_network_is_refused_naming_the_file(extra: list[str], capsys: pytest.CaptureFixture[str]) -> None:
+    # random rows gave evidence on the filter's virtual '@next' ("give evidence on the slice's own
+    # nodes", which nobody had), and without rows the batch's refusal named no file
+    tracker = Path(__file__).resolve().parents[1] / "scenarios" / "examples" / "tracker.yaml"
+    assert main(["engines", "compare", str(tracker), "--repeats", "1", "--no-progress", *extra]) == 2
+    err = capsys.readouterr().err
+    assert f"{tracker}: network 'tracker' is temporal" in err and "infer NETWORK --sequence" in err, err
+    assert "@next" not in err
