@@ -374,3 +374,10 @@ def test_evaluate_on_the_training_seeds_is_warned_of(tmp_path: Path, capsys) -> 
     captured = capsys.readouterr()
     assert "--evaluate" not in captured.err
     assert not [w for w in json.loads(captured.out)["warnings"] if w.startswith("--evaluate")]
+
+
+def test_a_temporal_network_is_refused_before_the_traces_are_read(tmp_path: Path, capsys) -> None:
+    # the engine's batch refused it once every trace was read, naming no file
+    tracker = ROOT / "scenarios" / "examples" / "tracker.yaml"
+    _fails(capsys, ["learn", str(tracker), str(tmp_path / "not-read.jsonl"), "--out", str(tmp_path / "o.yaml")],
+           f"{tracker}: network 'tracker' is temporal", "independent row")

@@ -55,12 +55,22 @@ import numpy as np
 from .errors import EvidenceError, InputError, ModelError
 
 __all__ = ["Temporal", "TemporalFilter", "PREV", "NEXT", "PREV_SUFFIX", "parse_temporal", "carried_groups", "build_slice",
-           "unroll", "is_prev"]
+           "unroll", "is_prev", "require_static"]
 
 #: The virtual nodes of a temporal model.
 PREV, NEXT = "@prev", "@next"
 #: ``NODE@prev`` names the previous tick's value of a carried node.
 PREV_SUFFIX = "@prev"
+
+
+def require_static(model: Any, why: str) -> None:
+    """Refuse a temporal ``model`` where a command needs a static one, naming its file;
+    ``why`` says what the command does that a network whose ticks depend on each other
+    cannot take (``learn``, ``engines compare``)."""
+    t = model.temporal
+    if t is not None:
+        raise InputError(f"network '{model.name}' is temporal (temporal.carried: {', '.join(t.carried)}): {why}",
+                         file=model.source)
 
 
 def is_prev(name: str) -> bool:

@@ -36,10 +36,11 @@ from typing import Any
 import numpy as np
 
 from ..bayesnet import BayesianNetwork, Evidence, EvidenceBatch, load_bayesnet
-from ..errors import BayesarbError, EvidenceError, InputError
+from ..errors import BayesarbError, EvidenceError
 from ..evidence_cli import parse_evidence
 from ..fileio import parse_name_list
 from ..plugins import get_host
+from ..temporal import require_static
 
 __all__ = ["run", "compare_engines", "random_evidence_rows"]
 
@@ -235,11 +236,9 @@ def _fmt(value: float | None, spec: str) -> str:
 
 def run(args: argparse.Namespace) -> int:
     model = load_bayesnet(args.network)
-    if model.temporal is not None:  # its random rows gave evidence on the virtual @next, the batch failed
-        raise InputError(f"network '{model.name}' is temporal (temporal.carried: {', '.join(model.temporal.carried)}): "
-                         "'engines compare' times static queries and batches of them, and a temporal network's "
-                         "ticks depend on each other; filter it with 'bayesarb infer NETWORK --sequence FILE'",
-                         file=model.source)
+    # (its random rows gave evidence on the virtual @next, and the batch refused it naming no file)
+    require_static(model, "'engines compare' times static queries and batches of them, and a temporal network's "
+                          "ticks depend on each other; filter it with 'bayesarb infer NETWORK --sequence FILE'")
     if args.random_evidence < 0:
         raise EvidenceError(f"must be >= 0, got {args.random_evidence}", key_path="--random-evidence")
     if args.repeats < 1:

@@ -24,6 +24,7 @@ from ..fileio import atomic_write_text, check_output_file, parse_name_list
 from ..learning import Iteration, LearnResult, Prior, learn, log_likelihood
 from ..plugins import get_host
 from ..resources import resolve_model_path
+from ..temporal import require_static
 from ..tracedata import TraceData, read_traces, trace_files
 
 __all__ = ["run", "evaluate", "network_text"]
@@ -166,6 +167,9 @@ def _format_evaluation(ev: dict[str, Any], names: tuple[str, str]) -> str:
 def run(args: argparse.Namespace) -> int:
     with recording_bases() as bases:
         start = load_bayesnet(args.network)
+    # (the engine's batch refused it once every trace was read, naming no file)
+    require_static(start, "learn counts every tick of the traces as an independent row, and a temporal "
+                          "network's ticks depend on each other")
     chosen = _names(start, args.learn, "--learn")
     keep = _names(start, args.keep, "--keep") or []
     names = [n for n in (chosen or start.node_names) if n not in keep]
