@@ -149,6 +149,20 @@ def test_effects_are_parsed_and_checked(tmp_path):
         load_bayesnet(path)
 
 
+@pytest.mark.parametrize("effect, needle", [
+    # a list of gate states was 'unknown state '['yes', 'no']''; true as a state key was "unknown state 'True'"
+    ({"gate": {"rain": ["yes", "no"]}, "behaviors": {"yes": "mop"}},
+     "effects[0].gate.rain: must be one state of gate node 'rain', got ['yes', 'no']"),
+    ({"gate": {"rain": True}, "behaviors": {"yes": "mop"}}, "got True; unquoted true is a boolean in YAML"),
+    ({"behaviors": {True: "mop"}},
+     "effects[0].behaviors: must map state names of node 'wet' to modules, got the key True; unquoted true"),
+])
+def test_an_effect_state_that_is_no_name_is_said_as_such(tmp_path, effect: dict, needle: str) -> None:
+    doc = variant()
+    doc["effects"] = [{"node": "wet", **effect}]
+    assert needle in load_error(tmp_path, doc)
+
+
 def test_evidence_encoding_checks(tmp_path):
     model = load_bayesnet(write(tmp_path, GOOD))
     hard, soft = model.encode_evidence(Evidence(hard={"rain": "no"}, soft={"wet": [0.2, 0.4]}))

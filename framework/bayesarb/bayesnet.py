@@ -38,7 +38,7 @@ import networkx as nx
 import numpy as np
 
 from .behaviornet import PARAMETER_SCALE
-from .errors import EvidenceError, ModelError, UnknownNameError, name_problem
+from .errors import EvidenceError, ModelError, UnknownNameError, name_problem, quote_hint
 from .extends import BAYESNET_EXTEND_KEYS, EXTENDS_KEY, extend_bayesnet_doc, recording_bases
 from .fileio import load_yaml
 from .kinds import KIND_BAYESNET, refuse_other_kind
@@ -604,6 +604,9 @@ def _parse_effects(raw: Any, states_of: Mapping[str, tuple[str, ...]], file: str
                 raise _err(f"the effect node '{node}' gates itself: the gate would fix which of its states wins, "
                            f"so only the module mapped to '{gstate}' could ever get the bias; gate on another node, "
                            f"or map only that state and drop the gate", file, "effects", i, "gate", gnode)
+            if not isinstance(gstate, str):  # a list is no gate: the gate holds while ONE state is the likeliest
+                raise _err(f"must be one state of gate node '{gnode}', got {gstate!r}{quote_hint(gstate)}", file,
+                           "effects", i, "gate", gnode)
             if gstate not in states_of[gnode]:
                 raise UnknownNameError(
                     f"state of gate node '{gnode}'", str(gstate), states_of[gnode], file=file,
@@ -615,6 +618,9 @@ def _parse_effects(raw: Any, states_of: Mapping[str, tuple[str, ...]], file: str
             raise _err("must map some states of the effect node to modules", file, "effects", i, "behaviors")
         mapping: dict[str, str | None] = {}
         for state, module in behaviors.items():
+            if not isinstance(state, str):
+                raise _err(f"must map state names of node '{node}' to modules, got the key {state!r}"
+                           f"{quote_hint(state)}", file, "effects", i, "behaviors")
             if state not in states_of[node]:
                 raise UnknownNameError(
                     f"state of effect node '{node}'", str(state), states_of[node], file=file,
