@@ -462,3 +462,19 @@ def test_a_trial_that_kills_every_worker_is_recorded_as_failed(tmp_path: Path) -
     assert len(outcomes) == len({o.trial.key for o in outcomes}) == plan.total
     assert [(o.trial.seed, o.trial.arm) for o in failed] == [(deadly, "proposed")]
     assert failed[0].error["type"] == "WorkerDied" and f"{MAX_WORKER_DEATHS} times" in failed[0].error["message"]
+
+
+@pytest.mark.parametrize("signature, command", [("trials.jsonl", "compare"), ("trace.jsonl", "run")])
+@pytest.mark.parametrize("resume", [False, True])
+def test_out_onto_another_commands_results_names_that_command(signature: str, command: str, resume: bool,
+                                                               tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    # it was 'it is not empty', or with --resume 'nothing to resume: no sweep.json'
+    sweep = write_sweep(tmp_path, SMALL)
+    out = tmp_path / "res"
+    out.mkdir()
+    (out / signature).write_text('{"kept": true}\n')
+    (out / "summary.json").write_text('{"kept": true}\n')
+    assert main(["sweep", str(sweep), "--out", str(out), "--no-progress", *(["--resume"] if resume else [])]) == 2
+    err = capsys.readouterr().err
+    assert f"{out}: the folder holds the results of 'bayesarb {command}', not a sweep" in err, err
+    assert sorted(p.name for p in out.iterdir()) == sorted([signature, "summary.json"])

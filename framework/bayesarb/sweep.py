@@ -610,6 +610,11 @@ class SweepFolder:
         meta = path / "sweep.json"
         if path.exists() and not path.is_dir():
             raise SweepError("--out must be a directory; a file of that name exists", file=path)
+        other = results_folder.written_by(path) if path.is_dir() else None
+        if other not in (None, "sweep"):  # said as 'not empty' or 'no sweep.json' (with --resume)
+            raise SweepError(f"the folder holds the results of 'bayesarb {other}', not a sweep: "
+                             f"{'there is nothing to resume' if self.resume else 'a sweep needs a new or empty folder'}"
+                             "; choose another folder", file=path)
         if not self.resume:
             if path.is_dir() and any(path.iterdir()):
                 hint = ("it holds a sweep: continue it with --resume, or choose another folder"
