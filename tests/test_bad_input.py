@@ -230,6 +230,8 @@ CASES += [
                                                               "robot.diameter 0.07 m")),
     Case("scenario_wall_no_length.yaml", "validate", ("arena.walls[1]", "starts and ends at (0.6, 0.2)",
                                                       "no length")),
+    Case("scenario_waypoint_outside.yaml", "validate", ("moving_obstacles[0].params.points[1]",
+                                                        "[0.5, 1.3] lies outside the arena (1 x 1 m)")),
 ]
 # the bn_unproduced_precondition case above is the network alone: it is valid without a perception
 CASES.remove(Case("bn_unproduced_precondition.yaml", "spread", ("near_light",), ("--state", "near_light")))

@@ -52,8 +52,8 @@ from .bayesnet import BayesianNetwork, Evidence, shared_bayesnet
 from .bias import bias_nodes, compute_bias
 from .episode import EpisodeRules
 from .errors import InputError, ScenarioError, UnknownNameError
-from .interfaces import (NO_BEHAVIOR, Event, KnowsLayout, MotorCommand, Observation, Percept, Pose, Sensor, TickRecord,
-                         missing_capabilities)
+from .interfaces import (NO_BEHAVIOR, ArenaCheckedMotion, Event, KnowsLayout, MotorCommand, Observation, Percept,
+                         Pose, Sensor, TickRecord, missing_capabilities)
 from .kit import RobotTerms
 from .plugins import PluginHost, get_host
 from .scenario import Scenario, sample_layout
@@ -133,9 +133,13 @@ class Controller:
                 key_path=f"sensors.{name}.params")
         for i, mspec in enumerate(scenario.moving_obstacles):
             # the world builds motions per episode; one throwaway build here checks their options
-            host.get("motion", mspec.motion, key_path=f"moving_obstacles[{i}].motion", **where).build(
+            motion = host.get("motion", mspec.motion, key_path=f"moving_obstacles[{i}].motion", **where).build(
                 options=mspec.params, fixed={"speed": mspec.speed}, file=src,
                 key_path=f"moving_obstacles[{i}].params")
+            problem = motion.arena_problem(scenario.arena.width, scenario.arena.height) \
+                if isinstance(motion, ArenaCheckedMotion) else None
+            if problem is not None:
+                raise ScenarioError(problem[1], file=src, key_path=f"moving_obstacles[{i}].params.{problem[0]}")
         self.model: BayesianNetwork | None = None
         self.engine = None
         self.network = None

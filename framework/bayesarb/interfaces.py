@@ -41,6 +41,7 @@ __all__ = [
     "BindableMotion",
     "CollisionAwareMotion",
     "RaySensingMotion",
+    "ArenaCheckedMotion",
     "missing_capabilities",
     "KnowsLayout",
 ]
@@ -493,6 +494,17 @@ class CollisionAwareMotion(Protocol):
     """A motion that is told when its body bumped into ``other`` (to turn away)."""
 
     def notify_collision(self, other: str) -> None:
+        ...
+
+
+@runtime_checkable
+class ArenaCheckedMotion(Protocol):
+    """A motion whose parameters name places (a scripted path's points), checked against
+    the scenario's arena when the scenario is loaded."""
+
+    def arena_problem(self, width: float, height: float) -> tuple[str, str] | None:
+        """``(key path under the motion's params, what is wrong)`` for the first place
+        outside the ``width`` × ``height`` arena, or ``None``."""
         ...
 
 

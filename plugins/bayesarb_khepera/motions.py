@@ -196,6 +196,14 @@ class Waypoints(_Driving):
         super().reset(rng)
         self.index = 0
 
+    def arena_problem(self, width: float, height: float) -> tuple[str, str] | None:
+        """The first point outside the arena: the obstacle would drive into its wall
+        toward it, for ever (:class:`~bayesarb.interfaces.ArenaCheckedMotion`)."""
+        for k, (x, y) in enumerate(self.points):
+            if not (math.isfinite(x) and math.isfinite(y) and 0.0 <= x <= width and 0.0 <= y <= height):
+                return f"points[{k}]", f"[{x:g}, {y:g}] lies outside the arena ({width:g} x {height:g} m)"
+        return None
+
     def command(self, pose: Pose, world: World, time: float) -> MotorCommand:
         while self.index < len(self.points):
             tx, ty = self.points[self.index]
