@@ -923,3 +923,18 @@ def test_plot_refuses_a_comparison_option_for_a_sweep_folder(option: list[str], 
     code, message = _cli(capsys, "plot", str(res), *option)
     assert code == 2 and needle in message, message
     assert not list(res.glob("*.png"))
+
+
+@pytest.mark.parametrize("argv, wanted", [
+    (("run", "--world", "kinematc"), "--world: unknown world 'kinematc' (did you mean 'kinematic'?)"),
+    (("compare", "--engine", "exakt", "--trials", "1"), "--engine: unknown engine 'exakt' (did you mean 'exact'?)"),
+    (("explain", "--engine", "pomegranat"), "--engine: unknown engine 'pomegranat' (did you mean 'pomegranate'?)"),
+])
+def test_an_unknown_world_or_engine_option_is_named_as_the_option(argv: tuple[str, ...], wanted: str, tmp_path: Path,
+                                                                  capsys: pytest.CaptureFixture[str]) -> None:
+    # it was reported at the scenario file's 'world' / 'controller.engine' key, which the
+    # user had not written
+    out = ("--out", str(tmp_path / "o")) if argv[0] != "explain" else ()
+    code, message = _cli(capsys, argv[0], str(OK / "scenario.yaml"), *argv[1:], *out)
+    assert code == 2 and wanted in message and "scenario.yaml" not in message
+    assert not (tmp_path / "o").exists()

@@ -317,6 +317,20 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+def _check_plugin_options(args: argparse.Namespace) -> None:
+    """A ``--world`` or ``--engine`` that names no installed plugin is refused as the option
+    the user typed (applied to the scenario, it was reported at the file's ``world`` or
+    ``controller.engine`` key, which the file may not even set)."""
+    if args.command not in ("run", "compare", "explain"):
+        return
+    from .plugins import get_host
+
+    for option in ("world", "engine"):
+        value = getattr(args, option, None)
+        if value is not None:
+            get_host().get(option, value, key_path=f"--{option}")
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     parser = build_parser()
     try:
@@ -331,6 +345,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         from .limits import check_limit_variables
 
         check_limit_variables()  # a bad BAYESARB_MAX_* is exit 2 whatever the command needs
+        _check_plugin_options(args)
         module = importlib.import_module(f"bayesarb.commands.{name}")
         return int(module.run(args) or 0)
     except BayesarbError as exc:
