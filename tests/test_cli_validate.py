@@ -61,6 +61,23 @@ def test_a_sweep_file_is_checked_as_a_sweep(capsys, tmp_path):
     assert json.loads(capsys.readouterr().out)["files"][0]["kind"] == "sweep"
 
 
+def test_an_evidence_sequence_is_checked_for_its_shape(capsys, tmp_path):
+    # the shipped tracker_sequence.yaml failed validate ("a scenario must be a mapping, got list")
+    rc, results = validate_json(capsys, EXAMPLES / "tracker_sequence.yaml")
+    assert rc == 0 and results[0]["kind"] == "evidence_sequence" and results[0]["ok"]
+    bad = tmp_path / "seq.yaml"
+    bad.write_text("- {seen: 'yes'}\n- {}\n- {seen: 5}\n")
+    rc, results = validate_json(capsys, bad)
+    assert rc == 2 and results[0]["kind"] == "evidence_sequence"
+    assert "seq.yaml: [2].seen: must be a state name or a list of likelihoods, got 5" in results[0]["error"]
+    # given where a scenario or a network is expected, it is named as what it is
+    assert main(["run", str(EXAMPLES / "tracker_sequence.yaml")]) == 2
+    assert "is an evidence sequence, not a scenario ('bayesarb infer NETWORK --sequence FILE'" in \
+        capsys.readouterr().err
+    assert main(["infer", str(EXAMPLES / "tracker_sequence.yaml")]) == 2
+    assert "is an evidence sequence, not a Bayesian network" in capsys.readouterr().err
+
+
 def test_behavior_network_kind(capsys, tmp_path):
     doc = {"name": "tiny", "parameters": {"phi": 20, "gamma": 70, "delta": 50, "pi": 20, "theta": 45, "xi": 30},
            "goals": {"done": 1.0}, "modules": [{"name": "work", "preconditions": [], "add": ["done"]}]}

@@ -3,7 +3,9 @@ network -- read from its keys, the one rule for ``bayesarb validate`` (which che
 file as its kind) and for every loader (which refuses a file of another kind by name,
 instead of listing the keys its own kind misses).
 
-A mapping with ``nodes`` or ``effects`` is a Bayesian network, one with ``modules`` a
+A list of mappings is an evidence sequence (``infer --sequence``) unless its rows hold a
+file's top-level keys, a mapping with
+``nodes`` or ``effects`` a Bayesian network, one with ``modules`` a
 behavior network, one with ``scenario`` and ``grid`` or ``random`` a sweep file, anything
 else a scenario; a file with only ``extends:`` and changes has the kind of the file it
 extends.
@@ -19,19 +21,22 @@ from typing import Any
 from .errors import BayesarbError, InputError
 from .extends import BAYESNET_EXTEND_KEYS, BEHAVIORNET_EXTEND_KEYS, EXTENDS_KEY
 
-__all__ = ["KIND_BAYESNET", "KIND_BEHAVIORNET", "KIND_SCENARIO", "KIND_SWEEP", "detect_kind", "refuse_other_kind"]
+__all__ = ["KIND_BAYESNET", "KIND_BEHAVIORNET", "KIND_SCENARIO", "KIND_SWEEP", "KIND_SEQUENCE", "detect_kind",
+           "refuse_other_kind"]
 
 KIND_BAYESNET = "bayesian_network"
 KIND_BEHAVIORNET = "behavior_network"
 KIND_SCENARIO = "scenario"
 KIND_SWEEP = "sweep"
+KIND_SEQUENCE = "evidence_sequence"
 
 #: each kind in words, and the command that takes it
 _WORDS = {KIND_BAYESNET: "a Bayesian network", KIND_BEHAVIORNET: "a behavior network",
-          KIND_SCENARIO: "a scenario", KIND_SWEEP: "a sweep file"}
+          KIND_SCENARIO: "a scenario", KIND_SWEEP: "a sweep file", KIND_SEQUENCE: "an evidence sequence"}
 _TAKEN_BY = {KIND_BAYESNET: "'bayesarb infer' queries it", KIND_BEHAVIORNET: "'bayesarb spread' runs it alone",
              KIND_SCENARIO: "'bayesarb run', 'compare' and 'explain' run it",
-             KIND_SWEEP: "'bayesarb sweep' runs it"}
+             KIND_SWEEP: "'bayesarb sweep' runs it",
+             KIND_SEQUENCE: "'bayesarb infer NETWORK --sequence FILE' filters it"}
 
 
 def detect_kind(doc: Any, file: str | None = None) -> str:
@@ -40,6 +45,12 @@ def detect_kind(doc: Any, file: str | None = None) -> str:
     from .fileio import load_yaml
     from .resources import resolve_model_path
 
+    if isinstance(doc, list) and doc and all(row is None or isinstance(row, Mapping) for row in doc):
+        # rows of evidence, unless they hold a file's top-level keys (a scenario or a network
+        # written as a list by mistake: its own loader says it must be a mapping)
+        top = {"name", "description", "seed", "arms", EXTENDS_KEY}.union(*_own_keys().values())
+        if not any(str(k) in top for row in doc if row for k in row):
+            return KIND_SEQUENCE
     if isinstance(doc, Mapping) and ("nodes" in doc or "effects" in doc
                                      or any(k in doc for k in BAYESNET_EXTEND_KEYS)):
         return KIND_BAYESNET
@@ -80,6 +91,8 @@ def refuse_other_kind(doc: Any, expected: str, file: object, error: type[InputEr
     """Raise ``error`` naming ``file`` when ``doc``, read where ``expected`` is, is plainly a
     file of another kind: it has keys of that kind and none of ``expected``'s own (one that
     has any is meant as ``expected``, and its loader says what is wrong with it)."""
+    if expected != KIND_SEQUENCE and detect_kind(doc) == KIND_SEQUENCE:
+        raise error(f"is {_WORDS[KIND_SEQUENCE]}, not {_WORDS[expected]} ({_TAKEN_BY[KIND_SEQUENCE]})", file=file)
     if not isinstance(doc, Mapping):
         return
     keys = {str(k) for k in doc}

@@ -69,9 +69,10 @@ def infer(network: str, hard_items: list[str], soft_items: list[str], engine: st
             "evidence": {"hard": dict(evidence.hard), "soft": {k: list(v) for k, v in evidence.soft.items()}}}
 
 
-def load_sequence(model: BayesianNetwork, path: str) -> list[Evidence]:
-    """Evidence rows from a YAML list (``NODE: STATE`` hard, ``NODE: [p, ...]`` soft),
-    each checked against ``model``; errors name the file and ``[row].NODE``."""
+def read_sequence_rows(path: str) -> list[Mapping[str, Any]]:
+    """The rows of an evidence sequence file, checked for shape alone (what ``validate``
+    can check without a network): a non-empty YAML list of mappings (an empty row is
+    ``{}``), each value a state name or a list of likelihoods."""
     doc = load_yaml(path, InputError)
     if not isinstance(doc, list):
         raise InputError(f"an evidence sequence must be a list of rows (one mapping per tick), got "
@@ -79,13 +80,26 @@ def load_sequence(model: BayesianNetwork, path: str) -> list[Evidence]:
     if not doc:
         raise InputError("the evidence sequence is empty", file=path)
     check_limit("evidence sequence rows", len(doc), what="the number of rows", file=path)
-    names = [n.name for n in model.slice_nodes]
-    rows: list[Evidence] = []
+    rows: list[Mapping[str, Any]] = []
     for i, raw in enumerate(doc):
         raw = raw or {}
         if not isinstance(raw, Mapping):
             raise InputError(f"a row must map nodes to a state or to likelihoods, got {type(raw).__name__}",
                              file=path, key_path=f"[{i}]")
+        for node, value in raw.items():
+            if not isinstance(value, (list, str)):
+                raise EvidenceError(f"must be a state name or a list of likelihoods, got {value!r}"
+                                    f"{quote_hint(value)}", file=path, key_path=f"[{i}].{node}")
+        rows.append(raw)
+    return rows
+
+
+def load_sequence(model: BayesianNetwork, path: str) -> list[Evidence]:
+    """Evidence rows from a YAML list (``NODE: STATE`` hard, ``NODE: [p, ...]`` soft),
+    each checked against ``model``; errors name the file and ``[row].NODE``."""
+    names = [n.name for n in model.slice_nodes]
+    rows: list[Evidence] = []
+    for i, raw in enumerate(read_sequence_rows(path)):
         hard: dict[str, str] = {}
         soft: dict[str, Any] = {}
         for node, value in raw.items():
@@ -96,12 +110,9 @@ def load_sequence(model: BayesianNetwork, path: str) -> list[Evidence]:
             try:
                 if isinstance(value, list):
                     soft[node] = model.check_likelihood(node, value).tolist()
-                elif isinstance(value, str):
+                else:
                     model.state_index(node, value)
                     hard[node] = value
-                else:
-                    raise EvidenceError(f"must be a state name or a list of likelihoods, got {value!r}"
-                                        f"{quote_hint(value)}")
             except InputError as exc:
                 raise EvidenceError(exc.problem, file=path,
                                     key_path=where) from None

@@ -35,7 +35,7 @@ from ..bayesnet import load_bayesnet
 from ..errors import BayesarbError, InputError
 from ..behaviornet import BehaviorNetworkWarning
 from ..fileio import load_yaml
-from ..kinds import KIND_BAYESNET, KIND_BEHAVIORNET, KIND_SCENARIO, KIND_SWEEP, detect_kind
+from ..kinds import KIND_BAYESNET, KIND_BEHAVIORNET, KIND_SCENARIO, KIND_SEQUENCE, KIND_SWEEP, detect_kind
 from ..resources import resolve_model_path
 
 __all__ = ["run", "validate_file", "detect_kind", "KIND_BAYESNET", "KIND_BEHAVIORNET", "KIND_SCENARIO",
@@ -94,6 +94,10 @@ def _validate_into(result: dict[str, Any], path: str) -> None:
             load_bayesnet(full)
         elif kind == KIND_BEHAVIORNET:
             _behaviornet_loader()(full)
+        elif kind == KIND_SEQUENCE:
+            from .infer import read_sequence_rows
+
+            read_sequence_rows(str(full))  # its shape; its nodes and states only a network can check
         elif kind == KIND_SWEEP:
             from ..sweep import load_sweep
 
