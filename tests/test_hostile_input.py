@@ -938,3 +938,18 @@ def test_an_unknown_world_or_engine_option_is_named_as_the_option(argv: tuple[st
     code, message = _cli(capsys, argv[0], str(OK / "scenario.yaml"), *argv[1:], *out)
     assert code == 2 and wanted in message and "scenario.yaml" not in message
     assert not (tmp_path / "o").exists()
+
+
+@pytest.mark.parametrize("key, value, wanted", [
+    ("name", "''", "name: must not be empty"),
+    ("name", '"a\\e[31mb"', "name: must not contain a control character ('\\x1b' at position 1)"),
+    ("name", '"a\\0b"', "name: must not contain a control character ('\\x00' at position 1)"),
+    ("moving_obstacles[0].name", '"x\\ty"', "moving_obstacles[0].name: must not contain a control character ('\\t'"),
+])
+def test_a_name_printed_everywhere_has_no_control_character(key: str, value: str, wanted: str,
+                                                           capsys: pytest.CaptureFixture[str]) -> None:
+    # an escape sequence in a scenario's or an obstacle's name reached the terminal, the
+    # summary and every figure; an empty name left tables with a blank heading
+    scenario = Path(__file__).resolve().parents[1] / "scenarios" / "families" / "patrol.yaml"
+    code, message = _cli(capsys, "run", str(scenario), "--set", f"{key}={value}")
+    assert code == 2 and wanted in message, message

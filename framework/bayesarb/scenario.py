@@ -136,6 +136,17 @@ class StaticObstaclesSpec(_Strict):
                          description="free space kept between random cylinders and other bodies")
 
 
+def _printable_name(v: str) -> str:
+    """A name printed in tables, summaries, traces and figures: not empty, and no control
+    character (a NUL or an escape sequence would reach the terminal and every file)."""
+    if not v.strip():
+        raise ValueError("must not be empty")
+    bad = next((c for c in v if ord(c) < 32 or 127 <= ord(c) < 160), None)
+    if bad is not None:
+        raise ValueError(f"must not contain a control character ({bad!r} at position {v.index(bad)})")
+    return v
+
+
 class MovingObstacleSpec(_Strict):
     name: str | None = None
     motion: str = "wander"
@@ -144,6 +155,11 @@ class MovingObstacleSpec(_Strict):
     start: StartSpec | None = None
     params: dict[str, Any] = Field(default_factory=dict)
     diameter: Num = Field(0.07, gt=0)
+
+    @field_validator("name")
+    @classmethod
+    def _printable(cls, v: str | None) -> str | None:
+        return None if v is None else _printable_name(v)
 
 
 class GoalSpec(_Strict):
@@ -247,6 +263,11 @@ class Scenario(_Strict):
     arms: dict[str, ArmSpec] = Field(default_factory=dict, description="arms defined by this scenario")
     expect: ExpectSpec | None = None
     source: Path | None = Field(None, exclude=True)
+
+    @field_validator("name")
+    @classmethod
+    def _printable(cls, v: str) -> str:
+        return _printable_name(v)
 
     @field_validator("world")
     @classmethod
