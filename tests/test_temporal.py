@@ -273,3 +273,25 @@ def test_chains_carried_apart_filter_as_the_unrolled_network(seed, ticks, tie):
                                                          for k, v in e.soft.items()}))
     assert engine.carried_joint.shape == (2, 2)
     assert np.max(np.abs(engine.carried_joint.reshape(-1) - post["pair"])) <= 1e-9
+
+
+def test_joint_state_names_stay_distinct_when_states_hold_the_separator():
+    """Carried states joined with '|' ran ('x', 'y|w') and ('x|y', 'w') into one name
+    'x|y|w'; the joint states are then named by index, and the filter is unchanged."""
+    doc = {"name": "tj", "temporal": {"carried": ["a", "b"]}, "nodes": [
+        {"name": "a", "states": ["x", "x|y"], "parents": ["a@prev"], "cpt": [[0.9, 0.1], [0.2, 0.8]]},
+        {"name": "b", "states": ["y|w", "w"], "parents": ["b@prev", "a@prev"],
+         "cpt": [[[0.9, 0.1], [0.2, 0.8]], [[0.5, 0.5], [0.3, 0.7]]]},
+        {"name": "seen", "states": ["no", "yes"], "parents": ["a", "b"],
+         "cpt": [[[0.8, 0.2], [0.6, 0.4]], [[0.3, 0.7], [0.1, 0.9]]]}]}
+    model = bayesnet_from_dict(doc)
+    prev = model.node(PREV)
+    assert len(set(prev.states)) == len(prev.states) == 4 and prev.states == ("0|0", "0|1", "1|0", "1|1")
+    rows = [Evidence(hard={"seen": "yes"}), Evidence(soft={"seen": [0.3, 1.0]}), Evidence(hard={"a": "x|y"})]
+    engine = ExactEngine(model)
+    engine.reset()
+    want = brute_force_filter(model, rows)
+    for t, ev in enumerate(rows):
+        got = engine.posteriors(ev)
+        for name in ("a", "b", "seen"):
+            assert np.allclose(got[name], want[t][name], atol=1e-12)

@@ -199,7 +199,11 @@ def build_slice(nodes: Sequence[Any], carried: Sequence[str], initial: Mapping[s
     joint_states, comp = [], {}
     for members in groups:
         names = [carried[i] for i in members]
-        joint_states.append(tuple("|".join(combo) for combo in itertools.product(*(by_name[c].states for c in names))))
+        joint = tuple("|".join(combo) for combo in itertools.product(*(by_name[c].states for c in names)))
+        if len(set(joint)) < len(joint):  # states holding '|' ran two pairs into one name
+            joint = tuple("|".join(map(str, combo)) for combo in
+                          itertools.product(*(range(by_name[c].cardinality) for c in names)))
+        joint_states.append(joint)
         comp.update({c: np.array(idx, dtype=np.intp) for c, idx in
                      zip(names, zip(*itertools.product(*(range(by_name[c].cardinality) for c in names))))})
     out: list[Any] = []
