@@ -48,7 +48,7 @@ def detect_kind(doc: Any, file: str | None = None) -> str:
     if isinstance(doc, list) and doc and all(row is None or isinstance(row, Mapping) for row in doc):
         # rows of evidence, unless they hold a file's top-level keys (a scenario or a network
         # written as a list by mistake: its own loader says it must be a mapping)
-        top = {"name", "description", "seed", "arms", EXTENDS_KEY}.union(*_own_keys().values())
+        top = _SHARED_KEYS.union(*_own_keys().values())
         if not any(str(k) in top for row in doc if row for k in row):
             return KIND_SEQUENCE
     if isinstance(doc, Mapping) and ("nodes" in doc or "effects" in doc
@@ -72,28 +72,32 @@ def detect_kind(doc: Any, file: str | None = None) -> str:
     return KIND_SCENARIO
 
 
+#: top-level keys files of several kinds have
+_SHARED_KEYS = frozenset({"name", "description", "seed", "arms", EXTENDS_KEY})
+
+
 @functools.lru_cache(maxsize=1)
 def _own_keys() -> dict[str, frozenset[str]]:
-    """Per kind, the top-level keys only a file of that kind has (``name``, ``description``,
-    ``seed``, ``arms`` and ``extends`` are shared)."""
+    """Per kind, the top-level keys only a file of that kind has (not :data:`_SHARED_KEYS`)."""
     from .behaviornet import _TOP_KEYS as behavior_keys
     from .scenario import Scenario
     from .sweep import SweepFile
 
-    shared = {"name", "description", "seed", "arms", "source", EXTENDS_KEY}
-    return {KIND_SCENARIO: frozenset(Scenario.model_fields) - shared,
-            KIND_SWEEP: frozenset(SweepFile.model_fields) - shared,
+    # (``source`` is a field the scenario loader sets, not a key of the file)
+    return {KIND_SCENARIO: frozenset(Scenario.model_fields) - _SHARED_KEYS - {"source"},
+            KIND_SWEEP: frozenset(SweepFile.model_fields) - _SHARED_KEYS,
             KIND_BAYESNET: frozenset({"nodes", "effects", "temporal", *BAYESNET_EXTEND_KEYS}),
-            KIND_BEHAVIORNET: frozenset(behavior_keys) - shared | frozenset(BEHAVIORNET_EXTEND_KEYS)}
+            KIND_BEHAVIORNET: frozenset(behavior_keys) - _SHARED_KEYS | frozenset(BEHAVIORNET_EXTEND_KEYS)}
 
 
 def refuse_other_kind(doc: Any, expected: str, file: object, error: type[InputError] = InputError) -> None:
     """Raise ``error`` naming ``file`` when ``doc``, read where ``expected`` is, is plainly a
     file of another kind: it has keys of that kind and none of ``expected``'s own (one that
     has any is meant as ``expected``, and its loader says what is wrong with it)."""
-    if expected != KIND_SEQUENCE and detect_kind(doc) == KIND_SEQUENCE:
-        raise error(f"is {_WORDS[KIND_SEQUENCE]}, not {_WORDS[expected]} ({_TAKEN_BY[KIND_SEQUENCE]})", file=file)
-    if not isinstance(doc, Mapping):
+    if not isinstance(doc, Mapping):  # only a list can be a sequence, and telling needs no file read
+        if expected != KIND_SEQUENCE and detect_kind(doc) == KIND_SEQUENCE:
+            raise error(f"is {_WORDS[KIND_SEQUENCE]}, not {_WORDS[expected]} ({_TAKEN_BY[KIND_SEQUENCE]})",
+                        file=file)
         return
     keys = {str(k) for k in doc}
     own = _own_keys()
