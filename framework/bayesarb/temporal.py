@@ -199,13 +199,12 @@ def build_slice(nodes: Sequence[Any], carried: Sequence[str], initial: Mapping[s
     joint_states, comp = [], {}
     for members in groups:
         names = [carried[i] for i in members]
-        joint = tuple("|".join(combo) for combo in itertools.product(*(by_name[c].states for c in names)))
+        combos = list(itertools.product(*(range(by_name[c].cardinality) for c in names)))
+        joint = tuple("|".join(by_name[c].states[k] for c, k in zip(names, combo)) for combo in combos)
         if len(set(joint)) < len(joint):  # states holding '|' ran two pairs into one name
-            joint = tuple("|".join(map(str, combo)) for combo in
-                          itertools.product(*(range(by_name[c].cardinality) for c in names)))
+            joint = tuple("|".join(map(str, combo)) for combo in combos)
         joint_states.append(joint)
-        comp.update({c: np.array(idx, dtype=np.intp) for c, idx in
-                     zip(names, zip(*itertools.product(*(range(by_name[c].cardinality) for c in names))))})
+        comp.update({c: np.array(idx, dtype=np.intp) for c, idx in zip(names, zip(*combos))})
     out: list[Any] = []
     for n in nodes:
         prev_axes = [i for i, p in enumerate(n.parents) if is_prev(p)]
