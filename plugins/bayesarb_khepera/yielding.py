@@ -21,13 +21,11 @@ import numpy as np
 from bayesarb.interfaces import Behavior, MotorCommand
 
 from ._params import in_range
-from .motion_perception import RangeTrack
-from .sensors import SENSOR_ANGLES_DEG
+from .motion_perception import _SIN, RangeTrack  # _SIN: the sines of the IR sensors' axes
 
 __all__ = ["Wait", "BackAway", "motion_scenario", "make_motion_nowalls_arm", "MOTION_BAYES", "MOTION_BN"]
 
 _FRONT = np.array([1, 2, 3, 4])  # the sensors ahead (the motion model's near_sensors)
-_SIN = np.sin(np.radians(SENSOR_ANGLES_DEG))
 
 
 class Wait(Behavior):
@@ -85,8 +83,7 @@ class BackAway(Behavior):
         self._track.clear()
 
     def on_selected(self) -> None:
-        self._held = False
-        self._track.clear()  # the residual is this reverse's: the pose since the last one is unknown
+        self.reset()  # the residual is this reverse's: the pose since the last one is unknown
 
     def command(self, readings: Mapping[str, np.ndarray], max_speed: float) -> MotorCommand:
         v = -min(self.speed * max_speed, max_speed)
