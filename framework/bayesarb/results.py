@@ -35,31 +35,36 @@ _SIGNATURES: tuple[tuple[str, str], ...] = (("sweep.json", "sweep"), ("trials.js
                                             ("trials.partial.jsonl", "compare"), ("trace.jsonl", "run"))
 
 
+def _signatures(path: Path) -> list[tuple[str, str]]:
+    """The signature files in ``path`` (none when it is no folder), with their commands, in
+    :data:`_SIGNATURES`'s order."""
+    return [(name, command) for name, command in _SIGNATURES if (path / name).exists()] if path.is_dir() else []
+
+
 def written_by(folder: str | os.PathLike[str]) -> str | None:
     """The command whose results ``folder`` holds (``run``, ``compare``, ``sweep``), or None."""
-    path = Path(folder)
-    return next((command for name, command in _SIGNATURES if (path / name).exists()), None)
+    present = _signatures(Path(folder))
+    return present[0][1] if present else None
 
 
 def check(folder: str | os.PathLike[str], command: str, option: str = "--out") -> Path:
     """Before any work: ``folder`` can be written (:func:`~bayesarb.fileio.check_output_dir`)
     and holds no other command's results."""
     path = check_output_dir(folder, option)
-    other = written_by(path) if path.is_dir() else None
+    present = _signatures(path)
     foreign = [name for name in (SUMMARY_FILE, "traces") if (path / name).exists()] if path.is_dir() else []
-    if other is None and foreign and not (path / INCOMPLETE_MARKER).exists():
+    if not present and foreign and not (path / INCOMPLETE_MARKER).exists():
         # no command's results are here (no signature, no marker of a run that stopped early):
         # these are someone else's files, which begin() would replace or delete
         raise InputError(f"the folder holds {' and '.join(foreign)} that no bayesarb command wrote (no "
                          f"{', '.join(name for name, _ in _SIGNATURES)} beside it); the results of {command} "
                          "would replace or delete them: choose a new or empty folder", file=path, key_path=option)
-    odd = [name for name, _ in _SIGNATURES if path.is_dir() and (path / name).exists()
-           and not (path / name).is_file()]
+    odd = [name for name, _ in present if not (path / name).is_file()]
     if odd:  # begin() would mark the folder and drop the old summary, and then fail writing here
         raise InputError(f"{odd[0]} in the folder is not a regular file: remove it or choose another folder",
                          file=path, key_path=option)
-    if other is not None and other != command:
-        signature = next(name for name, c in _SIGNATURES if c == other and (path / name).exists())
+    if present and present[0][1] != command:
+        signature, other = present[0]
         raise InputError(f"the folder holds the results of 'bayesarb {other}' ({signature}); the results of "
                          f"{command} would replace its summary.json: choose another folder",
                          file=path, key_path=option)
