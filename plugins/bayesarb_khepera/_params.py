@@ -12,7 +12,7 @@ import inspect
 import math
 import types
 import typing
-from collections.abc import Callable, Mapping
+from collections.abc import Callable, Mapping, Sequence
 from typing import Any, TypeVar
 
 from bayesarb.errors import InputError, UnknownNameError
@@ -63,7 +63,7 @@ def _parameters(cls: Callable[..., Any]) -> tuple[list[str], dict[str, Any]]:
     return names, hints
 
 
-_SEQUENCES = {tuple, list, typing.Sequence, __import__("collections.abc").abc.Sequence}
+_SEQUENCES = {tuple, list, typing.Sequence, Sequence}
 
 
 def _type_problem(hint: Any, value: Any, at: list[object] | None = None) -> str:
