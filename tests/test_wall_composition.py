@@ -22,8 +22,7 @@ from bayesarb.errors import ModelError
 from bayesarb.resources import resolve_model_path
 from bayesarb.scenario import load_scenario
 from bayesarb_khepera import KheperaPerception
-from bayesarb_khepera.perception import _SENSOR_RAD
-from bayesarb_khepera.sensors import SENSOR_ANGLES_DEG, light_bearing
+from bayesarb_khepera.sensors import SENSOR_ANGLES_DEG, SENSOR_AXES, light_bearing
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -197,7 +196,7 @@ def test_light_blocked_holds_exactly_when_an_obstacle_has_been_toward_the_light_
     for ir in ticks:
         previous = data.draw(st.sampled_from(["go_straight", "turn_left", "back_away"]))
         toward = any(v > 100.0 and np.cos(a - b) >= np.cos(np.radians(60.0)) - 1e-12
-                     for v, a in zip(ir, _SENSOR_RAD))
+                     for v, a in zip(ir, SENSOR_AXES))
         if previous != "back_away":  # a tick of backing off leaves the count as it was
             count = min(count + 1, 2 * blocked_ticks) if toward else max(count - 1, 0)
         props = p.perceive({"ir": np.asarray(ir), "light": light}, previous).propositions

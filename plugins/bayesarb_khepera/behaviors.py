@@ -19,12 +19,10 @@ import numpy as np
 from bayesarb.interfaces import Behavior, MotorCommand
 
 from ._params import in_range
-from .sensors import SENSOR_ANGLES_DEG, light_bearing
+from .sensors import SENSOR_SIN, light_bearing
 
 __all__ = ["GoStraight", "TurnLeft", "TurnRight", "FollowLight", "Reactive"]
 
-_SENSOR_ANGLES = np.radians(SENSOR_ANGLES_DEG)
-_SIN, _COS = np.sin(_SENSOR_ANGLES), np.cos(_SENSOR_ANGLES)
 
 
 def _clip(v: float, limit: float) -> float:
@@ -143,7 +141,7 @@ class Reactive(Behavior):
 
     def command(self, readings: Mapping[str, np.ndarray], max_speed: float) -> MotorCommand:
         x = np.asarray(readings["ir"], dtype=float) / 1023.0
-        push = float(np.dot(x, _SIN))
+        push = float(np.dot(x, SENSOR_SIN))
         front = float(x[1:5].max())
         turn = -self.avoid_gain * push
         if front > 0.0 and abs(push) < self.BALANCED * front:

@@ -43,7 +43,7 @@ from bayesarb.interfaces import Percept
 
 from ._params import build, in_range
 from .perception import MAX_WINDOW, KheperaPerception
-from .sensors import IR_TABLE_MM, IR_TABLE_VALUES, KHEPERA_RADIUS, SENSOR_ANGLES_DEG
+from .sensors import IR_TABLE_MM, IR_TABLE_VALUES, KHEPERA_RADIUS, SENSOR_AXES, SENSOR_COS, SENSOR_SIN
 
 __all__ = ["MOTION_STATES", "MOTION_NODE", "MotionPerception", "make_motion_perception", "ir_distance",
            "motion_class", "sighting_centre", "RangeTrack"]
@@ -55,8 +55,6 @@ RECEDING_NODE = "receding"
 _REAR = np.array([6, 7])
 MOTION_STATES = ("none", "static", "crossing", "oncoming", "same_way")
 
-_ANGLES = np.radians(SENSOR_ANGLES_DEG)
-_COS, _SIN = np.cos(_ANGLES), np.sin(_ANGLES)
 # the IR table inverted: value -> distance (metres); the table falls strictly
 _VALUES_UP = IR_TABLE_VALUES[::-1]
 _MM_UP = IR_TABLE_MM[::-1]
@@ -74,7 +72,7 @@ def sighting_centre(ir: np.ndarray, sensors: np.ndarray, body_radius: float,
     its axis, weighted by its reading."""
     w = ir[sensors]
     reach = body_radius + ir_distance(w) + obstacle_radius
-    return float(np.dot(w, reach * _COS[sensors]) / w.sum()), float(np.dot(w, reach * _SIN[sensors]) / w.sum())
+    return float(np.dot(w, reach * SENSOR_COS[sensors]) / w.sum()), float(np.dot(w, reach * SENSOR_SIN[sensors]) / w.sum())
 
 
 def motion_class(state: str) -> str:
@@ -118,7 +116,7 @@ class RangeTrack:
         if last is not None:
             lx, ly, lh = last
             travel = (self._pose[0] - lx) * math.cos(lh) + (self._pose[1] - ly) * math.sin(lh)
-        self._track.append((float(ir_distance(front[k])), float(_ANGLES[self.sensors[k]]), travel))
+        self._track.append((float(ir_distance(front[k])), float(SENSOR_AXES[self.sensors[k]]), travel))
         if len(self._track) < (self._track.maxlen or 0):
             return None
         t = list(self._track)

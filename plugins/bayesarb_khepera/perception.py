@@ -25,9 +25,8 @@ from bayesarb.errors import InputError
 from bayesarb.interfaces import NO_BEHAVIOR, Percept, Perception
 
 from ._params import build, in_range
-from .sensors import FULL_SCALE, SENSOR_ANGLES_DEG, light_bearing
+from .sensors import _SENSOR_RAD, FULL_SCALE, light_bearing
 
-_SENSOR_RAD = tuple(math.radians(a) for a in SENSOR_ANGLES_DEG)
 
 __all__ = [
     "EVIDENCE_NODES",

@@ -28,6 +28,9 @@ from ._params import build, in_range
 
 __all__ = [
     "SENSOR_ANGLES_DEG",
+    "SENSOR_AXES",
+    "SENSOR_COS",
+    "SENSOR_SIN",
     "IR_TABLE_MM",
     "IR_TABLE_VALUES",
     "IR_RANGE",
@@ -64,11 +67,15 @@ def ir_response(distance: np.ndarray | float) -> np.ndarray:
     return np.interp(d_mm, IR_TABLE_MM, IR_TABLE_VALUES, left=IR_TABLE_VALUES[0], right=0.0)
 
 
-_SENSOR_RAD = np.radians(SENSOR_ANGLES_DEG).tolist()
-
-
-_SENSOR_SIN = np.sin(np.radians(SENSOR_ANGLES_DEG)).tolist()
-_SENSOR_COS = np.cos(np.radians(SENSOR_ANGLES_DEG)).tolist()
+SENSOR_AXES = np.radians(SENSOR_ANGLES_DEG)
+"""The sensors' axes in radians from the heading, by index; :data:`SENSOR_COS` and
+:data:`SENSOR_SIN` are their cosines and sines. Every module that needs the sensors'
+trigonometry takes it from here (read-only arrays)."""
+SENSOR_COS, SENSOR_SIN = np.cos(SENSOR_AXES), np.sin(SENSOR_AXES)
+for _a in (SENSOR_AXES, SENSOR_COS, SENSOR_SIN):
+    _a.setflags(write=False)
+# the same as plain floats, for the loops over eight values on the world's hot path
+_SENSOR_RAD, _SENSOR_SIN, _SENSOR_COS = SENSOR_AXES.tolist(), SENSOR_SIN.tolist(), SENSOR_COS.tolist()
 
 
 def light_bearing(light: np.ndarray) -> float:

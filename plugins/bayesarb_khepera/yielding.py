@@ -21,7 +21,8 @@ import numpy as np
 from bayesarb.interfaces import Behavior, MotorCommand
 
 from ._params import in_range
-from .motion_perception import _SIN, RangeTrack  # _SIN: the sines of the IR sensors' axes
+from .motion_perception import RangeTrack
+from .sensors import SENSOR_SIN
 
 __all__ = ["Wait", "BackAway", "motion_scenario", "make_motion_nowalls_arm", "MOTION_BAYES", "MOTION_BN"]
 
@@ -97,7 +98,7 @@ class BackAway(Behavior):
         swinging = self._held if self.swing_hold else static
         if not swinging or total <= 0:
             return MotorCommand(v, v)
-        s = self.swing * max_speed * float(ir @ _SIN) / total
+        s = self.swing * max_speed * float(ir @ SENSOR_SIN) / total
         return MotorCommand(max(-max_speed, min(max_speed, v + s)), max(-max_speed, min(max_speed, v - s)))
 
 
