@@ -202,3 +202,32 @@ def test_batch_stacks_rows_and_names_a_bad_row():
     bad[7] = Evidence(hard={}, soft=rows[7].soft)
     with pytest.raises(EvidenceError, match="must name the same nodes"):
         model.batch(bad)
+
+
+@pytest.mark.parametrize("change, key", [
+    ({(0, "name"): "ra\x1b[31min"}, "nodes[0].name"),
+    ({(1, "states"): ["on\x00", "off"]}, "nodes[1] (sprinkler).states[0]"),
+    ({(2, "states"): ["yes", "n\u2028o"]}, "nodes[2] (wet).states[1]"),
+])
+def test_a_node_or_state_name_with_a_control_character_is_refused(tmp_path, capsys, change: dict, key: str) -> None:
+    # node and state names were not checked for control characters (scenario and obstacle
+    # names were, by a rule of their own): an escape sequence reached the terminal, the
+    # marginals printed by infer and the figures
+    from bayesarb.cli import main
+
+    path = write(tmp_path, variant(change))
+    assert main(["validate", str(path)]) == 2
+    out = capsys.readouterr().out
+    assert f"{path}: {key}: must not contain a control character (" in out, out
+    assert "\x1b" not in out and "\x00" not in out
+
+
+def test_a_network_name_with_a_control_character_is_refused(tmp_path, capsys) -> None:
+    from bayesarb.cli import main
+
+    doc = variant()
+    doc["name"] = "tiny\x1b[2J"
+    path = write(tmp_path, doc)
+    assert main(["validate", str(path)]) == 2
+    out = capsys.readouterr().out
+    assert f"{path}: name: must not contain a control character ('\\x1b' at position 4)" in out, out

@@ -199,3 +199,25 @@ def test_goals_as_a_list_and_round_trip():
         warnings.simplefilter("error")
         again = behavior_network_from_dict(spec.to_dict(), behaviors=["a", "bb"])
     assert again.modules == spec.modules and again.parameters == spec.parameters
+
+
+@pytest.mark.parametrize("change, key", [
+    (lambda d: d.update(name="t\x1b[2J"), "name"),
+    (lambda d: d["modules"][0].update(name="a\tb"), "modules[0].name"),
+    (lambda d: d["modules"][0].update(add=["q\x07"]), "modules[0].add[0]"),
+    (lambda d: d["goals"].update({"g\x1b": 1.0}), "goals"),
+])
+def test_a_name_with_a_control_character_is_refused(tmp_path, capsys, change, key) -> None:
+    # module, proposition and network names were not checked for control characters
+    import copy
+
+    from bayesarb.cli import main
+
+    doc = copy.deepcopy(GOOD)
+    for module in doc["modules"]:
+        module["behavior"] = "go_straight"  # registered: the names are the file's only fault
+    change(doc)
+    path = write(tmp_path, doc)
+    assert main(["validate", str(path)]) == 2
+    out = capsys.readouterr().out
+    assert f"{path}: {key}" in out and "must not contain a control character (" in out, out

@@ -941,7 +941,7 @@ def test_an_unknown_world_or_engine_option_is_named_as_the_option(argv: tuple[st
 
 
 @pytest.mark.parametrize("key, value, wanted", [
-    ("name", "''", "name: must not be empty"),
+    ("name", "''", "name: must be a non-empty string, got ''"),
     ("name", '"a\\e[31mb"', "name: must not contain a control character ('\\x1b' at position 1)"),
     ("name", '"a\\0b"', "name: must not contain a control character ('\\x00' at position 1)"),
     ("moving_obstacles[0].name", '"x\\ty"', "moving_obstacles[0].name: must not contain a control character ('\\t'"),

@@ -170,6 +170,9 @@ random:
      "unquoted no is a string"),
     ("trials: 2\nrandom: {samples: 2.0, ranges: {noise: {from: 0, to: 0.1}}}\n", "random.samples",
      "valid integer (got 2.0)"),
+    # the sweep's name heads its summary and figures: no control character, as a scenario's name
+    ('name: "a\\e[2Jb"\ntrials: 2\ngrid: {noise: [0.1]}\n', "name",
+     "must not contain a control character ('\\x1b' at position 1)"),
 ])
 def test_bad_sweep_files_exit_2_naming_file_and_key(tmp_path: Path, capsys: pytest.CaptureFixture[str],
                                                     body: str, key: str, fragment: str) -> None:

@@ -410,8 +410,9 @@ def bayesnet_from_dict(doc: Any, file: str | None = None) -> BayesianNetwork:
     if unknown_top:
         raise _err(f"unknown key(s) {sorted(map(str, unknown_top))}", file)
     name = doc.get("name", Path(file).stem if file else "network")
-    if not isinstance(name, str):
-        raise _err(f"must be a string, got {name!r}", file, "name")
+    problem = name_problem(name, spaces=True)
+    if problem:
+        raise _err(problem, file, "name")
     raw_nodes = doc.get("nodes")
     if not isinstance(raw_nodes, list) or not raw_nodes:
         raise _err("must be a non-empty list of nodes", file, "nodes")

@@ -399,8 +399,9 @@ def behavior_network_from_dict(
             doc, file, lambda base: load_behavior_network(base, behaviors=behaviors))
     _unknown_keys(doc, _TOP_KEYS, file)
     name = doc.get("name", Path(file).stem if file else "behavior_network")
-    if not isinstance(name, str) or not name.strip():
-        raise _err(f"must be a non-empty string, got {name!r}", file, "name")
+    problem = name_problem(name, spaces=True)
+    if problem:
+        raise _err(problem, file, "name")
 
     raw_params = doc.get("parameters", {}) or {}
     if not isinstance(raw_params, Mapping):

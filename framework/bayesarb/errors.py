@@ -24,6 +24,7 @@ __all__ = [
     "did_you_mean",
     "quote_hint",
     "name_problem",
+    "control_character",
 ]
 
 
@@ -56,18 +57,32 @@ def quote_hint(value: object) -> str:
     return ""
 
 
-def name_problem(value: object, forbidden: Iterable[str] = ()) -> str | None:
-    """What is wrong with ``value`` as a name a file gives and the command line repeats
-    (``--evidence NODE=STATE``, ``--state P,Q``), or ``None``: a non-empty string without
-    leading or trailing spaces (the command line strips them, so such a name could never
-    be given) and without a ``forbidden`` character (one the command line splits at)."""
+def control_character(value: str) -> tuple[int, str] | None:
+    """The first control character of ``value`` (C0, DEL, C1) or line or paragraph
+    separator, with its position, or ``None``."""
+    for i, c in enumerate(value):
+        if ord(c) < 32 or 127 <= ord(c) < 160 or c in "\u2028\u2029":
+            return i, c
+    return None
+
+
+def name_problem(value: object, forbidden: Iterable[str] = (), *, spaces: bool = False) -> str | None:
+    """What is wrong with ``value`` as a name a file gives, or ``None``: a non-empty string
+    without a control character (a NUL or an escape sequence would reach the terminal,
+    summaries, traces and figures). Unless ``spaces``, a name the command line repeats
+    (``--evidence NODE=STATE``, ``--state P,Q``) has no leading or trailing spaces (the
+    command line strips them, so such a name could never be given) and no ``forbidden``
+    character (one the command line splits at)."""
     if not isinstance(value, str) or not value.strip():
         return f"must be a non-empty string, got {value!r}{quote_hint(value)}"
-    if value != value.strip():
+    bad = control_character(value)
+    if bad is not None:
+        return f"must not contain a control character ({bad[1]!r} at position {bad[0]})"
+    if not spaces and value != value.strip():
         return f"{value!r} has leading or trailing spaces"
-    bad = [c for c in forbidden if c in value]
-    if bad:
-        return f"{value!r} must not contain {bad[0]!r}"
+    bad_chars = [c for c in forbidden if c in value]
+    if bad_chars:
+        return f"{value!r} must not contain {bad_chars[0]!r}"
     return None
 
 

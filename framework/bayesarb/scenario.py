@@ -31,7 +31,7 @@ from pydantic import (
     model_validator,
 )
 
-from .errors import ScenarioError, did_you_mean, format_key_path
+from .errors import ScenarioError, did_you_mean, format_key_path, name_problem
 from .fileio import load_yaml
 from .kinds import KIND_SCENARIO, refuse_other_kind
 from .limits import limit
@@ -137,13 +137,11 @@ class StaticObstaclesSpec(_Strict):
 
 
 def _printable_name(v: str) -> str:
-    """A name printed in tables, summaries, traces and figures: not empty, and no control
-    character (a NUL or an escape sequence would reach the terminal and every file)."""
-    if not v.strip():
-        raise ValueError("must not be empty")
-    bad = next((c for c in v if ord(c) < 32 or 127 <= ord(c) < 160), None)
-    if bad is not None:
-        raise ValueError(f"must not contain a control character ({bad!r} at position {v.index(bad)})")
+    """A name printed in tables, summaries, traces and figures: the one name rule
+    (:func:`~bayesarb.errors.name_problem`), spaces allowed (no command line repeats it)."""
+    problem = name_problem(v, spaces=True)
+    if problem:
+        raise ValueError(problem)
     return v
 
 

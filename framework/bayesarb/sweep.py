@@ -47,7 +47,7 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
+from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
 
 from . import results as results_folder
 from .errors import InputError, format_key_path
@@ -55,7 +55,7 @@ from .executors import Job, Trial, TrialOutcome
 from .fileio import atomic_write_json, load_yaml, mark_complete, regular_file
 from .kinds import KIND_SCENARIO, KIND_SWEEP, refuse_other_kind
 from .limits import limit, path_problem
-from .scenario import MAX_SEED, Bool, Int, Num, Scenario, _pydantic_message, scenario_from_dict
+from .scenario import MAX_SEED, Bool, Int, Num, Scenario, _printable_name, _pydantic_message, scenario_from_dict
 
 __all__ = [
     "SweepError",
@@ -135,6 +135,11 @@ class SweepFile(_Strict):
     seed: Int = Field(0, ge=0, le=MAX_SEED)
     grid: dict[str, GridValues] | None = Field(None, min_length=1)
     random: RandomSpec | None = None
+
+    @field_validator("name")
+    @classmethod
+    def _printable(cls, v: str | None) -> str | None:  # it names the summary and the figures
+        return None if v is None else _printable_name(v)
 
     @model_validator(mode="after")
     def _one_kind(self) -> "SweepFile":
