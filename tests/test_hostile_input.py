@@ -953,3 +953,40 @@ def test_a_name_printed_everywhere_has_no_control_character(key: str, value: str
     scenario = Path(__file__).resolve().parents[1] / "scenarios" / "families" / "patrol.yaml"
     code, message = _cli(capsys, "run", str(scenario), "--set", f"{key}={value}")
     assert code == 2 and wanted in message, message
+
+
+@pytest.mark.parametrize("extra, wanted", [
+    (("--set", 'arms={"a\\u001b[1mb": {bias: true}}'), "arms.a\\x1b[1mb: an arm name is lowercase letters"),
+    (("--set", 'sensors={"i\\u001b[1mr": {noise: 0.1}}'), "sensors.i\\x1b[1mr: unknown sensor 'i\\x1b[1mr'"),
+    (("--engine", "ex\x1b[2Jact"), "--engine: unknown engine 'ex\\x1b[2Jact'"),
+])
+def test_a_key_or_name_quoted_in_a_message_has_its_control_characters_escaped(
+        extra: tuple[str, ...], wanted: str, capsys: pytest.CaptureFixture[str]) -> None:
+    # the message quoted an unknown key, arm or engine as given: an escape sequence in it
+    # cleared the user's terminal or hid the rest of the line
+    code, message = _cli(capsys, "run", str(OK / "scenario.yaml"), *extra)
+    assert code == 2 and wanted in message, message
+    assert "\x1b" not in message
+
+
+def test_an_evidence_node_quoted_in_a_message_has_its_control_characters_escaped(
+        capsys: pytest.CaptureFixture[str]) -> None:
+    code, message = _cli(capsys, "infer", str(OK / "bayes.yaml"), "--evidence", "si\x1b[2Jde=left")
+    assert code == 2 and "bayes.yaml: --evidence si\\x1b[2Jde=left: unknown evidence node 'si\\x1b[2Jde' " \
+        "(did you mean 'side'?)" in message, message
+    assert "\x1b" not in message
+
+
+def test_a_plugin_name_quoted_in_a_problem_has_its_control_characters_escaped(
+        capsys: pytest.CaptureFixture[str], monkeypatch: pytest.MonkeyPatch) -> None:
+    from bayesarb.plugins import ENV_ALLOW, reset_host
+
+    monkeypatch.setenv(ENV_ALLOW, "exact,ex\x1b[2Jact")
+    reset_host()
+    try:
+        code, message = _cli(capsys, "plugins")
+    finally:
+        monkeypatch.delenv(ENV_ALLOW)
+        reset_host()
+    assert code == 0 and "the allow-list names 'ex\\x1b[2Jact', which is no installed plugin" in message, message
+    assert "\x1b" not in message

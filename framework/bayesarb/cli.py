@@ -339,7 +339,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         return exc.code if isinstance(exc.code, int) else 2
     name = args.command if args.command != "engines" else "engines_" + args.engines_command
     name = name.replace("-", "_")
-    from .errors import BayesarbError
+    from .errors import BayesarbError, printable
 
     try:
         from .limits import check_limit_variables
@@ -349,7 +349,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         module = importlib.import_module(f"bayesarb.commands.{name}")
         return int(module.run(args) or 0)
     except BayesarbError as exc:
-        print(f"bayesarb {args.command}: error: {exc}", file=sys.stderr)
+        print(printable(f"bayesarb {args.command}: error: {exc}"), file=sys.stderr)
         return exc.exit_code
     except KeyboardInterrupt:
         print("interrupted", file=sys.stderr)

@@ -25,6 +25,7 @@ __all__ = [
     "quote_hint",
     "name_problem",
     "control_character",
+    "printable",
 ]
 
 
@@ -64,6 +65,14 @@ def control_character(value: str) -> tuple[int, str] | None:
         if ord(c) < 32 or 127 <= ord(c) < 160 or c in "\u2028\u2029":
             return i, c
     return None
+
+
+def printable(text: str) -> str:
+    """``text`` with every control character but a line break written as its escape
+    (``\\x1b``): a name or a key quoted in a message must not drive the terminal."""
+    if control_character(text.replace("\n", " ")) is None:
+        return text
+    return "".join(c if c == "\n" or control_character(c) is None else repr(c)[1:-1] for c in text)
 
 
 def name_problem(value: object, forbidden: Iterable[str] = (), *, spaces: bool = False) -> str | None:
@@ -130,7 +139,7 @@ class InputError(BayesarbError, ValueError):
         if self.key_path:
             where.append(self.key_path)
         prefix = ": ".join(where)
-        return f"{prefix}: {problem}" if prefix else problem
+        return printable(f"{prefix}: {problem}" if prefix else problem)
 
 
 class ModelError(InputError):

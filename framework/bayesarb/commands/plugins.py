@@ -9,6 +9,7 @@ from __future__ import annotations
 import argparse
 import json
 
+from ..errors import printable
 from ..plugins import get_host
 
 
@@ -44,5 +45,5 @@ def run(args: argparse.Namespace) -> int:
     for r in [header] + rows:
         print("  ".join(v.ljust(w) for v, w in zip(r, widths)).rstrip())
     for p in host.problems:
-        print(f"problem: plugin '{p.plugin}': {p.message}")
+        print(printable(f"problem: plugin '{p.plugin}': {p.message}"))
     return 0
