@@ -123,7 +123,8 @@ def test_bad_folder_exit_2(tmp_path: Path, capsys: pytest.CaptureFixture[str], s
     ({"running": ["go_straight"]}, "running", "valid string"),
     ({"obstacles": {"obstacle": [0.5]}}, "obstacles.obstacle", "must be [x, y, ...], got [0.5]"),
     # ... or a figure drawn from nonsense
-    ({"pose": [None, 0.1, 0.0]}, "pose.0", "valid number"),
+    # a list index reads as one in every key path ([0]; it was pose.0 here alone)
+    ({"pose": [None, 0.1, 0.0]}, "pose[0]", "valid number"),
     ({"time": float("nan")}, "time", "must be finite, got nan"),
     ({"propositions": 5}, "propositions", "valid list"),
 ])

@@ -126,3 +126,25 @@ def test_overrides_replace_only_what_is_given(tmp_path: Path) -> None:
     assert (t.world, t.controller.engine) == ("pybullet", "pomegranate")
     assert t.controller.behavior_network == s.controller.behavior_network
     assert s.with_overrides(world=None) is s
+
+
+@pytest.mark.parametrize("text, key", [
+    ("sensors:\n  5: {noise: 0.1}\n", "sensors.5"),
+    ("moving_obstacles:\n  - {motion: wander, params: {7: 1}}\n", "moving_obstacles[0].params.7"),
+    ("arms:\n  3: {bias: true}\n", "arms.3"),
+    ("expect: {5: 1}\n", "expect.5"),
+])
+def test_an_integer_key_reads_as_a_key_not_a_list_index(tmp_path: Path, text: str, key: str,
+                                                       capsys: pytest.CaptureFixture[str]) -> None:
+    # an integer mapping key was written like a list index (sensors[5]: Input should be a
+    # valid string), beside moving_obstacles[0], which is one
+    from bayesarb.cli import main
+
+    doc = base_doc(tmp_path)
+    doc.pop("moving_obstacles")
+    path = write(tmp_path, doc)
+    path.write_text(path.read_text() + text)
+    assert main(["validate", str(path)]) == 2
+    out = capsys.readouterr().out
+    number = key.rsplit(".", 1)[1]
+    assert f"{path}: {key}: a key must be a string, got {number}; a number is not a name: quote it" in out, out

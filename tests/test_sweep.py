@@ -170,6 +170,8 @@ random:
      "unquoted no is a string"),
     ("trials: 2\nrandom: {samples: 2.0, ranges: {noise: {from: 0, to: 0.1}}}\n", "random.samples",
      "valid integer (got 2.0)"),
+    # an integer key is a key, not a list index (it read grid[5])
+    ("trials: 2\ngrid: {5: [0.1]}\n", "grid.5", "a key must be a string, got 5"),
     # the sweep's name heads its summary and figures: no control character, as a scenario's name
     ('name: "a\\e[2Jb"\ntrials: 2\ngrid: {noise: [0.1]}\n', "name",
      "must not contain a control character ('\\x1b' at position 1)"),

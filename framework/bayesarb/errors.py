@@ -7,7 +7,7 @@ that names the file, the key path inside it and what is wrong.
 
 from __future__ import annotations
 
-from collections.abc import Iterable, Sequence
+from collections.abc import Iterable, Mapping, Sequence
 import difflib
 
 __all__ = [
@@ -29,14 +29,28 @@ __all__ = [
 ]
 
 
-def format_key_path(path: Iterable[object]) -> str:
-    """Render a key path such as ``("nodes", 3, "cpt")`` as ``nodes[3].cpt``."""
+_NO_DOCUMENT = object()
+
+
+def format_key_path(path: Iterable[object], doc: object = _NO_DOCUMENT) -> str:
+    """Render a key path such as ``("nodes", 3, "cpt")`` as ``nodes[3].cpt``.
+
+    An integer is a list index (``[3]``); given the document the path walks, an integer
+    that is a mapping's key (YAML ``5: ...``) reads as a key, ``sensors.5``, not as an
+    index."""
     out = ""
+    node = doc
     for part in path:
-        if isinstance(part, int):
+        if isinstance(part, int) and not isinstance(part, bool) and not isinstance(node, Mapping):
             out += f"[{part}]"
         else:
             out += f".{part}" if out else str(part)
+        if isinstance(node, Mapping):
+            node = node.get(part, _NO_DOCUMENT)
+        elif isinstance(node, list) and isinstance(part, int) and -len(node) <= part < len(node):
+            node = node[part]
+        else:
+            node = _NO_DOCUMENT
     return out
 
 

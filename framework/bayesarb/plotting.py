@@ -122,7 +122,7 @@ def check_summary(summary: Mapping[str, Any], file: Path, error: type[InputError
     except ValidationError as exc:
         err = exc.errors()[0]
         raise error(f"{err['msg']} (got {json.dumps(err.get('input'))[:60]}): not a summary written by bayesarb",
-                    file=file, key_path=format_key_path(err["loc"])) from None
+                    file=file, key_path=format_key_path(err["loc"], summary)) from None
 
 
 @dataclass

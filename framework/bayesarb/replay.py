@@ -23,7 +23,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from .errors import InputError
+from .errors import InputError, format_key_path
 from .fileio import regular_file
 from .kit import NO_TERMS, RobotTerms, registered_terms
 from .plotting import ResultsFolder, Scene, avoidance_events, check_summary, headings_deg, nearest_obstacle
@@ -207,7 +207,7 @@ def read_trace(path: Path, error: type[InputError] = ReplayInputError, use: str 
             model.model_validate(row)
         except ValidationError as exc:
             err = exc.errors()[0]
-            where = ".".join(str(part) for part in err["loc"])
+            where = format_key_path(err["loc"], row)
             raise error(f"{err['msg']} (got {json.dumps(err.get('input'))[:60]})", file=path,
                         key_path=f"line {k}: {where}") from None
         if len(row["pose"]) < 3:

@@ -31,7 +31,7 @@ from pydantic import (
     model_validator,
 )
 
-from .errors import ScenarioError, did_you_mean, format_key_path, name_problem
+from .errors import ScenarioError, did_you_mean, format_key_path, name_problem, quote_hint
 from .fileio import load_yaml
 from .kinds import KIND_SCENARIO, refuse_other_kind
 from .limits import limit
@@ -331,7 +331,7 @@ def scenario_from_dict(doc: Any, file: str | os.PathLike[str] | None = None) -> 
         scenario = Scenario.model_validate(dict(doc))
     except ValidationError as exc:
         err = exc.errors()[0]
-        loc = format_key_path(p for p in err["loc"] if not _is_union_tag(p))
+        loc = format_key_path((p for p in err["loc"] if not _is_union_tag(p)), doc)
         more = f" (and {len(exc.errors()) - 1} more problem(s))" if len(exc.errors()) > 1 else ""
         raise ScenarioError(_pydantic_message(err) + more, file=path, key_path=loc) from None
     base = path.parent if path is not None else Path.cwd()
@@ -405,6 +405,10 @@ def _pydantic_message(err: Mapping[str, Any]) -> str:
         msg = msg[len("Value error, "):]
     if err.get("type") == "missing":
         return "required key is missing"
+    loc = err.get("loc") or ()
+    if err.get("type") == "invalid_key" or (loc and loc[-1] == "[key]"):
+        key = loc[-1] if err.get("type") == "invalid_key" and loc else err.get("input")
+        return f"a key must be a string, got {key!r}{quote_hint(key)}"
     value = err.get("input")
     if isinstance(value, (int, float, str, bool)) or value is None:
         hint = ""

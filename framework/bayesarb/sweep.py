@@ -287,10 +287,10 @@ def _pydantic_problem(err: Mapping[str, Any]) -> str:
     return _pydantic_message(err)  # the scenario's wording, with its hints for true/false and yes/no
 
 
-def _loc(loc: Iterable[Any]) -> str:
+def _loc(loc: Iterable[Any], doc: Any) -> str:
     # pydantic names the union member it tried ('list[any]', 'RangeSpec'): not the user's key
     keep = [p for p in loc if not (isinstance(p, str) and (p[:1].isupper() or "[" in p))]
-    return format_key_path("from" if p == "from_" else p for p in keep)
+    return format_key_path(("from" if p == "from_" else p for p in keep), doc)
 
 
 def _values(spec: GridValues, where: str, file: Path) -> list[Any]:
@@ -369,7 +369,7 @@ def load_sweep(path: str | os.PathLike[str]) -> SweepPlan:
         errors = errors or exc.errors()
         err = errors[0]
         more = f" (and {len(errors) - 1} more problem(s))" if len(errors) > 1 else ""
-        raise SweepError(_pydantic_problem(err) + more, file=file, key_path=_loc(err["loc"])) from None
+        raise SweepError(_pydantic_problem(err) + more, file=file, key_path=_loc(err["loc"], doc)) from None
 
     scenario_file = spec.scenario if spec.scenario.is_absolute() else file.parent / spec.scenario
     unusable = path_problem(spec.scenario)
