@@ -237,6 +237,44 @@ def test_a_path_no_file_can_have_inside_a_file_is_refused_at_its_key(kind: str, 
     assert code == 2 and f"{path}: {key}: {needle}" in message
 
 
+@pytest.mark.parametrize("kind", ["scenario network", "extends", "sweep scenario"])
+def test_a_symbolic_link_loop_inside_a_file_is_refused_at_its_key(kind: str, tmp_path: Path,
+                                                                 capsys: pytest.CaptureFixture[str]) -> None:
+    # extends: ended in an internal error (RuntimeError: Symlink loop), a scenario's network
+    # and a sweep's scenario were 'not found'
+    os.symlink("loop.yaml", tmp_path / "loop.yaml")
+    path = tmp_path / "f.yaml"
+    if kind == "scenario network":
+        path.write_text((OK / "scenario.yaml").read_text().replace("behavior_network: bn.yaml",
+                                                                   "behavior_network: loop.yaml"))
+        argv, key, what = ["validate", str(path)], "controller.behavior_network", "referenced file"
+    elif kind == "extends":
+        path.write_text("extends: loop.yaml\n")
+        argv, key, what = ["infer", str(path)], "extends", "the extended file"
+    else:
+        path.write_text("scenario: loop.yaml\ntrials: 1\ngrid: {noise: [0.1]}\n")
+        argv, key, what = ["sweep", str(path), "--dry-run"], "scenario", "scenario file"
+    code, message = _cli(capsys, *argv)
+    assert code == 2 and f"{path}: {key}: {what} is a symbolic link loop: " in message, message
+
+
+@pytest.mark.parametrize("argv", [["run", str(OK / "scenario.yaml"), "--out"],
+                                  ["compare", str(OK / "scenario.yaml"), "--trials", "1", "--out"],
+                                  ["sweep", str(ROOT / "scenarios" / "sweeps" / "head_on_speed_noise.yaml"), "--out"],
+                                  ["learn", str(OK / "bayes.yaml"), "x", "--out"], ["replay", "x", "--out"],
+                                  ["replay", "x", "--gif"]],
+                         ids=["run", "compare", "sweep", "learn", "replay-out", "replay-gif"])
+def test_an_out_that_is_a_symbolic_link_loop_is_refused(argv: list[str], tmp_path: Path, no_work: list[str],
+                                                        capsys: pytest.CaptureFixture[str]) -> None:
+    # learn and replay ended in an internal error (RuntimeError: Symlink loop), run and
+    # compare in 'cannot write results: File exists' after the episodes had run
+    out = tmp_path / ("loop.gif" if argv[-1] == "--gif" else "loop.yaml")
+    os.symlink(out.name, out)
+    code, message = _cli(capsys, *argv, str(out))
+    assert code == 2 and f"{out}: {argv[-1]}: is a symbolic link loop (it leads back to itself)" in message, message
+    assert no_work == [] and out.is_symlink()
+
+
 def test_new_plugin_refuses_a_name_too_long_for_a_folder(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     code, message = _cli(capsys, "new-plugin", "a" * 300, "--kind", "engine")
     assert code == 2 and "NAME: the name must be at most 64" in message

@@ -36,6 +36,7 @@ from typing import Any
 import numpy as np
 
 from .errors import ModelError, UnknownNameError, name_problem
+from .fileio import symlink_loop
 from .resources import resolve_model_path
 
 __all__ = ["EXTENDS_KEY", "BAYESNET_EXTEND_KEYS", "BEHAVIORNET_EXTEND_KEYS", "extend_bayesnet_doc",
@@ -76,13 +77,14 @@ def _base(doc: Mapping[str, Any], file: str | None, load: Callable[[Path], Any])
                          file=file, key_path=EXTENDS_KEY)
     base_dir = Path(file).parent if file else None
     try:
-        path = resolve_model_path(ref, base_dir, error=ModelError).resolve()
+        path = resolve_model_path(ref, base_dir, error=ModelError)
     except ModelError as exc:  # an unknown package or resource: blame this file's key
         raise ModelError(exc.problem, file=file, key_path=EXTENDS_KEY) from None
     if not path.is_file():
-        problem = ("does not exist" if not path.exists() else
+        problem = ("is a symbolic link loop" if symlink_loop(path) else "does not exist" if not path.exists() else
                    "is a directory, not a file" if path.is_dir() else "is not a regular file")
         raise ModelError(f"the extended file {problem}: {path}", file=file, key_path=EXTENDS_KEY)
+    path = path.resolve()
     if path in _CHAIN:
         names = " -> ".join(str(p) for p in _CHAIN[_CHAIN.index(path):] + [path])
         raise ModelError(f"forms a cycle: {names}", file=file, key_path=EXTENDS_KEY)

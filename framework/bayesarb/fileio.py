@@ -11,6 +11,7 @@ aliases expand past the ``YAML nodes`` limit is refused before it is built.
 
 from __future__ import annotations
 
+import errno
 import json
 import os
 import re
@@ -28,6 +29,7 @@ from .limits import limit
 
 __all__ = [
     "regular_file",
+    "symlink_loop",
     "read_text",
     "load_yaml",
     "parse_number",
@@ -49,6 +51,16 @@ _KIND_OF_MODE = (
     (stat.S_ISBLK, "a block device"),
     (stat.S_ISSOCK, "a socket"),
 )
+
+
+def symlink_loop(path: str | os.PathLike[str]) -> bool:
+    """Whether ``path`` is a symbolic link that leads back to itself: ``exists()`` says no,
+    ``Path.resolve()`` raises RuntimeError, and writing through it fails."""
+    try:
+        os.stat(path)
+    except OSError as exc:
+        return exc.errno == errno.ELOOP
+    return False
 
 
 def regular_file(path: str | os.PathLike[str], error: type[InputError] = InputError) -> os.stat_result:
@@ -326,6 +338,9 @@ def parse_yaml(text: str, path: object = None, error: type[InputError] = InputEr
 # -- output locations -------------------------------------------------------------------
 
 
+_LOOP = "is a symbolic link loop (it leads back to itself): nothing can be written through it"
+
+
 def _existing_ancestor(path: Path) -> Path:
     """The nearest part of ``path`` (itself included) that exists."""
     probe = path
@@ -341,6 +356,8 @@ def check_output_dir(path: str | os.PathLike[str], option: str = "--out") -> Pat
     parent) that cannot be written. Nothing is created here.
     """
     path = Path(path)
+    if symlink_loop(path):
+        raise InputError(_LOOP, file=path, key_path=option)
     if path.exists() and not path.is_dir():
         raise InputError("must be a directory, but a file of that name exists", file=path, key_path=option)
     _check_writable_folder(path, path, option)
@@ -374,6 +391,8 @@ def check_output_file(path: str | os.PathLike[str], option: str = "--out") -> Pa
     if os.fspath(path).endswith(("/", os.sep)):
         raise InputError("ends in '/', so it names a folder: give a file name", file=path, key_path=option)
     path = Path(path)
+    if symlink_loop(path):
+        raise InputError(_LOOP, file=path, key_path=option)
     if path.is_dir():
         raise InputError("must be a file name, but a directory of that name exists", file=path, key_path=option)
     if path.exists() and not path.is_file():

@@ -32,7 +32,7 @@ from pydantic import (
 )
 
 from .errors import ScenarioError, did_you_mean, format_key_path, name_problem, quote_hint
-from .fileio import load_yaml
+from .fileio import load_yaml, symlink_loop
 from .kinds import KIND_SCENARIO, refuse_other_kind
 from .limits import limit
 
@@ -446,7 +446,8 @@ def _resolve(base: Path, p: Path, file: Path | None, key: str, prefix: str = "co
     if full.is_dir():
         raise ScenarioError(f"must name a file, but {full} is a directory", file=file, key_path=f"{prefix}.{key}")
     if not full.exists():
-        raise ScenarioError(f"referenced file not found: {full}", file=file, key_path=f"{prefix}.{key}")
+        found = "is a symbolic link loop" if symlink_loop(full) else "not found"
+        raise ScenarioError(f"referenced file {found}: {full}", file=file, key_path=f"{prefix}.{key}")
     return full.resolve()
 
 

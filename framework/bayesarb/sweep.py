@@ -52,7 +52,7 @@ from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_valida
 from . import results as results_folder
 from .errors import InputError, format_key_path
 from .executors import Job, Trial, TrialOutcome
-from .fileio import atomic_write_json, load_yaml, mark_complete, regular_file
+from .fileio import atomic_write_json, load_yaml, mark_complete, regular_file, symlink_loop
 from .kinds import KIND_SCENARIO, KIND_SWEEP, refuse_other_kind
 from .limits import limit, path_problem
 from .scenario import MAX_SEED, Bool, Int, Num, Scenario, _printable_name, _pydantic_message, scenario_from_dict
@@ -376,7 +376,8 @@ def load_sweep(path: str | os.PathLike[str]) -> SweepPlan:
     if unusable:
         raise SweepError(unusable, file=file, key_path="scenario")
     if not scenario_file.is_file():
-        raise SweepError(f"scenario file not found: {scenario_file}", file=file, key_path="scenario")
+        found = "is a symbolic link loop" if symlink_loop(scenario_file) else "not found"
+        raise SweepError(f"scenario file {found}: {scenario_file}", file=file, key_path="scenario")
     from .errors import ScenarioError
 
     base_doc = load_yaml(scenario_file, ScenarioError)
