@@ -38,6 +38,20 @@ def test_package_resources_name_the_shipped_models() -> None:
         resolve_model_path("no_such_pkg:model")
 
 
+@pytest.mark.parametrize("ref", ["os:paper_bayes", "bayesarb.cli:paper_bayes"])
+def test_a_resource_in_a_module_that_is_no_package_is_refused_at_its_key(ref: str, tmp_path: Path,
+                                                                         capsys: pytest.CaptureFixture[str]) -> None:
+    # an internal error (TypeError: 'os' is not a package), on the command line and at extends:
+    package = ref.split(":")[0]
+    path = tmp_path / "net.yaml"
+    path.write_text(f"extends: '{ref}'\n")
+    assert main(["validate", str(path)]) == 2
+    out = capsys.readouterr().out
+    assert f"{path}: extends: package resource '{ref}': '{package}' is a module, not a package" in out, out
+    assert main(["infer", ref]) == 2
+    assert f"package resource '{ref}': '{package}' is a module, not a package" in capsys.readouterr().err
+
+
 def test_the_generator_writes_only_where_it_is_told(tmp_path: Path) -> None:
     out = tmp_path / "mine.yaml"
     script = MODELS / "build_paper_bayes.py"

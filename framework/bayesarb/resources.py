@@ -63,6 +63,9 @@ def resolve_model_path(ref: str | os.PathLike[str], base: str | os.PathLike[str]
         found = None
     if found is None:
         raise error(f"package resource '{text}': no installed package '{package}'")
+    if found.submodule_search_locations is None:  # importlib.resources.files raised TypeError
+        raise error(f"package resource '{text}': '{package}' is a module, not a package (models are files "
+                    "inside a package)")
     root = importlib.resources.files(package)
     for candidate in _candidates(name):
         entry = root.joinpath(candidate)
