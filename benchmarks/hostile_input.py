@@ -328,6 +328,20 @@ def build_cases(d: Path) -> list[Case]:
     (weird / "summary.json").mkdir()
     add(Case(5, "summary.json is a directory", ["plot", "res_dir_summary"], ("res_dir_summary", "summary.json")))
 
+    # names, keys and links the loaders took for granted
+    add(Case(3, "escape sequence in a state name", ["validate", network(
+        d, "n_ctl_state.yaml", 'nodes:\n  - {name: rain, states: ["a\\e[2J", b], cpt: [0.5, 0.5]}\n')],
+        ("n_ctl_state.yaml", "nodes[0] (rain).states[0]", "control character")))
+    add(Case(3, "escape sequence in a module name", ["validate", network(
+        d, "n_ctl_bn.yaml", (OK / "bn.yaml").read_text().replace("name: go_straight", 'name: "go\\e[1m"\n    behavior: go_straight'))],
+        ("n_ctl_bn.yaml", "modules[1].name", "control character")))
+    add(Case(4, "integer key under sensors", ["validate", v("n_int_key.yaml", append="sensors:\n  3: {noise: 0.1}\n")],
+             ("n_int_key.yaml", "sensors.3:", "a key must be a string")))
+    add(Case(1, "extends a symlink loop", ["validate", network(d, "n_ext_loop.yaml", "extends: n_loop.yaml\n")],
+             ("n_ext_loop.yaml", "extends", "symbolic link loop"), setup=lambda p: os.symlink("n_loop.yaml", p / "n_loop.yaml")))
+    add(Case(1, "extends a module's resource", ["validate", network(d, "n_ext_os.yaml", "extends: 'os:x'\n")],
+             ("n_ext_os.yaml", "extends", "'os' is a module, not a package")))
+
     # kind 5: folders that lie
     res = finished(d, "res_incomplete")
     (res / "INCOMPLETE").write_text("interrupted\n")
