@@ -148,3 +148,45 @@ def test_an_integer_key_reads_as_a_key_not_a_list_index(tmp_path: Path, text: st
     out = capsys.readouterr().out
     number = key.rsplit(".", 1)[1]
     assert f"{path}: {key}: a key must be a string, got {number}; a number is not a name: quote it" in out, out
+
+
+@pytest.mark.parametrize("text, where, key", [
+    ("true: 3\n", "true: ", "True"),                 # a top-level key YAML reads as a boolean
+    ("sensors:\n  on: {noise: 0.1}\n", "", None),    # 'on' is a string in YAML 1.2: an unknown sensor, no key error
+    ("arms:\n  false: {bias: true}\n", "arms.false: ", "False"),
+])
+def test_a_boolean_key_is_named_as_the_file_has_it(tmp_path: Path, text: str, where: str, key: str | None,
+                                                   capsys: pytest.CaptureFixture[str]) -> None:
+    # pydantic holds a key true as 1 in its error's location: the message said
+    # "1: a key must be a string, got 1"; the key path and the key are now as the file has them
+    from bayesarb.cli import main
+
+    path = write(tmp_path, base_doc(tmp_path))
+    path.write_text(path.read_text() + text)
+    assert main(["validate", str(path)]) == 2
+    out = capsys.readouterr().out
+    if key is None:
+        assert "a key must be a string" not in out, out
+    else:
+        assert f"{path}: {where}a key must be a string, got {key}; unquoted {key.lower()} is a boolean" in out, out
+        assert "got 1" not in out and "got 0" not in out, out
+
+
+@pytest.mark.parametrize("text, expected", [
+    # a misspelt key leaves a required one missing: the misspelling is the problem to report
+    ("gaol: {x: 0.9, y: 0.9}\n", "gaol: unknown key (did you mean 'goal'?)"),
+    # scenarios have no extends: (network files do): it is named, not the keys the base would give
+    ("extends: paper.yaml\n", "extends: unknown key: a scenario has no extends: (network files do)"),
+])
+def test_an_unknown_key_is_reported_before_the_missing_keys_it_explains(
+        tmp_path: Path, text: str, expected: str, capsys: pytest.CaptureFixture[str]) -> None:
+    from bayesarb.cli import main
+
+    doc = base_doc(tmp_path)
+    doc.pop("goal")
+    path = write(tmp_path, doc)
+    path.write_text(path.read_text() + text)
+    assert main(["validate", str(path)]) == 2
+    out = capsys.readouterr().out
+    assert f"{path}: {expected}" in out, out
+    assert "(and 1 more problem(s))" in out, out  # goal is still missing, and counted

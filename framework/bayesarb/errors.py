@@ -37,14 +37,18 @@ def format_key_path(path: Iterable[object], doc: object = _NO_DOCUMENT) -> str:
 
     An integer is a list index (``[3]``); given the document the path walks, an integer
     that is a mapping's key (YAML ``5: ...``) reads as a key, ``sensors.5``, not as an
-    index."""
+    index, and a key YAML read as a boolean (which a validator's path holds as 1 or 0)
+    reads as the file has it, ``arms.true``."""
     out = ""
     node = doc
     for part in path:
         if isinstance(part, int) and not isinstance(part, bool) and not isinstance(node, Mapping):
             out += f"[{part}]"
         else:
-            out += f".{part}" if out else str(part)
+            if isinstance(node, Mapping) and isinstance(part, int):
+                part = next((k for k in node if type(k) is bool and k == part), part)
+            text = str(part).lower() if isinstance(part, bool) else str(part)
+            out += f".{text}" if out else text
         if isinstance(node, Mapping):
             node = node.get(part, _NO_DOCUMENT)
         elif isinstance(node, list) and isinstance(part, int) and -len(node) <= part < len(node):

@@ -330,7 +330,9 @@ def scenario_from_dict(doc: Any, file: str | os.PathLike[str] | None = None) -> 
     try:
         scenario = Scenario.model_validate(dict(doc))
     except ValidationError as exc:
-        err = exc.errors()[0]
+        # a key that is unknown or no string comes first: it often explains the missing ones
+        # (a misspelt ``gaol:`` leaves ``goal`` missing)
+        err = min(exc.errors(), key=lambda e: not (e.get("type") == "extra_forbidden" or _key_error(e)))
         loc = format_key_path((p for p in err["loc"] if not _is_union_tag(p)), doc)
         more = f" (and {len(exc.errors()) - 1} more problem(s))" if len(exc.errors()) > 1 else ""
         raise ScenarioError(_pydantic_message(err) + more, file=path, key_path=loc) from None
@@ -396,18 +398,26 @@ def _is_union_tag(part: Any) -> bool:
     return isinstance(part, str) and (part[:1].isupper() or "[" in part)
 
 
+def _key_error(err: Mapping[str, Any]) -> bool:
+    """Whether pydantic's error is about a mapping key that is no string."""
+    loc = err.get("loc") or ()
+    return err.get("type") == "invalid_key" or bool(loc and loc[-1] == "[key]")
+
+
 def _pydantic_message(err: Mapping[str, Any]) -> str:
     msg = str(err.get("msg", "invalid value"))
     if err.get("type") == "extra_forbidden":
         loc = err.get("loc") or ()
+        if tuple(loc) == ("extends",):
+            return ("unknown key: a scenario has no extends: (network files do); make a variant with "
+                    "--set KEY=VALUE, or a grid of them with a sweep")
         return "unknown key" + (did_you_mean(str(loc[-1]), _known_keys()) if loc else "")
     if msg.startswith("Value error, "):  # our own validators' messages need no pydantic prefix
         msg = msg[len("Value error, "):]
     if err.get("type") == "missing":
         return "required key is missing"
-    loc = err.get("loc") or ()
-    if err.get("type") == "invalid_key" or (loc and loc[-1] == "[key]"):
-        key = loc[-1] if err.get("type") == "invalid_key" and loc else err.get("input")
+    if _key_error(err):
+        key = err.get("input")  # the key as the file has it (loc holds true as 1)
         return f"a key must be a string, got {key!r}{quote_hint(key)}"
     value = err.get("input")
     if isinstance(value, (int, float, str, bool)) or value is None:
