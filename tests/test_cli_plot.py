@@ -203,3 +203,18 @@ def test_bad_trace_line_exit_2(results: Path, tmp_path: Path, capsys: pytest.Cap
     victim.write_text(victim.read_text() + '{"tick": 1}\n')
     assert main(["plot", str(copy)]) == 2
     assert "not a trace row" in capsys.readouterr().err
+
+
+def test_plot_on_a_run_folder_says_it_is_one_run_and_names_replay(tmp_path: Path,
+                                                                 capsys: pytest.CaptureFixture[str]) -> None:
+    # it said only "no 'arms': not a comparison summary"
+    run_dir = tmp_path / "run"
+    assert main(["run", str(Path(__file__).resolve().parents[1] / "scenarios" / "paper.yaml"), "--seed", "3",
+                 "--out", str(run_dir)]) == 0
+    capsys.readouterr()
+    assert main(["plot", str(run_dir), "--out", str(tmp_path / "figs")]) == 2
+    err = capsys.readouterr().err
+    assert f"{run_dir / 'summary.json'}: arms: no 'arms': not a comparison summary; it is one run's (bayesarb run)" in err
+    assert f"'bayesarb replay {run_dir}' shows the run" in err
+    assert not (tmp_path / "figs").exists()
+    assert main(["replay", str(run_dir), "--out", str(tmp_path / "r.html")]) == 0  # what the message offers works

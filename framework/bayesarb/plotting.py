@@ -250,7 +250,10 @@ def load_results(folder: str | Path) -> ResultsFolder:
         raise PlotInputError("must be a JSON object", file=path / "summary.json")
     arms = summary.get("arms")
     if not isinstance(arms, dict) or not arms:
-        raise PlotInputError("no 'arms': not a comparison summary", file=path / "summary.json", key_path="arms")
+        run = "outcome" in summary and isinstance(summary.get("arm"), str)
+        raise PlotInputError("no 'arms': not a comparison summary" + (
+            "; it is one run's (bayesarb run): plot takes a folder of compare or sweep, and "
+            f"'bayesarb replay {path}' shows the run" if run else ""), file=path / "summary.json", key_path="arms")
     for arm, a in arms.items():
         for key in ("success_rate", "ci95"):
             if not isinstance(a, dict) or key not in a:
