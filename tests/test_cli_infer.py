@@ -195,3 +195,15 @@ def test_a_sequence_state_yaml_did_not_read_as_a_name_says_to_quote_it(row: str,
     assert main(["infer", str(net), "--sequence", str(seq)]) == 2
     err = capsys.readouterr().err
     assert f"{seq}: [0]." in err and hint in err, err
+
+
+@pytest.mark.parametrize("text", ["", "# only a comment\n", "~\n"])
+def test_an_empty_sequence_file_is_said_to_be_empty(text: str, tmp_path: Path, capsys) -> None:
+    # it said "must be a list of rows (one mapping per tick), got NoneType"
+    net, seq = tmp_path / "stuck.yaml", tmp_path / "rows.yaml"
+    net.write_text(STUCK)
+    seq.write_text(text)
+    assert main(["infer", str(net), "--sequence", str(seq)]) == 2
+    err = capsys.readouterr().err
+    assert f"{seq}: the file is empty; an evidence sequence is a list of rows" in err, err
+    assert "NoneType" not in err

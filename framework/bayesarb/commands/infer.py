@@ -74,6 +74,9 @@ def read_sequence_rows(path: str) -> list[Mapping[str, Any]]:
     can check without a network): a non-empty YAML list of mappings (an empty row is
     ``{}``), each value a state name or a list of likelihoods."""
     doc = load_yaml(path, InputError)
+    if doc is None:
+        raise InputError("the file is empty; an evidence sequence is a list of rows (one mapping per tick)",
+                         file=path)
     if not isinstance(doc, list):
         raise InputError(f"an evidence sequence must be a list of rows (one mapping per tick), got "
                          f"{type(doc).__name__}", file=path)
