@@ -70,26 +70,48 @@ def _slope(track: list[tuple[float, float]]) -> tuple[float, float]:
     return float(ts @ pts[:, 0] / (ts @ ts)), float(ts @ pts[:, 1] / (ts @ ts))
 
 
+#: each sensor's two rays (sensor by sensor, at ±7.5° off its axis: the IR sensors'
+#: default two rays in ±15°): their angles from the heading
+_RAY_AXIS = np.repeat(_SENSOR_ANGLES, 2)
+_RAY_ANGLES = _RAY_AXIS + np.tile(np.radians([-7.5, 7.5]), 8)
+
+
+def _ray_discs(px: np.ndarray, py: np.ndarray, c: np.ndarray, s: np.ndarray, cx: np.ndarray, cy: np.ndarray,
+               r: float) -> np.ndarray:
+    """:func:`bayesarb_kinematic.geometry._ray_disc` (the world's ray cast) on arrays that
+    broadcast: the distance along each ray from ``p`` along ``(c, s)`` to the disc of
+    radius ``r`` at ``(cx, cy)``; 0 from inside it, ``inf`` where it misses."""
+    qx, qy = px - cx, py - cy
+    b = qx * c + qy * s
+    disc = b * b - (qx * qx + qy * qy - r * r)
+    root = np.sqrt(np.maximum(disc, 0.0))
+    hit, far = -b - root, -b + root
+    return np.where(disc < 0.0, np.inf, np.where(hit >= 0.0, hit, np.where(far >= 0.0, 0.0, np.inf)))
+
+
+def _disc_readings(cx: np.ndarray, cy: np.ndarray, body: float, radius: float) -> np.ndarray:
+    """The eight noiseless readings ``(n, 8)`` a disc of ``radius`` centred at each
+    robot-frame ``(cx, cy)`` gives: each sensor's two rays from the rim (``body``), the
+    nearer hit through the IR curve."""
+    from bayesarb_khepera.sensors import ir_response
+
+    d = _ray_discs(body * np.cos(_RAY_AXIS), body * np.sin(_RAY_AXIS), np.cos(_RAY_ANGLES),
+                   np.sin(_RAY_ANGLES), np.asarray(cx)[:, None], np.asarray(cy)[:, None], radius)
+    return ir_response(d).reshape(len(d), 8, 2).max(axis=2)
+
+
 _FIT_GRIDS: dict[tuple[float, float], tuple[np.ndarray, np.ndarray, np.ndarray]] = {}
 
 
 def _fit_grid(body: float, radius: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Candidate centres (robot frame: every 3° around, 0-50 mm of gap in 2 mm steps) and
-    the eight noiseless readings a disc of ``radius`` there gives: each sensor's two rays
-    from the rim at ±7.5° off its axis, the nearer hit through the IR curve."""
+    the eight noiseless readings a disc of ``radius`` there gives (:func:`_disc_readings`)."""
     key = (body, radius)
     if key not in _FIT_GRIDS:
-        from bayesarb_kinematic.geometry import _ray_disc  # the world's ray cast, one ray at a time
-        from bayesarb_khepera.sensors import ir_response
-
         bearing, reach = np.meshgrid(np.radians(np.arange(-180.0, 180.0, 3.0)),
                                      body + radius + np.arange(0.0, 0.052, 0.002), indexing="ij")
         cx, cy = (reach * np.cos(bearing)).ravel(), (reach * np.sin(bearing)).ravel()
-        axis = np.repeat(_SENSOR_ANGLES, 2)
-        ray = axis + np.tile(np.radians([-7.5, 7.5]), 8)
-        d = np.vectorize(_ray_disc)(body * np.cos(axis)[None, :], body * np.sin(axis)[None, :],
-                                    np.cos(ray)[None, :], np.sin(ray)[None, :], cx[:, None], cy[:, None], radius)
-        _FIT_GRIDS[key] = (cx, cy, ir_response(d).reshape(len(cx), 8, 2).max(axis=2))
+        _FIT_GRIDS[key] = (cx, cy, _disc_readings(cx, cy, body, radius))
     return _FIT_GRIDS[key]
 
 
