@@ -115,12 +115,17 @@ def _fit_grid(body: float, radius: float) -> tuple[np.ndarray, np.ndarray, np.nd
     return _FIT_GRIDS[key]
 
 
+def _ring_neighbours(run_: np.ndarray) -> list[int]:
+    """The run's sensors and their two neighbours around the ring, in index order."""
+    ks = [_RING.index(int(i)) for i in run_]
+    return sorted({_RING[(k + d) % 8] for k in ks for d in (-1, 0, 1)})
+
+
 def _fitted_centre(ir: np.ndarray, run_: np.ndarray, body: float, radius: float) -> tuple[float, float]:
     """ir-fit: the grid's centre whose readings best match (least squares) the run's
     sensors and their two neighbours around the ring."""
     cx, cy, expected = _fit_grid(body, radius)
-    ks = [_RING.index(int(i)) for i in run_]
-    idx = sorted({_RING[(k + d) % 8] for k in ks for d in (-1, 0, 1)})
+    idx = _ring_neighbours(run_)
     j = int(np.argmin(((expected[:, idx] - ir[idx][None, :]) ** 2).sum(axis=1)))
     return float(cx[j]), float(cy[j])
 
@@ -142,6 +147,192 @@ def _runs(seen: np.ndarray) -> list[np.ndarray]:
     if cur:
         runs.append(np.array(cur))
     return runs
+
+
+#: ir-pf: particles per track; the readings' noise (a Gaussian's standard deviation, a
+#: soft stand-in for the sensors' uniform ±5 % of full scale) and the likelihood's floor
+#: per sensor (so no reading kills every particle); per tick, the velocity's turn
+#: (radians) and its random change (m/s); the largest speed (m/s) and the share of a new
+#: track's particles that stand still; the readings above what is explained (IR value)
+#: that start a track; ticks a track may go unsupported, and its largest spread (metres),
+#: before it is dropped; metres within which two tracks are one
+PF_PARTICLES = 500
+PF_SIGMA = 40.0
+PF_FLOOR = 1e-3
+PF_TURN = 0.1
+PF_ACCEL = 0.002
+PF_SPEED = 0.07
+PF_STILL = 0.2
+PF_SPAWN = 150.0
+PF_FORGET = 20
+PF_SPREAD = 0.05
+PF_MERGE = 0.02
+
+
+def _wall_readings(x: float, y: float, h: float, body: float, segments: np.ndarray) -> np.ndarray:
+    """The eight noiseless readings the known walls (``segments``: ``(S, 4)`` rows of
+    ax, ay, bx, by in the world) give a robot at ``(x, y, h)``: each sensor's two rays
+    from the rim, the nearer hit through the IR curve (as the world casts them)."""
+    from bayesarb_khepera.sensors import ir_response
+
+    px, py = x + body * np.cos(h + _RAY_AXIS), y + body * np.sin(h + _RAY_AXIS)
+    c, s = np.cos(h + _RAY_ANGLES)[:, None], np.sin(h + _RAY_ANGLES)[:, None]
+    ex, ey = segments[:, 2] - segments[:, 0], segments[:, 3] - segments[:, 1]
+    wx, wy = segments[:, 0] - px[:, None], segments[:, 1] - py[:, None]
+    denom = c * ey - s * ex
+    with np.errstate(divide="ignore", invalid="ignore"):
+        dist = (wx * ey - wy * ex) / denom
+        t = (wx * s - wy * c) / denom
+    dist = np.where((denom != 0.0) & (dist >= 0.0) & (t >= 0.0) & (t <= 1.0), dist, np.inf)
+    return ir_response(dist.min(axis=1)).reshape(8, 2).max(axis=1)
+
+
+class _PFTrack:
+    """One body ir-pf follows: ``particles`` ``(n, 4)`` of world-frame x, y, vx, vy
+    (metres, m/s) with equal weight after each update, its ``age`` in ticks and the ticks
+    since its readings last supported it."""
+
+    def __init__(self, particles: np.ndarray) -> None:
+        self.particles = particles
+        self.age = 0
+        self.unsupported = 0
+        self.expected = np.zeros(8)  # its mean noiseless readings at the last update
+
+    @property
+    def mean(self) -> np.ndarray:
+        return self.particles.mean(axis=0)
+
+    @property
+    def spread(self) -> float:
+        """Metres: the root-mean-square distance of its particles from their mean."""
+        return float(np.sqrt(self.particles[:, :2].var(axis=0).sum()))
+
+
+class ParticleTracker:
+    """ir-pf: a particle filter per body the IR sensors see, in the world frame.
+
+    Motion model: constant velocity, the velocity turned by ``PF_TURN`` radians and
+    changed by ``PF_ACCEL`` m/s per tick (Gaussian), its speed kept below ``PF_SPEED``; a
+    particle that stands still stays so (a cylinder, or a robot that stopped, is the
+    ``vx = vy = 0`` case). Particles are kept inside the arena (a disc of
+    ``obstacle_radius`` touching a wall at most) and outside the robot's body. Likelihood:
+    a disc of ``obstacle_radius`` at the particle gives the eight noiseless readings of
+    :func:`_disc_readings`; the reading expected at each sensor is the larger of that and
+    of what the rest explains there (the known walls, :func:`_wall_readings`, and every
+    other track's mean readings); each sensor's reading is scored against it with a
+    Gaussian of ``PF_SIGMA`` plus a floor. A particle where no ray reaches (a blind sector
+    between the sensors, or beyond range) expects nothing and agrees with empty readings,
+    so a body that goes out of sight is kept where it can be. A run of sensors
+    (:func:`_runs`) above ``presence_threshold`` whose readings exceed what the tracks and
+    walls explain by ``PF_SPAWN`` starts a track, its particles drawn from the fit grid's
+    centres by their likelihood, with a random course and a speed up to ``PF_SPEED``
+    (``PF_STILL`` of them standing still). A track is dropped after ``PF_FORGET`` ticks
+    without support (no sensor above the presence threshold where it expects one), when
+    its spread passes ``PF_SPREAD``, or when it comes within ``PF_MERGE`` of an older one.
+    """
+
+    def __init__(self, body: float, radius: float, presence: float, dt: float, width: float, height: float,
+                 walls: np.ndarray, rng: np.random.Generator, n: int = PF_PARTICLES) -> None:
+        self.body, self.radius, self.presence, self.dt = body, radius, presence, dt
+        self.width, self.height, self.walls, self.rng, self.n = width, height, walls, rng, n
+        self.tracks: list[_PFTrack] = []
+
+    def _readings(self, track: _PFTrack, x: float, y: float, h: float) -> np.ndarray:
+        """Each particle's noiseless readings ``(n, 8)`` for the robot at ``(x, y, h)``."""
+        dx, dy = track.particles[:, 0] - x, track.particles[:, 1] - y
+        c, s = math.cos(h), math.sin(h)
+        return _disc_readings(dx * c + dy * s, -dx * s + dy * c, self.body, self.radius)
+
+    def _log_likelihood(self, expected: np.ndarray, ir: np.ndarray) -> np.ndarray:
+        """Per row of expected readings ``(n, k)``: the log-likelihood of the ``k`` readings ``ir``."""
+        z = (ir[None, :] - expected) / PF_SIGMA
+        return np.log(np.exp(-0.5 * z * z) + PF_FLOOR).sum(axis=1)
+
+    def _predict(self, track: _PFTrack, x: float, y: float) -> None:
+        """One tick of the motion model, then the arena's and the robot's bounds."""
+        p, rng, n = track.particles, self.rng, len(track.particles)
+        moving = np.hypot(p[:, 2], p[:, 3]) > 0.0
+        turn = rng.normal(0.0, PF_TURN, n)
+        c, s = np.cos(turn), np.sin(turn)
+        vx, vy = c * p[:, 2] - s * p[:, 3], s * p[:, 2] + c * p[:, 3]
+        vx, vy = vx + rng.normal(0.0, PF_ACCEL, n), vy + rng.normal(0.0, PF_ACCEL, n)
+        speed = np.hypot(vx, vy)
+        cap = np.where(speed > PF_SPEED, PF_SPEED / np.maximum(speed, 1e-12), 1.0)
+        p[:, 2], p[:, 3] = np.where(moving, vx * cap, 0.0), np.where(moving, vy * cap, 0.0)
+        p[:, 0] += p[:, 2] * self.dt
+        p[:, 1] += p[:, 3] * self.dt
+        r = self.radius
+        for axis, top in ((0, self.width), (1, self.height)):
+            low, high = p[:, axis] < r, p[:, axis] > top - r
+            p[:, axis] = np.clip(p[:, axis], r, top - r)
+            p[low | high, axis + 2] = 0.0  # a body at a wall does not go on into it
+        dx, dy = p[:, 0] - x, p[:, 1] - y
+        d = np.hypot(dx, dy)
+        inside = d < self.body + r
+        if inside.any():
+            push = (self.body + r) / np.maximum(d[inside], 1e-9)
+            p[inside, 0], p[inside, 1] = x + dx[inside] * push, y + dy[inside] * push
+
+    def _resample(self, track: _PFTrack, log_w: np.ndarray) -> None:
+        """Systematic resampling by the weights ``exp(log_w)``."""
+        w = np.exp(log_w - log_w.max())
+        cum = np.cumsum(w / w.sum())
+        idx = np.searchsorted(cum, (self.rng.random() + np.arange(self.n)) / self.n)
+        track.particles = track.particles[np.minimum(idx, self.n - 1)].copy()
+
+    def _spawn(self, ir: np.ndarray, run_: np.ndarray, explained: np.ndarray, x: float, y: float,
+               h: float) -> _PFTrack:
+        """A new track for the run's readings: centres drawn from the fit grid by the
+        likelihood of the readings of the run and its two neighbours around the ring (as
+        :func:`_fitted_centre` scores them; the rest explained by ``explained``),
+        jittered by a millimetre; courses at random, speeds uniform up to ``PF_SPEED``."""
+        cx, cy, grid = _fit_grid(self.body, self.radius)
+        idx = _ring_neighbours(run_)
+        log_w = self._log_likelihood(np.maximum(grid[:, idx], explained[None, idx]), ir[idx])
+        w = np.exp(log_w - log_w.max())
+        j = self.rng.choice(len(cx), self.n, p=w / w.sum())
+        lx, ly = cx[j] + self.rng.normal(0.0, 0.001, self.n), cy[j] + self.rng.normal(0.0, 0.001, self.n)
+        c, s = math.cos(h), math.sin(h)
+        course = self.rng.uniform(-math.pi, math.pi, self.n)
+        speed = np.where(self.rng.random(self.n) < PF_STILL, 0.0, self.rng.uniform(0.0, PF_SPEED, self.n))
+        return _PFTrack(np.column_stack([x + lx * c - ly * s, y + lx * s + ly * c,
+                                         speed * np.cos(course), speed * np.sin(course)]))
+
+    def update(self, ir: np.ndarray, odometry: np.ndarray) -> list[_PFTrack]:
+        """One tick: predict every track, weigh it by the readings (the rest of what is
+        seen explained by the walls and the other tracks), resample, drop and start
+        tracks; returns the tracks."""
+        x, y, h = (float(v) for v in odometry)
+        walls = _wall_readings(x, y, h, self.body, self.walls)
+        for t in self.tracks:
+            self._predict(t, x, y)
+        expected = [self._readings(t, x, y, h) for t in self.tracks]
+        means = [e.mean(axis=0) for e in expected]
+        for k, t in enumerate(self.tracks):
+            rest = np.max([walls] + [m for j, m in enumerate(means) if j != k], axis=0)
+            log_w = self._log_likelihood(np.maximum(expected[k], rest[None, :]), ir)
+            self._resample(t, log_w)
+            t.particles[:, :2] += self.rng.normal(0.0, 0.0005, (self.n, 2))  # against depletion
+            t.expected = self._readings(t, x, y, h).mean(axis=0)
+            t.age += 1
+            supported = bool(((ir > self.presence) & (t.expected > 0.5 * self.presence)).any())
+            t.unsupported = 0 if supported else t.unsupported + 1
+        explained = np.max([walls] + [t.expected for t in self.tracks], axis=0)
+        for run_ in _runs(ir > self.presence):
+            if (ir[run_] - explained[run_]).max() > PF_SPAWN:
+                new = self._spawn(ir, run_, explained, x, y, h)
+                new.expected = self._readings(new, x, y, h).mean(axis=0)
+                explained = np.maximum(explained, new.expected)
+                self.tracks.append(new)
+        kept: list[_PFTrack] = []
+        for t in sorted(self.tracks, key=lambda t: -t.age):
+            if t.unsupported > PF_FORGET or t.spread > PF_SPREAD:
+                continue
+            if any(math.dist(t.mean[:2], k.mean[:2]) < PF_MERGE for k in kept):
+                continue
+            kept.append(t)
+        self.tracks = kept
+        return kept
 
 
 def perceived(p: Any, heading: float, dt: float) -> tuple[tuple[float, float], tuple[float, float]] | None:
@@ -219,8 +410,17 @@ class Shield:
         self.tracks: list[list[tuple[float, float]]] = []
         self.readings: dict[str, np.ndarray] | None = None
         self.fired = 0
+        self.pf: ParticleTracker | None = None
+        if source == "ir-pf":
+            w, h = self.width, self.height
+            walls = [(0.0, 0.0, w, 0.0), (w, 0.0, w, h), (w, h, 0.0, h), (0.0, h, 0.0, 0.0)]
+            walls += [(a[0], a[1], b[0], b[1]) for a, b in s.arena.walls]
+            rng = np.random.default_rng(np.random.SeedSequence([episode.seed, 7]))
+            self.pf = ParticleTracker(c.perception.body_radius, c.perception.obstacle_radius,
+                                      c.perception.presence_threshold, self.dt, w, h, np.array(walls, dtype=float),
+                                      rng)
         self._choose = {"truth": self.truth_choice, "ir": self.ir_choice, "ir-tracks": self.tracks_choice,
-                        "ir-fit": self.tracks_choice, "none": lambda _: None}[source]
+                        "ir-fit": self.tracks_choice, "ir-pf": self.pf_choice, "none": lambda _: None}[source]
         self._step, self._perceive = episode._world_step, episode._perceive
         episode._world_step, episode._perceive = self.step, self.perceive
 
@@ -292,6 +492,25 @@ class Shield:
             bearing = abs(math.remainder(math.atan2(t[-1][1] - y, t[-1][0] - x) - h, 2 * math.pi))
             if math.hypot(vx, vy) > p.moving_step and bearing > self.flank:
                 others.append((t[-1][0], t[-1][1], vx / self.dt, vy / self.dt))
+        if not others:
+            return None
+        return self._escape(command, x, y, h, ir, others)
+
+    def pf_choice(self, command: Any) -> tuple[float, float] | None:
+        """ir-pf: the particle filter's tracks (:class:`ParticleTracker`), each at its
+        particles' mean position and velocity once three ticks old; the same gates
+        (faster than ``moving_step`` per tick, ``--flank``) and escape as ``ir-fit``."""
+        p, readings = self.perception, self.readings
+        if readings is None or self.pf is None:
+            return None
+        ir = np.asarray(readings["ir"], dtype=float)
+        x, y, h = (float(v) for v in readings["odometry"])
+        others = []
+        for t in self.pf.update(ir, readings["odometry"]):
+            mx, my, vx, vy = (float(v) for v in t.mean)
+            bearing = abs(math.remainder(math.atan2(my - y, mx - x) - h, 2 * math.pi))
+            if t.age >= 3 and math.hypot(vx, vy) * self.dt > p.moving_step and bearing > self.flank:
+                others.append((mx, my, vx, vy))
         if not others:
             return None
         return self._escape(command, x, y, h, ir, others)
@@ -380,6 +599,11 @@ def estimate_error(scenario: Any, arm: str, seeds: list[int], source: str = "ir"
                     if seen is None:
                         continue
                     centre, (ex, ey) = seen
+                elif shield.pf is not None:
+                    near = min(shield.pf.tracks, key=lambda t: math.dist(t.mean[:2], (o.x, o.y)), default=None)
+                    if near is None or near.age < 3:
+                        continue
+                    centre, (ex, ey) = tuple(near.mean[:2]), near.mean[2:]
                 else:
                     track = min(shield.tracks, key=lambda t: math.dist(t[-1], (o.x, o.y)), default=[])
                     if len(track) < 3:
@@ -409,7 +633,7 @@ def main() -> int:
     p.add_argument("--scenarios", default="paper", help="comma-separated names under scenarios/")
     p.add_argument("--arm", default="motion")
     p.add_argument("--source", default="truth,ir,none",
-                   help="comma-separated: truth, ir, ir-tracks, ir-fit, none (no shield)")
+                   help="comma-separated: truth, ir, ir-tracks, ir-fit, ir-pf, none (no shield)")
     p.add_argument("--candidates", choices=("all", "axis"), default="all", help="the truth shield's commands")
     p.add_argument("--ir-candidates", choices=("all", "axis"), default="axis",
                    help="the IR shields' commands (a move ahead needs the front sensors clear, back the rear)")
@@ -423,7 +647,7 @@ def main() -> int:
                    help="ticks a moving robot must have been within --sight before the truth shield knows it")
     p.add_argument("--estimate", nargs="?", const="ir", default="",
                    help="also how far off the estimated centre and velocity are: comma-separated ir "
-                        "(khepera-motion's, the default), ir-tracks, ir-fit")
+                        "(khepera-motion's, the default), ir-tracks, ir-fit, ir-pf")
     p.add_argument("--trials", type=int, default=200)
     p.add_argument("--seed", type=int, default=None, help="base seed (default: the scenario's)")
     args = p.parse_args()
