@@ -27,10 +27,16 @@ candidate whose predicted gap is largest; the arm never learns of it. Sources:
   something, placed at the readings' weighted centre or at the disc whose noiseless
   readings best match them (:meth:`Shield.tracks_choice`), the same gates and
   candidates as ``ir``.
+* ``ir-pf``: a particle filter per body (:class:`ParticleTracker`) over its world-frame
+  position and velocity, from the raw IR readings and the odometry: a constant-velocity
+  motion model, each particle scored by how well a disc there explains the eight
+  readings (the known walls and the other tracks explaining the rest), so a body in a
+  blind sector between the sensors is kept where it can be; each track acts at its
+  particles' mean position and velocity, with the same gates and candidates as ``ir``.
 
 A perfect-information shield bounds what any controller with these wheels can do; the
 IR shields are how much of that a controller acting on these sensors gets. With
-``--estimate ir,ir-tracks,ir-fit`` it also prints how far off each estimate's centre and
+``--estimate ir,ir-tracks,ir-fit,ir-pf`` it also prints how far off each estimate's centre and
 velocity are while a moving robot is in IR range. The shield
 reaches into the episode (it wraps ``Episode._world_step``): a probe, not an arm.
 
@@ -574,7 +580,8 @@ def estimate_error(scenario: Any, arm: str, seeds: list[int], source: str = "ir"
     centre to the robot's true centre, and from the estimated velocity to the true one
     (from the poses one tick apart). ``source``: ``ir``, the ``khepera-motion``
     perception's one track; ``ir-tracks`` / ``ir-fit``, the shield's track nearest the
-    robot, once it holds three ticks."""
+    robot, once it holds three ticks; ``ir-pf``, the filter's track whose mean is nearest
+    the robot, once three ticks old."""
     from bayesarb.arms import build_arm
     from bayesarb.plugins import get_host
 
