@@ -173,6 +173,8 @@ PF_SPAWN = 150.0
 PF_FORGET = 20
 PF_SPREAD = 0.05
 PF_MERGE = 0.02
+#: metres: the jitter each particle's position gets after resampling (against depletion)
+PF_JITTER = 0.0005
 
 
 def _wall_readings(x: float, y: float, h: float, body: float, segments: np.ndarray) -> np.ndarray:
@@ -206,6 +208,7 @@ class _PFTrack:
 
     @property
     def mean(self) -> np.ndarray:
+        """The particles' mean x, y, vx, vy: where the track is and how it moves."""
         return self.particles.mean(axis=0)
 
     @property
@@ -318,7 +321,7 @@ class ParticleTracker:
             rest = np.max([walls] + [m for j, m in enumerate(means) if j != k], axis=0)
             log_w = self._log_likelihood(np.maximum(expected[k], rest[None, :]), ir)
             self._resample(t, log_w)
-            t.particles[:, :2] += self.rng.normal(0.0, 0.0005, (self.n, 2))  # against depletion
+            t.particles[:, :2] += self.rng.normal(0.0, PF_JITTER, (self.n, 2))
             t.expected = self._readings(t, x, y, h).mean(axis=0)
             t.age += 1
             supported = bool(((ir > self.presence) & (t.expected > 0.5 * self.presence)).any())
