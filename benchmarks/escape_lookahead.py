@@ -635,7 +635,7 @@ def ir_range(scenario: Any) -> float:
     """The gap (metres) at which a noiseless IR reading reaches the scenario's
     ``presence_threshold`` (default 100: about 35 mm)."""
     threshold = float((scenario.controller.perception_params or {}).get("presence_threshold", 100.0))
-    return float(ir_distance(threshold))
+    return float(ir_distance(np.array(threshold)))
 
 
 def main() -> int:

@@ -7,6 +7,7 @@ import math
 import sys
 from pathlib import Path
 
+import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
@@ -166,3 +167,100 @@ def test_the_ir_escape_never_drives_into_what_the_sensors_see_near():
     both[[6, 7]] = 600.0
     chosen = shield._escape(still, 0.5, 0.5, 0.0, both, behind)
     assert chosen is None or chosen[0] + chosen[1] == 0
+
+
+@settings(max_examples=40, deadline=None)
+@given(st.floats(-math.pi, math.pi), st.floats(0.0, 0.12), st.floats(-0.1, 0.1), st.floats(0.01, 0.06))
+def test_the_vectorised_ray_cast_is_the_worlds(angle, reach, offset, radius):
+    """ir-pf's and ir-fit's ray-disc distances (one numpy call) against the world's own
+    ray cast, one ray at a time."""
+    from bayesarb_kinematic.geometry import _ray_disc
+    from escape_lookahead import _ray_discs
+
+    px, py = 0.3, 0.4
+    c, s = math.cos(angle), math.sin(angle)
+    cx = px + reach * c - offset * s
+    cy = py + reach * s + offset * c
+    got = float(_ray_discs(np.array(px), np.array(py), np.array(c), np.array(s), np.array(cx), np.array(cy),
+                           radius))
+    want = _ray_disc(px, py, c, s, cx, cy, radius)
+    assert got == want or math.isclose(got, want, rel_tol=1e-12, abs_tol=1e-15)
+
+
+def _ir(robot: tuple[float, float, float], disc: tuple[float, float], rng: np.random.Generator,
+        body: float = 0.035, radius: float = 0.035) -> np.ndarray:
+    """The eight IR readings a robot at ``robot`` gets from one disc, ray by ray with the
+    world's ray cast (two rays per sensor at ±7.5°, the nearer hit) and the sensors'
+    uniform noise of ±5 % of full scale."""
+    from bayesarb_kinematic.geometry import _ray_disc
+    from bayesarb_khepera.sensors import SENSOR_AXES, ir_response
+
+    x, y, h = robot
+    out = np.zeros(8)
+    for i, a in enumerate(SENSOR_AXES):
+        px, py = x + body * math.cos(h + a), y + body * math.sin(h + a)
+        d = min(_ray_disc(px, py, math.cos(h + a + e), math.sin(h + a + e), disc[0], disc[1], radius)
+                for e in (math.radians(-7.5), math.radians(7.5)))
+        out[i] = float(ir_response(d))
+    return np.clip(out + rng.uniform(-1.0, 1.0, 8) * 0.05 * 1023.0, 0.0, 1023.0)
+
+
+def _tracker(seed: int = 3):
+    from escape_lookahead import ParticleTracker
+
+    walls = np.array([(0.0, 0.0, 1.0, 0.0), (1.0, 0.0, 1.0, 1.0), (1.0, 1.0, 0.0, 1.0), (0.0, 1.0, 0.0, 0.0)])
+    return ParticleTracker(0.035, 0.035, 100.0, 0.1, 1.0, 1.0, walls, np.random.default_rng(seed))
+
+
+@pytest.mark.parametrize("seed", [3, 4, 5])
+def test_the_particle_filter_follows_a_body_crossing_ahead(seed):
+    """A disc crossing 20 mm ahead of the standing robot at 0.04 m/s, seen by the front
+    sensors one after another (a track starts once two of them see it, about 13 ticks
+    in): from the track's sixth tick on, it is within 6 mm
+    of it and its velocity within 0.015 m/s of the truth (the wanderers' speed is 0.05)."""
+    rng = np.random.default_rng(seed + 10)
+    tracker = _tracker(seed)
+    robot, velocity = (0.5, 0.5, 0.0), (0.0, -0.04)
+    errors = []
+    for k in range(24):
+        disc = (0.59, 0.57 + velocity[1] * 0.1 * k)
+        tracks = tracker.update(_ir(robot, disc, rng), np.array(robot))
+        near = min(tracks, key=lambda t: math.dist(t.mean[:2], disc), default=None)  # none before it is seen
+        if near is not None and near.age >= 6:
+            mx, my, ex, ey = near.mean
+            errors.append((math.dist((mx, my), disc), math.hypot(ex - velocity[0], ey - velocity[1])))
+    assert len(errors) >= 3, errors
+    assert max(e[0] for e in errors) < 0.006, errors
+    assert max(e[1] for e in errors) < 0.015, errors
+
+
+@pytest.mark.parametrize("where", [(0.58, 0.52), (0.5, 0.59)])
+def test_the_particle_filter_reads_a_standing_body_as_standing(where):
+    """A cylinder ahead or at the left flank: its track's speed stays far below the
+    perception's moving step (2 mm per tick, 0.02 m/s), so the shield never acts on it."""
+    rng = np.random.default_rng(7)
+    tracker = _tracker(7)
+    robot = (0.5, 0.5, 0.0)
+    for _ in range(12):
+        tracks = tracker.update(_ir(robot, where, rng), np.array(robot))
+    near = min(tracks, key=lambda t: math.dist(t.mean[:2], where))
+    assert math.dist(near.mean[:2], where) < 0.012, near.mean
+    assert math.hypot(*near.mean[2:]) < 0.005, near.mean
+
+
+def test_a_track_out_of_sight_is_kept_for_the_forget_ticks_then_dropped():
+    """A body seen, then gone from every sensor: its track is kept (carried on by the
+    motion model, where no ray reaches it) for PF_FORGET ticks without support, then
+    dropped."""
+    from escape_lookahead import PF_FORGET
+
+    rng = np.random.default_rng(2)
+    tracker = _tracker(2)
+    robot = (0.5, 0.5, 0.0)
+    for _ in range(8):
+        tracker.update(_ir(robot, (0.58, 0.52), rng), np.array(robot))
+    far = (0.9, 0.9)  # out of every sensor's range: the readings are noise alone
+    for k in range(1, PF_FORGET + 1):
+        tracks = tracker.update(_ir(robot, far, rng), np.array(robot))
+        assert len(tracks) == 1 and tracks[0].unsupported == k, (k, [t.unsupported for t in tracks])
+    assert tracker.update(_ir(robot, far, rng), np.array(robot)) == []
