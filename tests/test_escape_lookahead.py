@@ -15,7 +15,10 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT / "benchmarks"))
 
 import numpy as np  # noqa: E402
-from escape_lookahead import _RING, _runs, min_gap, predict, run, static_gap  # noqa: E402
+from bayesarb_khepera.tracking import RING as _RING  # noqa: E402
+from bayesarb_khepera.tracking import min_gap, predict  # noqa: E402
+from bayesarb_khepera.tracking import ring_runs as _runs  # noqa: E402
+from escape_lookahead import run, static_gap  # noqa: E402
 
 
 def test_equal_wheels_drive_a_straight_line_and_opposite_wheels_turn_on_the_spot():
@@ -116,7 +119,9 @@ def test_the_fit_grid_readings_are_the_rays_first_hits_found_by_marching(k):
     curve's slope over one step; and the fit recovers the candidate from those readings."""
     from bayesarb_khepera.sensors import IR_RANGE, ir_response
 
-    from escape_lookahead import _SENSOR_ANGLES, _fit_grid, _fitted_centre
+    from bayesarb_khepera.sensors import SENSOR_AXES as _SENSOR_ANGLES
+    from bayesarb_khepera.tracking import fit_grid as _fit_grid
+    from escape_lookahead import _fitted_centre
 
     body, radius = 0.035, 0.035
     cx, cy, expected = _fit_grid(body, radius)
@@ -175,7 +180,7 @@ def test_the_vectorised_ray_cast_is_the_worlds(angle, reach, offset, radius):
     """ir-pf's and ir-fit's ray-disc distances (one numpy call) against the world's own
     ray cast, one ray at a time."""
     from bayesarb_kinematic.geometry import _ray_disc
-    from escape_lookahead import _ray_discs
+    from bayesarb_khepera.tracking import ray_discs as _ray_discs
 
     px, py = 0.3, 0.4
     c, s = math.cos(angle), math.sin(angle)
@@ -206,7 +211,7 @@ def _ir(robot: tuple[float, float, float], disc: tuple[float, float], rng: np.ra
 
 
 def _tracker(seed: int = 3):
-    from escape_lookahead import ParticleTracker
+    from bayesarb_khepera.tracking import ParticleTracker
 
     walls = np.array([(0.0, 0.0, 1.0, 0.0), (1.0, 0.0, 1.0, 1.0), (1.0, 1.0, 0.0, 1.0), (0.0, 1.0, 0.0, 0.0)])
     return ParticleTracker(0.035, 0.035, 100.0, 0.1, 1.0, 1.0, walls, np.random.default_rng(seed))
@@ -252,7 +257,7 @@ def test_a_track_out_of_sight_is_kept_for_the_forget_ticks_then_dropped():
     """A body seen, then gone from every sensor: its track is kept (carried on by the
     motion model, where no ray reaches it) for PF_FORGET ticks without support, then
     dropped."""
-    from escape_lookahead import PF_FORGET
+    from bayesarb_khepera.tracking import PF_FORGET
 
     rng = np.random.default_rng(2)
     tracker = _tracker(2)
