@@ -488,7 +488,9 @@ class Episode:
                 self._behaviors[selected].on_selected()
                 self.running = running = selected
         if running is not None:
-            self.command = self._behaviors[running].command(readings, self._max_speed)
+            behavior = self._behaviors[running]
+            self.command = (behavior.command(readings, self._max_speed, percept=percept)
+                            if behavior.receives_percept else behavior.command(readings, self._max_speed))
             self.previous_behavior = self._behavior_of[running]
         before = self.observation.robot
         obs, world_events = self._world_step(self.command)

@@ -106,11 +106,14 @@ class Percept:
     """A perception's output for one tick.
 
     ``propositions`` are the true propositions for the behavior network; ``evidence``
-    is hard and soft evidence for the Bayesian network.
+    is hard and soft evidence for the Bayesian network; ``estimates`` are what the
+    perception estimated beyond them, by name, for the behaviors that read the percept
+    (:attr:`Behavior.receives_percept`; empty by default).
     """
 
     propositions: frozenset[str]
     evidence: "Evidence"
+    estimates: Mapping[str, Any] = field(default_factory=dict)
 
 
 @dataclass
@@ -338,6 +341,9 @@ class Behavior(ABC):
         sensors: the sensor names it reads (class or instance attribute, default none
             beyond what the perception reads): a run whose perception and ``sensors:``
             block lack one is refused when it is built, naming the behavior's parameters.
+        receives_percept: ``True`` for a behavior that acts on the perception's
+            estimates: the control loop then calls ``command(readings, max_speed,
+            percept=...)`` with the tick's :class:`Percept`.
 
     Lifecycle (the control loop calls these; the defaults do nothing): ``reset()`` at the
     start of every episode, before the first tick; ``on_selected()`` when the module
@@ -353,6 +359,7 @@ class Behavior(ABC):
     add: ClassVar[Sequence[str]] = ()
     delete: ClassVar[Sequence[str]] = ()
     sensors: Sequence[str] = ()
+    receives_percept: ClassVar[bool] = False
 
     def reset(self) -> None:
         """A new episode starts: forget any state kept from the last one."""

@@ -30,6 +30,7 @@ from bayesarb.interfaces import Behavior
 
 from ._params import build
 from .behaviors import FollowLight, GoStraight, Reactive, TurnLeft, TurnRight
+from .evading import Evade, make_evading_perception, make_motion_evade_arm
 from .motion_perception import MotionPerception, make_motion_perception
 from .motions import Still, Straight, Waypoints, Wander, make_motion
 from .perception import EVIDENCE_NODES, PROPOSITIONS, KheperaPerception, make_perception
@@ -90,7 +91,7 @@ def _behavior_factory(cls: type[Behavior]) -> Any:
 
 @hookimpl
 def bayesarb_register_behaviors(register: BehaviorRegister) -> None:
-    for cls in (GoStraight, TurnLeft, TurnRight, FollowLight, WallFollow, Reactive, Wait, BackAway):
+    for cls in (GoStraight, TurnLeft, TurnRight, FollowLight, WallFollow, Reactive, Wait, BackAway, Evade):
         register(cls.name, _behavior_factory(cls), description=(cls.__doc__ or "").strip().splitlines()[0])
 
 
@@ -109,6 +110,9 @@ def bayesarb_register_perceptions(register: PerceptionRegister) -> None:
              description="IR/light to propositions and Bayesian evidence (EVIDENCE_NODES)")
     register("khepera-motion", make_motion_perception, sensors="ir,light,odometry", truth=TruthTracker,
              description="khepera plus motion_seen: IR sightings placed in the world by odometry")
+    register("khepera-evade", make_evading_perception, sensors="ir,light,odometry", truth=TruthTracker,
+             description="khepera-motion plus a particle filter of the bodies seen: contact_predicted and an "
+                         "escape command for evade")
 
 
 def make_reactive_arm(scenario: Any, host: Any) -> Any:
@@ -128,3 +132,5 @@ def bayesarb_register_arms(register: ArmRegister) -> None:
                          "(docs/models.md)")
     register("motion-nowalls", make_motion_nowalls_arm,
              description="the motion arm without wall_follow (its ablation; docs/models.md)")
+    register("motion-evade", make_motion_evade_arm,
+             description="the motion arm plus evade, on a particle filter of the robots seen (docs/models.md)")

@@ -28,12 +28,13 @@ WALLS_BN, WALLS_BAYES = "bayesarb:walls_bn", "bayesarb:walls_bayes"
 MOTION_WALLS_BN, MOTION_WALLS_BAYES = "bayesarb:motion_walls_bn", "bayesarb:motion_walls_bayes"
 
 
-def with_wall_following(scenario: Any, behavior_network: str, bayesian_network: str) -> Any:
+def with_wall_following(scenario: Any, behavior_network: str, bayesian_network: str, idle: int = 1) -> Any:
     """``scenario`` with these networks, the perception's ``light_blocked`` on, and the
-    network's mean activation π scaled by ``(n - 1) / n`` for its ``n`` modules: the
+    network's mean activation π scaled by ``(n - idle) / n`` for its ``n`` modules: the
     ``maes`` dynamics rescale the activations to mean π over every module, and
-    ``wall_follow`` (one module, idle at 0 while the way is free) must not change the
-    others' scale — with it, the other modules run as in the network without it."""
+    ``wall_follow`` (one module, idle at 0 while the way is free; ``idle`` counts it and
+    any other such module, ``evade``) must not change the others' scale — with it, the
+    other modules run as in the network without it."""
     from bayesarb.behaviornet import load_behavior_network
     from bayesarb.resources import resolve_model_path
 
@@ -50,7 +51,7 @@ def with_wall_following(scenario: Any, behavior_network: str, bayesian_network: 
         "controller.behavior_network": path,
         "controller.bayesian_network": resolve_model_path(bayesian_network),
         "controller.perception_params": params,
-        "controller.parameters": {**ctrl.parameters, "pi": pi * (n - 1) / n}})
+        "controller.parameters": {**ctrl.parameters, "pi": pi * (n - idle) / n}})
 
 
 def make_motion_arm(scenario: Any, host: Any) -> Any:
