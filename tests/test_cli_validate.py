@@ -128,6 +128,29 @@ def test_a_module_named_twice_in_an_expected_behaviors_list_is_refused(capsys, t
     assert rc == 2 and "expect.behaviors_present[1]: module 'go_straight' is listed twice" in results[0]["error"]
 
 
+@pytest.mark.parametrize("module, ok", [("back_away", True), ("bakc_away", False)])
+def test_expected_behaviors_are_modules_of_the_expected_arms_network(module: str, ok: bool, capsys,
+                                                                     tmp_path: Path) -> None:
+    # the modules were checked against the scenario's own network whatever arm was built:
+    # an expectation about the motion arm's back_away made every other arm's run and
+    # validate fail, and a typo in it was never caught against the motion network
+    from bayesarb.cli import main
+
+    path = _scenario_copy(tmp_path)
+    doc = yaml.safe_load(path.read_text())
+    doc["expect"] = {"arm": "motion-nowalls", "seeds": [1], "behaviors_present": [module]}
+    path.write_text(yaml.safe_dump(doc))
+    rc, results = validate_json(capsys, path)
+    if ok:
+        assert rc == 0 and results[0]["ok"], results
+        assert main(["run", str(path), "--arm", "proposed", "--seed", "1"]) == 0  # another arm: not its business
+        capsys.readouterr()
+    else:
+        assert rc == 2
+        assert "expect.behaviors_present[0]: unknown module (of " in results[0]["error"]
+        assert "motion_bn.yaml) 'bakc_away' (did you mean 'back_away'?)" in results[0]["error"]
+
+
 def _scenario_copy(tmp_path: Path, **controller: object) -> Path:
     if not SCENARIO.is_file():
         pytest.skip("no shipped scenario to start from")

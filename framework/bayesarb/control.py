@@ -168,7 +168,8 @@ class Controller:
                 raise ScenarioError(exc.problem, file=src,
                                     key_path="controller." + (exc.key_path or "parameters")) from None
         self.spec = spec
-        _check_expected_modules(scenario, spec)
+        if scenario.expect is not None and arm == scenario.expect.arm:  # about that arm's network alone
+            _check_expected_modules(scenario, spec)
         self.network = host.get("dynamics", ctrl.dynamics, key_path="controller.dynamics", **where).factory(spec)
         used = {m.behavior for m in spec.modules}
         for name in ctrl.behavior_params:

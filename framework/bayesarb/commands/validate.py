@@ -65,6 +65,11 @@ def _check_scenario(path: Path) -> None:
     # every arm the scenario defines is a change of that controller: built and checked too
     check_arms(scenario, list(scenario.arms), option="arms")
     check_scenario_arms(scenario)
+    if scenario.expect is not None and scenario.expect.arm != arm:
+        # the expectations' arm, whose network expect.behaviors_present / _absent name
+        from ..arms import build_arm
+
+        build_arm(scenario, scenario.expect.arm).close()
 
 
 def validate_file(path: str) -> dict[str, Any]:
