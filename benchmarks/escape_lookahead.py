@@ -343,7 +343,8 @@ def ir_range(scenario: Any) -> float:
 def main() -> int:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--scenarios", default="paper", help="comma-separated names under scenarios/")
-    p.add_argument("--arm", default="motion")
+    p.add_argument("--arm", default="motion-noevade",
+                   help="the arm under the shield (default: the motion model without its own evade)")
     p.add_argument("--source", default="truth,ir,none",
                    help="comma-separated: truth, ir, ir-tracks, ir-fit, ir-pf, none (no shield)")
     p.add_argument("--candidates", choices=("all", "axis"), default="all", help="the truth shield's commands")

@@ -61,7 +61,7 @@ def truth_class(row: dict[str, Any], sensing_range: float) -> str | None:
 
 
 def evaluate(name: str, episodes: int, seed_offset: int, extra: dict[str, Any] | None = None,
-             driver: str = "motion") -> dict[str, Counter]:
+             driver: str = "motion-noevade") -> dict[str, Counter]:
     from bayesarb.arms import build_arm
     from bayesarb.bayesnet import Evidence, load_bayesnet
     from bayesarb.plugins import get_host
@@ -180,8 +180,9 @@ def main() -> int:
     p.add_argument("--scenarios", default=",".join(SCENARIOS))
     p.add_argument("--param", action="append", default=[], metavar="KEY=YAML",
                    help="a khepera-motion parameter for the offline readers (repeatable)")
-    p.add_argument("--driver", default="motion",
-                   help="the arm that drives the episodes (default motion; it must read odometry)")
+    p.add_argument("--driver", default="motion-noevade",
+                   help="the arm that drives the episodes (default motion-noevade, the motion model "
+                        "without evade; it must read odometry)")
     p.add_argument("--json", action="store_true")
     args = p.parse_args()
     import yaml

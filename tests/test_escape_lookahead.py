@@ -103,7 +103,7 @@ def test_the_estimate_error_sees_the_crossing_robot_move_at_about_its_speed():
     from escape_lookahead import estimate_error
 
     s = load_scenario(ROOT / "scenarios" / "crossing.yaml")
-    e = estimate_error(s, "motion", trial_seeds(int(s.seed), 4))
+    e = estimate_error(s, "motion-noevade", trial_seeds(int(s.seed), 4))
     assert e["ticks"] > 10
     assert 0.02 < e["speed"] < 0.1
     assert e["position"][0] < 0.03
@@ -157,7 +157,7 @@ def test_the_ir_escape_never_drives_into_what_the_sensors_see_near():
     from escape_lookahead import Shield
 
     s = load_scenario(ROOT / "scenarios" / "paper.yaml")
-    episode = build_arm(s, "motion", get_host()).start(int(s.seed), detail=False)
+    episode = build_arm(s, "motion-noevade", get_host()).start(int(s.seed), detail=False)
     shield = Shield(episode, "ir-fit", "all", 1.0, 0.01, 0.0)
     behind = [(0.5 - 0.09, 0.5, 0.05, 0.0)]  # 9 cm behind a robot at (0.5, 0.5) facing +x
     still = MotorCommand(0.0, 0.0)

@@ -142,9 +142,9 @@ def test_a_walls_bayesian_network_reads_wall_follow_as_go_straight(walls, base):
 # -- the motion arm: the motion-aware model plus wall following ----------------------------
 
 
-def test_the_motion_arm_is_the_nowalls_arm_plus_wall_following():
+def test_the_motion_noevade_arm_is_the_nowalls_arm_plus_wall_following():
     s = load_scenario(ROOT / "scenarios/walls/report_0.yaml")
-    motion, composed = build_arm(s, "motion-nowalls"), build_arm(s, "motion")
+    motion, composed = build_arm(s, "motion-nowalls"), build_arm(s, "motion-noevade")
     try:
         m, c = motion.scenario.controller, composed.scenario.controller
         assert (c.perception, c.engine, c.engine_options) == (m.perception, m.engine, m.engine_options)
@@ -169,6 +169,41 @@ def test_the_motion_arms_run_end_to_end(tmp_path):
     assert "motion-nowalls" in out.stdout and "seed" in out.stdout
     rows = (tmp_path / "r" / "trials.jsonl").read_text().splitlines()
     assert len(rows) == 4
+
+
+def test_the_motion_arm_is_the_noevade_arm_plus_evade():
+    """The khepera-evade perception (the same parameters, plus the pen, the wheels and the
+    step from the scenario), the evade module, and π scaled so that the two idle modules
+    leave the others as in the network without them."""
+    s = load_scenario(ROOT / "scenarios/walls/report_0.yaml")
+    base, composed = build_arm(s, "motion-noevade"), build_arm(s, "motion")
+    try:
+        b, c = base.scenario.controller, composed.scenario.controller
+        assert (b.perception, c.perception) == ("khepera-motion", "khepera-evade")
+        extra = {"arena": [s.arena.width, s.arena.height], "walls": [[a[0], a[1], z[0], z[1]] for a, z in s.arena.walls],
+                 "max_speed": s.robot.max_speed, "wheel_distance": s.robot.wheel_distance,
+                 "control_step": s.control_step}
+        assert extra["walls"], "a pen with inner walls: the perception must be told them"
+        want = {**b.perception_params, **extra}
+        want["behaviors"] = [*b.perception_params["behaviors"][:-1], "evade", "wall_follow"]
+        assert c.perception_params == want
+        assert composed.module_names == [*base.module_names, "evade"]
+        n = len(composed.module_names)
+        nowalls = build_arm(s, "motion-nowalls")
+        assert composed.spec.parameters.pi == pytest.approx(nowalls.spec.parameters.pi * (n - 2) / n)
+        nowalls.close()
+        assert "contact_predicted" in composed.perception.propositions
+    finally:
+        base.close()
+        composed.close()
+
+
+def test_on_a_trial_without_evading_the_motion_arm_runs_the_noevade_arm_tick_for_tick():
+    s = load_scenario(ROOT / "scenarios/paper.yaml")
+    a, b = run_episode(s, seed=3, arm="motion", trace=True), run_episode(s, seed=3, arm="motion-noevade", trace=True)
+    assert "evade" not in a.summary["behaviors"]
+    assert [r["selected"] for r in a.trace] == [r["selected"] for r in b.trace]
+    assert [r["pose"] for r in a.trace] == [r["pose"] for r in b.trace]
 
 
 # -- light_blocked where nothing is toward the light --------------------------------------
@@ -216,7 +251,7 @@ def test_in_an_open_pen_with_nothing_toward_the_light_wall_follow_never_runs(see
     assert "wall_follow" not in result.summary["behaviors"]
 
 
-@pytest.mark.parametrize("arm, base", [("walls", "proposed"), ("motion", "motion-nowalls")])
+@pytest.mark.parametrize("arm, base", [("walls", "proposed"), ("motion-noevade", "motion-nowalls")])
 def test_on_the_paper_pen_a_wall_following_arm_runs_its_base_arm_tick_for_tick(arm, base):
     """Cylinders and wandering robots, nothing wall-like toward the light: the same
     selections, commands and poses, tick for tick (seed 3 of paper.yaml)."""

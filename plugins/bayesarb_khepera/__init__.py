@@ -14,8 +14,11 @@ Registered items (``docs/robot-kit.md`` describes each):
 
 * the arm ``reactive``: the ``reactive`` behavior driving alone, no networks (the
   reference a robotics reader expects beside the paper's arms); the arm ``motion`` (the
-  motion-aware model with ``wall_follow``, composed by :mod:`bayesarb_khepera.wall_arms`)
-  and ``motion-nowalls`` (the model without it, for ablation).
+  motion-aware model with ``wall_follow`` and ``evade``, :mod:`bayesarb_khepera.evading`),
+  ``motion-noevade`` (without ``evade``, :mod:`bayesarb_khepera.wall_arms`) and
+  ``motion-nowalls`` (without either), for ablation;
+* perception ``khepera-evade`` and behavior ``evade``: a particle filter of the bodies
+  the IR sensors see (:mod:`bayesarb_khepera.tracking`) and the escape it predicts.
 
 Everything here needs numpy only.
 """
@@ -30,13 +33,13 @@ from bayesarb.interfaces import Behavior
 
 from ._params import build
 from .behaviors import FollowLight, GoStraight, Reactive, TurnLeft, TurnRight
-from .evading import Evade, make_evading_perception, make_motion_evade_arm
+from .evading import Evade, make_evading_perception, make_motion_arm
 from .motion_perception import MotionPerception, make_motion_perception
 from .motions import Still, Straight, Waypoints, Wander, make_motion
 from .perception import EVIDENCE_NODES, PROPOSITIONS, KheperaPerception, make_perception
 from .odometry import ODOMETRY_FULL_SCALE, OdometrySensor, make_odometry
 from .sensors import SENSOR_ANGLES_DEG, IRSensor, LightSensor, ir_response, make_ir, make_light
-from .wall_arms import make_motion_arm
+from .wall_arms import make_motion_noevade_arm
 from .wall_follow import WallFollow
 from .yielding import BackAway, Wait, make_motion_nowalls_arm
 from .truth import Situation, TruthTracker, situation, situation_states
@@ -128,9 +131,9 @@ def bayesarb_register_arms(register: ArmRegister) -> None:
     register("reactive", make_reactive_arm,
              description="Braitenberg avoidance plus light following, no networks")
     register("motion", make_motion_arm,
-             description="motion-aware model: khepera-motion perception, temporal network, back_away, wall_follow "
-                         "(docs/models.md)")
+             description="motion-aware model: khepera-evade perception (khepera-motion plus a particle filter), "
+                         "temporal network, back_away, wall_follow, evade (docs/models.md)")
+    register("motion-noevade", make_motion_noevade_arm,
+             description="the motion arm without evade (its ablation; docs/models.md)")
     register("motion-nowalls", make_motion_nowalls_arm,
-             description="the motion arm without wall_follow (its ablation; docs/models.md)")
-    register("motion-evade", make_motion_evade_arm,
-             description="the motion arm plus evade, on a particle filter of the robots seen (docs/models.md)")
+             description="the motion arm without evade and wall_follow (ablation; docs/models.md)")

@@ -1,5 +1,6 @@
 """Evading a robot that closes in: the ``khepera-evade`` perception, the ``evade``
-behavior and the ``motion-evade`` arm.
+behavior and the ``motion`` arm (the motion-aware model with wall following and
+``evade``; ``motion-noevade`` is the same without ``evade``).
 
 The ``khepera-evade`` perception is ``khepera-motion`` plus a particle filter of the
 bodies the IR sensors see (:class:`~bayesarb_khepera.tracking.ParticleTracker`, placed
@@ -38,7 +39,7 @@ from ._params import build, in_range
 from .motion_perception import MotionPerception
 from .tracking import ParticleTracker, escape
 
-__all__ = ["Evade", "EvadingPerception", "make_evading_perception", "make_motion_evade_arm",
+__all__ = ["Evade", "EvadingPerception", "make_evading_perception", "make_motion_arm",
            "MOTION_EVADE_BN", "MOTION_EVADE_BAYES", "CONTACT", "NO_CONTACT"]
 
 CONTACT, NO_CONTACT = "contact_predicted", "no_contact"
@@ -74,8 +75,8 @@ class EvadingPerception(MotionPerception):
 
     Args (besides ``khepera-motion``'s):
         arena: the pen's width and height in metres (the filter keeps bodies inside, and
-            the walls explain what the sensors see of them); the ``motion-evade`` arm
-            sets it from the scenario.
+            the walls explain what the sensors see of them); the ``motion`` arm sets
+            it from the scenario.
         walls: inner walls as ``[ax, ay, bx, by]`` segments (default none).
         max_speed: the robot's top wheel speed (m/s, default 0.1), which the candidates
             are fractions of.
@@ -164,11 +165,12 @@ def make_evading_perception(**params: Any) -> EvadingPerception:
     return build(EvadingPerception, "perception", "khepera-evade", params)
 
 
-def make_motion_evade_arm(scenario: Any, host: Any) -> Any:
-    """The ``motion-evade`` arm: the ``motion`` arm (the motion-aware model with wall
-    following) with the ``khepera-evade`` perception, told the pen, the robot's wheels
-    and the control step from the scenario, and the ``evade`` module
-    (``bayesarb:motion_evade_bn`` / ``bayesarb:motion_evade_bayes``)."""
+def make_motion_arm(scenario: Any, host: Any) -> Any:
+    """The ``motion`` arm: ``motion-noevade`` (the motion-aware model with wall following)
+    with the ``khepera-evade`` perception, told the pen, the robot's wheels and the
+    control step from the scenario, and the ``evade`` module
+    (``bayesarb:motion_evade_bn`` / ``bayesarb:motion_evade_bayes``). While ``evade``
+    does not run, it runs ``motion-noevade`` tick for tick."""
     from bayesarb.control import Controller
 
     from .wall_arms import with_wall_following
@@ -184,4 +186,4 @@ def make_motion_evade_arm(scenario: Any, host: Any) -> Any:
                   control_step=float(scenario.control_step))
     base = base.with_overrides(**{"controller.perception": "khepera-evade", "controller.perception_params": params})
     variant = with_wall_following(base, MOTION_EVADE_BN, MOTION_EVADE_BAYES, idle=2)
-    return Controller(variant, arm="motion-evade", host=host, bias="bayes")
+    return Controller(variant, arm="motion", host=host, bias="bayes")

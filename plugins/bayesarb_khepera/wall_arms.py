@@ -1,4 +1,4 @@
-"""Wall following added to an arm: the ``walls`` and ``motion`` arms.
+"""Wall following added to an arm: the ``walls`` and ``motion-noevade`` arms.
 
 :func:`with_wall_following` changes a scenario's controller the one way both arms need:
 the given behavior and Bayesian networks (ones that add ``wall_follow``, such as
@@ -7,7 +7,8 @@ the given behavior and Bayesian networks (ones that add ``wall_follow``, such as
 idle ``wall_follow`` leaves the other modules' activations as in the network without it;
 everything else (the perception, its other parameters, the engine, the sensors) is kept.
 
-``motion`` is the motion-aware model with wall following. It is composed, not copied:
+``motion-noevade`` is the motion-aware model with wall following (and the ``motion`` arm
+is that plus ``evade``, :mod:`bayesarb_khepera.evading`). It is composed, not copied:
 the model's own scenario (:func:`~bayesarb_khepera.yielding.motion_scenario`, which
 ``motion-nowalls`` runs alone: its perception, engine and perception parameters,
 whatever they are) gets wall following on top, with
@@ -22,7 +23,7 @@ from __future__ import annotations
 from typing import Any
 
 __all__ = ["WALLS_BN", "WALLS_BAYES", "MOTION_WALLS_BN", "MOTION_WALLS_BAYES", "with_wall_following",
-           "make_motion_arm"]
+           "make_motion_noevade_arm"]
 
 WALLS_BN, WALLS_BAYES = "bayesarb:walls_bn", "bayesarb:walls_bayes"
 MOTION_WALLS_BN, MOTION_WALLS_BAYES = "bayesarb:motion_walls_bn", "bayesarb:motion_walls_bayes"
@@ -54,11 +55,13 @@ def with_wall_following(scenario: Any, behavior_network: str, bayesian_network: 
         "controller.parameters": {**ctrl.parameters, "pi": pi * (n - idle) / n}})
 
 
-def make_motion_arm(scenario: Any, host: Any) -> Any:
-    """The ``motion`` arm: the motion-aware model (``motion-nowalls``) with wall following."""
+def make_motion_noevade_arm(scenario: Any, host: Any) -> Any:
+    """The ``motion-noevade`` arm: the motion-aware model (``motion-nowalls``) with wall
+    following, without ``evade`` (the ``motion`` arm's ablation,
+    :func:`bayesarb_khepera.evading.make_motion_arm`)."""
     from bayesarb.control import Controller
 
     from .yielding import motion_scenario
 
     variant = with_wall_following(motion_scenario(scenario), MOTION_WALLS_BN, MOTION_WALLS_BAYES)
-    return Controller(variant, arm="motion", host=host, bias="bayes")
+    return Controller(variant, arm="motion-noevade", host=host, bias="bayes")

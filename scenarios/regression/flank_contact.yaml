@@ -1,10 +1,11 @@
 # Regression: the paper pen (scenarios/paper.yaml, unchanged) on four trials of
-# `bayesarb compare scenarios/paper.yaml --seed 1000` where the motion arm is hit by a
-# wandering robot (`bayesarb run scenarios/paper.yaml --arm motion
-# --seed S` ends in a collision for each S below). The motion-evade arm's particle
-# filter predicts the contact and its evade module gets out of the way in each.
+# `bayesarb compare scenarios/paper.yaml --seed 1000` where the motion arm without evade
+# is hit by a wandering robot at the flank or rear (`bayesarb run
+# scenarios/paper.yaml --arm motion-noevade --seed S` ends in a collision for each S
+# below). The motion arm's particle filter predicts the contact and its evade module
+# gets out of the way in each.
 name: flank-contact
-description: The paper pen on four trials where the motion arm is hit by a wandering robot at the flank or rear.
+description: The paper pen on four trials where the motion arm without evade is hit by a wandering robot at the flank or rear.
 world: kinematic
 seed: 2005
 arena: {width: 1.0, height: 1.0}
@@ -37,7 +38,7 @@ controller:
     near_light_level: 100      # the goal light is sensed across the pen
     shade_level: 1024          # shade_area holds until the goal (the lit area ends the episode)
 expect:
-  arm: motion-evade
+  arm: motion
   seeds: [1331018375, 2055447441, 1584741741, 2019768545]
   outcome: success
   behaviors_present: [evade]
