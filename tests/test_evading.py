@@ -109,3 +109,17 @@ def test_the_same_readings_give_the_same_estimates_after_a_reset():
 def test_bad_parameters_are_refused_by_name(params, key):
     with pytest.raises(Exception, match=key):
         make_evading_perception(**params)
+
+
+def test_without_tracking_no_contact_is_ever_predicted():
+    """tracking false (the motion arm's setting for IR sensing the filter does not model):
+    the robot closing in of the flank test is never evaded."""
+    rng = np.random.default_rng(1)
+    p = make_evading_perception(arena=[1.0, 1.0], behaviors=["evade"], tracking=False)
+    p.reset()
+    robot = (0.5, 0.5, 0.0)
+    for k in range(20):
+        percept = p.perceive({"ir": _ir(robot, (0.5, 0.62 - 0.005 * k), rng), "light": np.full(8, 500.0),
+                              "odometry": np.array(robot)}, "follow_light", command=MotorCommand(0.0, 0.0))
+        assert NO_CONTACT in percept.propositions and CONTACT not in percept.propositions
+        assert percept.estimates == {}

@@ -180,7 +180,9 @@ def test_the_motion_arm_is_the_noevade_arm_plus_evade():
     try:
         b, c = base.scenario.controller, composed.scenario.controller
         assert (b.perception, c.perception) == ("khepera-motion", "khepera-evade")
-        extra = {"arena": [s.arena.width, s.arena.height], "walls": [[a[0], a[1], z[0], z[1]] for a, z in s.arena.walls],
+        # the pens' cone IR sensing is not the filter's two-ray model: the arm does not evade there
+        extra = {"tracking": False, "arena": [s.arena.width, s.arena.height],
+                 "walls": [[a[0], a[1], z[0], z[1]] for a, z in s.arena.walls],
                  "max_speed": s.robot.max_speed, "wheel_distance": s.robot.wheel_distance,
                  "control_step": s.control_step}
         assert extra["walls"], "a pen with inner walls: the perception must be told them"
@@ -196,6 +198,21 @@ def test_the_motion_arm_is_the_noevade_arm_plus_evade():
     finally:
         base.close()
         composed.close()
+
+
+@pytest.mark.parametrize("ir, tracking", [({}, True), ({"cone": True, "aperture_deg": 22.5}, False),
+                                          ({"rays": 3}, False), ({"aperture_deg": 10.0}, False),
+                                          ({"rays": 2, "aperture_deg": 15.0}, True)])
+def test_the_motion_arm_tracks_only_with_the_ir_sensing_its_filter_models(ir, tracking):
+    import json
+
+    s = load_scenario(ROOT / "scenarios/paper.yaml", [f"sensors.ir.params.{k}={json.dumps(v)}" for k, v in ir.items()])
+    arm = build_arm(s, "motion")
+    try:
+        assert arm.scenario.controller.perception_params["tracking"] is tracking
+        assert arm.perception.tracking is tracking
+    finally:
+        arm.close()
 
 
 def test_on_a_trial_without_evading_the_motion_arm_runs_the_noevade_arm_tick_for_tick():

@@ -88,6 +88,11 @@ class EvadingPerception(MotionPerception):
             of the model (default 45: ``back_away`` and the paper's turns meet those).
         particles: per tracked body (default 500).
         tracking_seed: the filter's random seed at every episode start (default 0).
+        tracking: run the filter and the prediction (default true). The filter's
+            sensor model is the IR sensors' default, two rays in ±15° per sensor; the
+            ``motion`` arm sets it false when the scenario's ``ir`` sensor is set up
+            otherwise (cone sensing, other rays), and the perception then reports
+            ``no_contact`` on every tick: ``evade`` never runs.
     """
 
     name = "khepera-evade"
@@ -96,7 +101,7 @@ class EvadingPerception(MotionPerception):
     def __init__(self, *, arena: Sequence[float] = (1.0, 1.0), walls: Sequence[Sequence[float]] = (),
                  max_speed: float = 0.1, wheel_distance: float = 0.053, control_step: float = 0.1,
                  horizon: float = 1.0, margin: float = 0.01, flank_deg: float = 45.0, particles: int = 500,
-                 tracking_seed: int = 0, **params: Any) -> None:
+                 tracking_seed: int = 0, tracking: bool = True, **params: Any) -> None:
         super().__init__(**params)
         size = [float(v) for v in arena]
         if len(size) != 2 or not all(0.0 < v <= 1000.0 for v in size):
@@ -115,6 +120,9 @@ class EvadingPerception(MotionPerception):
         self.flank = math.radians(float(in_range("flank_deg", flank_deg, 0, 180)))
         self.particles = int(in_range("particles", particles, 10, 100_000))
         self.tracking_seed = int(in_range("tracking_seed", tracking_seed, 0, 2**63 - 1))
+        if not isinstance(tracking, bool):
+            raise ValueError(f"tracking must be true or false, got {tracking!r}")
+        self.tracking = tracking
         self.propositions = (*self.propositions, CONTACT, NO_CONTACT) if self.propositions is not None else None
         self._steps = max(1, int(round(self.horizon / self.control_step)))
         self._candidates = [(a * self.max_speed, b * self.max_speed) for a, b in _CANDIDATES]
@@ -134,6 +142,8 @@ class EvadingPerception(MotionPerception):
     def perceive(self, readings: Mapping[str, np.ndarray], previous_behavior: str | None,
                  command: MotorCommand | None = None) -> Percept:
         percept = super().perceive(readings, previous_behavior)
+        if not self.tracking:
+            return Percept(percept.propositions | {NO_CONTACT}, percept.evidence)
         ir = np.asarray(readings["ir"], dtype=float)
         odometry = np.asarray(readings["odometry"], dtype=float)
         x, y, h = (float(v) for v in odometry)
@@ -180,7 +190,12 @@ def make_motion_arm(scenario: Any, host: Any) -> Any:
     ctrl = base.controller
     params = dict(ctrl.perception_params or {})
     params["behaviors"] = [*params.get("behaviors", []), "evade"]
-    params.update(arena=[float(scenario.arena.width), float(scenario.arena.height)],
+    ir = scenario.sensors.get("ir")
+    ir_params = dict(ir.params) if ir is not None else {}
+    # the filter models the IR sensors' default rays; set up otherwise, the arm does not evade
+    modelled = not ir_params.get("cone", False) and int(ir_params.get("rays", 2)) == 2 and \
+        float(ir_params.get("aperture_deg", 15.0)) == 15.0
+    params.update(tracking=modelled, arena=[float(scenario.arena.width), float(scenario.arena.height)],
                   walls=[[a[0], a[1], b[0], b[1]] for a, b in scenario.arena.walls],
                   max_speed=float(scenario.robot.max_speed), wheel_distance=float(scenario.robot.wheel_distance),
                   control_step=float(scenario.control_step))
