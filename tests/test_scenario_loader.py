@@ -128,6 +128,17 @@ def test_overrides_replace_only_what_is_given(tmp_path: Path) -> None:
     assert s.with_overrides(world=None) is s
 
 
+def _validate_with(tmp_path: Path, doc: dict, text: str, capsys: pytest.CaptureFixture[str]) -> tuple[Path, str]:
+    """``doc`` written as a scenario with ``text`` appended; ``validate`` must fail with
+    exit code 2: the file and what it printed."""
+    from bayesarb.cli import main
+
+    path = write(tmp_path, doc)
+    path.write_text(path.read_text() + text)
+    assert main(["validate", str(path)]) == 2
+    return path, capsys.readouterr().out
+
+
 @pytest.mark.parametrize("text, key", [
     ("sensors:\n  5: {noise: 0.1}\n", "sensors.5"),
     ("moving_obstacles:\n  - {motion: wander, params: {7: 1}}\n", "moving_obstacles[0].params.7"),
@@ -138,14 +149,9 @@ def test_an_integer_key_reads_as_a_key_not_a_list_index(tmp_path: Path, text: st
                                                        capsys: pytest.CaptureFixture[str]) -> None:
     # an integer mapping key was written like a list index (sensors[5]: Input should be a
     # valid string), beside moving_obstacles[0], which is one
-    from bayesarb.cli import main
-
     doc = base_doc(tmp_path)
     doc.pop("moving_obstacles")
-    path = write(tmp_path, doc)
-    path.write_text(path.read_text() + text)
-    assert main(["validate", str(path)]) == 2
-    out = capsys.readouterr().out
+    path, out = _validate_with(tmp_path, doc, text, capsys)
     number = key.rsplit(".", 1)[1]
     assert f"{path}: {key}: a key must be a string, got {number}; a number is not a name: quote it" in out, out
 
@@ -159,12 +165,7 @@ def test_a_boolean_key_is_named_as_the_file_has_it(tmp_path: Path, text: str, wh
                                                    capsys: pytest.CaptureFixture[str]) -> None:
     # pydantic holds a key true as 1 in its error's location: the message said
     # "1: a key must be a string, got 1"; the key path and the key are now as the file has them
-    from bayesarb.cli import main
-
-    path = write(tmp_path, base_doc(tmp_path))
-    path.write_text(path.read_text() + text)
-    assert main(["validate", str(path)]) == 2
-    out = capsys.readouterr().out
+    path, out = _validate_with(tmp_path, base_doc(tmp_path), text, capsys)
     if key is None:
         assert "a key must be a string" not in out, out
     else:
@@ -180,13 +181,8 @@ def test_a_boolean_key_is_named_as_the_file_has_it(tmp_path: Path, text: str, wh
 ])
 def test_an_unknown_key_is_reported_before_the_missing_keys_it_explains(
         tmp_path: Path, text: str, expected: str, capsys: pytest.CaptureFixture[str]) -> None:
-    from bayesarb.cli import main
-
     doc = base_doc(tmp_path)
     doc.pop("goal")
-    path = write(tmp_path, doc)
-    path.write_text(path.read_text() + text)
-    assert main(["validate", str(path)]) == 2
-    out = capsys.readouterr().out
+    path, out = _validate_with(tmp_path, doc, text, capsys)
     assert f"{path}: {expected}" in out, out
     assert "(and 1 more problem(s))" in out, out  # goal is still missing, and counted
