@@ -55,7 +55,8 @@ from .executors import Job, Trial, TrialOutcome
 from .fileio import atomic_write_json, load_yaml, mark_complete, regular_file, symlink_loop
 from .kinds import KIND_SCENARIO, KIND_SWEEP, refuse_other_kind
 from .limits import limit, path_problem
-from .scenario import MAX_SEED, Bool, Int, Num, Scenario, _printable_name, _pydantic_message, scenario_from_dict
+from .scenario import (MAX_SEED, Bool, Int, Num, Scenario, _is_union_tag, _printable_name, _pydantic_message,
+                       scenario_from_dict)
 
 __all__ = [
     "SweepError",
@@ -289,7 +290,7 @@ def _pydantic_problem(err: Mapping[str, Any]) -> str:
 
 def _loc(loc: Iterable[Any], doc: Any) -> str:
     # pydantic names the union member it tried ('list[any]', 'RangeSpec'): not the user's key
-    keep = [p for p in loc if not (isinstance(p, str) and (p[:1].isupper() or "[" in p))]
+    keep = [p for p in loc if not _is_union_tag(p)]
     return format_key_path(("from" if p == "from_" else p for p in keep), doc)
 
 
