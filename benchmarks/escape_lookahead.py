@@ -55,7 +55,8 @@ from typing import Any
 
 import numpy as np
 from bayesarb_khepera.motion_perception import ir_distance, sighting_centre
-from bayesarb_khepera.tracking import ParticleTracker, escape, fit_grid, min_gap, predict, ring_neighbours, ring_runs
+from bayesarb_khepera.tracking import (ParticleTracker, escape, fit_grid, min_gap, moving_tracks, predict,
+                                       ring_neighbours, ring_runs)
 
 ROOT = Path(__file__).resolve().parents[1]
 #: ir-tracks / ir-fit: metres a body may move between ticks and stay the same one; ticks
@@ -228,12 +229,7 @@ class Shield:
             return None
         ir = np.asarray(readings["ir"], dtype=float)
         x, y, h = (float(v) for v in readings["odometry"])
-        others = []
-        for t in self.pf.update(ir, readings["odometry"]):
-            mx, my, vx, vy = (float(v) for v in t.mean)
-            bearing = abs(math.remainder(math.atan2(my - y, mx - x) - h, 2 * math.pi))
-            if t.age >= 3 and math.hypot(vx, vy) * self.dt > p.moving_step and bearing > self.flank:
-                others.append((mx, my, vx, vy))
+        others = moving_tracks(self.pf.update(ir, readings["odometry"]), x, y, h, self.dt, p.moving_step, self.flank)
         if not others:
             return None
         return self._escape(command, x, y, h, ir, others)

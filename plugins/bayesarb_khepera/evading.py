@@ -36,15 +36,14 @@ import numpy as np
 from bayesarb.interfaces import Behavior, MotorCommand, Percept
 
 from ._params import build, in_range
-from .motion_perception import MotionPerception
-from .tracking import ParticleTracker, escape
+from .motion_perception import _REAR, MotionPerception
+from .tracking import ParticleTracker, escape, moving_tracks
 
 __all__ = ["Evade", "EvadingPerception", "make_evading_perception", "make_motion_arm",
            "MOTION_EVADE_BN", "MOTION_EVADE_BAYES", "CONTACT", "NO_CONTACT"]
 
 CONTACT, NO_CONTACT = "contact_predicted", "no_contact"
 MOTION_EVADE_BN, MOTION_EVADE_BAYES = "bayesarb:motion_evade_bn", "bayesarb:motion_evade_bayes"
-_REAR = [6, 7]
 #: the nine candidate commands, as fractions of the robot's top speed (left, right)
 _CANDIDATES = ((1.0, 1.0), (-1.0, -1.0), (0.0, 0.0), (-0.5, 0.5), (0.5, -0.5), (1.0, 0.3), (0.3, 1.0),
                (-1.0, -0.3), (-0.3, -1.0))
@@ -149,12 +148,8 @@ class EvadingPerception(MotionPerception):
         x, y, h = (float(v) for v in odometry)
         if previous_behavior != Evade.name and command is not None:
             self._intended = (float(command.left), float(command.right))
-        others = []
-        for t in self._tracker.update(ir, odometry):
-            mx, my, vx, vy = (float(v) for v in t.mean)
-            bearing = abs(math.remainder(math.atan2(my - y, mx - x) - h, 2 * math.pi))
-            if t.age >= 3 and math.hypot(vx, vy) * self.control_step > self.moving_step and bearing > self.flank:
-                others.append((mx, my, vx, vy))
+        others = moving_tracks(self._tracker.update(ir, odometry), x, y, h, self.control_step, self.moving_step,
+                               self.flank)
         chosen = None
         if others:
             chosen = escape(self._intended, x, y, h, others, self._candidates, axle=self.wheel_distance,

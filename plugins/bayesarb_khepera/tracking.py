@@ -15,8 +15,8 @@ it is given.
 
 :func:`predict` and :func:`min_gap` predict the robot's path under a wheel command and
 its gap to bodies moving at constant velocity; :func:`escape` picks, among candidate
-commands, the one that keeps the largest predicted gap. The ``khepera-motion``
-perception uses them for ``contact_predicted`` and the ``evade`` behavior's command
+commands, the one that keeps the largest predicted gap; :func:`moving_tracks` picks the
+tracks worth predicting. The ``khepera-evade`` perception uses them for ``contact_predicted`` and the ``evade`` behavior's command
 (``docs/robot-kit.md``); ``benchmarks/escape_lookahead.py`` uses them for its shields.
 """
 
@@ -30,10 +30,9 @@ import numpy as np
 from .sensors import SENSOR_AXES, ir_response
 
 __all__ = ["RING", "ring_runs", "ring_neighbours", "ray_discs", "disc_readings", "fit_grid", "wall_readings",
-           "predict", "min_gap", "escape", "Track", "ParticleTracker"]
+           "predict", "min_gap", "escape", "moving_tracks", "Track", "ParticleTracker"]
 
-#: the IR sensors in angular order around the ring (left, front, right, rear), and each
-#: sensor's angle from the heading by index (radians)
+#: the IR sensors in angular order around the ring (left, front, right, rear)
 RING = (0, 1, 2, 3, 4, 5, 7, 6)
 
 #: each sensor's two rays (sensor by sensor, at ±7.5° off its axis: the IR sensors'
@@ -64,7 +63,6 @@ def disc_readings(cx: np.ndarray, cy: np.ndarray, body: float, radius: float) ->
     return ir_response(d).reshape(len(d), 8, 2).max(axis=2)
 
 
-
 _FIT_GRIDS: dict[tuple[float, float], tuple[np.ndarray, np.ndarray, np.ndarray]] = {}
 
 
@@ -80,12 +78,10 @@ def fit_grid(body: float, radius: float) -> tuple[np.ndarray, np.ndarray, np.nda
     return _FIT_GRIDS[key]
 
 
-
 def ring_neighbours(run_: np.ndarray) -> list[int]:
     """The run's sensors and their two neighbours around the ring, in index order."""
     ks = [RING.index(int(i)) for i in run_]
     return sorted({RING[(k + d) % 8] for k in ks for d in (-1, 0, 1)})
-
 
 
 def ring_runs(seen: np.ndarray) -> list[np.ndarray]:
@@ -105,7 +101,6 @@ def ring_runs(seen: np.ndarray) -> list[np.ndarray]:
     if cur:
         runs.append(np.array(cur))
     return runs
-
 
 
 def predict(x: float, y: float, h: float, left: float, right: float, axle: float, steps: int,
@@ -154,8 +149,22 @@ def escape(command: tuple[float, float], x: float, y: float, h: float, others: S
     return open_[k] if gaps[k] > now else None
 
 
-#: the particle filter: particles per track; the readings' noise (a Gaussian's standard deviation, a
-#: soft stand-in for the sensors' uniform ±5 % of full scale) and the likelihood's floor
+def moving_tracks(tracks: Sequence["Track"], x: float, y: float, h: float, dt: float, moving_step: float,
+                  flank: float) -> list[tuple[float, float, float, float]]:
+    """Each track three ticks old or more that moves faster than ``moving_step`` metres per
+    tick and lies more than ``flank`` radians off the heading of a robot at ``(x, y, h)``,
+    as its particles' mean ``(x, y, vx, vy)``: the bodies :func:`escape` predicts."""
+    out = []
+    for t in tracks:
+        mx, my, vx, vy = (float(v) for v in t.mean)
+        bearing = abs(math.remainder(math.atan2(my - y, mx - x) - h, 2 * math.pi))
+        if t.age >= 3 and math.hypot(vx, vy) * dt > moving_step and bearing > flank:
+            out.append((mx, my, vx, vy))
+    return out
+
+
+#: the particle filter: particles per track; the readings' noise (a Gaussian's standard
+#: deviation, a soft stand-in for the sensors' uniform ±5 % of full scale) and the likelihood's floor
 #: per sensor (so no reading kills every particle); per tick, the velocity's turn
 #: (radians) and its random change (m/s); the largest speed (m/s) and the share of a new
 #: track's particles that stand still; the readings above what is explained (IR value)
@@ -229,7 +238,7 @@ class ParticleTracker:
     Gaussian of ``PF_SIGMA`` plus a floor. A particle where no ray reaches (a blind sector
     between the sensors, or beyond range) expects nothing and agrees with empty readings,
     so a body that goes out of sight is kept where it can be. A run of sensors
-    (:func:`_runs`) above ``presence_threshold`` whose readings exceed what the tracks and
+    (:func:`ring_runs`) above ``presence_threshold`` whose readings exceed what the tracks and
     walls explain by ``PF_SPAWN`` starts a track, its particles drawn from the fit grid's
     centres by their likelihood, with a random course and a speed up to ``PF_SPEED``
     (``PF_STILL`` of them standing still). A track is dropped after ``PF_FORGET`` ticks
@@ -302,7 +311,7 @@ class ParticleTracker:
         course = self.rng.uniform(-math.pi, math.pi, self.n)
         speed = np.where(self.rng.random(self.n) < PF_STILL, 0.0, self.rng.uniform(0.0, PF_SPEED, self.n))
         return Track(np.column_stack([x + lx * c - ly * s, y + lx * s + ly * c,
-                                         speed * np.cos(course), speed * np.sin(course)]))
+                                      speed * np.cos(course), speed * np.sin(course)]))
 
     def update(self, ir: np.ndarray, odometry: np.ndarray) -> list[Track]:
         """One tick: predict every track, weigh it by the readings (the rest of what is
